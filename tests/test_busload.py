@@ -83,5 +83,7 @@ def test_log_load_assigns_frames_by_their_cycle_not_their_order(tmp_path, built)
     sync3 = [i for i, line in enumerate(moved) if " 080##" in line][3]
     (out / "lost.log").write_text("\n".join(moved[:sync3] + moved[sync3 + 1:]) + "\n")
     a, b, c = (busload.log_load(out / f) for f in ("bus.log", "moved.log", "lost.log"))
-    assert (a.cycles, a.max_pct) == (b.cycles, b.max_pct) == (10, pytest.approx(a.mean_pct))
+    # Sums of the same frames in another order: equal to the last bits.
+    assert a.cycles == b.cycles == 10
+    assert a.max_pct == pytest.approx(b.max_pct, rel=1e-12) == pytest.approx(a.mean_pct, rel=1e-12)
     assert c.cycles == 10 and c.max_pct == pytest.approx(a.max_pct)

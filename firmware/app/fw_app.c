@@ -13,15 +13,36 @@ void fw_config_default(fw_config_t *cfg)
      * (at 1 g it falls 0.5 mm in 10 ms). */
     cfg->watchdog_cycles = 10u;
     cfg->autostart = 1;
+    cfg->start_state = FW_STATE_STAND;
+    cfg->dt_s = R(0.001f);
     cfg->safe_kd_nms_per_rad = R(5.0f);
+    cfg->zmp_band_m = R(0.07f);
+    cfg->hold_at_s = R(-1.0f);
+    cfg->walk_settle_cycles = 300u;
     stand_params_default(&cfg->stand);
+    gait_params_default(&cfg->gait);
+    gait_contact_default(&cfg->contact);
+    walk_params_default(&cfg->walk);
+    est_params_default(&cfg->est);
+    /* The estimator models what it can of the pad: its sink under load and
+     * the foot rocking on it (docs/firmware.md, the estimator's errors). */
+    cfg->est.pad_compliance_m_per_n = R(4.4e-5f);
+    cfg->est.pivot_on_sole = 1;
+    cfg->est.dt_s = cfg->dt_s;
+    zmp_params_default(&cfg->zmp, &cfg->walk.model);
 }
 
 void fw_app_init(fw_app_t *app, const fw_config_t *cfg)
 {
     memset(app, 0, sizeof(*app));
     app->cfg = *cfg;
-    app->state = cfg->autostart ? FW_STATE_STAND : FW_STATE_STANDBY;
+    app->state = FW_STATE_STANDBY;
+    app->support_leg = -1;
+    if (cfg->autostart) {
+        app->state = FW_STATE_STAND;
+        /* Walking starts once the estimator has its first feedback. */
+        app->walk_pending = cfg->start_state == FW_STATE_WALK;
+    }
 }
 
 void fw_app_begin_cycle(fw_app_t *app, fw_frame_t *sync_out)
@@ -135,6 +156,8 @@ static void rx_imu(fw_app_t *app, const fw_frame_t *f)
     }
     app->sensors.base_pitch_rad = (real_t)biped_imu_data_imu_pitch_decode(m.imu_pitch);
     app->sensors.base_pitch_rate_rad_s = (real_t)biped_imu_data_imu_pitch_rate_decode(m.imu_pitch_rate);
+    app->imu_ax_m_s2 = (real_t)biped_imu_data_imu_ax_decode(m.imu_ax);
+    app->imu_az_m_s2 = (real_t)biped_imu_data_imu_az_decode(m.imu_az);
 }
 
 static void enter_safe(fw_app_t *app, uint16_t fault)
@@ -170,8 +193,15 @@ static void rx_fw_cmd(fw_app_t *app, const fw_frame_t *f)
         }
         break;
     case BIPED_FW_CMD_FC_COMMAND_STANDBY_CHOICE:
-        if (app->state == FW_STATE_STAND) {
+        if (app->state == FW_STATE_STAND || app->state == FW_STATE_WALK) {
             app->state = FW_STATE_STANDBY;
+            app->walk_pending = 0;
+        }
+        break;
+    case BIPED_FW_CMD_FC_COMMAND_WALK_CHOICE:
+        if (app->state == FW_STATE_STANDBY || app->state == FW_STATE_STAND) {
+            app->state = FW_STATE_STAND;
+            app->walk_pending = 1;
         }
         break;
     case BIPED_FW_CMD_FC_COMMAND_SAFE_CHOICE:
@@ -271,11 +301,159 @@ static void safe_torques(const fw_app_t *app, joint_cmd_t *cmd)
     }
 }
 
+static int all_devices_seen(const fw_app_t *app)
+{
+    for (int d = 0; d < FW_DEV_COUNT; ++d) {
+        if (!app->dev[d].has_last) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* The plan starts where the estimate says the robot stands. */
+static void start_walk(fw_app_t *app)
+{
+    const est_output_t *e = est_output(&app->est);
+    gait_params_t gp = app->cfg.gait;
+    gp.base_x_start_m = e->base_x_m;
+    gp.base_z_start_m = e->base_z_m;
+    gp.foot_x_start_m = R(0.5f) * (e->ankle_x_m[LEG_LEFT] + e->ankle_x_m[LEG_RIGHT]);
+    (void)gait_plan(&app->plan, &gp);   /* out-of-range values are clamped, never rejected */
+    app->walk_start_cycle = app->cycle;
+    for (int leg = 0; leg < 2; ++leg) {
+        gait_contact_reset(&app->contact[leg], 1);
+    }
+    walk_state_reset(&app->walk_state);
+    app->state = FW_STATE_WALK;
+    app->walk_pending = 0;
+}
+
+static void freeze(gait_state_t *s)
+{
+    s->xd_m_s = s->zd_m_s = s->pitchd_rad_s = R(0.0f);
+    s->xdd_m_s2 = s->zdd_m_s2 = s->pitchdd_rad_s2 = R(0.0f);
+}
+
+static void gait_reference(fw_app_t *app)
+{
+    real_t t = (real_t)(app->cycle - app->walk_start_cycle) * app->cfg.dt_s;
+    const int hold = app->cfg.hold_at_s >= R(0.0f) && t >= app->cfg.hold_at_s;
+    if (hold) {
+        t = app->cfg.hold_at_s;
+    }
+    gait_eval(&app->plan, t, &app->ref);
+    if (hold) {
+        freeze(&app->ref.base);
+        freeze(&app->ref.foot[LEG_LEFT]);
+        freeze(&app->ref.foot[LEG_RIGHT]);
+        app->ref.u_m_s2 = R(0.0f);
+    }
+    walk_roles(&app->cfg.walk, &app->ref, &app->roles);
+}
+
+/* Estimator, gait reference and sensed ZMP of this cycle. The estimator
+ * starts with the first complete set of feedback and then runs in every
+ * state, so that walking can start from a settled estimate. */
+static void estimate(fw_app_t *app)
+{
+    const stand_input_t *sn = &app->sensors;
+    if (!app->est_ready) {
+        if (!all_devices_seen(app)) {
+            return;
+        }
+        est_init(&app->est, &app->cfg.est, sn->q_rad, sn->base_pitch_rad);
+        app->est_ready = 1;
+    }
+    for (int leg = 0; leg < 2; ++leg) {
+        (void)gait_contact_update(&app->cfg.contact, &app->contact[leg], sn->foot_fz_n[leg]);
+    }
+    if (app->walk_pending && app->state == FW_STATE_STAND && app->cycle >= app->cfg.walk_settle_cycles) {
+        start_walk(app);
+    }
+
+    unsigned support = EST_SUPPORT_BOTH;
+    app->support_leg = -1;
+    if (app->state == FW_STATE_WALK) {
+        gait_reference(app);
+        support = 0;
+        for (int leg = 0; leg < 2; ++leg) {
+            if (app->roles.role[leg] == WALK_ROLE_SUPPORT) {
+                support |= 1u << leg;
+                app->support_leg = leg;
+            } else if (app->roles.role[leg] == WALK_ROLE_ACCEPT && app->contact[leg].in_contact) {
+                support |= 1u << leg;
+            }
+        }
+    }
+
+    est_input_t in;
+    for (int k = 0; k < ROBOT_NUM_JOINTS; ++k) {
+        in.q_rad[k] = sn->q_rad[k];
+        in.qd_rad_s[k] = sn->qd_rad_s[k];
+    }
+    in.pitch_rad = sn->base_pitch_rad;
+    in.pitch_rate_rad_s = sn->base_pitch_rate_rad_s;
+    in.imu_ax_m_s2 = app->imu_ax_m_s2;
+    in.imu_az_m_s2 = app->imu_az_m_s2;
+    in.foot_fz_n[LEG_LEFT] = sn->foot_fz_n[LEG_LEFT];
+    in.foot_fz_n[LEG_RIGHT] = sn->foot_fz_n[LEG_RIGHT];
+    in.support = support;
+    est_update(&app->est, &app->cfg.est, &in);
+
+    const est_output_t *e = est_output(&app->est);
+    zmp_foot_t feet[2];
+    for (int leg = 0; leg < 2; ++leg) {
+        feet[leg].fx_n = sn->foot_fx_n[leg];
+        feet[leg].fz_n = sn->foot_fz_n[leg];
+        feet[leg].my_nm = sn->foot_my_nm[leg];
+        feet[leg].ankle_x_m = e->ankle_x_m[leg];
+        feet[leg].ankle_z_m = e->ankle_z_m[leg];
+    }
+    zmp_sense(&app->cfg.zmp, feet, &app->zmp);
+    const real_t ref_x = app->support_leg >= 0 ? e->ankle_x_m[app->support_leg]
+                                               : R(0.5f) * (e->ankle_x_m[LEG_LEFT] + e->ankle_x_m[LEG_RIGHT]);
+    app->zmp_rel_m = zmp_relative(&app->zmp, ref_x);
+}
+
+static void walk_torques(fw_app_t *app)
+{
+    const est_output_t *e = est_output(&app->est);
+    const stand_input_t *sn = &app->sensors;
+    walk_input_t in;
+    in.q[FBD_BASE_X] = e->base_x_m;
+    in.q[FBD_BASE_Z] = e->base_z_m;
+    in.q[FBD_BASE_PITCH] = e->pitch_rad;
+    in.qd[FBD_BASE_X] = e->vx_m_s;
+    in.qd[FBD_BASE_Z] = e->vz_m_s;
+    in.qd[FBD_BASE_PITCH] = e->wy_rad_s;
+    for (int k = 0; k < ROBOT_NUM_JOINTS; ++k) {
+        in.q[FBD_JOINT0 + k] = sn->q_rad[k];
+        in.qd[FBD_JOINT0 + k] = sn->qd_rad_s[k];
+    }
+    for (int leg = 0; leg < 2; ++leg) {
+        in.foot[leg].fx_n = sn->foot_fx_n[leg];
+        in.foot[leg].fz_n = sn->foot_fz_n[leg];
+        in.foot[leg].my_nm = sn->foot_my_nm[leg];
+        in.contact[leg] = app->contact[leg].in_contact;
+    }
+    in.ref = &app->ref;
+    in.roles = app->roles;
+    in.base_zdd_extra_m_s2 = R(0.0f);
+    walk_ctrl_step(&app->cfg.walk, &app->walk_state, &in, &app->walk_out);
+    for (int k = 0; k < ROBOT_NUM_JOINTS; ++k) {
+        app->tau_cmd.tau_nm[k] = app->walk_out.tau_nm[k];
+    }
+}
+
 static void compute_torques(fw_app_t *app)
 {
     switch (app->state) {
     case FW_STATE_STAND:
         stand_ctrl_step(&app->cfg.stand, &app->sensors, &app->tau_cmd);
+        break;
+    case FW_STATE_WALK:
+        walk_torques(app);
         break;
     case FW_STATE_SAFE:
         safe_torques(app, &app->tau_cmd);
@@ -346,8 +524,25 @@ static void pack_status(const fw_app_t *app, fw_frame_t *out)
     s.st_cycle = app->cycle;
     s.st_state = (uint8_t)app->state;
     s.st_faults = app->faults;
-    /* Both feet carry load while standing: double support. */
-    s.st_support = (app->state == FW_STATE_STAND) ? 3u : 0u;
+    if (app->state == FW_STATE_WALK) {
+        s.st_support = (uint8_t)(est_output(&app->est)->support & 3u);
+        s.st_gait_phase = (uint8_t)app->ref.segment;
+    } else {
+        /* Both feet carry load while standing: double support. */
+        s.st_support = (app->state == FW_STATE_STAND) ? 3u : 0u;
+        s.st_gait_phase = FW_GAIT_PHASE_NONE;
+    }
+    s.st_zmp_valid = (uint8_t)(app->zmp.valid != 0);
+    if (app->zmp.valid) {
+        s.st_zmp_rel_x = biped_fw_status_st_zmp_rel_x_encode((double)real_clamp(app->zmp_rel_m, R(-3.0f), R(3.0f)));
+    }
+    if (app->est_ready) {
+        const est_output_t *e = est_output(&app->est);
+        s.st_est_x = biped_fw_status_st_est_x_encode((double)real_clamp(e->base_x_m, R(-32.0f), R(32.0f)));
+        s.st_est_z = biped_fw_status_st_est_z_encode((double)real_clamp(e->base_z_m, R(-3.0f), R(3.0f)));
+        s.st_est_pitch = biped_fw_status_st_est_pitch_encode((double)real_clamp(e->pitch_rad, R(-3.1416f), R(3.1416f)));
+        s.st_est_vx = biped_fw_status_st_est_vx_encode((double)real_clamp(e->vx_m_s, R(-30.0f), R(30.0f)));
+    }
     set_diag_slot(app, &s);
     memset(out, 0, sizeof(*out));
     seal(out, BIPED_FW_STATUS_FRAME_ID, biped_fw_status_pack(out->data, &s, FW_FRAME_MAX_LEN));
@@ -357,6 +552,7 @@ size_t fw_app_end_cycle(fw_app_t *app, fw_frame_t *out, size_t max_frames)
 {
     size_t n = 0;
     run_watchdog(app);
+    estimate(app);
     compute_torques(app);
     if (max_frames >= FW_APP_MAX_TX) {
         n += pack_commands(app, &out[n]);

@@ -14,14 +14,22 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "estimator.h"
 #include "fw_frame.h"
+#include "gait.h"
 #include "stand_ctrl.h"
+#include "walk_ctrl.h"
+#include "zmp.h"
 
 typedef enum {
     FW_STATE_STANDBY = 0,   /* zero torque, waiting for a start */
     FW_STATE_STAND = 1,     /* posture control */
-    FW_STATE_SAFE = 2       /* latched: damping-only torques, see fw_app.c */
+    FW_STATE_SAFE = 2,      /* latched: damping-only torques, see fw_app.c */
+    FW_STATE_WALK = 3       /* the paper's walking controller (walk_ctrl) */
 } fw_state_t;
+
+/* st_gait_phase when not walking. */
+#define FW_GAIT_PHASE_NONE 15u
 
 /* Devices whose feedback the controller needs every cycle. */
 typedef enum {
@@ -45,9 +53,25 @@ typedef struct {
 
 typedef struct {
     uint32_t watchdog_cycles;   /* consecutive missed cycles that trip SAFE */
-    int autostart;              /* enter STAND at cycle 0 without FW_CMD */
+    int autostart;              /* enter start_state at cycle 0 without FW_CMD */
+    fw_state_t start_state;     /* FW_STATE_STAND or FW_STATE_WALK */
+    real_t dt_s;                /* control period (the SYNC period) */
     real_t safe_kd_nms_per_rad; /* SAFE law: tau = -kd * qd on fresh joints */
+    real_t zmp_band_m;          /* the ZMP safety band around the supporting ankle */
+    /* Test mode: the gait's reference frozen at this gait time (at rest,
+     * rates zero), e.g. mid single support to balance on one foot; < 0: off. */
+    real_t hold_at_s;
+    /* Walking starts at this cycle at the earliest, from the posture
+     * controller: the robot starts on unloaded pads and sinks into them
+     * over the first 50-100 ms, while the walking controller's torques
+     * need loaded feet to react against. */
+    uint32_t walk_settle_cycles;
     stand_params_t stand;
+    gait_params_t gait;         /* start positions are taken from the estimate */
+    gait_contact_params_t contact;
+    walk_params_t walk;
+    est_params_t est;
+    zmp_params_t zmp;
 } fw_config_t;
 
 typedef struct {
@@ -68,7 +92,22 @@ typedef struct {
     uint8_t cmd_has_last;
     uint8_t cmd_last_counter;
     stand_input_t sensors;         /* latest accepted values */
+    real_t imu_ax_m_s2, imu_az_m_s2;
     joint_cmd_t tau_cmd;
+    /* Walking */
+    int est_ready;                 /* the estimator has its first complete feedback */
+    int walk_pending;              /* WALK asked for before the estimator was ready */
+    est_t est;
+    gait_plan_t plan;
+    uint32_t walk_start_cycle;
+    gait_ref_t ref;
+    walk_roles_t roles;
+    gait_contact_t contact[2];
+    walk_state_t walk_state;
+    walk_out_t walk_out;
+    zmp_result_t zmp;
+    real_t zmp_rel_m;              /* sensed ZMP minus the supporting ankle */
+    int support_leg;               /* the supporting (constrained) leg while walking, else -1 */
 } fw_app_t;
 
 void fw_config_default(fw_config_t *cfg);

@@ -16,6 +16,7 @@
 
 #include "can_link.h"
 #include "fw_app.h"
+#include "fw_options.h"
 
 #define CYCLE_NS 1000000LL
 #define EXIT_USAGE 2
@@ -39,6 +40,7 @@ typedef struct {
     int autostart;
     const char *stats_path;
     int quiet;
+    fw_config_t cfg;            /* the controller options (fw_options.h) applied */
 } options_t;
 
 static void usage(FILE *out)
@@ -56,9 +58,11 @@ static void usage(FILE *out)
             "  --no-autostart        stay in STANDBY until FW_CMD says STAND\n"
             "  --stats FILE          write final counters and state as JSON at exit\n"
             "  --quiet               no progress on stderr\n"
+            "%s"
             "  --help                this text\n\n"
             "exit codes: 0 ran to the end, 1 bus I/O error, 2 bad arguments,\n"
-            "            3 no usable CAN interface, 4 no device answered the first SYNC\n");
+            "            3 no usable CAN interface, 4 no device answered the first SYNC\n",
+            fw_options_help);
 }
 
 static int parse_number(const char *text, double *out)
@@ -77,14 +81,28 @@ static int parse_options(int argc, char **argv, options_t *o)
         { "fb-timeout-ms", required_argument, 0, 't' }, { "boot-timeout-s", required_argument, 0, 'b' },
         { "no-autostart", no_argument, 0, 'n' },      { "stats", required_argument, 0, 's' },
         { "quiet", no_argument, 0, 'q' },             { "help", no_argument, 0, 'h' },
+        { "mode", required_argument, 0, 'C' },        { "modulation", required_argument, 0, 'C' },
+        { "steps", required_argument, 0, 'C' },       { "hold-at", required_argument, 0, 'C' },
         { 0, 0, 0, 0 },
     };
-    *o = (options_t){ "vcan0", -1, 0, 200, 10.0, 1, NULL, 0 };
+    *o = (options_t){ "vcan0", -1, 0, 200, 10.0, 1, NULL, 0, { 0 } };
+    fw_config_default(&o->cfg);
+    int index = 0;
+    char err[160];
     int c;
     double v;
     opterr = 0;
-    while ((c = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
+    while ((c = getopt_long(argc, argv, "", longopts, &index)) != -1) {
         switch (c) {
+        case 'C': {
+            char name[32];
+            snprintf(name, sizeof(name), "--%s", longopts[index].name);
+            if (fw_options_apply(&o->cfg, name, optarg, err, sizeof(err)) != 1) {
+                fprintf(stderr, "biped-fw: %s\n", err);
+                return -1;
+            }
+            break;
+        }
         case 'i': o->iface = optarg; break;
         case 'd':
             if (!parse_number(optarg, &v) || v <= 0.0 || v > 1.0e6) {
@@ -224,8 +242,7 @@ int main(int argc, char **argv)
         return EXIT_NO_CAN;
     }
 
-    fw_config_t cfg;
-    fw_config_default(&cfg);
+    fw_config_t cfg = o.cfg;
     cfg.autostart = o.autostart;
     static fw_app_t app;
     fw_app_init(&app, &cfg);

@@ -1,0 +1,19 @@
+/* The controller's command-line options, shared by the host ports
+ * (biped-fw on SocketCAN and biped-inproc), so both read them alike.
+ * Each option takes one value. */
+#ifndef FW_OPTIONS_H
+#define FW_OPTIONS_H
+
+#include <stddef.h>
+
+#include "fw_app.h"
+
+/* Lines for a port's --help. */
+extern const char fw_options_help[];
+
+/* 1: `name` (with its leading dashes) is a controller option, and `value`
+ * was applied to cfg; 0: not a controller option; -1: a bad value, with a
+ * message naming the option and its accepted values in err. */
+int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len);
+
+#endif

@@ -1,0 +1,419 @@
+#include "walk_ctrl.h"
+
+void walk_params_default(walk_params_t *p)
+{
+    robot_model_default(&p->model);
+    const robot_model_t *m = &p->model;
+    p->dt_s = R(0.001f);
+    /* Free foot. The sampling bounds the stiffness: at 50 x critical the
+     * damping's rate B_u / M_u is 100 w, and the dead-beat cap 1 / T keeps
+     * it only if w <= 10 rad/s, i.e. K_u <= 100 M_u. With the leg's own
+     * apparent mass at the foot (1.5-3 kg in x and z over the gait's
+     * postures) 250 N/m puts the modulated foot at the cap or just below;
+     * in the air (zeta 0.7) the foot follows at 9-13 rad/s, its
+     * feed-forward acceleration doing the tracking. The foot's pitch
+     * (about 2e-3 kg.m2) is capped in contact in any case. */
+    p->foot_stiffness[WALK_AX_X] = R(250.0f);
+    p->foot_stiffness[WALK_AX_Z] = R(250.0f);
+    p->foot_stiffness[WALK_AX_PITCH] = R(2.0f);
+    p->foot_zeta = R(0.7f);
+    p->foot_zeta_contact = R(50.0f);
+    p->foot_damping_cap = R(0.5f);
+    p->moment_share_rate = R(0.05f);
+    /* Base: M0 is the robot's own apparent mass and inertia at the base
+     * with the feet on the ground, so that a force the controller does not
+     * measure (a push) meets the impedance (M0, B0, K0) itself: without a
+     * force sensor at the base, Eq. 7 can only shape the stiffness and the
+     * damping, never the inertia (docs/firmware.md). */
+    const real_t total_kg = m->base_mass_kg + R(2.0f) * (m->thigh_mass_kg + m->shank_mass_kg + m->foot_mass_kg);
+    p->base_mass[WALK_AX_X] = total_kg;
+    p->base_mass[WALK_AX_Z] = total_kg;
+    p->base_mass[WALK_AX_PITCH] = R(0.25f);
+    /* 8 rad/s in x and z, 10 in pitch, critically damped. */
+    p->base_stiffness[WALK_AX_X] = total_kg * R(64.0f);
+    p->base_stiffness[WALK_AX_Z] = total_kg * R(64.0f);
+    p->base_stiffness[WALK_AX_PITCH] = R(0.25f) * R(100.0f);
+    p->base_zeta = R(1.0f);
+    p->modulation = 1;
+    p->pad_thickness_m = R(0.01f);
+    p->contact_z_m = m->ankle_height_m + p->pad_thickness_m;
+    p->weight_n = total_kg * m->gravity_m_s2;
+    p->tau_max_nm[JOINT_HIP] = R(60.0f);
+    p->tau_max_nm[JOINT_KNEE] = R(80.0f);
+    p->tau_max_nm[JOINT_ANKLE] = R(20.0f);
+    p->cop_margin_m = R(0.005f);
+    p->leg_det_min_m2 = R(0.005f);
+}
+
+void walk_state_reset(walk_state_t *s)
+{
+    for (int leg = 0; leg < 2; ++leg) {
+        s->modulated[leg] = 0;
+        s->prev_role[leg] = WALK_ROLE_SUPPORT;
+        s->prev_contact[leg] = 1;
+    }
+    s->support_my_nm = R(0.0f);
+    s->support_fz_n = R(0.0f);
+    s->accept_my_nm[0] = s->accept_my_nm[1] = R(0.0f);
+    s->primed = 0;
+}
+
+/* 0..1 with zero slope and curvature at both ends. */
+static real_t smooth01(real_t s)
+{
+    s = real_clamp(real_sanitize(s), R(0.0f), R(1.0f));
+    return s * s * s * (s * (s * R(6.0f) - R(15.0f)) + R(10.0f));
+}
+
+static real_t phase_fraction(const gait_ref_t *ref)
+{
+    /* phase_duration_s is 0 only at rest, where the fraction is not used. */
+    return ref->phase_duration_s > R(1e-3f) ? ref->phase_time_s / ref->phase_duration_s : R(1.0f);
+}
+
+/* The leg that swings in single support k (1-based): the right one first. */
+static int swing_leg_of_step(int k)
+{
+    return (k % 2 == 1) ? LEG_RIGHT : LEG_LEFT;
+}
+
+void walk_roles(const walk_params_t *p, const gait_ref_t *ref, walk_roles_t *out)
+{
+    int accept = LEG_RIGHT;
+    real_t load = R(0.0f);
+    const real_t half = R(0.5f) * p->weight_n;
+
+    switch (ref->segment) {
+    case GAIT_SEG_SS:
+        out->role[ref->swing_leg == LEG_LEFT ? LEG_RIGHT : LEG_LEFT] = WALK_ROLE_SUPPORT;
+        out->role[ref->swing_leg == LEG_LEFT ? LEG_LEFT : LEG_RIGHT] = WALK_ROLE_SWING;
+        out->load_n[0] = out->load_n[1] = R(0.0f);
+        return;
+    case GAIT_SEG_INIT:
+        accept = swing_leg_of_step(1);
+        load = half * (R(1.0f) - smooth01(R(2.0f) * phase_fraction(ref) - R(1.0f)));
+        break;
+    case GAIT_SEG_DS:
+        accept = swing_leg_of_step(ref->step);
+        load = p->weight_n * smooth01(phase_fraction(ref));
+        break;
+    case GAIT_SEG_FINAL:
+        accept = ref->step > 0 ? swing_leg_of_step(ref->step) : LEG_RIGHT;
+        load = half * smooth01(phase_fraction(ref));
+        break;
+    case GAIT_SEG_DONE:
+    default:
+        accept = ref->step > 0 ? swing_leg_of_step(ref->step) : LEG_RIGHT;
+        load = half;
+        break;
+    }
+    out->role[accept] = WALK_ROLE_ACCEPT;
+    out->role[accept == LEG_LEFT ? LEG_RIGHT : LEG_LEFT] = WALK_ROLE_SUPPORT;
+    out->load_n[accept] = load;
+    out->load_n[accept == LEG_LEFT ? LEG_RIGHT : LEG_LEFT] = R(0.0f);
+}
+
+/* Solves A x = b by Cramer's rule; |det A| is floored at det_min (keeping
+ * its sign) so the solve never divides by zero. Returns 1 if it was. */
+static int solve3(const real_t A[3][3], const real_t b[3], real_t det_min, real_t x[3])
+{
+    const real_t c00 = A[1][1] * A[2][2] - A[1][2] * A[2][1];
+    const real_t c01 = A[1][2] * A[2][0] - A[1][0] * A[2][2];
+    const real_t c02 = A[1][0] * A[2][1] - A[1][1] * A[2][0];
+    real_t det = A[0][0] * c00 + A[0][1] * c01 + A[0][2] * c02;
+    int floored = 0;
+    if (!(real_abs(det) >= det_min)) {   /* also catches NaN */
+        det = (det < R(0.0f)) ? -det_min : det_min;
+        floored = 1;
+    }
+    const real_t inv = R(1.0f) / det;
+    /* x = adj(A) b / det, adj(A) the transposed cofactor matrix. */
+    x[0] = inv * (c00 * b[0] + (A[0][2] * A[2][1] - A[0][1] * A[2][2]) * b[1] +
+                  (A[0][1] * A[1][2] - A[0][2] * A[1][1]) * b[2]);
+    x[1] = inv * (c01 * b[0] + (A[0][0] * A[2][2] - A[0][2] * A[2][0]) * b[1] +
+                  (A[0][2] * A[1][0] - A[0][0] * A[1][2]) * b[2]);
+    x[2] = inv * (c02 * b[0] + (A[0][1] * A[2][0] - A[0][0] * A[2][1]) * b[1] +
+                  (A[0][0] * A[1][1] - A[0][1] * A[1][0]) * b[2]);
+    return floored;
+}
+
+static int leg_col(int leg, int j)
+{
+    return FBD_JOINT0 + leg * ROBOT_LEG_JOINTS + j;
+}
+
+static void update_modulation(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, int touched[2])
+{
+    for (int leg = 0; leg < 2; ++leg) {
+        const int role = in->roles.role[leg];
+        const int contact = in->contact[leg] != 0;
+        if (role == WALK_ROLE_SWING && s->prev_role[leg] != WALK_ROLE_SWING) {
+            s->modulated[leg] = 0;   /* a new swing: lift-off, not a touchdown */
+        }
+        if ((role == WALK_ROLE_SWING && contact && !s->prev_contact[leg]) ||
+            (role == WALK_ROLE_ACCEPT && contact)) {
+            s->modulated[leg] = 1;
+        }
+        if (role == WALK_ROLE_SUPPORT) {
+            s->modulated[leg] = 0;
+        }
+        /* "The pad is squeezed": in contact after this swing's touchdown. */
+        touched[leg] = s->modulated[leg] && contact;
+        s->prev_role[leg] = role;
+        s->prev_contact[leg] = contact;
+    }
+    (void)p;
+}
+
+/* Lambda^-1 = J_leg H_leg^-1 J_leg^T: the foot's acceleration per unit
+ * force with the base's acceleration given (H_leg the leg's 3 x 3 joint
+ * block of H; its determinant is floored like any other solve here). */
+static void leg_mobility(const real_t H[FBD_NDOF][FBD_NDOF], const real_t J[3][FBD_NDOF], int leg,
+                         real_t out[3][3])
+{
+    real_t Hl[3][3], X[3][3];   /* X = H_leg^-1 J_leg^T, column by column */
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+            Hl[r][c] = H[leg_col(leg, r)][leg_col(leg, c)];
+        }
+    }
+    for (int a = 0; a < 3; ++a) {
+        real_t b[3], x[3];
+        for (int j = 0; j < 3; ++j) {
+            b[j] = J[a][leg_col(leg, j)];
+        }
+        (void)solve3(Hl, b, R(1e-9f), x);
+        for (int j = 0; j < 3; ++j) {
+            X[j][a] = x[j];
+        }
+    }
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+            real_t sum = R(0.0f);
+            for (int j = 0; j < 3; ++j) {
+                sum += J[r][leg_col(leg, j)] * X[j][c];
+            }
+            out[r][c] = sum;
+        }
+    }
+}
+
+static real_t damping(real_t zeta, real_t mass, real_t stiffness)
+{
+    return R(2.0f) * zeta * real_sqrt(real_abs(mass * stiffness));
+}
+
+
+void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_out_t *out)
+{
+    const robot_model_t *m = &p->model;
+    const gait_ref_t *ref = in->ref;
+    real_t q[FBD_NDOF], qd[FBD_NDOF];
+    unsigned flags = 0;
+
+    for (int i = 0; i < FBD_NDOF; ++i) {
+        q[i] = real_sanitize(in->q[i]);
+        qd[i] = real_sanitize(in->qd[i]);
+        if (q[i] != in->q[i] || qd[i] != in->qd[i]) {
+            flags |= WALK_FLAG_BAD_INPUT;
+        }
+    }
+    fbd_wrench_t meas[2];
+    for (int leg = 0; leg < 2; ++leg) {
+        meas[leg].fx_n = real_sanitize(in->foot[leg].fx_n);
+        meas[leg].fz_n = real_sanitize(in->foot[leg].fz_n);
+        meas[leg].my_nm = real_sanitize(in->foot[leg].my_nm);
+    }
+
+    if (!s->primed) {
+        /* Bumpless start: the moment shares begin where the feet are. */
+        for (int leg = 0; leg < 2; ++leg) {
+            s->accept_my_nm[leg] = real_clamp(meas[leg].my_nm, R(-500.0f), R(500.0f));
+        }
+        s->primed = 1;
+    }
+    int touched[2];
+    update_modulation(p, s, in, touched);
+
+    real_t J[2][3][FBD_NDOF], jdqd[2][3];
+    for (int leg = 0; leg < 2; ++leg) {
+        fbd_foot_jacobian(m, q, leg, J[leg]);
+        fbd_foot_jdot_qd(m, q, qd, leg, jdqd[leg]);
+    }
+
+    /* 1. Base impedance (Eq. 7). */
+    const real_t base_ref[WALK_NAX][3] = {
+        { ref->base.x_m, ref->base.xd_m_s, ref->base.xdd_m_s2 },
+        { ref->base.z_m, ref->base.zd_m_s, ref->base.zdd_m_s2 + real_sanitize(in->base_zdd_extra_m_s2) },
+        { ref->base.pitch_rad, ref->base.pitchd_rad_s, ref->base.pitchdd_rad_s2 },
+    };
+    real_t qdd[FBD_NDOF];
+    for (int a = 0; a < WALK_NAX; ++a) {
+        const real_t b0 = damping(p->base_zeta, p->base_mass[a], p->base_stiffness[a]);
+        const real_t f = -b0 * (qd[a] - base_ref[a][1]) - p->base_stiffness[a] * (q[a] - base_ref[a][0]);
+        qdd[a] = base_ref[a][2] + f / p->base_mass[a];   /* base_mass >= 0.01 by the params' range */
+        out->base_acc_cmd[a] = qdd[a];
+    }
+
+    /* 2. Foot accelerations, 3. joint accelerations. */
+    real_t H[FBD_NDOF][FBD_NDOF];
+    fbd_mass_matrix(m, q, H);
+    int support = -1;
+    for (int leg = 0; leg < 2; ++leg) {
+        real_t acc[WALK_NAX] = { R(0.0f), R(0.0f), R(0.0f) };
+        const int role = in->roles.role[leg];
+        for (int a = 0; a < WALK_NAX; ++a) {
+            out->foot_mass[leg][a] = out->foot_damping[leg][a] = R(0.0f);
+        }
+        if (role == WALK_ROLE_SUPPORT) {
+            support = leg;
+        } else {
+            real_t minv[3][3];
+            leg_mobility(H, J[leg], leg, minv);
+            fbd_pose_t pose;
+            fbd_foot_pose(m, q, leg, &pose);
+            const real_t x[WALK_NAX] = { pose.x_m, pose.z_m, pose.pitch_rad };
+            const gait_state_t *fr = &ref->foot[leg];
+            real_t xr[WALK_NAX] = { fr->x_m, fr->z_m, fr->pitch_rad };
+            real_t vr[WALK_NAX] = { fr->xd_m_s, fr->zd_m_s, fr->pitchd_rad_s };
+            real_t ar[WALK_NAX] = { fr->xdd_m_s2, fr->zdd_m_s2, fr->pitchdd_rad_s2 };
+            const int modulated = p->modulation && s->modulated[leg];
+            if (modulated) {
+                xr[WALK_AX_Z] = p->contact_z_m - p->pad_thickness_m;
+                vr[WALK_AX_Z] = R(0.0f);
+                ar[WALK_AX_Z] = R(0.0f);
+            }
+            /* f0 - f with f = -(ground on foot). */
+            const real_t ground[WALK_NAX] = { meas[leg].fx_n, meas[leg].fz_n, meas[leg].my_nm };
+            const real_t f0_z = touched[leg] ? p->foot_stiffness[WALK_AX_Z] * p->pad_thickness_m - in->roles.load_n[leg]
+                                             : R(0.0f);
+            /* The damping acts as an acceleration, -D (xd - xd_d) with D
+             * diagonal, i.e. B_u = Lambda D: a diagonal B_u would couple
+             * the axes through Lambda^-1, and at 50 x critical the coupled
+             * modes of a foot (its ankle's x against its pitch) left the
+             * unit circle of the sampled loop. */
+            /* The moment share, low-passed (moment_share_rate per cycle):
+             * the supporting foot's moment of the last cycle already
+             * answers to this foot's measured moment, and taken at once
+             * that feeds the sensor back through the pad's stiff tilt,
+             * which the sampled loop of a 2e-3 kg.m2 foot cannot hold. */
+            real_t share_nm = R(0.0f);
+            if (touched[leg]) {
+                const real_t w = real_clamp(meas[leg].fz_n, R(0.0f), R(1e4f));
+                const real_t fs = real_clamp(s->support_fz_n, R(0.0f), R(1e4f));
+                const real_t total = s->support_my_nm + s->accept_my_nm[leg];
+                share_nm = total * w / (w + fs + R(1.0f));   /* +1 N: never 0 / 0 */
+            }
+            s->accept_my_nm[leg] += p->moment_share_rate * (share_nm - s->accept_my_nm[leg]);
+            s->accept_my_nm[leg] = real_clamp(real_sanitize(s->accept_my_nm[leg]), R(-500.0f), R(500.0f));
+            const real_t f0_pitch = -s->accept_my_nm[leg];
+            real_t force[WALK_NAX], damp_acc[WALK_NAX];
+            for (int a = 0; a < WALK_NAX; ++a) {
+                real_t v = R(0.0f);
+                for (int c = 0; c < FBD_NDOF; ++c) {
+                    v += J[leg][a][c] * qd[c];
+                }
+                /* Lambda_ii = 1 / (J H^-1 J^T)_ii, floored: the diagonal
+                 * of a positive definite matrix is positive. */
+                const real_t mob = real_clamp(minv[a][a], R(1e-3f), R(1e4f));
+                const real_t lam = R(1.0f) / mob;
+                const real_t zeta = modulated ? p->foot_zeta_contact : p->foot_zeta;
+                /* D_ii = 2 zeta sqrt(K_ii / Lambda_ii) = B_ii / Lambda_ii */
+                real_t d = R(2.0f) * zeta * real_sqrt(p->foot_stiffness[a] * mob);
+                if (d > p->foot_damping_cap / p->dt_s) {
+                    d = p->foot_damping_cap / p->dt_s;
+                    flags |= WALK_FLAG_DAMPING_CAPPED;
+                }
+                out->foot_mass[leg][a] = lam;
+                out->foot_damping[leg][a] = d * lam;
+                damp_acc[a] = -d * (v - vr[a]);
+                const real_t f0 = (a == WALK_AX_Z) ? f0_z : (a == WALK_AX_PITCH ? f0_pitch : R(0.0f));
+                force[a] = -p->foot_stiffness[a] * (x[a] - xr[a]) + f0 + ground[a];
+            }
+            for (int a = 0; a < WALK_NAX; ++a) {
+                acc[a] = ar[a] + damp_acc[a] + minv[a][0] * force[0] + minv[a][1] * force[1] + minv[a][2] * force[2];
+            }
+        }
+        real_t A[3][3], rhs[3], qdd_leg[3];
+        for (int r = 0; r < 3; ++r) {
+            out->foot_acc_cmd[leg][r] = acc[r];
+            rhs[r] = acc[r] - jdqd[leg][r];
+            for (int c = 0; c < FBD_NBASE; ++c) {
+                rhs[r] -= J[leg][r][c] * qdd[c];
+            }
+            for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
+                A[r][j] = J[leg][r][leg_col(leg, j)];
+            }
+        }
+        if (solve3(A, rhs, p->leg_det_min_m2, qdd_leg)) {
+            flags |= WALK_FLAG_LEG_SINGULAR;
+        }
+        for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
+            qdd[leg_col(leg, j)] = qdd_leg[j];
+        }
+    }
+
+    /* 4. Inverse dynamics with the free feet's measured wrenches; the
+     * supporting foot's wrench is the unknown of the base rows. */
+    fbd_wrench_t known[2] = { meas[0], meas[1] };
+    if (support >= 0) {
+        known[support].fx_n = known[support].fz_n = known[support].my_nm = R(0.0f);
+    }
+    real_t gen[FBD_NDOF];
+    fbd_inverse_dynamics(m, q, qd, qdd, known, gen);
+
+    fbd_wrench_t wc = { R(0.0f), R(0.0f), R(0.0f) };
+    if (support >= 0) {
+        /* J_c,base^T w_c = gen[0..2]. */
+        real_t At[3][3], w[3];
+        for (int r = 0; r < 3; ++r) {
+            for (int c = 0; c < 3; ++c) {
+                At[r][c] = J[support][c][r];
+            }
+        }
+        (void)solve3(At, gen, R(0.5f), w);   /* det is 1: unit upper triangular */
+        wc.fx_n = w[0];
+        wc.fz_n = w[1];
+        wc.my_nm = w[2];
+        s->support_my_nm = real_clamp(real_sanitize(wc.my_nm), R(-500.0f), R(500.0f));
+        s->support_fz_n = real_clamp(real_sanitize(wc.fz_n), R(0.0f), R(1e4f));
+        /* Keep the centre of pressure x_a - (my + z_a fx) / fz inside the
+         * sole, for the load the foot has (the measured one, when it is
+         * less than the computed one): an ankle torque the ground cannot
+         * react spins the light foot instead of moving the base. */
+        fbd_pose_t ankle;
+        fbd_foot_pose(m, q, support, &ankle);
+        const real_t za = real_clamp(ankle.z_m, R(0.0f), R(0.5f));
+        const real_t fz_meas = meas[support].fz_n;
+        const real_t load = real_clamp(wc.fz_n < fz_meas ? wc.fz_n : fz_meas, R(0.0f), R(1e4f));
+        if (wc.fz_n <= R(0.0f)) {
+            flags |= WALK_FLAG_UNLOADED;
+        }
+        const real_t lo = -(m->sole_toe_m - p->cop_margin_m) * load - za * wc.fx_n;
+        const real_t hi = (m->sole_heel_m - p->cop_margin_m) * load - za * wc.fx_n;
+        const real_t my = real_clamp(wc.my_nm, lo, hi);
+        if (my != wc.my_nm) {
+            flags |= WALK_FLAG_COP_LIMITED;
+        }
+        wc.my_nm = my;
+        const real_t wv[3] = { wc.fx_n, wc.fz_n, wc.my_nm };
+        for (int c = FBD_JOINT0; c < FBD_NDOF; ++c) {
+            for (int r = 0; r < 3; ++r) {
+                gen[c] -= J[support][r][c] * wv[r];
+            }
+        }
+    }
+    out->support_wrench = wc;
+    out->support_leg = support;
+
+    /* 5. Saturation. */
+    for (int k = 0; k < ROBOT_NUM_JOINTS; ++k) {
+        const real_t lim = p->tau_max_nm[k % ROBOT_LEG_JOINTS];
+        const real_t tau = real_sanitize(gen[FBD_JOINT0 + k]);
+        out->tau_nm[k] = real_clamp(tau, -lim, lim);
+        if (out->tau_nm[k] != tau) {
+            flags |= WALK_FLAG_TAU_SATURATED;
+        }
+    }
+    out->flags = flags;
+}

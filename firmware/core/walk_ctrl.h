@@ -1,0 +1,174 @@
+/* Walking controller of the paper (Sections 3-4, Eq. 4-7; DESIGN section 7):
+ * swing-leg impedance at the foot, supporting-leg torques that realise a
+ * base-link impedance, and impedance modulation at touchdown.
+ *
+ * One cycle, given the estimated state q, qd (fbd coordinates), the foot
+ * sensors' wrenches and the gait reference:
+ *
+ * 1. Base (Eq. 7). The base acceleration the supporting leg must produce:
+ *        a0 = a0_d - M0^-1 [B0 (v0 - v0_d) + K0 (x0 - x0_d)]
+ *    per axis (x, z, pitch), plus the compensator's vertical acceleration
+ *    (issue 5) on z.
+ * 2. Free feet (Eq. 4). A leg that is not the supporting one (swinging,
+ *    or accepting weight in double support) gets the foot acceleration of
+ *    its impedance,
+ *        xdd = xdd_d + M_u^-1 [-B_u (xd - xd_d) - K_u (x - x_d) + f0 - f],
+ *    f the force the foot applies to the ground (minus the sensor's
+ *    ground-on-foot reading) and, while the pad is squeezed (the contact
+ *    detector says so), f0 = (0, K_u t_pad - w, 0) with w the vertical load
+ *    the foot should carry: at the modulated setpoint z_c - t_pad the
+ *    foot then presses the ground with w minus K_u times the pad's
+ *    compression (docs/firmware.md derives the sign). A foot accepting
+ *    weight also takes its share of the ground moment, f0's pitch row
+ *    being -M w / (w + f_s), M the feet's total moment about their ankles
+ *    (the supporting foot's computed one and this foot's last share) and
+ *    f_s the supporting foot's load, both of the last cycle: a point
+ *    foot under half the weight would leave the other foot twice the
+ *    centre-of-pressure offset of the ZMP, and while standing that is past
+ *    the toe.
+ *    M_u is the leg's own apparent inertia at the foot with the base's
+ *    acceleration given, Lambda = (J_leg H_leg^-1 J_leg^T)^-1, computed
+ *    every cycle. With that choice the measured force f cancels exactly
+ *    between Eq. 5's M_u^-1 f and its D_u h_u term: the impedance needs
+ *    no force feedback, so the one-cycle-late sensor cannot close a loop
+ *    through the stiff pad (with a constant M_u it did, docs/firmware.md).
+ *    B_u = Lambda D with D = diag(2 zeta sqrt(K_ii / Lambda_ii)), each
+ *    rate capped at foot_damping_cap / T (past 2 / T the explicit damping
+ *    of a 1 ms zero-order hold diverges).
+ *    The supporting foot's acceleration is zero: it stays where it is.
+ * 3. Joint accelerations. Each leg's three joints move its foot (ankle x,
+ *    z and foot pitch), so with the base acceleration fixed a leg's joint
+ *    accelerations follow from its 3 x 3 Jacobian block:
+ *        qdd_leg = J_leg^-1 (xdd_foot - Jdot qd - J_base a0)
+ *    (the knee's bend keeps J_leg regular; its determinant is floored).
+ * 4. Torques (Eq. 5-6 in floating-base form). Inverse dynamics of the
+ *    whole robot with that qdd and the free feet's measured wrenches
+ *    leaves, in its three base rows, the wrench the supporting foot must
+ *    take from the ground: J_c,base^T w_c = rows 0..2, J_c,base unit upper
+ *    triangular, so w_c always exists. The joint torques are the other six
+ *    rows minus J_c,joints^T w_c. This is Eq. 6: with the foot fixed the
+ *    supporting leg is fully determined by the base motion, and the whole
+ *    body's dynamics replaces the paper's partitioned H, G, D, Q, R, P.
+ *    The ground can only push within the sole, so w_c's moment is limited
+ *    to keep its centre of pressure inside the sole (less cop_margin_m);
+ *    the base then falls behind its reference instead of the foot tipping.
+ * 5. Every torque is saturated at tau_max_nm of its joint.
+ *
+ * Impedance modulation (the paper, Section 3): at the moment of contact of
+ * a free foot its damping goes to zeta_contact (50) times critical on every
+ * axis, its desired vertical position to z_c - t_pad and its desired
+ * vertical velocity and acceleration to zero, regardless of the reference.
+ * With modulation off (the ablation) the foot keeps its swing damping and
+ * its reference; f0 is the same.
+ *
+ * Roles (walk_roles) come from the gait: in single support the support
+ * leg is the supporting one and the other swings; in double support the
+ * rear (previous support) leg stays the supporting one while the front
+ * leg accepts the weight through w, ramped across the double support
+ * (DESIGN section 7). In the initial double support the leg that swings
+ * first hands its half of the weight over; in the final one and at rest
+ * the closing leg takes half of it.
+ *
+ * Pure: parameters, state and inputs in, torques out; no division by a
+ * state-dependent quantity without a floor.
+ */
+#ifndef WALK_CTRL_H
+#define WALK_CTRL_H
+
+#include "fbd.h"
+#include "gait.h"
+#include "robot_model.h"
+
+enum { WALK_AX_X = 0, WALK_AX_Z = 1, WALK_AX_PITCH = 2, WALK_NAX = 3 };
+
+enum {
+    WALK_ROLE_SUPPORT = 0,   /* the constrained leg of Eq. 1 / 6 */
+    WALK_ROLE_SWING = 1,     /* the unconstrained leg of Eq. 2 / 5 */
+    WALK_ROLE_ACCEPT = 2     /* unconstrained, on the ground, taking weight */
+};
+
+/* Flags of one cycle (walk_out_t.flags). */
+enum {
+    WALK_FLAG_COP_LIMITED = 1u << 0,    /* the support moment was cut to the sole */
+    WALK_FLAG_TAU_SATURATED = 1u << 1,  /* a torque hit its limit */
+    WALK_FLAG_LEG_SINGULAR = 1u << 2,   /* a leg Jacobian's determinant was floored */
+    WALK_FLAG_UNLOADED = 1u << 3,       /* the support foot would have to pull the ground */
+    WALK_FLAG_BAD_INPUT = 1u << 4,      /* a NaN input was replaced by zero */
+    WALK_FLAG_DAMPING_CAPPED = 1u << 5  /* a free foot's damping hit Lambda / T */
+};
+
+typedef struct {
+    robot_model_t model;
+    real_t dt_s;                 /* control period, for the damping cap */
+    /* Free foot stiffness K_u per axis x, z, pitch: N/m, N/m, N.m/rad (M_u
+     * is the leg's own, see above). */
+    real_t foot_stiffness[WALK_NAX];
+    real_t foot_zeta;            /* damping ratio in the air */
+    real_t foot_zeta_contact;    /* after touchdown, times critical: 50 */
+    /* Cap of the damping rate B_u / M_u, times 1 / T: 0.5 leaves the
+     * velocity error half of itself after a cycle (1 is dead beat, 2 the
+     * stability limit). */
+    real_t foot_damping_cap;
+    real_t moment_share_rate;    /* 0..1 per cycle: the accepting foot's moment share's low pass */
+    /* Base impedance (M0, K0 per axis). */
+    real_t base_mass[WALK_NAX], base_stiffness[WALK_NAX];
+    real_t base_zeta;
+    int modulation;              /* 1: the paper; 0: the ablation */
+    real_t pad_thickness_m;      /* t_pad */
+    real_t contact_z_m;          /* z_c: the ankle of a sole resting on the unloaded pad */
+    real_t weight_n;             /* the robot's weight */
+    real_t tau_max_nm[ROBOT_LEG_JOINTS];   /* hip, knee, ankle */
+    real_t cop_margin_m;         /* support CoP kept this far inside the sole */
+    real_t leg_det_min_m2;       /* floor of |det J_leg| */
+} walk_params_t;
+
+typedef struct {
+    int role[2];                 /* WALK_ROLE_* [leg] */
+    real_t load_n[2];            /* w: the vertical load an accepting leg should carry */
+} walk_roles_t;
+
+typedef struct {
+    real_t q[FBD_NDOF], qd[FBD_NDOF];   /* estimated base + measured joints */
+    fbd_wrench_t foot[2];               /* the foot sensors: ground on foot */
+    int contact[2];                     /* touchdown detector states */
+    const gait_ref_t *ref;
+    walk_roles_t roles;
+    real_t base_zdd_extra_m_s2;         /* added to the base's desired vertical acceleration */
+} walk_input_t;
+
+typedef struct {
+    int modulated[2];            /* a free foot after its touchdown */
+    int prev_role[2];
+    int prev_contact[2];
+    /* The supporting foot's wrench of the last cycle before the sole
+     * limit, for the accepting foot's share of the moment. */
+    real_t support_my_nm, support_fz_n;
+    real_t accept_my_nm[2];      /* the moment share last asked of an accepting foot */
+    int primed;                  /* accept_my_nm taken from the feet at the first step */
+} walk_state_t;
+
+typedef struct {
+    real_t tau_nm[ROBOT_NUM_JOINTS];
+    real_t base_acc_cmd[WALK_NAX];      /* a0 of step 1 */
+    real_t foot_acc_cmd[2][WALK_NAX];   /* step 2 */
+    real_t foot_mass[2][WALK_NAX];      /* M_u = Lambda_ii of the free legs (0 for the support leg) */
+    real_t foot_damping[2][WALK_NAX];   /* B_u as applied */
+    fbd_wrench_t support_wrench;        /* w_c, after the sole limit */
+    int support_leg;                    /* -1 when no leg supports */
+    unsigned flags;                     /* WALK_FLAG_* */
+} walk_out_t;
+
+void walk_params_default(walk_params_t *p);
+void walk_state_reset(walk_state_t *s);
+
+/* The roles of the legs at this point of the gait, and the accepting leg's
+ * load: in a double support between steps w = weight * s(tau), s rising
+ * along a smoothstep from 0 to 1 over the phase; in the initial double
+ * support the first swing leg's half of the weight goes to 0 over the
+ * phase's second half (the first half lowers the base); in the final one
+ * the closing leg takes half of it over the phase. */
+void walk_roles(const walk_params_t *p, const gait_ref_t *ref, walk_roles_t *out);
+
+void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_out_t *out);
+
+#endif

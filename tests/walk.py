@@ -1,0 +1,64 @@
+"""ctypes bindings of the walking controller (firmware/core/walk_ctrl.h
+through tools/walk_shim.c in build/libfwapp.so), with a rigid-contact
+reference: the robot's accelerations for given torques when the supporting
+feet cannot move, from the firmware's own model terms solved in float64."""
+import ctypes
+
+import numpy as np
+
+import fbd
+from fwapp import lib
+
+SUPPORT, SWING, ACCEPT = 0, 1, 2
+OUT_FIELDS = 35
+_F = ctypes.POINTER(ctypes.c_float)
+_I = ctypes.POINTER(ctypes.c_int)
+
+
+def _f(x, n):
+    a = np.ascontiguousarray(np.asarray(x, dtype=np.float32).reshape(-1))
+    assert a.size == n, (a.size, n)
+    return a
+
+
+class Controller:
+    """One walk_ctrl instance: its state persists between steps."""
+
+    def __init__(self, modulation=True):
+        self.modulation = int(modulation)
+        self.state = ctypes.create_string_buffer(lib().walk_shim_state_size())
+        lib().walk_shim_reset(self.state)
+
+    def step(self, q, qd, wrench, contact, ref_base, ref_foot, roles, load=(0.0, 0.0), zdd_extra=0.0):
+        args = [_f(q, 9), _f(qd, 9), _f(wrench, 6)]
+        c = np.ascontiguousarray(np.asarray(contact, dtype=np.int32))
+        r = np.ascontiguousarray(np.asarray(roles, dtype=np.int32))
+        rb, rf, ld = _f(ref_base, 9), _f(ref_foot, 18), _f(load, 2)
+        out = np.zeros(OUT_FIELDS, dtype=np.float32)
+        lib().walk_shim_step(ctypes.c_int(self.modulation), args[0].ctypes.data_as(_F), args[1].ctypes.data_as(_F),
+                             args[2].ctypes.data_as(_F), c.ctypes.data_as(_I), rb.ctypes.data_as(_F),
+                             rf.ctypes.data_as(_F), r.ctypes.data_as(_I), ld.ctypes.data_as(_F),
+                             ctypes.c_float(zdd_extra), self.state, out.ctypes.data_as(_F))
+        o = out.astype(float)
+        return {"tau": o[0:6], "base_acc": o[6:9], "foot_acc": o[9:15].reshape(2, 3),
+                "support_wrench": o[15:18], "support_leg": int(o[18]), "flags": int(o[19]),
+                "foot_mass": o[20:26].reshape(2, 3), "foot_damping": o[26:32].reshape(2, 3)}
+
+
+def constrained_accel(q, qd, tau, fixed_legs, wrench=None):
+    """qdd and the fixed feet's wrenches from H qdd + b = S^T tau + J^T w (+
+    the other feet's given wrenches), J_fixed qdd + Jdot qd = 0."""
+    H = fbd.mass_matrix(q)
+    rhs = np.concatenate([np.zeros(3), np.asarray(tau, float)]) - fbd.inverse_dynamics(q, qd, np.zeros(9), wrench)
+    Js = [fbd.foot_jacobian(q, leg) for leg in fixed_legs]
+    n = 3 * len(Js)
+    A = np.zeros((9 + n, 9 + n))
+    A[:9, :9] = H
+    b = np.zeros(9 + n)
+    b[:9] = rhs
+    for i, (leg, J) in enumerate(zip(fixed_legs, Js)):
+        A[:9, 9 + 3 * i:12 + 3 * i] = -J.T
+        A[9 + 3 * i:12 + 3 * i, :9] = J
+        b[9 + 3 * i:12 + 3 * i] = -fbd.foot_jdot_qd(q, qd, leg)
+    x = np.linalg.solve(A, b)
+    return x[:9], x[9:].reshape(-1, 3)
