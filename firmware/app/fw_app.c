@@ -22,6 +22,12 @@ void fw_config_default(fw_config_t *cfg)
     stand_params_default(&cfg->stand);
     gait_params_default(&cfg->gait);
     gait_contact_default(&cfg->contact);
+    /* A landing foot that the swing path sets down 2 mm into the pad
+     * loads it by only a few newtons before the weight comes across:
+     * detect touchdown at 8 N (the noise-free plant; raise it with
+     * sensor noise) and lift-off at 3 N. */
+    cfg->contact.on_n = R(8.0f);
+    cfg->contact.off_n = R(3.0f);
     walk_params_default(&cfg->walk);
     est_params_default(&cfg->est);
     /* The estimator models what it can of the pad: its sink under load and

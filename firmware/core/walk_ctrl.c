@@ -13,13 +13,14 @@ void walk_params_default(walk_params_t *p)
      * in the air (zeta 0.7) the foot follows at 9-13 rad/s, its
      * feed-forward acceleration doing the tracking. The foot's pitch
      * (about 2e-3 kg.m2) is capped in contact in any case. */
-    p->foot_stiffness[WALK_AX_X] = R(250.0f);
-    p->foot_stiffness[WALK_AX_Z] = R(250.0f);
-    p->foot_stiffness[WALK_AX_PITCH] = R(2.0f);
+    p->foot_stiffness[WALK_AX_X] = R(2000.0f);
+    p->foot_stiffness[WALK_AX_Z] = R(2000.0f);
+    p->foot_stiffness[WALK_AX_PITCH] = R(20.0f);
     p->foot_zeta = R(0.7f);
     p->foot_zeta_contact = R(50.0f);
     p->foot_damping_cap = R(0.5f);
     p->moment_share_rate = R(0.05f);
+    p->support_pitch_damping_nms = R(1.0f);
     /* Base: M0 is the robot's own apparent mass and inertia at the base
      * with the feet on the ground, so that a force the controller does not
      * measure (a push) meets the impedance (M0, B0, K0) itself: without a
@@ -157,8 +158,10 @@ static void update_modulation(const walk_params_t *p, walk_state_t *s, const wal
         if (role == WALK_ROLE_SUPPORT) {
             s->modulated[leg] = 0;
         }
-        /* "The pad is squeezed": in contact after this swing's touchdown. */
-        touched[leg] = s->modulated[leg] && contact;
+        /* "The pad is squeezed": in contact after this swing's touchdown;
+         * an accepting foot stays pressing through a bounce, so that its
+         * press brings it back instead of the weight transfer stalling. */
+        touched[leg] = s->modulated[leg] && (contact || role == WALK_ROLE_ACCEPT);
         s->prev_role[leg] = role;
         s->prev_contact[leg] = contact;
     }
@@ -259,6 +262,8 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     real_t H[FBD_NDOF][FBD_NDOF];
     fbd_mass_matrix(m, q, H);
     int support = -1;
+    int pressing[2] = { 0, 0 };          /* a free foot on the ground: force mode */
+    fbd_wrench_t known[2] = { meas[0], meas[1] };   /* the free feet's wrenches in the ID */
     for (int leg = 0; leg < 2; ++leg) {
         real_t acc[WALK_NAX] = { R(0.0f), R(0.0f), R(0.0f) };
         const int role = in->roles.role[leg];
@@ -267,6 +272,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         }
         if (role == WALK_ROLE_SUPPORT) {
             support = leg;
+            known[leg].fx_n = known[leg].fz_n = known[leg].my_nm = R(0.0f);
         } else {
             real_t minv[3][3];
             leg_mobility(H, J[leg], leg, minv);
@@ -283,31 +289,13 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                 vr[WALK_AX_Z] = R(0.0f);
                 ar[WALK_AX_Z] = R(0.0f);
             }
-            /* f0 - f with f = -(ground on foot). */
-            const real_t ground[WALK_NAX] = { meas[leg].fx_n, meas[leg].fz_n, meas[leg].my_nm };
-            const real_t f0_z = touched[leg] ? p->foot_stiffness[WALK_AX_Z] * p->pad_thickness_m - in->roles.load_n[leg]
-                                             : R(0.0f);
-            /* The damping acts as an acceleration, -D (xd - xd_d) with D
-             * diagonal, i.e. B_u = Lambda D: a diagonal B_u would couple
-             * the axes through Lambda^-1, and at 50 x critical the coupled
-             * modes of a foot (its ankle's x against its pitch) left the
-             * unit circle of the sampled loop. */
-            /* The moment share, low-passed (moment_share_rate per cycle):
-             * the supporting foot's moment of the last cycle already
-             * answers to this foot's measured moment, and taken at once
-             * that feeds the sensor back through the pad's stiff tilt,
-             * which the sampled loop of a 2e-3 kg.m2 foot cannot hold. */
-            real_t share_nm = R(0.0f);
-            if (touched[leg]) {
-                const real_t w = real_clamp(meas[leg].fz_n, R(0.0f), R(1e4f));
-                const real_t fs = real_clamp(s->support_fz_n, R(0.0f), R(1e4f));
-                const real_t total = s->support_my_nm + s->accept_my_nm[leg];
-                share_nm = total * w / (w + fs + R(1.0f));   /* +1 N: never 0 / 0 */
-            }
-            s->accept_my_nm[leg] += p->moment_share_rate * (share_nm - s->accept_my_nm[leg]);
-            s->accept_my_nm[leg] = real_clamp(real_sanitize(s->accept_my_nm[leg]), R(-500.0f), R(500.0f));
-            const real_t f0_pitch = -s->accept_my_nm[leg];
-            real_t force[WALK_NAX], damp_acc[WALK_NAX];
+            pressing[leg] = touched[leg];
+            /* f0 while the pad is squeezed: (0, K_u t_pad - w, 0). */
+            const real_t f0[WALK_NAX] = {
+                R(0.0f),
+                touched[leg] ? p->foot_stiffness[WALK_AX_Z] * p->pad_thickness_m - in->roles.load_n[leg] : R(0.0f),
+                R(0.0f)
+            };
             for (int a = 0; a < WALK_NAX; ++a) {
                 real_t v = R(0.0f);
                 for (int c = 0; c < FBD_NDOF; ++c) {
@@ -326,12 +314,32 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                 }
                 out->foot_mass[leg][a] = lam;
                 out->foot_damping[leg][a] = d * lam;
-                damp_acc[a] = -d * (v - vr[a]);
-                const real_t f0 = (a == WALK_AX_Z) ? f0_z : (a == WALK_AX_PITCH ? f0_pitch : R(0.0f));
-                force[a] = -p->foot_stiffness[a] * (x[a] - xr[a]) + f0 + ground[a];
+                /* The impedance's force on the foot, f0 - B (v - v_d) - K (x - x_d), without f. */
+                const real_t fimp = f0[a] - d * lam * (v - vr[a]) - p->foot_stiffness[a] * (x[a] - xr[a]);
+                if (pressing[leg]) {
+                    /* On the ground the foot cannot take the impedance's
+                     * acceleration; the leg presses with the force that
+                     * balances it instead (ground on foot = -fimp), and the
+                     * foot stays where it is. That is Eq. 4 at rest, and
+                     * it does not feed the measured force back: through
+                     * the stiff pad that loop fails at 1 kHz. */
+                    acc[a] = R(0.0f);
+                    (&known[leg].fx_n)[a] = -fimp;
+                } else {
+                    acc[a] = ar[a] - d * (v - vr[a]);
+                    out->foot_acc_cmd[leg][a] = fimp;   /* scratch: the force, mapped below */
+                }
             }
-            for (int a = 0; a < WALK_NAX; ++a) {
-                acc[a] = ar[a] + damp_acc[a] + minv[a][0] * force[0] + minv[a][1] * force[1] + minv[a][2] * force[2];
+            if (!pressing[leg]) {
+                /* Eq. 4 solved for the acceleration: M_u^-1 (fimp + ground). */
+                const real_t ground[WALK_NAX] = { meas[leg].fx_n, meas[leg].fz_n, meas[leg].my_nm };
+                real_t force[WALK_NAX];
+                for (int a = 0; a < WALK_NAX; ++a) {
+                    force[a] = out->foot_acc_cmd[leg][a] + ground[a];
+                }
+                for (int a = 0; a < WALK_NAX; ++a) {
+                    acc[a] += minv[a][0] * force[0] + minv[a][1] * force[1] + minv[a][2] * force[2];
+                }
             }
         }
         real_t A[3][3], rhs[3], qdd_leg[3];
@@ -353,30 +361,52 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         }
     }
 
-    /* 4. Inverse dynamics with the free feet's measured wrenches; the
-     * supporting foot's wrench is the unknown of the base rows. */
-    fbd_wrench_t known[2] = { meas[0], meas[1] };
-    if (support >= 0) {
-        known[support].fx_n = known[support].fz_n = known[support].my_nm = R(0.0f);
-    }
+    /* 4. The supporting foot's wrench from the base rows: J_c,base^T w_c =
+     * rows 0..2 of the inverse dynamics with every other foot's wrench.
+     * A pressing foot also takes its share of the horizontal force and of
+     * the moment, in proportion to its load, so that both centres of
+     * pressure sit alike under their ankles: a point foot under half the
+     * weight would leave the other foot twice the ZMP's offset. */
     real_t gen[FBD_NDOF];
-    fbd_inverse_dynamics(m, q, qd, qdd, known, gen);
-
     fbd_wrench_t wc = { R(0.0f), R(0.0f), R(0.0f) };
+    real_t At[3][3];
     if (support >= 0) {
-        /* J_c,base^T w_c = gen[0..2]. */
-        real_t At[3][3], w[3];
         for (int r = 0; r < 3; ++r) {
             for (int c = 0; c < 3; ++c) {
                 At[r][c] = J[support][c][r];
             }
         }
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+        fbd_inverse_dynamics(m, q, qd, qdd, known, gen);
+        if (support < 0) {
+            break;
+        }
+        real_t w[3];
         (void)solve3(At, gen, R(0.5f), w);   /* det is 1: unit upper triangular */
         wc.fx_n = w[0];
         wc.fz_n = w[1];
         wc.my_nm = w[2];
-        s->support_my_nm = real_clamp(real_sanitize(wc.my_nm), R(-500.0f), R(500.0f));
-        s->support_fz_n = real_clamp(real_sanitize(wc.fz_n), R(0.0f), R(1e4f));
+        if (pass == 1) {
+            break;
+        }
+        int shared = 0;
+        for (int leg = 0; leg < 2; ++leg) {
+            if (leg == support || !pressing[leg]) {
+                continue;
+            }
+            const real_t fa = real_clamp(known[leg].fz_n, R(0.0f), R(1e4f));
+            const real_t fs = real_clamp(wc.fz_n, R(0.0f), R(1e4f));
+            const real_t share = fa / (fa + fs + R(1.0f));   /* +1 N: never 0 / 0 */
+            known[leg].fx_n += share * wc.fx_n;
+            known[leg].my_nm += share * wc.my_nm;
+            shared = 1;
+        }
+        if (!shared) {
+            break;
+        }
+    }
+    if (support >= 0) {
         /* Keep the centre of pressure x_a - (my + z_a fx) / fz inside the
          * sole, for the load the foot has (the measured one, when it is
          * less than the computed one): an ankle torque the ground cannot
@@ -402,6 +432,14 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                 gen[c] -= J[support][r][c] * wv[r];
             }
         }
+        /* The model holds the supporting foot still, but on the pad it can
+         * rock (tilt stiffness about 75 N.m/rad): damp that mode at the
+         * ankle with the foot's measured pitch rate. */
+        real_t rate = R(0.0f);
+        for (int c = 0; c < FBD_NDOF; ++c) {
+            rate += J[support][WALK_AX_PITCH][c] * qd[c];
+        }
+        gen[leg_col(support, JOINT_ANKLE)] -= p->support_pitch_damping_nms * rate;
     }
     out->support_wrench = wc;
     out->support_leg = support;

@@ -109,7 +109,10 @@ typedef struct {
      * velocity error half of itself after a cycle (1 is dead beat, 2 the
      * stability limit). */
     real_t foot_damping_cap;
-    real_t moment_share_rate;    /* 0..1 per cycle: the accepting foot's moment share's low pass */
+    real_t moment_share_rate;
+    /* Ankle damping of the supporting foot's rocking on the pad, N.m.s/rad,
+     * 0..5 (the foot's 2 I / T bound is about 4). */
+    real_t support_pitch_damping_nms;    /* 0..1 per cycle: the accepting foot's moment share's low pass */
     /* Base impedance (M0, K0 per axis). */
     real_t base_mass[WALK_NAX], base_stiffness[WALK_NAX];
     real_t base_zeta;
