@@ -10,7 +10,7 @@ import fbd
 from fwapp import lib
 
 SUPPORT, SWING, ACCEPT = 0, 1, 2
-OUT_FIELDS = 35
+OUT_FIELDS = 44
 _F = ctypes.POINTER(ctypes.c_float)
 _I = ctypes.POINTER(ctypes.c_int)
 
@@ -42,7 +42,8 @@ class Controller:
         o = out.astype(float)
         return {"tau": o[0:6], "base_acc": o[6:9], "foot_acc": o[9:15].reshape(2, 3),
                 "support_wrench": o[15:18], "support_leg": int(o[18]), "flags": int(o[19]),
-                "foot_mass": o[20:26].reshape(2, 3), "foot_damping": o[26:32].reshape(2, 3)}
+                "foot_mass": o[20:26].reshape(2, 3), "foot_damping": o[26:32].reshape(2, 3),
+                "free_wrench": o[32:38].reshape(2, 3)}
 
 
 def constrained_accel(q, qd, tau, fixed_legs, wrench=None):

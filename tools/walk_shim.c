@@ -17,8 +17,8 @@ void walk_shim_reset(void *state)
 
 /* ref_base[9], ref_foot[2][9]: x, z, pitch, their rates and accelerations.
  * wrench[2][3]: fx, fz, my. out: tau[6], base_acc[3], foot_acc[2][3],
- * support wrench[3], support leg, flags, foot_mass[2][3], foot_damping[2][3]
- * (35 floats). */
+ * support wrench[3], support leg, flags, foot_mass[2][3], foot_damping[2][3],
+ * free_wrench[2][3] (38 floats). */
 void walk_shim_step(int modulation, const float *q, const float *qd, const float *wrench, const int *contact,
                     const float *ref_base, const float *ref_foot, const int *roles, const float *load,
                     float base_zdd_extra, void *state, float *out)
@@ -70,4 +70,9 @@ void walk_shim_step(int modulation, const float *q, const float *qd, const float
         for (int a = 0; a < 3; ++a) *w++ = o.foot_mass[leg][a];
     for (int leg = 0; leg < 2; ++leg)
         for (int a = 0; a < 3; ++a) *w++ = o.foot_damping[leg][a];
+    for (int leg = 0; leg < 2; ++leg) {
+        *w++ = o.free_wrench[leg].fx_n;
+        *w++ = o.free_wrench[leg].fz_n;
+        *w++ = o.free_wrench[leg].my_nm;
+    }
 }

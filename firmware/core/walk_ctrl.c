@@ -443,6 +443,8 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     }
     out->support_wrench = wc;
     out->support_leg = support;
+    out->free_wrench[0] = known[0];
+    out->free_wrench[1] = known[1];
 
     /* 5. Saturation. */
     for (int k = 0; k < ROBOT_NUM_JOINTS; ++k) {

@@ -68,9 +68,18 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _print_outcome(s: dict, out: Path):
-    verdict = f"FELL ({s['fall_reason']} at {s['fall_time_s']:.3f} s)" if s["fell"] else "stood"
+    if s["fell"]:
+        verdict = f"FELL ({s['fall_reason']} at {s['fall_time_s']:.3f} s)"
+    elif s.get("steps"):
+        verdict = f"walked {s['steps']} steps, {s['distance_m']:.2f} m"
+    else:
+        verdict = "stood"
     load = f", bus load max {s['bus_load_max_pct']:.1f} %" if s["bus_load_max_pct"] is not None else ""
-    print(f"{s['scenario']} [{s['transport']}]: {verdict} over {s['duration_s']:.3f} s, "
+    zmp = ""
+    if s.get("zmp_max_m") is not None:
+        zmp = (f", sensed ZMP {s['zmp_min_m'] * 100:+.1f}..{s['zmp_max_m'] * 100:+.1f} cm "
+               f"({s['time_outside_boundary_s']:.3f} s outside the band)")
+    print(f"{s['scenario']} [{s['transport']}]: {verdict} over {s['duration_s']:.3f} s{zmp}, "
           f"real-time factor {s['realtime_factor']:.2f}{load}")
     print(f"files: {out}/summary.json, truth.csv" + (", bus.log" if (out / "bus.log").exists() else ""))
 

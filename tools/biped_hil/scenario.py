@@ -36,8 +36,10 @@ _SESSION_SCHEMA = {
                 "substeps": (int, 1, 1000)},
     "push": {"force_n": (float, -1000.0, 1000.0), "start_s": (float, 0.0, 1e5),
              "duration_s": (float, 0.0, 1e5)},
-    "controller": {"autostart": (bool, None, None)},
+    "controller": {"autostart": (bool, None, None), "mode": (str, None, None), "modulation": (bool, None, None),
+                   "steps": (int, 0, 1000), "hold_at_s": (float, 0.0, 1e5)},
 }
+CONTROLLER_MODES = ("stand", "walk")
 
 
 class ScenarioError(ValueError):
@@ -59,6 +61,10 @@ class Scenario:
     compensation: bool = True
     substeps: int = 10
     autostart: bool = True
+    mode: str = "stand"          # the controller's start: stand or walk
+    modulation: bool = True      # impedance modulation at touchdown
+    steps: int | None = None     # the gait's step count (None: the firmware's default)
+    hold_at_s: float | None = None
     push: Push = field(default_factory=Push)
     params: dict = field(default_factory=dict)   # plant parameter -> value
 
@@ -78,6 +84,15 @@ class Scenario:
             parsed = int(parsed) if parsed == int(parsed) else parsed
         self.params[name] = _plant_value(Path("--param"), section, name,
                                          bool(parsed) if spec["unit"] == "0/1" else parsed)
+
+    def controller_args(self) -> list[str]:
+        """The controller options (firmware/app/fw_options.c), for biped-fw and biped-inproc alike."""
+        out = ["--mode", self.mode, "--modulation", "on" if self.modulation else "off"]
+        if self.steps is not None:
+            out += ["--steps", str(self.steps)]
+        if self.hold_at_s is not None:
+            out += ["--hold-at", repr(self.hold_at_s)]
+        return out
 
     def plant_args(self) -> list[str]:
         out = []
@@ -157,6 +172,9 @@ def load(name_or_path: str) -> Scenario:
                 typ, lo, hi = _SESSION_SCHEMA[section][key]
                 value = _typed(path, f"{section}.{key}", value, typ)
                 _range(path, f"{section}.{key}", value, lo, hi)
+                if key == "mode" and value not in CONTROLLER_MODES:
+                    raise ScenarioError(f"{path}: 'controller.mode' must be one of {', '.join(CONTROLLER_MODES)}, "
+                                        f"got {value!r}")
                 setattr(sc.push if section == "push" else sc, key, value)
         else:
             raise ScenarioError(f"{path}: unknown section '[{section}]'")

@@ -10,7 +10,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import busload
+from . import busload, gait_metrics
 from .paths import FW_BIN, INPROC_BIN, SIM_BIN
 from .scenario import Scenario
 
@@ -93,8 +93,8 @@ def _run_with_progress(cmd: list[str], label: str, req: Request) -> subprocess.P
 
 def run_inprocess(req: Request) -> None:
     _require(INPROC_BIN)
-    _run_with_progress([str(INPROC_BIN), *_plant_args(req), "--bus-log", str(req.out / "bus.log")],
-                       "inprocess", req)
+    _run_with_progress([str(INPROC_BIN), *_plant_args(req), *req.scenario.controller_args(),
+                        "--bus-log", str(req.out / "bus.log")], "inprocess", req)
 
 
 def _wait_ready(proc: subprocess.Popen, timeout_s: float) -> list[str]:
@@ -130,7 +130,7 @@ def run_socketcan(req: Request) -> None:
         if recorder.poll() is not None:
             raise SessionError("candump failed: " + recorder.stderr.read().decode().strip())
         fw_cmd = [str(FW_BIN), "--iface", req.iface, "--duration", repr(req.duration),
-                  "--stats", str(req.out / "fw.json")]
+                  "--stats", str(req.out / "fw.json"), *req.scenario.controller_args()]
         if req.realtime:
             fw_cmd.append("--realtime")
         fw = _run_with_progress(fw_cmd, "socketcan", req)
@@ -163,6 +163,8 @@ def summarize(req: Request) -> dict:
     load = busload.log_load(bus_log) if bus_log.exists() else None
     sim_time = plant["sim_time_s"]
     wall = plant["wall_s"]
+    steps, distance = gait_metrics.steps_from_truth(req.out / "truth.csv")
+    zmp = gait_metrics.zmp_from_bus_log(bus_log) if bus_log.exists() else None
     summary = {
         "scenario": req.scenario.name,
         "transport": req.transport,
@@ -172,12 +174,17 @@ def summarize(req: Request) -> dict:
         "fell": plant["fell"],
         "fall_reason": plant["fall_reason"] or None,
         "fall_time_s": plant["fall_time_s"] if plant["fell"] else None,
-        # The standing controller takes no steps; gait metrics come with walking.
-        "steps": 0,
-        "distance_m": plant["base_x_final_m"] - plant["base_x0_m"],
-        "zmp_max_m": None,
-        "zmp_min_m": None,
-        "time_outside_boundary_s": 0.0,
+        # Steps and distance from the plant's truth, the ZMP as the controller
+        # sensed it (FW_STATUS in bus.log), single support only.
+        "steps": steps,
+        "distance_m": round(distance, 4),
+        "zmp_max_m": zmp.zmp_max_m if zmp else None,
+        "zmp_min_m": zmp.zmp_min_m if zmp else None,
+        "time_outside_boundary_s": zmp.time_outside_boundary_s if zmp else None,
+        "single_support_s": zmp.single_support_s if zmp else None,
+        "zmp_undefined_s": zmp.zmp_undefined_s if zmp else None,
+        "controller_mode": req.scenario.mode,
+        "modulation": req.scenario.modulation,
         "compensation_active_s": 0.0,
         "push": req.push,
         "bus_load_max_pct": round(load.max_pct, 2) if load else None,

@@ -1,0 +1,156 @@
+"""The walking controller (firmware/core/walk_ctrl.c): its algebra against
+the firmware's own rigid-body model, its bounds, and a walk in-process.
+
+- Eq. 6-7 realised: with the supporting foot held rigidly (the model's
+  constraint solve, independent of the controller's base-row solve) and
+  the accepting foot pressing with the wrench the controller gives it, the
+  torques give the base exactly the acceleration it commanded, and the
+  pressing foot stays still.
+- The swing foot (Eq. 4-5) gets the acceleration its impedance commands.
+- Torques are saturated at the documented limits, NaN inputs never reach
+  a drive.
+- In-process, 10 s (the issue's acceptance test): no fall, at least 10
+  steps and 1.0 m, the sensed ZMP inside the band except for at most
+  0.25 s, |base pitch| < 10 degrees.
+"""
+import math
+
+import numpy as np
+import pytest
+
+import fbd
+import walk
+from biped_hil import scenario, session
+
+Q_STAND = [-0.3, 0.6, -0.3, -0.3, 0.6, -0.3]
+TAU_MAX = np.array([60.0, 80.0, 20.0] * 2)    # hip, knee, ankle: walk_params_default
+WEIGHT = 16 * 9.81
+
+
+@pytest.fixture(scope="module")
+def lib(built):
+    return built
+
+
+def standing_state():
+    q = np.array([0.0, 0.0, 0.0] + Q_STAND)
+    ankle = fbd.foot_pose(q, fbd.LEFT)
+    q[0] -= ankle[0]
+    q[1] += 0.05 - ankle[1]
+    return q, np.zeros(9)
+
+
+def refs_at(q, base_offset=(0.0, 0.0, 0.0), swing_lift=0.0):
+    ref_base = np.concatenate([q[:3] + np.asarray(base_offset), np.zeros(6)])
+    ref_foot = np.zeros(18)
+    ref_foot[0:3] = fbd.foot_pose(q, fbd.LEFT)
+    ref_foot[9:12] = fbd.foot_pose(q, fbd.RIGHT)
+    ref_foot[10] += swing_lift
+    return ref_base, ref_foot
+
+
+@pytest.mark.parametrize("offset", [(0.01, 0.0, 0.0), (0.0, -0.01, 0.0), (0.0, 0.0, 0.05), (0.005, 0.004, -0.03)])
+def test_double_support_torques_realise_the_commanded_base_acceleration(lib, offset):
+    q, qd = standing_state()
+    qd[:3] = [0.02, -0.01, 0.0]     # no foot pitch rate: the rocking damper stays out of it
+    ref_base, ref_foot = refs_at(q, offset)
+    c = walk.Controller()
+    o = c.step(q, qd, [0, WEIGHT / 2, 0] * 2, [1, 1], ref_base, ref_foot, [walk.SUPPORT, walk.ACCEPT],
+               [0.0, WEIGHT / 2])
+    assert o["support_leg"] == fbd.LEFT
+    assert not o["flags"] & 0b1111, f"flags {o['flags']:#x}"   # no sole limit, saturation, singularity, bad input
+    pressed = np.zeros((2, 3))
+    pressed[fbd.RIGHT] = o["free_wrench"][fbd.RIGHT]
+    qdd, _ = walk.constrained_accel(q, qd, o["tau"], [fbd.LEFT], wrench=pressed)
+    np.testing.assert_allclose(qdd[:3], o["base_acc"], atol=2e-3 * max(1.0, np.abs(o["base_acc"]).max()))
+    accept_acc = fbd.foot_jacobian(q, fbd.RIGHT) @ qdd + fbd.foot_jdot_qd(q, qd, fbd.RIGHT)
+    np.testing.assert_allclose(accept_acc, 0.0, atol=2e-3)
+    # The base impedance itself (Eq. 7 with a0_d = 0): a0 = -M0^-1 (B0 v + K0 e),
+    # critically damped at 8 rad/s in x and z and 10 rad/s in pitch (walk_params_default).
+    w = np.array([8.0, 8.0, 10.0])
+    expected = -2 * w * qd[:3] + w ** 2 * np.asarray(offset)
+    np.testing.assert_allclose(o["base_acc"], expected, rtol=1e-4, atol=1e-4)
+
+
+def test_accepting_foot_at_rest_presses_with_its_load(lib):
+    """f0 = K_u t_pad + w at the modulated setpoint z_c - t_pad: a foot at
+    rest on the unloaded pad surface presses with w."""
+    q, qd = standing_state()
+    ref_base, ref_foot = refs_at(q)
+    for load in (10.0, WEIGHT / 2, 0.9 * WEIGHT):
+        o = walk.Controller().step(q, qd, [0, WEIGHT / 2, 0] * 2, [1, 1], ref_base, ref_foot,
+                                   [walk.SUPPORT, walk.ACCEPT], [0.0, load])
+        assert o["free_wrench"][fbd.RIGHT][1] == pytest.approx(load, abs=1e-3)
+
+
+def test_single_support_realises_base_and_swing_foot_accelerations(lib):
+    q, qd = standing_state()
+    q[FBD_R := 6] -= 0.2       # right hip forward a little: the swing leg off the vertical
+    q[7] += 0.4
+    ref_base, ref_foot = refs_at(q, (0.0, 0.0, 0.02), swing_lift=0.01)
+    c = walk.Controller()
+    o = c.step(q, qd, [0, WEIGHT, 0, 0, 0, 0], [1, 0], ref_base, ref_foot, [walk.SUPPORT, walk.SWING])
+    qdd, _ = walk.constrained_accel(q, qd, o["tau"], [fbd.LEFT], wrench=np.zeros((2, 3)))
+    np.testing.assert_allclose(qdd[:3], o["base_acc"], atol=1e-2)
+    swing_acc = fbd.foot_jacobian(q, fbd.RIGHT) @ qdd + fbd.foot_jdot_qd(q, qd, fbd.RIGHT)
+    np.testing.assert_allclose(swing_acc, o["foot_acc"][fbd.RIGHT], atol=1e-2)
+    # Lifting the setpoint 1 cm pulls the swing foot up.
+    assert o["foot_acc"][fbd.RIGHT][1] > 0
+
+
+def test_torques_are_saturated_at_the_documented_limits(lib):
+    q, qd = standing_state()
+    ref_base, ref_foot = refs_at(q, (0.3, -0.2, 0.5))
+    o = walk.Controller().step(q, qd, [0, WEIGHT / 2, 0] * 2, [1, 1], ref_base, ref_foot,
+                               [walk.SUPPORT, walk.ACCEPT], [0.0, WEIGHT / 2])
+    assert np.all(np.abs(o["tau"]) <= TAU_MAX + 1e-6)
+    assert o["flags"] & 0b10      # WALK_FLAG_TAU_SATURATED
+
+
+def test_nan_inputs_never_reach_a_drive(lib):
+    q, qd = standing_state()
+    ref_base, ref_foot = refs_at(q)
+    q_bad = q.copy()
+    q_bad[4] = math.nan
+    w = [0, WEIGHT / 2, 0, math.nan, math.nan, math.nan]
+    o = walk.Controller().step(q_bad, qd, w, [1, 1], ref_base, ref_foot, [walk.SUPPORT, walk.ACCEPT],
+                               [0.0, WEIGHT / 2])
+    assert np.all(np.isfinite(o["tau"])) and np.all(np.abs(o["tau"]) <= TAU_MAX + 1e-6)
+    assert o["flags"] & 0b10000   # WALK_FLAG_BAD_INPUT
+
+
+def test_unloaded_support_foot_gets_no_ankle_torque_it_cannot_react(lib):
+    """At the first cycles the feet rest on unloaded pads: the support ankle
+    must not spin the light foot (its moment is held to what the measured
+    load can react)."""
+    q, qd = standing_state()
+    ref_base, ref_foot = refs_at(q, (0.02, 0.0, 0.0))
+    o = walk.Controller().step(q, qd, [0, 0.0, 0, 0, 0.0, 0], [1, 1], ref_base, ref_foot,
+                               [walk.SUPPORT, walk.ACCEPT], [0.0, WEIGHT / 2])
+    wc = o["support_wrench"]
+    assert abs(wc[2] + 0.05 * wc[0]) < 1e-4     # zero moment about the ground point under the ankle
+    assert o["flags"] & 0b1                     # WALK_FLAG_COP_LIMITED
+
+
+@pytest.fixture(scope="module")
+def walk_run(built, tmp_path_factory):
+    out = tmp_path_factory.mktemp("walk")
+    req = session.Request(scenario=scenario.load("walk"), out=out, transport="inprocess", quiet=True)
+    return session.run(req), out
+
+
+def test_walk_in_process_10_s(walk_run):
+    s, out = walk_run
+    assert s["duration_s"] == pytest.approx(10.0)
+    assert not s["fell"], s["fall_reason"]
+    assert s["steps"] >= 10
+    assert s["distance_m"] >= 1.0
+    assert s["time_outside_boundary_s"] <= 0.25
+    assert s["single_support_s"] > 5.0          # the band was judged over a real walk
+    truth = np.genfromtxt(out / "truth.csv", delimiter=",", names=True)
+    assert np.degrees(np.abs(truth["base_pitch"]).max()) < 10.0
+
+
+def test_walk_summary_zmp_is_the_sensed_one_within_the_sole(walk_run):
+    s, _ = walk_run
+    assert -0.05 <= s["zmp_min_m"] <= s["zmp_max_m"] <= 0.05
