@@ -24,9 +24,16 @@ def lib():
 
 
 class App:
-    def __init__(self, autostart=True):
+    def __init__(self, autostart=True, options=None):
+        """options: the ports' controller options, e.g. {"--mode": "walk"}."""
         self.buf = ctypes.create_string_buffer(lib().shim_app_size())
-        lib().shim_init(self.buf, int(autostart))
+        if options:
+            names = (ctypes.c_char_p * len(options))(*[k.encode() for k in options])
+            values = (ctypes.c_char_p * len(options))(*[str(v).encode() for v in options.values()])
+            if lib().shim_init_args(self.buf, int(autostart), len(options), names, values) != 0:
+                raise ValueError(f"bad controller options {options}")
+        else:
+            lib().shim_init(self.buf, int(autostart))
         self.cycle = 0
 
     def begin(self) -> dict:
@@ -38,14 +45,17 @@ class App:
     def rx(self, can_id: int, data: bytes):
         lib().shim_rx(self.buf, can_id, len(data), (ctypes.c_uint8 * max(len(data), 1))(*data))
 
-    def end(self) -> dict:
+    def end_raw(self) -> dict:
+        """The cycle's frames as sent: {CAN ID: payload bytes}."""
         ids = (ctypes.c_uint32 * 3)()
         lens = (ctypes.c_uint8 * 3)()
         data = (ctypes.c_uint8 * 192)()
         n = lib().shim_end(self.buf, ids, lens, data)
         self.cycle += 1
-        return {ids[i]:
-                protocol.decode(ids[i], bytes(data[64 * i:64 * i + lens[i]])) for i in range(n)}
+        return {ids[i]: bytes(data[64 * i:64 * i + lens[i]]) for i in range(n)}
+
+    def end(self) -> dict:
+        return {cid: protocol.decode(cid, payload) for cid, payload in self.end_raw().items()}
 
     def feedback(self, cycle=None, skip=(), **values):
         """Every device's frame for a cycle (default: the current one)."""

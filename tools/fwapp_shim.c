@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "fw_app.h"
+#include "fw_options.h"
 
 size_t shim_app_size(void) { return sizeof(fw_app_t); }
 
@@ -15,6 +16,23 @@ void shim_init(void *app, int autostart)
     fw_config_default(&cfg);
     cfg.autostart = autostart;
     fw_app_init((fw_app_t *)app, &cfg);
+}
+
+/* As shim_init, then the controller options of the host ports
+ * (fw_options.h) as name/value pairs; returns -1 on a bad one. */
+int shim_init_args(void *app, int autostart, int n, const char **names, const char **values)
+{
+    fw_config_t cfg;
+    fw_config_default(&cfg);
+    cfg.autostart = autostart;
+    for (int i = 0; i < n; ++i) {
+        char err[160];
+        if (fw_options_apply(&cfg, names[i], values[i], err, sizeof(err)) != 1) {
+            return -1;
+        }
+    }
+    fw_app_init((fw_app_t *)app, &cfg);
+    return 0;
 }
 
 uint32_t shim_watchdog_cycles(void)

@@ -34,6 +34,11 @@ void fw_config_default(fw_config_t *cfg)
      * the foot rocking on it (docs/firmware.md, the estimator's errors). */
     cfg->est.pad_compliance_m_per_n = R(4.4e-5f);
     cfg->est.pivot_on_sole = 1;
+    /* Half the velocity from the integrated IMU: the pure kinematic
+     * velocity of a foot rocking on its pad carried a 150 Hz ripple into
+     * the base damping, which the walking controller's torques repeated
+     * at +-5 N.m; blended, the ripple is gone (docs/firmware.md). */
+    cfg->est.vel_blend = R(0.5f);
     cfg->est.dt_s = cfg->dt_s;
     zmp_params_default(&cfg->zmp, &cfg->walk.model);
 }
@@ -361,9 +366,30 @@ static void gait_reference(fw_app_t *app)
 /* Estimator, gait reference and sensed ZMP of this cycle. The estimator
  * starts with the first complete set of feedback and then runs in every
  * state, so that walking can start from a settled estimate. */
+/* A drive whose feedback is missing or rejected this cycle: its angles move
+ * on with the last accepted rates (for at most the watchdog's cycles, after
+ * which SAFE takes over), instead of standing still while the joint does
+ * not. Holding the angle put the walking controller's torques a few N.m off
+ * after 3 cycles; dead reckoning keeps them within the normal variation. */
+static void extrapolate_stale_drives(fw_app_t *app)
+{
+    for (int leg = 0; leg < 2; ++leg) {
+        const fw_dev_slot_t *slot = &app->dev[leg == LEG_LEFT ? FW_DEV_DRIVE_L : FW_DEV_DRIVE_R];
+        if (slot->fresh || !slot->has_last) {
+            continue;
+        }
+        for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
+            const int k = leg * ROBOT_LEG_JOINTS + j;
+            app->sensors.q_rad[k] = real_clamp(app->sensors.q_rad[k] + app->sensors.qd_rad_s[k] * app->cfg.dt_s,
+                                               R(-3.1416f), R(3.1416f));
+        }
+    }
+}
+
 static void estimate(fw_app_t *app)
 {
     const stand_input_t *sn = &app->sensors;
+    extrapolate_stale_drives(app);
     if (!app->est_ready) {
         if (!all_devices_seen(app)) {
             return;

@@ -18,7 +18,13 @@ void walk_params_default(walk_params_t *p)
     p->foot_stiffness[WALK_AX_PITCH] = R(20.0f);
     p->foot_zeta = R(0.7f);
     p->foot_zeta_contact = R(50.0f);
-    p->foot_damping_cap = R(0.5f);
+    /* Measured in the 10 s walk (scenario walk): at 0.1 the largest
+     * |base pitch| is 4.7 deg and no torque steps by more than 20 N.m from
+     * one cycle to the next; at 0.3 the modulated feet and the supporting
+     * leg begin to fight through the damping in the double support's
+     * closed chain (8.4 deg, 0.25 s of the ZMP outside the band), at 0.5
+     * 17 deg. */
+    p->foot_damping_cap = R(0.1f);
     p->moment_share_rate = R(0.05f);
     p->support_pitch_damping_nms = R(1.0f);
     /* Base: M0 is the robot's own apparent mass and inertia at the base
@@ -395,7 +401,9 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
             if (leg == support || !pressing[leg]) {
                 continue;
             }
-            const real_t fa = real_clamp(known[leg].fz_n, R(0.0f), R(1e4f));
+            /* Its share follows the load it has, not only the one it asks for. */
+            const real_t fa = real_clamp(known[leg].fz_n < meas[leg].fz_n ? known[leg].fz_n : meas[leg].fz_n,
+                                         R(0.0f), R(1e4f));
             const real_t fs = real_clamp(wc.fz_n, R(0.0f), R(1e4f));
             const real_t share = fa / (fa + fs + R(1.0f));   /* +1 N: never 0 / 0 */
             known[leg].fx_n += share * wc.fx_n;

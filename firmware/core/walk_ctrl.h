@@ -105,9 +105,11 @@ typedef struct {
     real_t foot_stiffness[WALK_NAX];
     real_t foot_zeta;            /* damping ratio in the air */
     real_t foot_zeta_contact;    /* after touchdown, times critical: 50 */
-    /* Cap of the damping rate B_u / M_u, times 1 / T: 0.5 leaves the
-     * velocity error half of itself after a cycle (1 is dead beat, 2 the
-     * stability limit). */
+    /* Cap of the damping rate B_u / M_u, times 1 / T (1 is dead beat, 2
+     * the stability limit of a lone foot; in the closed chain of a double
+     * support far less holds: 0.1, see walk_params_default). At the
+     * default stiffness this caps the modulated damping at about 1.6 x
+     * critical instead of 50 x. */
     real_t foot_damping_cap;
     real_t moment_share_rate;
     /* Ankle damping of the supporting foot's rocking on the pad, N.m.s/rad,
