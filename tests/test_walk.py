@@ -154,3 +154,103 @@ def test_walk_in_process_10_s(walk_run):
 def test_walk_summary_zmp_is_the_sensed_one_within_the_sole(walk_run):
     s, _ = walk_run
     assert -0.05 <= s["zmp_min_m"] <= s["zmp_max_m"] <= 0.05
+
+
+def step_response(truth, t0, t1, signal):
+    t = truth["t"]
+    before = (t > t0 - 0.5) & (t < t0)
+    during = (t >= t0) & (t < t1)
+    e = signal - signal[before].mean()
+    steady = e[(t > t1 - 0.5) & (t < t1)].mean()
+    return t[during] - t0, e[during], steady
+
+
+def second_order(mass, damping, stiffness, force, duration, dt=1e-4):
+    """x'' = (F - B x' - K x) / M from rest: (t, x)."""
+    x = v = 0.0
+    out = []
+    for _ in range(int(duration / dt)):
+        v += dt * (force - damping * v - stiffness * x) / mass
+        x += dt * v
+        out.append(x)
+    return np.arange(1, len(out) + 1) * dt, np.array(out)
+
+
+def rise_time(t, e, steady, level=0.632):
+    return t[np.argmax(e >= level * steady)]
+
+
+@pytest.fixture(scope="module")
+def base_push(built, tmp_path_factory):
+    out = tmp_path_factory.mktemp("base_push")
+    sc = scenario.load("base_push")
+    s = session.run(session.Request(scenario=sc, out=out, transport="inprocess", quiet=True))
+    return sc, s, np.genfromtxt(out / "truth.csv", delimiter=",", names=True)
+
+
+def test_base_apparent_inertia_is_the_controllers_m0(lib):
+    """M0 = the robot's own apparent inertia at the base with the feet down
+    (z0 = 0.58 m), from the firmware's model: what makes a push meet (M0,
+    B0, K0) although the controller measures no force at the base."""
+    z0, l = 0.58, 0.3
+    th = math.acos((z0 - 0.05) / (2 * l))
+    q = np.array([0.0, z0, 0.0] + [-th, 2 * th, -th] * 2)
+    lam = walk.base_apparent_inertia(q)
+    np.testing.assert_allclose(walk.params()["base_mass"], lam, rtol=0.02)
+
+
+def test_base_impedance_under_a_push(base_push):
+    """Standing under the walking controller, a step push on the base gives
+    the displacement of the second-order model (M0, B0, K0): steady state
+    F / K0 within 10 %, 63 % rise time within 20 %."""
+    sc, s, truth = base_push
+    assert not s["fell"]
+    p = walk.params()
+    m0, k0 = p["base_mass"][0], p["base_stiffness"][0]
+    b0 = 2 * p["base_zeta"] * math.sqrt(m0 * k0)
+    f, t0, t1 = sc.push.force_n, sc.push.start_s, sc.push.start_s + sc.push.duration_s
+    t, e, steady = step_response(truth, t0, t1, truth["base_x"])
+    assert steady == pytest.approx(f / k0, rel=0.10)
+    tm, xm = second_order(m0, b0, k0, f, t1 - t0)
+    assert rise_time(t, e, steady) == pytest.approx(rise_time(tm, xm, f / k0), rel=0.20)
+    # The push is along x: the base pitch and height stay put.
+    _, ep, _ = step_response(truth, t0, t1, truth["base_pitch"])
+    assert np.abs(ep).max() < 0.01
+
+
+@pytest.fixture(scope="module")
+def swing_push(built, tmp_path_factory):
+    out = tmp_path_factory.mktemp("swing_push")
+    sc = scenario.load("swing_push")
+    s = session.run(session.Request(scenario=sc, out=out, transport="inprocess", quiet=True))
+    return sc, s, np.genfromtxt(out / "truth.csv", delimiter=",", names=True)
+
+
+JOINTS = ("hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r")
+
+
+def test_swing_foot_impedance_under_a_step_force(swing_push):
+    """Balancing on the left foot with the swing foot held at a fixed
+    desired pose, a step force on the swing foot's ankle (read by its F/T
+    sensor) displaces it as the second-order model (M_u, B_u, K_u) along x:
+    M_u the leg's apparent mass at the foot at that pose (Lambda_xx, from the
+    model), B_u = 2 zeta sqrt(M_u K_u) with zeta 0.7 in the air. Steady state
+    F / K_u within 10 %, peak time within 20 %."""
+    sc, s, truth = swing_push
+    assert not s["fell"]
+    p = walk.params()
+    f, t0, t1 = sc.push.force_n, sc.push.start_s, sc.push.start_s + sc.push.duration_s
+    ankle_x = truth["foot_r_x"] + 0.02 * np.sin(truth["foot_r_pitch"])   # foot CoM 2 cm below the ankle
+    t, e, steady = step_response(truth, t0, t1, ankle_x)
+    k_u = p["foot_stiffness"][0]
+    assert steady == pytest.approx(f / k_u, rel=0.10)
+    i0 = np.searchsorted(truth["t"], t0)
+    q = np.array([truth[n][i0] for n in ("base_x", "base_z", "base_pitch")] + [truth["q_" + j][i0] for j in JOINTS])
+    cols = [6, 7, 8]
+    H = fbd.mass_matrix(q)[np.ix_(cols, cols)]
+    J = fbd.foot_jacobian(q, fbd.RIGHT)[:, cols]
+    m_u = 1.0 / (J @ np.linalg.inv(H) @ J.T)[0, 0]
+    b_u = min(2 * p["foot_zeta"] * math.sqrt(m_u * k_u), m_u * p["foot_damping_cap"] / p["dt"])
+    tm, xm = second_order(m_u, b_u, k_u, f, t1 - t0)
+    window = t < 0.5
+    assert t[window][np.argmax(e[window])] == pytest.approx(tm[np.argmax(xm[tm < 0.5])], rel=0.20)

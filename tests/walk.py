@@ -21,6 +21,24 @@ def _f(x, n):
     return a
 
 
+def params() -> dict:
+    out = np.zeros(14, dtype=np.float32)
+    lib().walk_shim_params(out.ctypes.data_as(_F))
+    o = out.astype(float)
+    return {"base_mass": o[0:3], "base_stiffness": o[3:6], "base_zeta": o[6], "foot_stiffness": o[7:10],
+            "foot_zeta": o[10], "foot_zeta_contact": o[11], "foot_damping_cap": o[12], "dt": o[13]}
+
+
+def base_apparent_inertia(q):
+    """Diagonal of the base's apparent inertia with both feet held: 1 /
+    diag(P), P = H^-1 - H^-1 J^T (J H^-1 J^T)^-1 J H^-1."""
+    H = fbd.mass_matrix(q)
+    Hi = np.linalg.inv(H)
+    J = np.vstack([fbd.foot_jacobian(q, fbd.LEFT), fbd.foot_jacobian(q, fbd.RIGHT)])
+    P = Hi - Hi @ J.T @ np.linalg.inv(J @ Hi @ J.T) @ J @ Hi
+    return 1.0 / np.diag(P)[:3]
+
+
 class Controller:
     """One walk_ctrl instance: its state persists between steps."""
 

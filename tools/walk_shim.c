@@ -10,6 +10,20 @@ int walk_shim_state_size(void)
     return (int)sizeof(walk_state_t);
 }
 
+/* The default parameters a test needs: base_mass[3], base_stiffness[3],
+ * base_zeta, foot_stiffness[3], foot_zeta, foot_zeta_contact,
+ * foot_damping_cap, dt (14 floats). */
+void walk_shim_params(float *out)
+{
+    walk_params_t p;
+    walk_params_default(&p);
+    const float v[14] = { p.base_mass[0], p.base_mass[1], p.base_mass[2], p.base_stiffness[0],
+                          p.base_stiffness[1], p.base_stiffness[2], p.base_zeta, p.foot_stiffness[0],
+                          p.foot_stiffness[1], p.foot_stiffness[2], p.foot_zeta, p.foot_zeta_contact,
+                          p.foot_damping_cap, p.dt_s };
+    memcpy(out, v, sizeof(v));
+}
+
 void walk_shim_reset(void *state)
 {
     walk_state_reset((walk_state_t *)state);

@@ -27,23 +27,25 @@ void walk_params_default(walk_params_t *p)
     p->foot_damping_cap = R(0.1f);
     p->moment_share_rate = R(0.05f);
     p->support_pitch_damping_nms = R(1.0f);
-    /* Base: M0 is the robot's own apparent mass and inertia at the base
-     * with the feet on the ground, so that a force the controller does not
-     * measure (a push) meets the impedance (M0, B0, K0) itself: without a
-     * force sensor at the base, Eq. 7 can only shape the stiffness and the
-     * damping, never the inertia (docs/firmware.md). */
-    const real_t total_kg = m->base_mass_kg + R(2.0f) * (m->thigh_mass_kg + m->shank_mass_kg + m->foot_mass_kg);
-    p->base_mass[WALK_AX_X] = total_kg;
-    p->base_mass[WALK_AX_Z] = total_kg;
-    p->base_mass[WALK_AX_PITCH] = R(0.25f);
-    /* 8 rad/s in x and z, 10 in pitch, critically damped. */
-    p->base_stiffness[WALK_AX_X] = total_kg * R(64.0f);
-    p->base_stiffness[WALK_AX_Z] = total_kg * R(64.0f);
-    p->base_stiffness[WALK_AX_PITCH] = R(0.25f) * R(100.0f);
+    /* Base: M0 is the robot's own apparent inertia at the base with both
+     * feet on the ground (at z0 = 0.58 m: 11.3 kg in x, 12.4 kg in z,
+     * 0.108 kg.m2 in pitch; tests/test_walk.py derives it from the model).
+     * Without a force sensor at the base, Eq. 7 shapes only the stiffness
+     * and the damping an external force meets: it meets (Lambda, B0
+     * Lambda / M0, K0 Lambda / M0). With M0 = Lambda a push meets (M0, B0,
+     * K0) itself. The law a0 = a0_d - (B0 e' + K0 e) / M0 depends only on
+     * the ratios: 8 rad/s in x and z, 10 in pitch, critically damped. */
+    p->base_mass[WALK_AX_X] = R(11.3f);
+    p->base_mass[WALK_AX_Z] = R(12.4f);
+    p->base_mass[WALK_AX_PITCH] = R(0.108f);
+    p->base_stiffness[WALK_AX_X] = R(11.3f) * R(64.0f);
+    p->base_stiffness[WALK_AX_Z] = R(12.4f) * R(64.0f);
+    p->base_stiffness[WALK_AX_PITCH] = R(0.108f) * R(100.0f);
     p->base_zeta = R(1.0f);
     p->modulation = 1;
     p->pad_thickness_m = R(0.01f);
     p->contact_z_m = m->ankle_height_m + p->pad_thickness_m;
+    const real_t total_kg = m->base_mass_kg + R(2.0f) * (m->thigh_mass_kg + m->shank_mass_kg + m->foot_mass_kg);
     p->weight_n = total_kg * m->gravity_m_s2;
     p->tau_max_nm[JOINT_HIP] = R(60.0f);
     p->tau_max_nm[JOINT_KNEE] = R(80.0f);
@@ -332,17 +334,18 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                     acc[a] = R(0.0f);
                     (&known[leg].fx_n)[a] = -fimp;
                 } else {
-                    acc[a] = ar[a] - d * (v - vr[a]);
-                    out->foot_acc_cmd[leg][a] = fimp;   /* scratch: the force, mapped below */
+                    /* Eq. 4 solved for the acceleration with M_u = Lambda,
+                     * B_u = Lambda D and K_u = Lambda Omega^2 (Omega_ii^2 =
+                     * K_ii / Lambda_ii): damping and stiffness act per axis
+                     * in acceleration, only the forces f0 - f go through
+                     * Lambda^-1, so that each axis answers a force along it
+                     * as the second-order system (Lambda_ii, B_ii, K_ii). */
+                    acc[a] = ar[a] - d * (v - vr[a]) - p->foot_stiffness[a] * mob * (x[a] - xr[a]);
                 }
             }
             if (!pressing[leg]) {
-                /* Eq. 4 solved for the acceleration: M_u^-1 (fimp + ground). */
-                const real_t ground[WALK_NAX] = { meas[leg].fx_n, meas[leg].fz_n, meas[leg].my_nm };
-                real_t force[WALK_NAX];
-                for (int a = 0; a < WALK_NAX; ++a) {
-                    force[a] = out->foot_acc_cmd[leg][a] + ground[a];
-                }
+                const real_t force[WALK_NAX] = { f0[0] + meas[leg].fx_n, f0[1] + meas[leg].fz_n,
+                                                 f0[2] + meas[leg].my_nm };
                 for (int a = 0; a < WALK_NAX; ++a) {
                     acc[a] += minv[a][0] * force[0] + minv[a][1] * force[1] + minv[a][2] * force[2];
                 }

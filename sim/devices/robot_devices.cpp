@@ -188,8 +188,8 @@ void RobotDevices::encode_feedback(uint32_t cycle) {
         w.my_nm = noise_.moment(w.my_nm);
         return w;
     };
-    const plant::FootWrench wl = measured(plant_.foot_wrench(0));
-    const plant::FootWrench wr = measured(plant_.foot_wrench(1));
+    const plant::FootWrench wl = measured(plant_.sensed_wrench(0));
+    const plant::FootWrench wr = measured(plant_.sensed_wrench(1));
     ENCODE_FOOT_FT(l, L, wl)
     ENCODE_FOOT_FT(r, R, wr)
 #undef ENCODE_FOOT_FT

@@ -443,7 +443,15 @@ void Plant::step() {
         m.apply_contact(1, fx, fz, my, x_fz);
         const double t = m.time_at(first + static_cast<uint64_t>(i));
         if (t >= c.push_start_s && t < c.push_start_s + c.push_duration_s) {
-            dBodyAddForce(m.bodies[0], c.push_force_n, 0, 0);
+            if (c.push_body == 0) {
+                dBodyAddForce(m.bodies[0], c.push_force_n, 0, 0);
+            } else {
+                // At the ankle: no moment about the sensor's point.
+                dBodyID foot = m.bodies[static_cast<size_t>(3 + 3 * (c.push_body - 1))];
+                const Planar f = read_body(foot);
+                const Vec2 ankle = to_world(f.c, f.th, m.ankle_local);
+                dBodyAddForceAtPos(foot, c.push_force_n, 0, 0, ankle.x(), ankle.y(), dBodyGetPosition(foot)[2]);
+            }
             push_sum += c.push_force_n;
         }
         dWorldStep(m.world, c.physics_dt_s);
@@ -542,6 +550,12 @@ std::array<double, kNumJoints> Plant::joint_tau_nm() const { return impl_->tau; 
 FootWrench Plant::foot_wrench(int side) const {
     if (side < 0 || side > 1) throw std::out_of_range("plant::foot_wrench: side must be 0 or 1");
     return impl_->wrench[static_cast<size_t>(side)];
+}
+
+FootWrench Plant::sensed_wrench(int side) const {
+    FootWrench w = foot_wrench(side);
+    if (impl_->cfg.push_body == side + 1) w.fx_n += impl_->push_avg;
+    return w;
 }
 
 ImuSample Plant::imu() const { return impl_->imu; }

@@ -86,6 +86,11 @@ struct Config {
     double push_force_n = 0.0;
     double push_start_s = 0.0;
     double push_duration_s = 0.0;
+    // Where the push acts: 0 the base CoM (the paper's disturbance), 1 the
+    // left ankle, 2 the right ankle. On a foot it acts below the F/T
+    // sensor, so the sensor reads it (sensed_wrench) while truth's fx/fz/my
+    // stay the ground's alone: the swing-foot impedance test.
+    int push_body = 0;
 };
 
 struct FootWrench {       // ground on foot, world frame, moment about the ankle
@@ -143,6 +148,7 @@ public:
     std::array<double, kNumJoints> joint_qd_rad_s() const;
     std::array<double, kNumJoints> joint_tau_nm() const;   // applied torque
     FootWrench foot_wrench(int side) const;                 // 0 left, 1 right; averaged over the last period
+    FootWrench sensed_wrench(int side) const;               // what the foot's F/T sensor sees: ground + a foot push
     ImuSample imu() const;
     BodyState body(int index) const;
     double true_zmp_x_m() const;                            // from the contact forces, world x
