@@ -254,3 +254,27 @@ def test_swing_foot_impedance_under_a_step_force(swing_push):
     tm, xm = second_order(m_u, b_u, k_u, f, t1 - t0)
     window = t < 0.5
     assert t[window][np.argmax(e[window])] == pytest.approx(tm[np.argmax(xm[tm < 0.5])], rel=0.20)
+
+
+@pytest.fixture(scope="module")
+def ablation(built, tmp_path_factory):
+    out = {}
+    for modulation in (True, False):
+        sc = scenario.load("walk")
+        sc.modulation = modulation
+        d = tmp_path_factory.mktemp(f"modulation_{modulation}")
+        out[modulation] = session.run(session.Request(scenario=sc, out=d, transport="inprocess", quiet=True))
+    return out
+
+
+def test_modulation_softens_the_touchdown(ablation):
+    """With the impedance modulation off (no damping raise, no setpoint
+    override: the foot keeps tracking its swing reference into the pad,
+    Eq. 4 in acceleration form with the sensed force), the first 150 ms
+    after touchdown are measurably worse: a faster-changing load and a foot
+    that bounces back up. Both walks still finish (figures in the closing
+    note of issue 4 and docs/firmware.md)."""
+    on, off = ablation[True], ablation[False]
+    assert not on["fell"] and on["steps"] >= 10
+    assert on["touchdown_peak_force_rate_n_s"] * 1.5 < off["touchdown_peak_force_rate_n_s"]
+    assert on["touchdown_rebound_m"] * 3 < off["touchdown_rebound_m"]

@@ -12,7 +12,9 @@ const char fw_options_help[] =
     "  --steps N             steps of the walk, 0..1000 (default 12; 0: stand under the walking\n"
     "                        controller's base impedance)\n"
     "  --hold-at S           freeze the gait reference at gait time S (e.g. 1.275: mid first\n"
-    "                        single support, balancing on the left foot)\n";
+    "                        single support, balancing on the left foot)\n"
+    "  --touchdown-depth M   how far below the pad surface the swing path sets a foot down,\n"
+    "                        0..0.009 m (default 0.002; deeper lands harder)\n";
 
 static int number(const char *text, double lo, double hi, double *out)
 {
@@ -72,6 +74,22 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
             return -1;
         }
         cfg->hold_at_s = (real_t)v;
+        return 1;
+    }
+    if (strcmp(name, "--touchdown-depth") == 0) {
+        if (!value || !number(value, 0.0, 0.009, &v)) {
+            snprintf(err, err_len, "--touchdown-depth needs 0..0.009 m, got '%s'", value ? value : "");
+            return -1;
+        }
+        cfg->gait.touchdown_depth_m = (real_t)v;
+        return 1;
+    }
+    if (strcmp(name, "--touchdown-depth") == 0) {
+        if (!value || !number(value, 0.0, 0.009, &v)) {
+            snprintf(err, err_len, "--touchdown-depth needs 0..0.009 m, got '%s'", value ? value : "");
+            return -1;
+        }
+        cfg->gait.touchdown_depth_m = (real_t)v;
         return 1;
     }
     return 0;

@@ -297,7 +297,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                 vr[WALK_AX_Z] = R(0.0f);
                 ar[WALK_AX_Z] = R(0.0f);
             }
-            pressing[leg] = touched[leg];
+            pressing[leg] = touched[leg] && p->modulation;
             /* f0 while the pad is squeezed: (0, K_u t_pad - w, 0). */
             const real_t f0[WALK_NAX] = {
                 R(0.0f),
@@ -333,6 +333,11 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                      * the stiff pad that loop fails at 1 kHz. */
                     acc[a] = R(0.0f);
                     (&known[leg].fx_n)[a] = -fimp;
+                    if (a == WALK_AX_Z && known[leg].fz_n < R(0.0f)) {
+                        /* A foot on the ground presses or lets go; the
+                         * damping of its landing must not pull it off. */
+                        known[leg].fz_n = R(0.0f);
+                    }
                 } else {
                     /* Eq. 4 solved for the acceleration with M_u = Lambda,
                      * B_u = Lambda D and K_u = Lambda Omega^2 (Omega_ii^2 =

@@ -66,6 +66,41 @@ def steps_from_truth(truth: Path) -> tuple[int, float]:
     return steps, (x1 - x0) if x0 is not None else 0.0
 
 
+TD_WINDOW_S = 0.15           # the touchdown transient: the weight acceptance's first 150 ms
+
+
+@dataclass
+class TouchdownFigures:
+    touchdowns: int
+    peak_force_rate_n_s: float | None   # median over touchdowns of the peak |d fz / dt| in the window
+    rebound_m: float | None             # median of the foot's largest rise above its touchdown height
+
+
+def touchdowns_from_truth(truth: Path) -> TouchdownFigures:
+    """The touchdown transient, from the plant's truth: how hard the load
+    changes and how far the foot bounces back up (the paper's reason for
+    the impedance modulation)."""
+    import numpy as np
+    d = np.genfromtxt(truth, delimiter=",", names=True)
+    rates, rebounds = [], []
+    n_win = int(round(TD_WINDOW_S / CYCLE_S))
+    for side in ("l", "r"):
+        fz, z, t = d[f"fz_{side}"], d[f"foot_{side}_z"], d["t"]
+        rate = np.abs(np.diff(fz)) / CYCLE_S
+        in_air, t_off = False, 0.0
+        for i in range(len(fz)):
+            if in_air and fz[i] > 8.0:
+                in_air = False
+                if t[i] - t_off >= 0.1 and i + n_win < len(fz):
+                    rates.append(rate[i:i + n_win].max())
+                    rebounds.append((z[i:i + n_win] - z[i]).max())
+            elif not in_air and fz[i] < 3.0:
+                in_air, t_off = True, t[i]
+    if not rates:
+        return TouchdownFigures(0, None, None)
+    return TouchdownFigures(len(rates), round(float(np.median(rates)), 1), round(float(np.median(rebounds)), 6))
+
+
 def _frames(bus_log: Path, can_id: int):
     """(data bytes) of every frame with this ID in a candump -L log."""
     wanted = f"{can_id:03X}#"

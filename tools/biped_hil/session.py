@@ -165,6 +165,7 @@ def summarize(req: Request) -> dict:
     wall = plant["wall_s"]
     steps, distance = gait_metrics.steps_from_truth(req.out / "truth.csv")
     zmp = gait_metrics.zmp_from_bus_log(bus_log) if bus_log.exists() else None
+    td = gait_metrics.touchdowns_from_truth(req.out / "truth.csv")
     summary = {
         "scenario": req.scenario.name,
         "transport": req.transport,
@@ -183,6 +184,9 @@ def summarize(req: Request) -> dict:
         "time_outside_boundary_s": zmp.time_outside_boundary_s if zmp else None,
         "single_support_s": zmp.single_support_s if zmp else None,
         "zmp_undefined_s": zmp.zmp_undefined_s if zmp else None,
+        # The touchdown transient (median over touchdowns after a lift-off).
+        "touchdown_peak_force_rate_n_s": td.peak_force_rate_n_s,
+        "touchdown_rebound_m": td.rebound_m,
         "controller_mode": req.scenario.mode,
         "modulation": req.scenario.modulation,
         "compensation_active_s": 0.0,
