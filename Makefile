@@ -39,7 +39,8 @@ PLANT_OBJ := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(PLANT_SRC))
 DEV_OBJ  := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(DEV_SRC))
 
 BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/codec-check \
-            $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe
+            $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
+            $(BUILD)/walk-cost
 
 .PHONY: all setup vcan test test-host test-hil demo bench clean help
 all: $(BINARIES)
@@ -118,6 +119,13 @@ $(BUILD)/biped-sim: $(SIM_MAIN_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 
 $(BUILD)/biped-inproc: $(BUILD)/obj/tools/inproc/biped_inproc.o $(CORE_OBJ) $(APP_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
+
+$(BUILD)/walk-cost: $(BUILD)/obj/tools/walk_cost.o $(CORE_OBJ) $(APP_OBJ) $(PROTO_OBJ)
+	$(CC) -o $@ $^ -lm
+
+$(BUILD)/obj/tools/walk_cost.o: tools/walk_cost.c $(GEN)/biped.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
 
 $(BUILD)/codec-check: $(BUILD)/obj/tools/codec_check.o $(BUILD)/obj/gen/codec_table.o $(PROTO_OBJ)
 	$(CC) -o $@ $^ -lm

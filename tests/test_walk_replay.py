@@ -117,9 +117,9 @@ def test_node_output_is_a_function_of_its_bus_input_alone(recording):
     assert mismatched == []
 
 
-# Mid single support of the first step: gait time 1.275 s, the walk started
+# Mid single support of the first step: gait time 0.975 s, the walk started
 # at cycle 300 (walk_settle_cycles).
-K_FAULT = 300 + 1275
+K_FAULT = 300 + 975
 
 
 def test_missing_foot_sensor_frames_hold_then_go_safe(recording):

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 pkgs=(build-essential pkg-config libode-dev libeigen3-dev can-utils iproute2 kmod
-      qemu-system-x86 python3-venv)
+      qemu-system-x86 python3-venv valgrind)
 
 # The VM kernel is only needed where this kernel cannot do vcan.
 host_has_vcan() {

@@ -21,6 +21,11 @@ void fw_config_default(fw_config_t *cfg)
     cfg->walk_settle_cycles = 300u;
     stand_params_default(&cfg->stand);
     gait_params_default(&cfg->gait);
+    /* The walk starts after walk_settle_cycles (0.3 s); a 0.7 s initial
+     * double support keeps the gait's single supports where the session
+     * clock expects them: SS_2 = 1.65-2.20 s of session time holds the
+     * paper's push window 1.8-2.0 s (docs/firmware.md, "The gait"). */
+    cfg->gait.t_init_s = R(0.7f);
     gait_contact_default(&cfg->contact);
     /* A landing foot that the swing path sets down 2 mm into the pad
      * loads it by only a few newtons before the weight comes across:

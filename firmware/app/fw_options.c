@@ -11,7 +11,7 @@ const char fw_options_help[] =
     "  --modulation on|off   impedance modulation at touchdown (default on; off: the ablation)\n"
     "  --steps N             steps of the walk, 0..1000 (default 12; 0: stand under the walking\n"
     "                        controller's base impedance)\n"
-    "  --hold-at S           freeze the gait reference at gait time S (e.g. 1.275: mid first\n"
+    "  --hold-at S           freeze the gait reference at gait time S (e.g. 0.975: mid first\n"
     "                        single support, balancing on the left foot)\n"
     "  --touchdown-depth M   how far below the pad surface the swing path sets a foot down,\n"
     "                        0..0.009 m (default 0.002; deeper lands harder)\n";

@@ -18,9 +18,12 @@ STATE_STAND, STATE_SAFE = 1, 2
 def test_plant_stop_trips_the_watchdog(vcan, tmp_path):
     s = Session(tmp_path / "wd", duration_s=60, fw_args=["--fb-timeout-ms", "50"], record=True)
     try:
-        with open_bus([0x181]) as bus:
-            wait_for(bus, 0x181)
-        time.sleep(1.0)
+        # Run until the node has completed some hundreds of cycles, however
+        # slow the (emulated) machine: the bus says how far it got.
+        with open_bus([0x300]) as bus:
+            deadline = time.monotonic() + 120.0
+            while protocol.decode(0x300, wait_for(bus, 0x300).data)["st_cycle"] < 300:
+                assert time.monotonic() < deadline, "the session did not reach cycle 300 in 120 s"
         s.sim.kill()
         s.sim.wait()
         # 10 cycles x 50 ms of waiting, with margin for the emulated CPU.
@@ -28,7 +31,7 @@ def test_plant_stop_trips_the_watchdog(vcan, tmp_path):
     finally:
         fw, _ = s.stop()
     last_complete = fw["last_complete_cycle"]
-    assert last_complete > 100
+    assert last_complete >= 300
     assert fw["state"] == STATE_SAFE
     assert fw["faults"] & 0x1F == 0x1F       # every device's watchdog bit
 

@@ -14,22 +14,28 @@ import time
 from pathlib import Path
 
 from . import scenario, session, vm
+from .bench_ctrl import controller_section
 from .bench_plant import plant_section
 from .paths import BUILD, VENV_BIN
 
 
-def _session(out: Path, transport: str, duration: float) -> dict:
-    req = session.Request(scenario=scenario.load("stand"), out=out / transport, transport=transport,
+WALK_S = 5.0      # the walking sessions of the transport comparison
+
+
+def _session(out: Path, transport: str, duration: float, name: str = "stand") -> dict:
+    req = session.Request(scenario=scenario.load(name), out=out / f"{name}-{transport}", transport=transport,
                           duration_s=duration, quiet=True)
     s = session.run(req)
     return {"transport": transport, "realtime_factor": s["realtime_factor"], "fell": s["fell"],
-            "bus_load_max_pct": s["bus_load_max_pct"]}
+            "bus_load_max_pct": s["bus_load_max_pct"], "steps": s["steps"]}
 
 
 def measure_here(out: Path, duration: float) -> dict:
-    """Both transports in this environment (host with vcan, or inside the VM)."""
+    """Both transports in this environment (host with vcan, or inside the VM),
+    standing and walking."""
     out.mkdir(parents=True, exist_ok=True)
     res = {t: _session(out, t, duration) for t in ("inprocess", "socketcan")}
+    res["walk"] = {t: _session(out, t, WALK_S, "walk") for t in ("inprocess", "socketcan")}
     res["where"] = "vm" if vm.in_vm() else "host"
     (out / "here.json").write_text(json.dumps(res, indent=2) + "\n")
     return res
@@ -41,6 +47,7 @@ def main(args) -> int:
     duration = args.duration
     t0 = time.monotonic()
     host_inproc = _session(out / "host", "inprocess", duration)
+    host_walk = _session(out / "host", "inprocess", WALK_S, "walk")
     if vm.host_can_run():
         side = measure_here(out / "side", duration)
     else:
@@ -78,7 +85,26 @@ def main(args) -> int:
         f"Worst-cycle bus load measured from the SocketCAN session's bus.log: "
         f"{side['socketcan']['bus_load_max_pct']:.1f} %.",
         "",
+        f"Walking session (scenario walk, {WALK_S:g} s):",
+        "",
+        "| run | where | RTF | steps |",
+        "|---|---|---|---|",
+        f"| in-process | host | {host_walk['realtime_factor']:.2f} | {host_walk['steps']} |",
+        f"| in-process | {where} | {side['walk']['inprocess']['realtime_factor']:.3f} | "
+        f"{side['walk']['inprocess']['steps']} |",
+        f"| SocketCAN | {where} | {side['walk']['socketcan']['realtime_factor']:.3f} | "
+        f"{side['walk']['socketcan']['steps']} |",
+        "",
+        f"In-process / SocketCAN walking, same environment: **"
+        f"{side['walk']['inprocess']['realtime_factor'] / side['walk']['socketcan']['realtime_factor']:.1f}x**.",
+        "",
     ]
+    report["walk"] = {"inprocess_host_rtf": host_walk["realtime_factor"],
+                      f"inprocess_{side['where']}_rtf": side["walk"]["inprocess"]["realtime_factor"],
+                      f"socketcan_{side['where']}_rtf": side["walk"]["socketcan"]["realtime_factor"]}
+    ctrl_md, ctrl_figs = controller_section(out / "controller")
+    md += ctrl_md
+    report["controller"] = ctrl_figs
     plant_md, plant_figs = plant_section(out / "plant", BUILD / "plant-bench")
     md += plant_md
     report["plant"] = plant_figs

@@ -1,0 +1,112 @@
+"""The controller's cost per control cycle (part of make bench).
+
+A recorded in-process walk's bus.log is replayed through the node
+(build/walk-cost) under valgrind --tool=callgrind, one profile dump per
+control cycle: the instructions of fw_app_end_cycle, i.e. the estimator,
+the gait, the walking controller, the sensed ZMP and the frame packing of
+one cycle. The counts are x86-64 instructions of the float build: a proxy
+for a Cortex-M4F, whose single-precision FPU makes the float build the one
+that would run there; the budget assumes about 1.25 cycles per instruction
+at 168 MHz and 1 kHz (168,000 cycles per control period).
+"""
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+from . import protocol, scenario, session
+from .paths import BUILD
+
+M4_HZ = 168e6
+CPI = 1.25
+PERIOD_S = 1e-3
+SEGMENTS = {0: "initial double support", 1: "single support", 2: "double support", 3: "final double support",
+            4: "at rest", 15: "not walking"}
+
+
+def _statuses(bus_log: Path) -> list[dict]:
+    out = []
+    for line in open(bus_log):
+        if " 300##" in line:
+            payload = bytes.fromhex(line.split("##", 1)[1].strip()[1:])
+            out.append(protocol.decode(0x300, payload))
+    return out
+
+
+def _touchdown_cycles(truth: Path) -> set[int]:
+    import numpy as np
+    d = np.genfromtxt(truth, delimiter=",", names=True)
+    cycles = set()
+    for side in ("l", "r"):
+        fz = d[f"fz_{side}"]
+        down = np.where((fz[1:] > 8.0) & (fz[:-1] <= 8.0))[0] + 1
+        for k in down:
+            cycles.update(range(k - 2, k + 20))     # the first 20 ms of a touchdown
+    return cycles
+
+
+def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], dict]:
+    valgrind = shutil.which("valgrind")
+    if not valgrind:
+        return (["## Controller cost per cycle", "",
+                 "valgrind is not installed ('make setup' installs it); section skipped.", ""], {})
+    rec = out / "walk"
+    s = session.run(session.Request(scenario=scenario.load("walk"), out=rec, transport="inprocess",
+                                    duration_s=duration_s, quiet=True))
+    dumps = out / "callgrind"
+    shutil.rmtree(dumps, ignore_errors=True)
+    dumps.mkdir(parents=True)
+    cmd = [valgrind, "--tool=callgrind", "--collect-atstart=no", f"--callgrind-out-file={dumps / 'cg'}",
+           str(BUILD / "walk-cost"), str(rec / "bus.log"), *s_controller_args()]
+    subprocess.run(cmd, check=True, capture_output=True, text=True)
+    counts = {}
+    for f in dumps.glob("cg.*"):
+        text = f.read_text()
+        part = re.search(r"^part: (\d+)", text, re.M)
+        summ = re.search(r"^summary: (\d+)", text, re.M)
+        if part and summ:
+            counts[int(part.group(1)) - 1] = int(summ.group(1))   # part 1 is cycle 0
+    shutil.rmtree(dumps)
+    statuses = _statuses(rec / "bus.log")
+    walking = [k for k in sorted(counts) if k < len(statuses) and statuses[k]["st_state"] == 3]
+    ir = sorted(counts[k] for k in walking)
+    median = ir[len(ir) // 2]
+    start_k = walking[0]                       # gait_plan solves the whole walk here, once
+    steady = walking[1:]
+    worst_k = max(steady, key=lambda k: counts[k])
+    touch = _touchdown_cycles(rec / "truth.csv")
+    td = [counts[k] for k in walking if k in touch]
+    td_worst = max(td) if td else None
+    share = lambda n: 100.0 * n * CPI / (M4_HZ * PERIOD_S)   # noqa: E731
+    seg = SEGMENTS.get(statuses[worst_k]["st_gait_phase"], "?")
+    figs = {"cycles": len(walking), "median_ir": median, "p99_ir": ir[int(0.99 * (len(ir) - 1))],
+            "worst_ir": counts[worst_k], "worst_cycle": worst_k, "worst_segment": seg,
+            "start_cycle_ir": counts[start_k], "m4_start_pct": round(share(counts[start_k]), 1),
+            "touchdown_worst_ir": td_worst, "m4_median_pct": round(share(median), 1),
+            "m4_worst_pct": round(share(counts[worst_k]), 1), "walk_fell": s["fell"]}
+    md = [
+        "## Controller cost per control cycle",
+        "",
+        f"Instructions of one `fw_app_end_cycle` (estimator, gait, walking controller, ZMP, frames), counted "
+        f"by callgrind over the {len(walking)} walking cycles of a {duration_s:g} s in-process walk replayed "
+        "through the node (`build/walk-cost`). x86-64 instructions of the float build; the Cortex-M4F "
+        f"share assumes {CPI} cycles per instruction at {M4_HZ / 1e6:g} MHz, 1 kHz.",
+        "",
+        "| cycle | instructions | share of a 168 MHz M4F at 1 kHz |",
+        "|---|---|---|",
+        f"| median | {median:,} | {share(median):.1f} % |",
+        f"| 99th percentile | {figs['p99_ir']:,} | {share(figs['p99_ir']):.1f} % |",
+        f"| worst (cycle {worst_k}, {seg}) | {counts[worst_k]:,} | {share(counts[worst_k]):.1f} % |",
+    ]
+    if td_worst:
+        md.append(f"| worst within 20 ms of a touchdown | {td_worst:,} | {share(td_worst):.1f} % |")
+    md.append(f"| the walk's first cycle (cycle {start_k}: `gait_plan` solves the whole walk) | "
+              f"{counts[start_k]:,} | {share(counts[start_k]):.1f} % |")
+    md.append("")
+    return md, figs
+
+
+def s_controller_args() -> list[str]:
+    return scenario.load("walk").controller_args()
