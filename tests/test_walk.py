@@ -180,12 +180,17 @@ def rise_time(t, e, steady, level=0.632):
     return t[np.argmax(e >= level * steady)]
 
 
-@pytest.fixture(scope="module")
-def base_push(built, tmp_path_factory):
-    out = tmp_path_factory.mktemp("base_push")
-    sc = scenario.load("base_push")
+def run_scenario(name, tmp_path_factory):
+    """(scenario, summary, truth) of an in-process session."""
+    out = tmp_path_factory.mktemp(name)
+    sc = scenario.load(name)
     s = session.run(session.Request(scenario=sc, out=out, transport="inprocess", quiet=True))
     return sc, s, np.genfromtxt(out / "truth.csv", delimiter=",", names=True)
+
+
+@pytest.fixture(scope="module")
+def base_push(built, tmp_path_factory):
+    return run_scenario("base_push", tmp_path_factory)
 
 
 def test_base_apparent_inertia_is_the_controllers_m0(lib):
@@ -220,10 +225,7 @@ def test_base_impedance_under_a_push(base_push):
 
 @pytest.fixture(scope="module")
 def swing_push(built, tmp_path_factory):
-    out = tmp_path_factory.mktemp("swing_push")
-    sc = scenario.load("swing_push")
-    s = session.run(session.Request(scenario=sc, out=out, transport="inprocess", quiet=True))
-    return sc, s, np.genfromtxt(out / "truth.csv", delimiter=",", names=True)
+    return run_scenario("swing_push", tmp_path_factory)
 
 
 JOINTS = ("hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r")

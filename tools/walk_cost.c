@@ -51,6 +51,16 @@ static int is_feedback(uint32_t id)
     return id == 0x181 || id == 0x182 || id == 0x191 || id == 0x192 || id == 0x1A0;
 }
 
+/* One control step, its instructions in a profile dump of their own. */
+static void measured_end_cycle(fw_app_t *app)
+{
+    fw_frame_t out[FW_APP_MAX_TX];
+    CALLGRIND_TOGGLE_COLLECT;
+    (void)fw_app_end_cycle(app, out, FW_APP_MAX_TX);
+    CALLGRIND_TOGGLE_COLLECT;
+    CALLGRIND_DUMP_STATS;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2 || strcmp(argv[1], "--help") == 0) {
@@ -78,17 +88,14 @@ int main(int argc, char **argv)
     static fw_app_t app;
     fw_app_init(&app, &cfg);
     char line[512];
-    fw_frame_t f, sync, out[FW_APP_MAX_TX];
+    fw_frame_t f, sync;
     long cycles = 0;
     int open_cycle = 0;
     while (fgets(line, sizeof(line), log)) {
         if (!parse_line(line, &f)) continue;
         if (f.id == 0x080) {
             if (open_cycle) {
-                CALLGRIND_TOGGLE_COLLECT;
-                (void)fw_app_end_cycle(&app, out, FW_APP_MAX_TX);
-                CALLGRIND_TOGGLE_COLLECT;
-                CALLGRIND_DUMP_STATS;
+                measured_end_cycle(&app);
                 ++cycles;
             }
             fw_app_begin_cycle(&app, &sync);
@@ -98,10 +105,7 @@ int main(int argc, char **argv)
         }
     }
     if (open_cycle) {
-        CALLGRIND_TOGGLE_COLLECT;
-        (void)fw_app_end_cycle(&app, out, FW_APP_MAX_TX);
-        CALLGRIND_TOGGLE_COLLECT;
-        CALLGRIND_DUMP_STATS;
+        measured_end_cycle(&app);
         ++cycles;
     }
     fclose(log);

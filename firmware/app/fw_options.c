@@ -60,36 +60,31 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         cfg->walk.modulation = b;
         return 1;
     }
-    if (strcmp(name, "--steps") == 0) {
-        if (!value || !number(value, 0.0, 1000.0, &v) || v != (double)(int)v) {
-            snprintf(err, err_len, "--steps needs an integer 0..1000, got '%s'", value ? value : "");
+    /* The numeric options: a range, a message, and where the value goes. */
+    static const struct {
+        const char *name;
+        double lo, hi;
+        int integer;
+        const char *needs;
+    } k_numbers[] = {
+        { "--steps", 0.0, 1000.0, 1, "an integer 0..1000" },
+        { "--hold-at", 0.0, 1.0e5, 0, "seconds >= 0" },
+        { "--touchdown-depth", 0.0, 0.009, 0, "0..0.009 m" },
+    };
+    for (size_t i = 0; i < sizeof(k_numbers) / sizeof(k_numbers[0]); ++i) {
+        if (strcmp(name, k_numbers[i].name) != 0) {
+            continue;
+        }
+        if (!value || !number(value, k_numbers[i].lo, k_numbers[i].hi, &v) ||
+            (k_numbers[i].integer && v != (double)(int)v)) {
+            snprintf(err, err_len, "%s needs %s, got '%s'", name, k_numbers[i].needs, value ? value : "");
             return -1;
         }
-        cfg->gait.n_steps = (int)v;
-        return 1;
-    }
-    if (strcmp(name, "--hold-at") == 0) {
-        if (!value || !number(value, 0.0, 1.0e5, &v)) {
-            snprintf(err, err_len, "--hold-at needs seconds >= 0, got '%s'", value ? value : "");
-            return -1;
+        switch (i) {
+        case 0: cfg->gait.n_steps = (int)v; break;
+        case 1: cfg->hold_at_s = (real_t)v; break;
+        default: cfg->gait.touchdown_depth_m = (real_t)v; break;
         }
-        cfg->hold_at_s = (real_t)v;
-        return 1;
-    }
-    if (strcmp(name, "--touchdown-depth") == 0) {
-        if (!value || !number(value, 0.0, 0.009, &v)) {
-            snprintf(err, err_len, "--touchdown-depth needs 0..0.009 m, got '%s'", value ? value : "");
-            return -1;
-        }
-        cfg->gait.touchdown_depth_m = (real_t)v;
-        return 1;
-    }
-    if (strcmp(name, "--touchdown-depth") == 0) {
-        if (!value || !number(value, 0.0, 0.009, &v)) {
-            snprintf(err, err_len, "--touchdown-depth needs 0..0.009 m, got '%s'", value ? value : "");
-            return -1;
-        }
-        cfg->gait.touchdown_depth_m = (real_t)v;
         return 1;
     }
     return 0;

@@ -68,3 +68,14 @@ def wait_for(bus: can.BusABC, can_id: int, timeout_s: float = 60.0) -> can.Messa
 def send(bus: can.BusABC, can_id: int, data: bytes, fd: bool = True):
     bus.send(can.Message(arbitration_id=can_id, data=data, is_fd=fd, bitrate_switch=fd,
                          is_extended_id=False))
+
+
+def both_transports(name: str, base: Path, duration_s: float) -> dict:
+    """One scenario over SocketCAN and in-process: {transport: (out dir, summary)}."""
+    from biped_hil import scenario, session
+    out = {}
+    for transport in ("socketcan", "inprocess"):
+        req = session.Request(scenario=scenario.load(name), out=base / transport, transport=transport,
+                              duration_s=duration_s, quiet=True)
+        out[transport] = (req.out, session.run(req))
+    return out

@@ -8,19 +8,14 @@ import pytest
 from biped_hil import busload, protocol, scenario, session
 
 from conftest import ROOT
+from hilutil import both_transports
 
 pytestmark = pytest.mark.hil
 
 
 @pytest.fixture(scope="module")
 def sessions(vcan, tmp_path_factory):
-    base = tmp_path_factory.mktemp("agree")
-    out = {}
-    for transport in ("socketcan", "inprocess"):
-        req = session.Request(scenario=scenario.load("stand"), out=base / transport, transport=transport,
-                              duration_s=2.0, quiet=True)
-        out[transport] = (req.out, session.run(req))
-    return out
+    return both_transports("stand", tmp_path_factory.mktemp("agree"), 2.0)
 
 
 def test_socketcan_and_inprocess_truth_identical(sessions):

@@ -3,7 +3,7 @@ the plant in biped-sim on vcan0, 5 s. It walks, and its summary and truth
 equal the in-process run's: the bus carries the same encoded frames."""
 import pytest
 
-from biped_hil import scenario, session
+from hilutil import both_transports
 
 pytestmark = pytest.mark.hil
 
@@ -13,13 +13,7 @@ SAME = ("fell", "fall_reason", "steps", "distance_m", "zmp_max_m", "zmp_min_m", 
 
 @pytest.fixture(scope="module")
 def walks(vcan, tmp_path_factory):
-    base = tmp_path_factory.mktemp("walk")
-    out = {}
-    for transport in ("socketcan", "inprocess"):
-        req = session.Request(scenario=scenario.load("walk"), out=base / transport, transport=transport,
-                              duration_s=5.0, quiet=True)
-        out[transport] = (req.out, session.run(req))
-    return out
+    return both_transports("walk", tmp_path_factory.mktemp("walk"), 5.0)
 
 
 def test_walk_over_socketcan_matches_inprocess(walks):
