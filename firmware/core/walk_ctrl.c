@@ -262,7 +262,8 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     for (int a = 0; a < WALK_NAX; ++a) {
         const real_t b0 = damping(p->base_zeta, p->base_mass[a], p->base_stiffness[a]);
         const real_t f = -b0 * (qd[a] - base_ref[a][1]) - p->base_stiffness[a] * (q[a] - base_ref[a][0]);
-        qdd[a] = base_ref[a][2] + f / p->base_mass[a];   /* base_mass >= 0.01 by the params' range */
+        /* M0 floored: a parameter, but a division all the same. */
+        qdd[a] = base_ref[a][2] + f / real_clamp(p->base_mass[a], R(1e-3f), R(1e4f));
         out->base_acc_cmd[a] = qdd[a];
     }
 
@@ -315,9 +316,10 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                 const real_t lam = R(1.0f) / mob;
                 const real_t zeta = modulated ? p->foot_zeta_contact : p->foot_zeta;
                 /* D_ii = 2 zeta sqrt(K_ii / Lambda_ii) = B_ii / Lambda_ii */
-                real_t d = R(2.0f) * zeta * real_sqrt(p->foot_stiffness[a] * mob);
-                if (d > p->foot_damping_cap / p->dt_s) {
-                    d = p->foot_damping_cap / p->dt_s;
+                real_t d = R(2.0f) * zeta * real_sqrt(real_abs(p->foot_stiffness[a] * mob));
+                const real_t d_max = p->foot_damping_cap / real_clamp(p->dt_s, R(1e-4f), R(0.1f));
+                if (d > d_max) {
+                    d = d_max;
                     flags |= WALK_FLAG_DAMPING_CAPPED;
                 }
                 out->foot_mass[leg][a] = lam;

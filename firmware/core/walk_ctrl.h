@@ -10,31 +10,27 @@
  *    per axis (x, z, pitch), plus the compensator's vertical acceleration
  *    (issue 5) on z.
  * 2. Free feet (Eq. 4). A leg that is not the supporting one (swinging,
- *    or accepting weight in double support) gets the foot acceleration of
- *    its impedance,
- *        xdd = xdd_d + M_u^-1 [-B_u (xd - xd_d) - K_u (x - x_d) + f0 - f],
+ *    or accepting weight in double support) follows its foot impedance
+ *        M_u (xdd - xdd_d) + B_u (xd - xd_d) + K_u (x - x_d) = f0 - f,
  *    f the force the foot applies to the ground (minus the sensor's
- *    ground-on-foot reading) and, while the pad is squeezed (the contact
- *    detector says so), f0 = (0, K_u t_pad - w, 0) with w the vertical load
- *    the foot should carry: at the modulated setpoint z_c - t_pad the
- *    foot then presses the ground with w minus K_u times the pad's
- *    compression (docs/firmware.md derives the sign). A foot accepting
- *    weight also takes its share of the ground moment, f0's pitch row
- *    being -M w / (w + f_s), M the feet's total moment about their ankles
- *    (the supporting foot's computed one and this foot's last share) and
- *    f_s the supporting foot's load, both of the last cycle: a point
- *    foot under half the weight would leave the other foot twice the
- *    centre-of-pressure offset of the ZMP, and while standing that is past
- *    the toe.
- *    M_u is the leg's own apparent inertia at the foot with the base's
- *    acceleration given, Lambda = (J_leg H_leg^-1 J_leg^T)^-1, computed
- *    every cycle. With that choice the measured force f cancels exactly
- *    between Eq. 5's M_u^-1 f and its D_u h_u term: the impedance needs
- *    no force feedback, so the one-cycle-late sensor cannot close a loop
- *    through the stiff pad (with a constant M_u it did, docs/firmware.md).
- *    B_u = Lambda D with D = diag(2 zeta sqrt(K_ii / Lambda_ii)), each
- *    rate capped at foot_damping_cap / T (past 2 / T the explicit damping
- *    of a 1 ms zero-order hold diverges).
+ *    ground-on-foot reading), f0 = (0, K_u t_pad - w, 0) while the pad is
+ *    squeezed, w the vertical load the foot should carry. M_u = Lambda =
+ *    (J_leg H_leg^-1 J_leg^T)^-1, the leg's own apparent inertia at the
+ *    foot with the base's acceleration given, computed every cycle;
+ *    B_u = Lambda D and K_u = Lambda Omega^2 with D and Omega^2 diagonal
+ *    (D_ii = 2 zeta sqrt(K_ii / Lambda_ii), Omega_ii^2 = K_ii / Lambda_ii),
+ *    so in the air
+ *        xdd = xdd_d - D (xd - xd_d) - Omega^2 (x - x_d) + Lambda^-1 (f0 - f)
+ *    and each axis answers a force along it as (Lambda_ii, B_ii, K_ii).
+ *    With M_u = Lambda the measured f cancels exactly against Eq. 5's
+ *    D_u h_u: no force loop through the stiff pad.
+ *    On the ground (after a touchdown, with the modulation on) the foot
+ *    cannot take that acceleration: it stays where it is and the leg
+ *    presses with the force that balances the impedance, ground on foot =
+ *    -(f0 - B_u (xd - xd_d) - K_u (x - x_d)), its vertical part never
+ *    negative; an accepting foot adds its load's share of the supporting
+ *    foot's horizontal force and moment (a point foot under half the
+ *    weight would leave the other foot twice the ZMP's offset).
  *    The supporting foot's acceleration is zero: it stays where it is.
  * 3. Joint accelerations. Each leg's three joints move its foot (ankle x,
  *    z and foot pitch), so with the base acceleration fixed a leg's joint
@@ -42,7 +38,8 @@
  *        qdd_leg = J_leg^-1 (xdd_foot - Jdot qd - J_base a0)
  *    (the knee's bend keeps J_leg regular; its determinant is floored).
  * 4. Torques (Eq. 5-6 in floating-base form). Inverse dynamics of the
- *    whole robot with that qdd and the free feet's measured wrenches
+ *    whole robot with that qdd and the free feet's wrenches (measured in
+ *    the air, pressed on the ground)
  *    leaves, in its three base rows, the wrench the supporting foot must
  *    take from the ground: J_c,base^T w_c = rows 0..2, J_c,base unit upper
  *    triangular, so w_c always exists. The joint torques are the other six
@@ -52,14 +49,18 @@
  *    The ground can only push within the sole, so w_c's moment is limited
  *    to keep its centre of pressure inside the sole (less cop_margin_m);
  *    the base then falls behind its reference instead of the foot tipping.
+ *    The supporting foot's pitch rate is damped at its ankle
+ *    (support_pitch_damping_nms): on the pad the foot can rock.
  * 5. Every torque is saturated at tau_max_nm of its joint.
  *
  * Impedance modulation (the paper, Section 3): at the moment of contact of
  * a free foot its damping goes to zeta_contact (50) times critical on every
- * axis, its desired vertical position to z_c - t_pad and its desired
- * vertical velocity and acceleration to zero, regardless of the reference.
- * With modulation off (the ablation) the foot keeps its swing damping and
- * its reference; f0 is the same.
+ * axis, capped at foot_damping_cap / T (the sampled loop's limit, well
+ * below 50 x critical; docs/firmware.md), its desired vertical position to
+ * z_c - t_pad and its desired vertical velocity and acceleration to zero,
+ * regardless of the reference, and it presses as above. With modulation
+ * off (the ablation) the foot keeps its swing damping and its reference,
+ * in the air form with the sensed force; f0 is the same.
  *
  * Roles (walk_roles) come from the gait: in single support the support
  * leg is the supporting one and the other swings; in double support the
