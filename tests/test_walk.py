@@ -280,3 +280,26 @@ def test_modulation_softens_the_touchdown(ablation):
     assert not on["fell"] and on["steps"] >= 10
     assert on["touchdown_peak_force_rate_n_s"] * 1.5 < off["touchdown_peak_force_rate_n_s"]
     assert on["touchdown_rebound_m"] * 3 < off["touchdown_rebound_m"]
+
+
+def test_sole_limit_gives_up_base_x_not_pitch(lib):
+    """A base reference far ahead asks more ankle moment than the sole can
+    carry (to speed the base up, the centre of pressure must move behind
+    it): the controller takes the x acceleration that puts the support's
+    centre of pressure on the heel's margin, and the pitch acceleration it
+    commands is still what the torques give (rigid-contact check)."""
+    q, qd = standing_state()
+    ref_base, ref_foot = refs_at(q, (0.10, 0.0, 0.02))     # 10 cm ahead: 6.4 m/s2 asked
+    o = walk.Controller().step(q, qd, [0, WEIGHT, 0, 0, 0, 0], [1, 0], ref_base, ref_foot,
+                               [walk.SUPPORT, walk.SWING])
+    assert o["flags"] & (1 << 6)          # WALK_FLAG_BASE_X_RELAXED
+    w = np.array([8.0, 8.0, 10.0])
+    asked = w ** 2 * np.array([0.10, 0.0, 0.02])
+    assert 0 < o["base_acc"][0] < 0.5 * asked[0]              # x gave way ...
+    assert o["base_acc"][2] == pytest.approx(asked[2], rel=1e-4)   # ... pitch did not
+    fx, fz, my = o["support_wrench"]
+    ankle_z = fbd.foot_pose(q, fbd.LEFT)[1]
+    cop = -(my + ankle_z * fx) / fz
+    assert cop == pytest.approx(-(0.05 - 0.005), abs=1e-3)    # on the heel, less the margin
+    qdd, _ = walk.constrained_accel(q, qd, o["tau"], [fbd.LEFT], wrench=np.zeros((2, 3)))
+    np.testing.assert_allclose(qdd[:3], o["base_acc"], atol=5e-3)

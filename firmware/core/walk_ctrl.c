@@ -27,6 +27,7 @@ void walk_params_default(walk_params_t *p)
     p->foot_damping_cap = R(0.1f);
     p->moment_share_rate = R(0.05f);
     p->support_pitch_damping_nms = R(1.0f);
+    p->relax_base_x = 1;
     /* Base: M0 is the robot's own apparent inertia at the base with both
      * feet on the ground (at z0 = 0.58 m: 11.3 kg in x, 12.4 kg in z,
      * 0.108 kg.m2 in pitch; tests/test_walk.py derives it from the model).
@@ -272,6 +273,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     fbd_mass_matrix(m, q, H);
     int support = -1;
     int pressing[2] = { 0, 0 };          /* a free foot on the ground: force mode */
+    real_t leg_A[2][3][3];               /* each leg's Jacobian block, for the relaxation below */
     fbd_wrench_t known[2] = { meas[0], meas[1] };   /* the free feet's wrenches in the ID */
     for (int leg = 0; leg < 2; ++leg) {
         real_t acc[WALK_NAX] = { R(0.0f), R(0.0f), R(0.0f) };
@@ -372,6 +374,11 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         if (solve3(A, rhs, p->leg_det_min_m2, qdd_leg)) {
             flags |= WALK_FLAG_LEG_SINGULAR;
         }
+        for (int r = 0; r < 3; ++r) {
+            for (int j = 0; j < 3; ++j) {
+                leg_A[leg][r][j] = A[r][j];
+            }
+        }
         for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
             qdd[leg_col(leg, j)] = qdd_leg[j];
         }
@@ -437,8 +444,59 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         if (wc.fz_n <= R(0.0f)) {
             flags |= WALK_FLAG_UNLOADED;
         }
-        const real_t lo = -(m->sole_toe_m - p->cop_margin_m) * load - za * wc.fx_n;
-        const real_t hi = (m->sole_heel_m - p->cop_margin_m) * load - za * wc.fx_n;
+        /* The moment about the ground point under the ankle, and its limits. */
+        const real_t c_lo = -(m->sole_toe_m - p->cop_margin_m) * load;
+        const real_t c_hi = (m->sole_heel_m - p->cop_margin_m) * load;
+        real_t c_g = wc.my_nm + za * wc.fx_n;
+        if (p->relax_base_x && (c_g < c_lo || c_g > c_hi)) {
+            /* The sole cannot carry the moment: give up base x rather than
+             * pitch. Everything here is linear in the base's x
+             * acceleration: one unit of it moves each leg's joints by
+             * -J_leg^-1 J_base e_x, the inverse dynamics by H dqdd, the
+             * support wrench by J_c,base^-T dgen. Take the x acceleration
+             * that puts the moment on the sole's edge: the base then falls
+             * forward (or back) as the pendulum it is, while the trunk
+             * keeps its pitch; clamping the moment instead took it out of
+             * the pitch, and a push of 15 N threw the trunk past 30 deg. */
+            real_t dqdd[FBD_NDOF];
+            for (int i = 0; i < FBD_NDOF; ++i) {
+                dqdd[i] = R(0.0f);
+            }
+            dqdd[FBD_BASE_X] = R(1.0f);
+            for (int leg = 0; leg < 2; ++leg) {
+                real_t b[3], x[3];
+                for (int r = 0; r < 3; ++r) {
+                    b[r] = -J[leg][r][FBD_BASE_X];
+                }
+                (void)solve3(leg_A[leg], b, p->leg_det_min_m2, x);
+                for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
+                    dqdd[leg_col(leg, j)] = x[j];
+                }
+            }
+            real_t dgen[FBD_NDOF], dw[3];
+            for (int r = 0; r < FBD_NDOF; ++r) {
+                dgen[r] = R(0.0f);
+                for (int k = 0; k < FBD_NDOF; ++k) {
+                    dgen[r] += H[r][k] * dqdd[k];
+                }
+            }
+            (void)solve3(At, dgen, R(0.5f), dw);
+            const real_t dc = dw[2] + za * dw[0];
+            if (real_abs(dc) > R(0.05f)) {    /* N.m per m/s2: about m z0 = 9 here */
+                const real_t t = real_clamp(((c_g < c_lo ? c_lo : c_hi) - c_g) / dc, R(-20.0f), R(20.0f));
+                for (int i = 0; i < FBD_NDOF; ++i) {
+                    qdd[i] += t * dqdd[i];
+                    gen[i] += t * dgen[i];
+                }
+                wc.fx_n += t * dw[0];
+                wc.fz_n += t * dw[1];
+                wc.my_nm += t * dw[2];
+                out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
+                flags |= WALK_FLAG_BASE_X_RELAXED;
+            }
+        }
+        const real_t lo = c_lo - za * wc.fx_n;
+        const real_t hi = c_hi - za * wc.fx_n;
         const real_t my = real_clamp(wc.my_nm, lo, hi);
         if (my != wc.my_nm) {
             flags |= WALK_FLAG_COP_LIMITED;

@@ -95,7 +95,8 @@ enum {
     WALK_FLAG_LEG_SINGULAR = 1u << 2,   /* a leg Jacobian's determinant was floored */
     WALK_FLAG_UNLOADED = 1u << 3,       /* the support foot would have to pull the ground */
     WALK_FLAG_BAD_INPUT = 1u << 4,      /* a NaN input was replaced by zero */
-    WALK_FLAG_DAMPING_CAPPED = 1u << 5  /* a free foot's damping hit Lambda / T */
+    WALK_FLAG_DAMPING_CAPPED = 1u << 5, /* a free foot's damping hit its cap */
+    WALK_FLAG_BASE_X_RELAXED = 1u << 6  /* the base x acceleration gave way to the sole limit */
 };
 
 typedef struct {
@@ -115,7 +116,10 @@ typedef struct {
     real_t moment_share_rate;
     /* Ankle damping of the supporting foot's rocking on the pad, N.m.s/rad,
      * 0..5 (the foot's 2 I / T bound is about 4). */
-    real_t support_pitch_damping_nms;    /* 0..1 per cycle: the accepting foot's moment share's low pass */
+    real_t support_pitch_damping_nms;
+    /* 1: when the sole limit binds, the base's x acceleration gives way
+     * (the trunk keeps its pitch); 0: the moment is clipped. */
+    int relax_base_x;    /* 0..1 per cycle: the accepting foot's moment share's low pass */
     /* Base impedance (M0, K0 per axis). */
     real_t base_mass[WALK_NAX], base_stiffness[WALK_NAX];
     real_t base_zeta;
