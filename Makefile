@@ -136,7 +136,7 @@ $(BUILD)/obj/tools/codec_check.o: tools/codec_check.c $(GEN)/biped.h
 
 # The node logic and core as a shared library for the pytest bindings
 # (tests/fwapp.py): position-independent copies of the same sources.
-PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c
+PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c
 PIC_OBJ := $(patsubst %.c,$(BUILD)/pic/%.o,$(PIC_SRC)) $(BUILD)/pic/gen/biped.o
 $(BUILD)/pic/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)

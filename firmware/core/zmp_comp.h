@@ -1,0 +1,105 @@
+/* On-line ZMP compensator (the paper's Section 4, Eq. 8-13; DESIGN
+ * section 7): when the sensed ZMP leaves the safety band, a vertical base
+ * acceleration that moves it back; when it is inside again, a cubic that
+ * returns the base to its nominal height.
+ *
+ * The compensator generates an offset to the nominal base trajectory in z:
+ * dz, dz', dz''. The walking controller tracks z_nom + dz (base impedance,
+ * Eq. 7), so the offset is what the paper calls the on-line trajectory.
+ *
+ * ACTIVE (ZMP outside the band): dz'' = K_gain e_acc, with e_acc in one of
+ * two forms (zc_params_t.form):
+ * - ZC_FORM_EQ12, the paper's Eq. 12 with only the base mass m0 and the
+ *   swing-leg mass m_s (DESIGN section 7):
+ *       e_acc = (x_b - x_zmp) [m_s (zs'' + g)(x0 - xs) + m_s xs'' zs + m0 x0'' z0]
+ *               / (m0 (x_b - x0)(x_zmp - x0));
+ * - ZC_FORM_FORCE, the same balance from the measured total vertical force
+ *   F_z instead of the planned accelerations:
+ *       e_acc = F_z (x_zmp - x_b) / (m0 (x_b - x0)).
+ *   Raising F_z by m0 e_acc moves the ZMP from x_zmp to the boundary x_b
+ *   for the same horizontal motion.
+ * x_b is the boundary the ZMP crossed, x0 the base (all x relative to the
+ * supporting ankle). Both forms are singular at x_b = x0 (and Eq. 12 at
+ * x_zmp = x0): the denominators are floored in magnitude at
+ * den_min_m, keeping their sign.
+ *
+ * Saturation, in this order: |dz''| <= zdd_max; the base's height range
+ * [dz_min, dz_max]: dz'' is limited so that, braking at zdd_max, dz would
+ * stop inside it; never unload the feet, F_z + m_total dz'' >= fz_min_n
+ * (physics, so it wins over the range, which is then held hard); and
+ * |dz''| <= zdd_max again.
+ *
+ * RETURN (the ZMP back inside): a cubic in time from (dz, dz') at the
+ * moment of return to (0, 0) after return_s; its second derivative is
+ * the offset acceleration. A ZMP that leaves the band again goes back to
+ * ACTIVE from where the offset is.
+ *
+ * An undefined ZMP (no load) never activates the compensator; while
+ * ACTIVE it counts as back inside.
+ */
+#ifndef ZMP_COMP_H
+#define ZMP_COMP_H
+
+#include "real.h"
+
+enum { ZC_FORM_EQ12 = 0, ZC_FORM_FORCE = 1 };
+enum { ZC_IDLE = 0, ZC_ACTIVE = 1, ZC_RETURN = 2 };
+
+/* What limited this cycle's command (zc_out_t.flags). */
+enum {
+    ZC_FLAG_SINGULAR = 1u << 0,      /* a denominator was floored */
+    ZC_FLAG_SATURATED = 1u << 1,     /* |dz''| hit zdd_max */
+    ZC_FLAG_UNLOAD = 1u << 2,        /* held back so the feet keep fz_min_n */
+    ZC_FLAG_REACH = 1u << 3          /* held back by the base's height range */
+};
+
+typedef struct {
+    int enabled;
+    int form;                 /* ZC_FORM_* */
+    real_t k_gain;            /* K_gain, 0..6 */
+    real_t band_m;            /* the safety band's width around the ankle (7 cm: +-3.5 cm) */
+    real_t m0_kg, ms_kg;      /* base (with the support leg) and swing leg, for Eq. 12 */
+    real_t m_total_kg;        /* the robot, for the unloading guard */
+    real_t gravity_m_s2;
+    real_t den_min_m;         /* floor of |x_b - x0| and |x_zmp - x0| */
+    real_t zdd_max_m_s2;
+    real_t fz_min_n;          /* the feet keep at least this much load */
+    real_t dz_min_m, dz_max_m;   /* the base's height offset range */
+    real_t return_s;          /* the cubic's duration */
+    real_t dt_s;
+} zc_params_t;
+
+typedef struct {
+    int zmp_valid;
+    real_t zmp_rel_m;         /* sensed ZMP - supporting ankle */
+    real_t base_rel_m;        /* base x - supporting ankle */
+    real_t base_xdd_m_s2;     /* nominal base x acceleration (Eq. 12) */
+    real_t base_z_m;          /* base height above the ground (z0 of Eq. 12) */
+    real_t swing_rel_m, swing_z_m, swing_xdd_m_s2, swing_zdd_m_s2;   /* swing mass point; single support */
+    real_t fz_total_n;        /* measured vertical load of both feet */
+    int single_support;       /* 0: Eq. 12's swing terms are left out */
+} zc_input_t;
+
+typedef struct {
+    int mode;                 /* ZC_* */
+    real_t dz_m, dzd_m_s;     /* the offset, integrated */
+    real_t ret_t_s;           /* time into the cubic */
+    real_t ret_c2, ret_c3;    /* the cubic dz(t) = dz0 + v0 t + c2 t^2 + c3 t^3 */
+    real_t ret_dz0, ret_v0;
+} zc_state_t;
+
+typedef struct {
+    real_t dz_m, dzd_m_s, dzdd_m_s2;   /* the offset to add to the nominal base z trajectory */
+    real_t e_acc_m_s2;                 /* this cycle's e_acc (0 unless active) */
+    int mode;
+    unsigned flags;                    /* ZC_FLAG_* */
+} zc_out_t;
+
+void zc_params_default(zc_params_t *p);
+void zc_reset(zc_state_t *s);
+/* e_acc of the chosen form for a ZMP at zmp_rel outside the band on the
+ * side of boundary x_b; flags get ZC_FLAG_SINGULAR if a floor was used. */
+real_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, real_t boundary_rel_m, unsigned *flags);
+void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t *out);
+
+#endif

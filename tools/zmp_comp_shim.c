@@ -1,0 +1,81 @@
+/* A flat C API over the ZMP compensator (firmware/core/zmp_comp.h) for the
+ * Python bindings (tests/zmp_comp.py): default parameters but for the
+ * switches a test sets; the state lives in a caller's buffer. */
+#include "zmp_comp.h"
+
+int zc_shim_state_size(void)
+{
+    return (int)sizeof(zc_state_t);
+}
+
+void zc_shim_reset(void *state)
+{
+    zc_reset((zc_state_t *)state);
+}
+
+/* params: enabled, form, k_gain; defaults out: zdd_max, fz_min, m_total,
+ * dz_min, dz_max, return_s, band, dt (8 floats). */
+void zc_shim_defaults(float *out)
+{
+    zc_params_t p;
+    zc_params_default(&p);
+    out[0] = p.zdd_max_m_s2;
+    out[1] = p.fz_min_n;
+    out[2] = p.m_total_kg;
+    out[3] = p.dz_min_m;
+    out[4] = p.dz_max_m;
+    out[5] = p.return_s;
+    out[6] = p.band_m;
+    out[7] = p.dt_s;
+}
+
+static void load(zc_params_t *p, int enabled, int form, float k_gain)
+{
+    zc_params_default(p);
+    p->enabled = enabled;
+    p->form = form;
+    p->k_gain = k_gain;
+}
+
+/* in: zmp_valid, zmp_rel, base_rel, base_xdd, base_z, swing_rel, swing_z,
+ * swing_xdd, swing_zdd, fz_total, single_support (11 floats).
+ * out: dz, dzd, dzdd, e_acc, mode, flags (6 floats). */
+static void unpack(const float *v, zc_input_t *in)
+{
+    in->zmp_valid = v[0] != 0.0f;
+    in->zmp_rel_m = v[1];
+    in->base_rel_m = v[2];
+    in->base_xdd_m_s2 = v[3];
+    in->base_z_m = v[4];
+    in->swing_rel_m = v[5];
+    in->swing_z_m = v[6];
+    in->swing_xdd_m_s2 = v[7];
+    in->swing_zdd_m_s2 = v[8];
+    in->fz_total_n = v[9];
+    in->single_support = v[10] != 0.0f;
+}
+
+void zc_shim_step(int enabled, int form, float k_gain, const float *inv, void *state, float *out)
+{
+    zc_params_t p;
+    zc_input_t in;
+    zc_out_t o;
+    load(&p, enabled, form, k_gain);
+    unpack(inv, &in);
+    zc_step(&p, (zc_state_t *)state, &in, &o);
+    out[0] = o.dz_m;
+    out[1] = o.dzd_m_s;
+    out[2] = o.dzdd_m_s2;
+    out[3] = o.e_acc_m_s2;
+    out[4] = (float)o.mode;
+    out[5] = (float)o.flags;
+}
+
+float zc_shim_e_acc(int form, const float *inv, float boundary, unsigned *flags)
+{
+    zc_params_t p;
+    zc_input_t in;
+    load(&p, 1, form, 1.0f);
+    unpack(inv, &in);
+    return zc_e_acc(&p, &in, boundary, flags);
+}
