@@ -151,3 +151,39 @@ def test_nan_equivalent_encoder_value_is_rejected_and_held(recording):
     assert app.counters["rx_out_of_range"] == 3
     assert app.state == 3                   # still walking: 3 cycles are within the watchdog
     assert_no_spike(outputs, recording, K_FAULT, K_FAULT + 19)
+
+
+@pytest.fixture(scope="module")
+def pushed(built, tmp_path_factory):
+    """A walk pushed with +15 N at 1.8-2.0 s, the compensator on."""
+    out = tmp_path_factory.mktemp("walk_push")
+    req = session.Request(scenario=scenario.load("walk"), out=out, transport="inprocess", duration_s=2.2,
+                          push_n=15.0, quiet=True)
+    session.run(req)
+    return read_cycles(out / "bus.log")
+
+
+def test_compensator_switch_over_the_bus_takes_effect_in_the_same_cycle(pushed):
+    """FW_CMD comp_mode OFF in the cycle the compensator is active: that
+    cycle's status already says inactive (K_gain 0); ON with new parameters
+    shows them in that cycle's status too."""
+    statuses = [protocol.decode(0x300, out[0x300]) for _, out in pushed]
+    k_on = next(k for k, st in enumerate(statuses) if st["st_comp_active"])
+    assert statuses[k_on + 1]["st_comp_active"] == 1          # it would have stayed active
+    app = fwapp.App(options=WALK)
+    for k, (feedback, _) in enumerate(pushed[:k_on + 3]):
+        app.begin()
+        for cid, payload in feedback:
+            app.rx(cid, payload)
+        if k == k_on:
+            app.rx(*protocol.encode("FW_CMD", {"fc_counter": 1, "fc_comp_mode": 1}))
+        if k == k_on + 2:
+            app.rx(*protocol.encode("FW_CMD", {"fc_counter": 2, "fc_comp_mode": 2, "fc_params_valid": 1,
+                                                "fc_k_gain": 2.5, "fc_boundary": 0.06}))
+        st = protocol.decode(0x300, app.end_raw()[0x300])
+        if k == k_on - 1:
+            assert st["st_k_gain"] == pytest.approx(1.0)       # on, and about to act
+        if k in (k_on, k_on + 1):
+            assert st["st_comp_active"] == 0 and st["st_k_gain"] == 0
+        if k == k_on + 2:
+            assert st["st_k_gain"] == pytest.approx(2.5) and st["st_band"] == pytest.approx(0.06)

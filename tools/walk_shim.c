@@ -67,7 +67,8 @@ void walk_shim_step(int modulation, const float *q, const float *qd, const float
         in.roles.load_n[leg] = load[leg];
     }
     in.ref = &ref;
-    in.base_zdd_extra_m_s2 = base_zdd_extra;
+    in.base_dz_m = in.base_dzd_m_s = R(0.0f);
+    in.base_dzdd_m_s2 = base_zdd_extra;
     walk_out_t o;
     walk_ctrl_step(&p, (walk_state_t *)state, &in, &o);
     float *w = out;

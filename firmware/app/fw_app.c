@@ -46,6 +46,9 @@ void fw_config_default(fw_config_t *cfg)
     cfg->est.vel_blend = R(0.5f);
     cfg->est.dt_s = cfg->dt_s;
     zmp_params_default(&cfg->zmp, &cfg->walk.model);
+    zc_params_default(&cfg->comp);
+    cfg->comp.band_m = cfg->zmp_band_m;
+    cfg->comp.dt_s = cfg->dt_s;
 }
 
 void fw_app_init(fw_app_t *app, const fw_config_t *cfg)
@@ -201,6 +204,18 @@ static void rx_fw_cmd(fw_app_t *app, const fw_frame_t *f)
     app->cmd_has_last = 1;
     app->cmd_last_counter = m.fc_counter;
     count(&app->counters.cmd_accepted);
+
+    /* The compensator's switch and parameters take effect in this cycle's
+     * control step (fw_app_end_cycle runs after the frames of the cycle). */
+    if (m.fc_comp_mode == BIPED_FW_CMD_FC_COMP_MODE_OFF_CHOICE) {
+        app->cfg.comp.enabled = 0;
+    } else if (m.fc_comp_mode == BIPED_FW_CMD_FC_COMP_MODE_ON_CHOICE) {
+        app->cfg.comp.enabled = 1;
+    }
+    if (m.fc_params_valid) {
+        app->cfg.comp.k_gain = (real_t)biped_fw_cmd_fc_k_gain_decode(m.fc_k_gain);
+        app->cfg.comp.band_m = (real_t)biped_fw_cmd_fc_boundary_decode(m.fc_boundary);
+    }
 
     switch (m.fc_command) {
     case BIPED_FW_CMD_FC_COMMAND_STAND_CHOICE:
@@ -391,6 +406,8 @@ static void extrapolate_stale_drives(fw_app_t *app)
     }
 }
 
+static void compensate(fw_app_t *app, real_t support_x_m);
+
 static void estimate(fw_app_t *app)
 {
     const stand_input_t *sn = &app->sensors;
@@ -451,6 +468,36 @@ static void estimate(fw_app_t *app)
     const real_t ref_x = app->support_leg >= 0 ? e->ankle_x_m[app->support_leg]
                                                : R(0.5f) * (e->ankle_x_m[LEG_LEFT] + e->ankle_x_m[LEG_RIGHT]);
     app->zmp_rel_m = zmp_relative(&app->zmp, ref_x);
+    compensate(app, ref_x);
+}
+
+/* The ZMP compensator, single support only: in a double support the ZMP
+ * travels from the rear ankle to the front one by design, and a band
+ * around either would call that a fault (docs/firmware.md). An offset in
+ * progress returns along its cubic. */
+static void compensate(fw_app_t *app, real_t support_x_m)
+{
+    if (app->state != FW_STATE_WALK) {
+        zc_reset(&app->zc);
+        memset(&app->zc_out, 0, sizeof(app->zc_out));
+        return;
+    }
+    const est_output_t *e = est_output(&app->est);
+    const gait_ref_t *r = &app->ref;
+    const int single = r->phase == GAIT_PHASE_SS && app->support_leg >= 0;
+    zc_input_t in;
+    in.zmp_valid = app->zmp.valid && single;
+    in.zmp_rel_m = app->zmp_rel_m;
+    in.base_rel_m = e->base_x_m - support_x_m;
+    in.base_xdd_m_s2 = r->base.xdd_m_s2;
+    in.base_z_m = e->base_z_m;
+    in.swing_rel_m = r->swing_com_x_m - support_x_m;
+    in.swing_z_m = r->swing_com_z_m;
+    in.swing_xdd_m_s2 = r->swing_com_xdd_m_s2;
+    in.swing_zdd_m_s2 = r->swing_com_zdd_m_s2;
+    in.fz_total_n = app->sensors.foot_fz_n[LEG_LEFT] + app->sensors.foot_fz_n[LEG_RIGHT];
+    in.single_support = single;
+    zc_step(&app->cfg.comp, &app->zc, &in, &app->zc_out);
 }
 
 static void walk_torques(fw_app_t *app)
@@ -476,7 +523,9 @@ static void walk_torques(fw_app_t *app)
     }
     in.ref = &app->ref;
     in.roles = app->roles;
-    in.base_zdd_extra_m_s2 = R(0.0f);
+    in.base_dz_m = app->zc_out.dz_m;
+    in.base_dzd_m_s = app->zc_out.dzd_m_s;
+    in.base_dzdd_m_s2 = app->zc_out.dzdd_m_s2;
     walk_ctrl_step(&app->cfg.walk, &app->walk_state, &in, &app->walk_out);
     for (int k = 0; k < ROBOT_NUM_JOINTS; ++k) {
         app->tau_cmd.tau_nm[k] = app->walk_out.tau_nm[k];
@@ -580,6 +629,12 @@ static void pack_status(const fw_app_t *app, fw_frame_t *out)
         s.st_est_pitch = biped_fw_status_st_est_pitch_encode((double)real_clamp(e->pitch_rad, R(-3.1416f), R(3.1416f)));
         s.st_est_vx = biped_fw_status_st_est_vx_encode((double)real_clamp(e->vx_m_s, R(-30.0f), R(30.0f)));
     }
+    s.st_comp_active = (uint8_t)(app->zc_out.mode == ZC_ACTIVE);
+    s.st_base_zdd_des = biped_fw_status_st_base_zdd_des_encode((double)real_clamp(app->zc_out.dzdd_m_s2, R(-30.0f), R(30.0f)));
+    s.st_e_acc = biped_fw_status_st_e_acc_encode((double)real_clamp(app->zc_out.e_acc_m_s2, R(-30.0f), R(30.0f)));
+    s.st_comp_dz = biped_fw_status_st_comp_dz_encode((double)real_clamp(app->zc_out.dz_m, R(-3.0f), R(3.0f)));
+    s.st_k_gain = biped_fw_status_st_k_gain_encode((double)real_clamp(app->cfg.comp.enabled ? app->cfg.comp.k_gain : R(0.0f), R(0.0f), R(6.0f)));
+    s.st_band = biped_fw_status_st_band_encode((double)real_clamp(app->cfg.comp.band_m, R(0.0f), R(0.5f)));
     set_diag_slot(app, &s);
     memset(out, 0, sizeof(*out));
     seal(out, BIPED_FW_STATUS_FRAME_ID, biped_fw_status_pack(out->data, &s, FW_FRAME_MAX_LEN));

@@ -20,6 +20,7 @@
 #include "stand_ctrl.h"
 #include "walk_ctrl.h"
 #include "zmp.h"
+#include "zmp_comp.h"
 
 typedef enum {
     FW_STATE_STANDBY = 0,   /* zero torque, waiting for a start */
@@ -72,6 +73,7 @@ typedef struct {
     walk_params_t walk;
     est_params_t est;
     zmp_params_t zmp;
+    zc_params_t comp;           /* the ZMP compensator; switched and tuned at run time by FW_CMD */
 } fw_config_t;
 
 typedef struct {
@@ -108,6 +110,8 @@ typedef struct {
     zmp_result_t zmp;
     real_t zmp_rel_m;              /* sensed ZMP minus the supporting ankle */
     int support_leg;               /* the supporting (constrained) leg while walking, else -1 */
+    zc_state_t zc;
+    zc_out_t zc_out;
 } fw_app_t;
 
 void fw_config_default(fw_config_t *cfg);

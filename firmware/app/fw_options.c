@@ -9,6 +9,7 @@ const char fw_options_help[] =
     "  --mode stand|walk     what the controller starts (default stand: the posture controller;\n"
     "                        walk: the paper's walking controller, GCIPM gait)\n"
     "  --modulation on|off   impedance modulation at touchdown (default on; off: the ablation)\n"
+    "  --comp on|off         the on-line ZMP compensator at start (default on; FW_CMD switches it)\n"
     "  --steps N             steps of the walk, 0..1000 (default 12; 0: stand under the walking\n"
     "                        controller's base impedance)\n"
     "  --hold-at S           freeze the gait reference at gait time S (e.g. 0.975: mid first\n"
@@ -50,6 +51,14 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
             snprintf(err, err_len, "--mode needs stand or walk, got '%s'", value ? value : "");
             return -1;
         }
+        return 1;
+    }
+    if (strcmp(name, "--comp") == 0) {
+        if (!value || !on_off(value, &b)) {
+            snprintf(err, err_len, "--comp needs on or off, got '%s'", value ? value : "");
+            return -1;
+        }
+        cfg->comp.enabled = b;
         return 1;
     }
     if (strcmp(name, "--modulation") == 0) {

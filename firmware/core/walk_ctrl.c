@@ -256,7 +256,9 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     /* 1. Base impedance (Eq. 7). */
     const real_t base_ref[WALK_NAX][3] = {
         { ref->base.x_m, ref->base.xd_m_s, ref->base.xdd_m_s2 },
-        { ref->base.z_m, ref->base.zd_m_s, ref->base.zdd_m_s2 + real_sanitize(in->base_zdd_extra_m_s2) },
+        { ref->base.z_m + real_clamp(real_sanitize(in->base_dz_m), R(-0.2f), R(0.2f)),
+          ref->base.zd_m_s + real_clamp(real_sanitize(in->base_dzd_m_s), R(-5.0f), R(5.0f)),
+          ref->base.zdd_m_s2 + real_clamp(real_sanitize(in->base_dzdd_m_s2), R(-50.0f), R(50.0f)) },
         { ref->base.pitch_rad, ref->base.pitchd_rad_s, ref->base.pitchdd_rad_s2 },
     };
     real_t qdd[FBD_NDOF];

@@ -7,8 +7,8 @@
  *
  * 1. Base (Eq. 7). The base acceleration the supporting leg must produce:
  *        a0 = a0_d - M0^-1 [B0 (v0 - v0_d) + K0 (x0 - x0_d)]
- *    per axis (x, z, pitch), plus the compensator's vertical acceleration
- *    (issue 5) on z.
+ *    per axis (x, z, pitch), the z reference offset by the ZMP
+ *    compensator's dz, dz', dz'' (zmp_comp).
  * 2. Free feet (Eq. 4). A leg that is not the supporting one (swinging,
  *    or accepting weight in double support) follows its foot impedance
  *        M_u (xdd - xdd_d) + B_u (xd - xd_d) + K_u (x - x_d) = f0 - f,
@@ -143,7 +143,9 @@ typedef struct {
     int contact[2];                     /* touchdown detector states */
     const gait_ref_t *ref;
     walk_roles_t roles;
-    real_t base_zdd_extra_m_s2;         /* added to the base's desired vertical acceleration */
+    /* The ZMP compensator's offset to the base's nominal height, its rate
+     * and acceleration (zmp_comp), added to the gait reference. */
+    real_t base_dz_m, base_dzd_m_s, base_dzdd_m_s2;
 } walk_input_t;
 
 typedef struct {

@@ -83,7 +83,7 @@ static int parse_options(int argc, char **argv, options_t *o)
         { "quiet", no_argument, 0, 'q' },             { "help", no_argument, 0, 'h' },
         { "mode", required_argument, 0, 'C' },        { "modulation", required_argument, 0, 'C' },
         { "steps", required_argument, 0, 'C' },       { "hold-at", required_argument, 0, 'C' },
-        { "touchdown-depth", required_argument, 0, 'C' },
+        { "touchdown-depth", required_argument, 0, 'C' }, { "comp", required_argument, 0, 'C' },
         { 0, 0, 0, 0 },
     };
     *o = (options_t){ "vcan0", -1, 0, 200, 10.0, 1, NULL, 0, { 0 } };

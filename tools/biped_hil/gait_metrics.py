@@ -31,6 +31,7 @@ class ZmpFigures:
     single_support_s: float
     zmp_undefined_s: float       # single-support cycles without a valid sensed ZMP
     cycles: int                  # FW_STATUS frames read
+    compensation_active_s: float = 0.0   # cycles with st_comp_active
 
 
 def steps_from_truth(truth: Path) -> tuple[int, float]:
@@ -120,7 +121,7 @@ def _frames(bus_log: Path, can_id: int):
 
 def zmp_from_bus_log(bus_log: Path) -> ZmpFigures:
     rel = []
-    ss = undefined = 0
+    ss = undefined = active = 0
     cycles = 0
     for data in _frames(bus_log, FW_STATUS_ID):
         try:
@@ -128,6 +129,7 @@ def zmp_from_bus_log(bus_log: Path) -> ZmpFigures:
         except Exception:
             continue                          # counted by nobody: a bad frame is the firmware's business
         cycles += 1
+        active += int(m["st_comp_active"])
         single = m["st_support"] in (1, 2) and m["st_gait_phase"] == GAIT_SS
         if not single:
             continue
@@ -144,4 +146,5 @@ def zmp_from_bus_log(bus_log: Path) -> ZmpFigures:
         single_support_s=round(ss * CYCLE_S, 3),
         zmp_undefined_s=round(undefined * CYCLE_S, 3),
         cycles=cycles,
+        compensation_active_s=round(active * CYCLE_S, 3),
     )

@@ -62,6 +62,10 @@ def _plant_args(req: Request) -> list[str]:
             "--substeps", str(req.scenario.substeps), *req.scenario.plant_args()]
 
 
+def _controller_args(req: Request) -> list[str]:
+    return [*req.scenario.controller_args(), "--comp", "on" if req.compensation else "off"]
+
+
 def _require(binary: Path):
     if not binary.exists():
         raise SessionError(f"{binary} is missing; run 'make'")
@@ -93,7 +97,7 @@ def _run_with_progress(cmd: list[str], label: str, req: Request) -> subprocess.P
 
 def run_inprocess(req: Request) -> None:
     _require(INPROC_BIN)
-    _run_with_progress([str(INPROC_BIN), *_plant_args(req), *req.scenario.controller_args(),
+    _run_with_progress([str(INPROC_BIN), *_plant_args(req), *_controller_args(req),
                         "--bus-log", str(req.out / "bus.log")], "inprocess", req)
 
 
@@ -130,7 +134,7 @@ def run_socketcan(req: Request) -> None:
         if recorder.poll() is not None:
             raise SessionError("candump failed: " + recorder.stderr.read().decode().strip())
         fw_cmd = [str(FW_BIN), "--iface", req.iface, "--duration", repr(req.duration),
-                  "--stats", str(req.out / "fw.json"), *req.scenario.controller_args()]
+                  "--stats", str(req.out / "fw.json"), *_controller_args(req)]
         if req.realtime:
             fw_cmd.append("--realtime")
         fw = _run_with_progress(fw_cmd, "socketcan", req)
@@ -189,7 +193,7 @@ def summarize(req: Request) -> dict:
         "touchdown_rebound_m": td.rebound_m,
         "controller_mode": req.scenario.mode,
         "modulation": req.scenario.modulation,
-        "compensation_active_s": 0.0,
+        "compensation_active_s": zmp.compensation_active_s if zmp else None,
         "push": req.push,
         "bus_load_max_pct": round(load.max_pct, 2) if load else None,
         "bus_load_mean_pct": round(load.mean_pct, 2) if load else None,
