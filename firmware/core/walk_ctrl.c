@@ -25,7 +25,6 @@ void walk_params_default(walk_params_t *p)
      * closed chain (8.4 deg, 0.25 s of the ZMP outside the band), at 0.5
      * 17 deg. */
     p->foot_damping_cap = R(0.1f);
-    p->moment_share_rate = R(0.05f);
     p->support_pitch_damping_nms = R(1.0f);
     p->relax_base_x = 1;
     /* Base: M0 is the robot's own apparent inertia at the base with both
@@ -62,10 +61,6 @@ void walk_state_reset(walk_state_t *s)
         s->prev_role[leg] = WALK_ROLE_SUPPORT;
         s->prev_contact[leg] = 1;
     }
-    s->support_my_nm = R(0.0f);
-    s->support_fz_n = R(0.0f);
-    s->accept_my_nm[0] = s->accept_my_nm[1] = R(0.0f);
-    s->primed = 0;
 }
 
 /* 0..1 with zero slope and curvature at both ends. */
@@ -152,7 +147,7 @@ static int leg_col(int leg, int j)
     return FBD_JOINT0 + leg * ROBOT_LEG_JOINTS + j;
 }
 
-static void update_modulation(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, int touched[2])
+static void update_modulation(walk_state_t *s, const walk_input_t *in, int touched[2])
 {
     for (int leg = 0; leg < 2; ++leg) {
         const int role = in->roles.role[leg];
@@ -174,7 +169,6 @@ static void update_modulation(const walk_params_t *p, walk_state_t *s, const wal
         s->prev_role[leg] = role;
         s->prev_contact[leg] = contact;
     }
-    (void)p;
 }
 
 /* Lambda^-1 = J_leg H_leg^-1 J_leg^T: the foot's acceleration per unit
@@ -237,15 +231,8 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         meas[leg].my_nm = real_sanitize(in->foot[leg].my_nm);
     }
 
-    if (!s->primed) {
-        /* Bumpless start: the moment shares begin where the feet are. */
-        for (int leg = 0; leg < 2; ++leg) {
-            s->accept_my_nm[leg] = real_clamp(meas[leg].my_nm, R(-500.0f), R(500.0f));
-        }
-        s->primed = 1;
-    }
     int touched[2];
-    update_modulation(p, s, in, touched);
+    update_modulation(s, in, touched);
 
     real_t J[2][3][FBD_NDOF], jdqd[2][3];
     for (int leg = 0; leg < 2; ++leg) {

@@ -113,7 +113,6 @@ typedef struct {
      * default stiffness this caps the modulated damping at about 1.6 x
      * critical instead of 50 x. */
     real_t foot_damping_cap;
-    real_t moment_share_rate;
     /* Ankle damping of the supporting foot's rocking on the pad, N.m.s/rad,
      * 0..5 (the foot's 2 I / T bound is about 4). */
     real_t support_pitch_damping_nms;
@@ -152,11 +151,6 @@ typedef struct {
     int modulated[2];            /* a free foot after its touchdown */
     int prev_role[2];
     int prev_contact[2];
-    /* The supporting foot's wrench of the last cycle before the sole
-     * limit, for the accepting foot's share of the moment. */
-    real_t support_my_nm, support_fz_n;
-    real_t accept_my_nm[2];      /* the moment share last asked of an accepting foot */
-    int primed;                  /* accept_my_nm taken from the feet at the first step */
 } walk_state_t;
 
 typedef struct {
