@@ -16,7 +16,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from . import protocol, scenario, session
+from . import gait_metrics, protocol, scenario, session
 from .paths import BUILD
 
 M4_HZ = 168e6
@@ -27,17 +27,13 @@ SEGMENTS = {0: "initial double support", 1: "single support", 2: "double support
 
 
 def _statuses(bus_log: Path) -> list[dict]:
-    out = []
-    for line in open(bus_log):
-        if " 300##" in line:
-            payload = bytes.fromhex(line.split("##", 1)[1].strip()[1:])
-            out.append(protocol.decode(0x300, payload))
-    return out
+    return [protocol.decode(gait_metrics.FW_STATUS_ID, data)
+            for data in gait_metrics.frames(bus_log, gait_metrics.FW_STATUS_ID)]
 
 
 def _touchdown_cycles(truth: Path) -> set[int]:
     import numpy as np
-    d = np.genfromtxt(truth, delimiter=",", names=True)
+    d = gait_metrics.load_truth(truth)
     cycles = set()
     for side in ("l", "r"):
         fz = d[f"fz_{side}"]
@@ -53,13 +49,14 @@ def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], 
         return (["## Controller cost per cycle", "",
                  "valgrind is not installed ('make setup' installs it); section skipped.", ""], {})
     rec = out / "walk"
-    s = session.run(session.Request(scenario=scenario.load("walk"), out=rec, transport="inprocess",
-                                    duration_s=duration_s, quiet=True))
+    walk = scenario.load("walk")
+    s = session.run(session.Request(scenario=walk, out=rec, transport="inprocess", duration_s=duration_s,
+                                    quiet=True))
     dumps = out / "callgrind"
     shutil.rmtree(dumps, ignore_errors=True)
     dumps.mkdir(parents=True)
     cmd = [valgrind, "--tool=callgrind", "--collect-atstart=no", f"--callgrind-out-file={dumps / 'cg'}",
-           str(BUILD / "walk-cost"), str(rec / "bus.log"), *s_controller_args()]
+           str(BUILD / "walk-cost"), str(rec / "bus.log"), *walk.controller_args()]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     counts = {}
     for f in dumps.glob("cg.*"):
@@ -106,7 +103,3 @@ def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], 
               f"{counts[start_k]:,} | {share(counts[start_k]):.1f} % |")
     md.append("")
     return md, figs
-
-
-def s_controller_args() -> list[str]:
-    return scenario.load("walk").controller_args()

@@ -7,7 +7,6 @@ Two sources, on purpose:
   (the *sensed* ZMP relative to the supporting ankle, as DESIGN section 8
   asks), so they are what the firmware itself saw.
 """
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,37 +33,36 @@ class ZmpFigures:
     compensation_active_s: float = 0.0   # cycles with st_comp_active
 
 
-def steps_from_truth(truth: Path) -> tuple[int, float]:
+def load_truth(truth: Path):
+    """truth.csv as a numpy structured array, read once per summary."""
+    import numpy as np
+    return np.genfromtxt(truth, delimiter=",", names=True)
+
+
+def _touchdowns(fz, on_n: float, off_n: float):
+    """(i, i_off) per touchdown: the row where the load rose above on_n,
+    and the row where it had fallen below off_n before."""
+    in_air, i_off = False, 0
+    for i, f in enumerate(fz):
+        if in_air and f > on_n:
+            in_air = False
+            yield i, i_off
+        elif not in_air and f < off_n:
+            in_air, i_off = True, i
+
+
+def steps_from_truth(d) -> tuple[int, float]:
     """Touchdowns of either foot after a real lift-off, and the base's travel in x."""
+    if len(d) == 0:
+        return 0, 0.0
+    t = d["t"]
     steps = 0
-    x0 = x1 = None
-    airborne = {"l": 0.0, "r": 0.0}     # seconds below LIFTOFF_N, while in the air
-    in_air = {"l": False, "r": False}
-    lift_x = {"l": 0.0, "r": 0.0}
-    with open(truth, newline="") as f:
-        rows = csv.DictReader(f)
-        last_t = 0.0
-        for row in rows:
-            t = float(row["t"])
-            dt = t - last_t
-            last_t = t
-            x = float(row["base_x"])
-            x0 = x if x0 is None else x0
-            x1 = x
-            for side in ("l", "r"):
-                fz = float(row[f"fz_{side}"])
-                foot_x = float(row[f"foot_{side}_x"])
-                if in_air[side]:
-                    airborne[side] += dt
-                    if fz > TOUCHDOWN_N:
-                        if airborne[side] >= MIN_AIR_S and abs(foot_x - lift_x[side]) >= MIN_STRIDE_M:
-                            steps += 1
-                        in_air[side] = False
-                elif fz < LIFTOFF_N:
-                    in_air[side] = True
-                    airborne[side] = 0.0
-                    lift_x[side] = foot_x
-    return steps, (x1 - x0) if x0 is not None else 0.0
+    for side in ("l", "r"):
+        foot_x = d[f"foot_{side}_x"]
+        for i, i_off in _touchdowns(d[f"fz_{side}"], TOUCHDOWN_N, LIFTOFF_N):
+            if t[i] - t[i_off] >= MIN_AIR_S and abs(foot_x[i] - foot_x[i_off]) >= MIN_STRIDE_M:
+                steps += 1
+    return steps, float(d["base_x"][-1] - d["base_x"][0])
 
 
 TD_WINDOW_S = 0.15           # the touchdown transient: the weight acceptance's first 150 ms
@@ -77,32 +75,27 @@ class TouchdownFigures:
     rebound_m: float | None             # median of the foot's largest rise above its touchdown height
 
 
-def touchdowns_from_truth(truth: Path) -> TouchdownFigures:
+def touchdowns_from_truth(d) -> TouchdownFigures:
     """The touchdown transient, from the plant's truth: how hard the load
     changes and how far the foot bounces back up (the paper's reason for
     the impedance modulation)."""
     import numpy as np
-    d = np.genfromtxt(truth, delimiter=",", names=True)
     rates, rebounds = [], []
     n_win = int(round(TD_WINDOW_S / CYCLE_S))
+    t = d["t"]
     for side in ("l", "r"):
-        fz, z, t = d[f"fz_{side}"], d[f"foot_{side}_z"], d["t"]
+        fz, z = d[f"fz_{side}"], d[f"foot_{side}_z"]
         rate = np.abs(np.diff(fz)) / CYCLE_S
-        in_air, t_off = False, 0.0
-        for i in range(len(fz)):
-            if in_air and fz[i] > 8.0:
-                in_air = False
-                if t[i] - t_off >= 0.1 and i + n_win < len(fz):
-                    rates.append(rate[i:i + n_win].max())
-                    rebounds.append((z[i:i + n_win] - z[i]).max())
-            elif not in_air and fz[i] < 3.0:
-                in_air, t_off = True, t[i]
+        for i, i_off in _touchdowns(fz, 8.0, 3.0):
+            if t[i] - t[i_off] >= 0.1 and i + n_win < len(fz):
+                rates.append(rate[i:i + n_win].max())
+                rebounds.append((z[i:i + n_win] - z[i]).max())
     if not rates:
         return TouchdownFigures(0, None, None)
     return TouchdownFigures(len(rates), round(float(np.median(rates)), 1), round(float(np.median(rebounds)), 6))
 
 
-def _frames(bus_log: Path, can_id: int):
+def frames(bus_log: Path, can_id: int):
     """(data bytes) of every frame with this ID in a candump -L log."""
     wanted = f"{can_id:03X}#"
     with open(bus_log) as f:
@@ -123,7 +116,7 @@ def zmp_from_bus_log(bus_log: Path) -> ZmpFigures:
     rel = []
     ss = undefined = active = 0
     cycles = 0
-    for data in _frames(bus_log, FW_STATUS_ID):
+    for data in frames(bus_log, FW_STATUS_ID):
         try:
             m = protocol.decode(FW_STATUS_ID, data)
         except Exception:

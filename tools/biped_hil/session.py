@@ -167,9 +167,10 @@ def summarize(req: Request) -> dict:
     load = busload.log_load(bus_log) if bus_log.exists() else None
     sim_time = plant["sim_time_s"]
     wall = plant["wall_s"]
-    steps, distance = gait_metrics.steps_from_truth(req.out / "truth.csv")
+    truth = gait_metrics.load_truth(req.out / "truth.csv")
+    steps, distance = gait_metrics.steps_from_truth(truth)
+    td = gait_metrics.touchdowns_from_truth(truth)
     zmp = gait_metrics.zmp_from_bus_log(bus_log) if bus_log.exists() else None
-    td = gait_metrics.touchdowns_from_truth(req.out / "truth.csv")
     summary = {
         "scenario": req.scenario.name,
         "transport": req.transport,
