@@ -53,20 +53,18 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         }
         return 1;
     }
-    if (strcmp(name, "--comp") == 0) {
+    /* The switches: on or off, and where the value goes. */
+    int *const switches[] = { &cfg->comp.enabled, &cfg->walk.modulation };
+    static const char *const k_switches[] = { "--comp", "--modulation" };
+    for (size_t i = 0; i < sizeof(k_switches) / sizeof(k_switches[0]); ++i) {
+        if (strcmp(name, k_switches[i]) != 0) {
+            continue;
+        }
         if (!value || !on_off(value, &b)) {
-            snprintf(err, err_len, "--comp needs on or off, got '%s'", value ? value : "");
+            snprintf(err, err_len, "%s needs on or off, got '%s'", name, value ? value : "");
             return -1;
         }
-        cfg->comp.enabled = b;
-        return 1;
-    }
-    if (strcmp(name, "--modulation") == 0) {
-        if (!value || !on_off(value, &b)) {
-            snprintf(err, err_len, "--modulation needs on or off, got '%s'", value ? value : "");
-            return -1;
-        }
-        cfg->walk.modulation = b;
+        *switches[i] = b;
         return 1;
     }
     /* The numeric options: a range, a message, and where the value goes. */
