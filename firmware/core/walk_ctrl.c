@@ -27,6 +27,12 @@ void walk_params_default(walk_params_t *p)
     p->foot_damping_cap = R(0.1f);
     p->support_pitch_damping_nms = R(1.0f);
     p->relax_base_x = 1;
+    /* A foot due on the ground that has not touched it (a push tipped the
+     * supporting foot onto its toe and lifted the robot by a few mm, or
+     * the ground is lower) goes on down instead of hovering above it
+     * while the weight is scheduled across: 5 cm/s, at most 2 cm. */
+    p->touchdown_search_m_s = R(0.05f);
+    p->touchdown_search_max_m = R(0.02f);
     /* Base: M0 is the robot's own apparent inertia at the base with both
      * feet on the ground (at z0 = 0.58 m: 11.3 kg in x, 12.4 kg in z,
      * 0.108 kg.m2 in pitch; tests/test_walk.py derives it from the model).
@@ -51,6 +57,24 @@ void walk_params_default(walk_params_t *p)
     p->tau_max_nm[JOINT_KNEE] = R(80.0f);
     p->tau_max_nm[JOINT_ANKLE] = R(20.0f);
     p->cop_margin_m = R(0.005f);
+    /* A landing foot is not the supporting one: its load is still coming
+     * and its pad is still settling, so its share of the moment stops
+     * with its CoP 2 cm inside the sole (3 cm from the ankle); what it
+     * cannot take stays with the supporting foot, whose limit gives up
+     * base x. Without this, a push that left both feet on their toes in
+     * the double support tipped the landing foot over its toe (+15 N). */
+    p->accept_cop_margin_m = R(0.02f);
+    /* The paper ramps the weight across on a schedule; when the supporting
+     * foot's sole cannot carry the moment the base impedance asks, the
+     * weight goes across sooner (or later) instead: braking after a push
+     * is the front foot taking the load, not the rear one's toe. */
+    p->load_shift = 1;
+    p->load_shift_min_n = R(10.0f);
+    /* The nominal walk's rear toe touches its limit briefly in every
+     * double support; shifting there rescheduled the nominal weight
+     * transfer (ZMP -2.4..+3.7 cm instead of -0.4..+3.1 in the next
+     * single support). 2 N.m is twice the largest nominal excess. */
+    p->load_shift_deadband_nm = R(2.0f);
     p->leg_det_min_m2 = R(0.005f);
 }
 
@@ -284,6 +308,15 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
             real_t vr[WALK_NAX] = { fr->xd_m_s, fr->zd_m_s, fr->pitchd_rad_s };
             real_t ar[WALK_NAX] = { fr->xdd_m_s2, fr->zdd_m_s2, fr->pitchdd_rad_s2 };
             const int modulated = p->modulation && s->modulated[leg];
+            if (role == WALK_ROLE_ACCEPT && !touched[leg]) {
+                const real_t late_s = real_clamp(ref->phase_time_s, R(0.0f), R(1.0f));
+                const real_t depth = real_clamp(p->touchdown_search_m_s * late_s, R(0.0f),
+                                                p->touchdown_search_max_m);
+                xr[WALK_AX_Z] -= depth;
+                if (depth < p->touchdown_search_max_m) {
+                    vr[WALK_AX_Z] -= p->touchdown_search_m_s;
+                }
+            }
             if (modulated) {
                 xr[WALK_AX_Z] = p->contact_z_m - p->pad_thickness_m;
                 vr[WALK_AX_Z] = R(0.0f);
@@ -414,6 +447,18 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
             const real_t share = fa / (fa + fs + R(1.0f));   /* +1 N: never 0 / 0 */
             known[leg].fx_n += share * wc.fx_n;
             known[leg].my_nm += share * wc.my_nm;
+            {
+                fbd_pose_t ankle;
+                fbd_foot_pose(m, q, leg, &ankle);
+                const real_t za = real_clamp(ankle.z_m, R(0.0f), R(0.5f));
+                const real_t lo = -(m->sole_toe_m - p->accept_cop_margin_m) * fa - za * known[leg].fx_n;
+                const real_t hi = (m->sole_heel_m - p->accept_cop_margin_m) * fa - za * known[leg].fx_n;
+                const real_t my = real_clamp(known[leg].my_nm, lo, hi < lo ? lo : hi);
+                if (my != known[leg].my_nm) {
+                    flags |= WALK_FLAG_COP_LIMITED;
+                }
+                known[leg].my_nm = my;
+            }
             shared = 1;
         }
         if (!shared) {
@@ -434,9 +479,59 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
             flags |= WALK_FLAG_UNLOADED;
         }
         /* The moment about the ground point under the ankle, and its limits. */
-        const real_t c_lo = -(m->sole_toe_m - p->cop_margin_m) * load;
-        const real_t c_hi = (m->sole_heel_m - p->cop_margin_m) * load;
+        real_t c_lo = -(m->sole_toe_m - p->cop_margin_m) * load;
+        real_t c_hi = (m->sole_heel_m - p->cop_margin_m) * load;
         real_t c_g = wc.my_nm + za * wc.fx_n;
+        int shifter = -1;
+        for (int leg = 0; leg < 2; ++leg) {
+            if (leg != support && pressing[leg]) {
+                shifter = leg;
+            }
+        }
+        /* Only ever towards the foot ahead, only when the sole's toe is
+         * what binds: that is a base running ahead. (Both ways, the
+         * nominal walk's weight transfer was rescheduled at every lift-off,
+         * where the rear foot's limits shrink to nothing with its load.) */
+        int ahead = 0;
+        if (shifter >= 0) {
+            fbd_pose_t other;
+            fbd_foot_pose(m, q, shifter, &other);
+            ahead = other.x_m > ankle.x_m;
+        }
+        if (p->load_shift && ahead && c_g < c_lo - p->load_shift_deadband_nm) {
+            /* One newton more on the other foot changes the base rows by
+             * -J_other^T e_z, the support wrench by J_c,base^-T of that. */
+            real_t dgen[3], dw[3];
+            for (int r = 0; r < 3; ++r) {
+                dgen[r] = -J[shifter][WALK_AX_Z][r];
+            }
+            (void)solve3(At, dgen, R(0.5f), dw);
+            const real_t per_n = c_g < c_lo ? -(m->sole_toe_m - p->cop_margin_m)
+                                            : (m->sole_heel_m - p->cop_margin_m);
+            const real_t den = (dw[2] + za * dw[0]) - per_n * dw[1];
+            if (real_abs(den) > R(1e-3f)) {
+                /* c_g + dc d = per_n (load + dfz d): the shift that puts the
+                 * moment on the sole's edge, within what the feet carry. */
+                real_t d = (per_n * load - c_g) / den;
+                const real_t d_hi = dw[1] < R(-1e-3f) ? (wc.fz_n - p->load_shift_min_n) / -dw[1] : R(0.0f);
+                d = real_clamp(d, R(0.0f), d_hi > R(0.0f) ? d_hi : R(0.0f));
+                known[shifter].fz_n += d;
+                wc.fx_n += d * dw[0];
+                wc.fz_n += d * dw[1];
+                wc.my_nm += d * dw[2];
+                for (int r = 0; r < 3; ++r) {
+                    gen[r] += d * dgen[r];
+                }
+                for (int c = FBD_JOINT0; c < FBD_NDOF; ++c) {
+                    gen[c] -= J[shifter][WALK_AX_Z][c] * d;
+                }
+                const real_t load2 = real_clamp(wc.fz_n < fz_meas ? wc.fz_n : fz_meas, R(0.0f), R(1e4f));
+                c_lo = -(m->sole_toe_m - p->cop_margin_m) * load2;
+                c_hi = (m->sole_heel_m - p->cop_margin_m) * load2;
+                c_g = wc.my_nm + za * wc.fx_n;
+                flags |= WALK_FLAG_LOAD_SHIFTED;
+            }
+        }
         if (p->relax_base_x && (c_g < c_lo || c_g > c_hi)) {
             /* The sole cannot carry the moment: give up base x rather than
              * pitch. Everything here is linear in the base's x

@@ -96,7 +96,8 @@ enum {
     WALK_FLAG_UNLOADED = 1u << 3,       /* the support foot would have to pull the ground */
     WALK_FLAG_BAD_INPUT = 1u << 4,      /* a NaN input was replaced by zero */
     WALK_FLAG_DAMPING_CAPPED = 1u << 5, /* a free foot's damping hit its cap */
-    WALK_FLAG_BASE_X_RELAXED = 1u << 6  /* the base x acceleration gave way to the sole limit */
+    WALK_FLAG_BASE_X_RELAXED = 1u << 6, /* the base x acceleration gave way to the sole limit */
+    WALK_FLAG_LOAD_SHIFTED = 1u << 7    /* a double support moved weight off its schedule */
 };
 
 typedef struct {
@@ -125,9 +126,15 @@ typedef struct {
     int modulation;              /* 1: the paper; 0: the ablation */
     real_t pad_thickness_m;      /* t_pad */
     real_t contact_z_m;          /* z_c: the ankle of a sole resting on the unloaded pad */
+    real_t touchdown_search_m_s; /* an accepting foot not yet down keeps descending at this rate */
+    real_t touchdown_search_max_m;   /* ... this far below its planned landing height at most */
     real_t weight_n;             /* the robot's weight */
     real_t tau_max_nm[ROBOT_LEG_JOINTS];   /* hip, knee, ankle */
     real_t cop_margin_m;         /* support CoP kept this far inside the sole */
+    real_t accept_cop_margin_m;  /* an accepting foot's CoP kept this far inside its sole */
+    int load_shift;              /* 1: a double support moves weight to the other foot before giving up base x */
+    real_t load_shift_min_n;     /* ... leaving the supporting foot at least this */
+    real_t load_shift_deadband_nm;   /* ... once the moment is this far past its toe limit */
     real_t leg_det_min_m2;       /* floor of |det J_leg| */
 } walk_params_t;
 

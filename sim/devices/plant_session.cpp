@@ -19,7 +19,8 @@ const char* session_options_help() {
            "  --push-duration S     push length in s (default 0.2)\n"
            "  --substeps N          physics sub-steps per 1 ms control period (default 10)\n"
            "  --param NAME=VALUE    set a plant parameter (repeatable; --list-params shows them all)\n"
-           "  --list-params         print the parameters with units, ranges and defaults as JSON\n";
+           "  --list-params         print the parameters with units, ranges and defaults as JSON\n"
+           "  --end-on-fall         end the session 0.1 s after a fall (plant.json says when)\n";
 }
 
 int parse_session_option(int argc, char** argv, int& i, SessionOptions& opt, std::string& err) {
@@ -102,6 +103,10 @@ int parse_session_args(const char* prog, int argc, char** argv, SessionOptions& 
             usage(stdout);
             return 0;
         }
+        if (a == "--end-on-fall") {
+            opt.end_on_fall = true;
+            continue;
+        }
         if (a != "--quiet") {
             std::fprintf(stderr, "%s: unknown or incomplete option '%s' (see --help)\n", prog, a.c_str());
             return 2;
@@ -140,6 +145,8 @@ void PlantSession::on_frame(const Frame& frame, std::vector<Frame>& out) {
 // plant may lose SYNCs to a full socket queue, so the cycle number of the
 // last SYNC ends the session too.
 bool PlantSession::done() const {
+    const plant::FallStatus& fall = plant_.fall();
+    if (opt_.end_on_fall && fall.fell && plant_.time_s() >= fall.time_s + 0.1) return true;
     return stepped_ >= opt_.cycles ||
            (devices_.has_cycle() && static_cast<long long>(devices_.last_cycle()) + 1 >= opt_.cycles);
 }

@@ -18,6 +18,7 @@ struct SessionOptions {
     std::string out_dir;       // truth.csv and plant.json go here
     long long cycles = 10000;  // the session ends after SYNC(cycles-1)
     bool quiet = false;        // no progress on stderr
+    bool end_on_fall = false;  // end 0.1 s after a fall (sweeps: the rest is not looked at)
 
     SessionOptions() {
         plant.push_start_s = 1.8;     // the paper's push window

@@ -3,6 +3,7 @@
   run        one session (summary.json, truth.csv, bus.log)
   busload    the bus-load budget from the DBC, or the load of a recorded log
   hil-tests  the HIL tests over vcan (inside one VM boot where the host has no CAN)
+  sweep      the push-recovery sweep (in-process, over the cores)
   demo       the headline HIL session
   bench      the benchmark report
 
@@ -52,6 +53,18 @@ def _parser() -> argparse.ArgumentParser:
 
     ht = sub.add_parser("hil-tests", help="run the HIL tests (pytest -m hil) over vcan")
     ht.add_argument("pytest_args", nargs="*", help="extra pytest arguments (after --)")
+
+    sw = sub.add_parser("sweep", help="push-recovery sweep: the largest push survived per onset and mode "
+                        "(in-process, parallel)")
+    sw.add_argument("--out", type=Path, default=ROOT / "out" / "sweep", help="output folder (default out/sweep)")
+    sw.add_argument("--onsets", type=int, default=8, help="onsets spread over one gait cycle from 1.8 s (default 8)")
+    sw.add_argument("--onset", action="append", metavar="S", help="an onset in s (repeatable; replaces --onsets)")
+    sw.add_argument("--max-force", type=int, default=40, help="stop a series at this force, N (default 40)")
+    sw.add_argument("--push-duration", type=float, default=0.2, help="push length, s (default 0.2)")
+    sw.add_argument("--after", type=float, default=4.0,
+                    help="survived = no fall until this long after the push, s (default 4: six steps)")
+    sw.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: the cores)")
+    sw.add_argument("--no-pulls", action="store_true", help="pushes only")
 
     dm = sub.add_parser("demo", help="the headline HIL session")
     dm.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
@@ -174,6 +187,26 @@ def cmd_demo(args) -> int:
     return rc
 
 
+def _sweep_usage(args) -> str | None:
+    if not 1 <= args.onsets <= 100:
+        return "--onsets needs 1..100"
+    if args.onset:
+        try:
+            if any(float(v) < 0.5 for v in args.onset):
+                return "--onset needs S >= 0.5 (the walk starts at 0.3 s)"
+        except ValueError:
+            return "--onset needs a number of seconds"
+    if not 1 <= args.max_force <= 500:
+        return "--max-force needs 1..500 N"
+    if not 0 < args.push_duration <= 5:
+        return "--push-duration needs 0 < S <= 5"
+    if not 0 < args.after <= 60:
+        return "--after needs 0 < S <= 60"
+    if args.jobs < 0:
+        return "--jobs needs N >= 0"
+    return None
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
@@ -188,6 +221,13 @@ def main(argv=None) -> int:
         return cmd_hil_tests(args)
     if args.cmd == "demo":
         return cmd_demo(args)
+    if args.cmd == "sweep":
+        from . import sweep
+        bad = _sweep_usage(args)
+        if bad:
+            print(f"biped-hil: {bad}", file=sys.stderr)
+            return EXIT_USAGE
+        return sweep.main(args)
     if args.cmd in ("bench", "bench-here"):
         from . import bench
         if args.cmd == "bench-here":
