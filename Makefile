@@ -1,4 +1,4 @@
-# The front door: make setup, make, make test, make demo, make bench.
+# The front door: make setup, make, make test, make demo, make paper, make sweep, make bench.
 # See README.md. Everything builds into build/; nothing generated is committed.
 
 BUILD     := build
@@ -42,14 +42,16 @@ BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
             $(BUILD)/walk-cost
 
-.PHONY: all setup vcan test test-host test-hil demo bench clean help
+.PHONY: all setup vcan test test-host test-hil demo paper sweep bench clean help
 all: $(BINARIES)
 
 help:
 	@echo "make setup   install system packages, .venv and the VM kernel (idempotent)"
 	@echo "make         build build/biped-fw, build/biped-sim, build/biped-inproc"
 	@echo "make test    every test; HIL tests over vcan (in one VM boot where the host has no CAN)"
-	@echo "make demo    the headline HIL session"
+	@echo "make demo    the headline HIL session: +20 N with and without compensation over SocketCAN (out/demo)"
+	@echo "make paper   the paper's cases over SocketCAN, Figures 4-9 and a report (out/paper/report.md)"
+	@echo "make sweep   the push-recovery sweep, in-process over the cores (out/sweep)"
 	@echo "make bench   benchmark report (build/bench/report.md)"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
 	@echo "make clean   remove build/"
@@ -164,6 +166,12 @@ test-hil: all
 
 demo: all
 	$(HIL) demo
+
+paper: all
+	$(HIL) paper
+
+sweep: all
+	$(HIL) sweep
 
 # MuJoCo is the benchmark's reference only: installed here, not by setup.
 bench: all

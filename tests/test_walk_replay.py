@@ -182,7 +182,7 @@ def test_compensator_switch_over_the_bus_takes_effect_in_the_same_cycle(pushed):
                                                 "fc_k_gain": 2.5, "fc_boundary": 0.06}))
         st = protocol.decode(0x300, app.end_raw()[0x300])
         if k == k_on - 1:
-            assert st["st_k_gain"] == pytest.approx(1.0)       # on, and about to act
+            assert st["st_k_gain"] == pytest.approx(3.0)       # on (the default K_gain), about to act
         if k in (k_on, k_on + 1):
             assert st["st_comp_active"] == 0 and st["st_k_gain"] == 0
         if k == k_on + 2:

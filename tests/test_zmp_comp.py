@@ -42,7 +42,7 @@ def test_singularities_and_random_states_stay_bounded(lib, form):
     finite, within zdd_max, never unloads the feet, and dz stays in range."""
     d = zc.defaults()
     rng = np.random.default_rng(7)
-    c = zc.Compensator(form=form, k_gain=6.0)
+    c = zc.Compensator(form=form, k_gain=6.0, heel=True)    # both sides acted on: the property covers both
     for k in range(20000):
         side = 1 if rng.random() < 0.5 else -1
         near = rng.random() < 0.3
@@ -97,3 +97,19 @@ def test_inside_the_band_it_stays_idle(lib):
     c = zc.Compensator()
     for z in np.linspace(-0.035, 0.035, 71):
         assert c.step(zmp_rel=z, base_rel=0.0)["mode"] == zc.IDLE
+
+
+def test_heel_side_is_watched_not_acted_on_by_default(lib):
+    """A ZMP past the heel side of the band: idle by default (the sweep's
+    pulls, docs/firmware.md), acted on (upwards, the base inside the ZMP)
+    with act_on_heel; the toe side is acted on either way."""
+    watch, act = zc.Compensator(), zc.Compensator(heel=True)
+    for _ in range(50):
+        w = watch.step(zmp_rel=-0.045, base_rel=-0.01)
+        a = act.step(zmp_rel=-0.045, base_rel=-0.01)
+    assert w["mode"] == zc.IDLE and w["dz"] == 0.0
+    assert a["mode"] == zc.ACTIVE and a["dz"] > 0.0
+    toe = zc.Compensator()
+    for _ in range(50):
+        t = toe.step(zmp_rel=0.045, base_rel=0.01)
+    assert t["mode"] == zc.ACTIVE and t["dz"] > 0.0

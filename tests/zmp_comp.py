@@ -37,8 +37,8 @@ def e_acc(form=FORCE, boundary=0.035, **kw):
 
 
 class Compensator:
-    def __init__(self, enabled=True, form=FORCE, k_gain=1.0):
-        self.enabled, self.form, self.k_gain = int(enabled), form, k_gain
+    def __init__(self, enabled=True, form=FORCE, k_gain=3.0, heel=False):
+        self.enabled, self.form, self.k_gain = int(enabled) | (2 if heel else 0), form, k_gain
         self.state = ctypes.create_string_buffer(lib().zc_shim_state_size())
         lib().zc_shim_reset(self.state)
 

@@ -32,6 +32,9 @@ void zc_shim_defaults(float *out)
 static void load(zc_params_t *p, int enabled, int form, float k_gain)
 {
     zc_params_default(p);
+    /* enabled bit 1: act on the heel side too (the default watches it only) */
+    p->act_on_heel = (enabled & 2) != 0;
+    enabled &= 1;
     p->enabled = enabled;
     p->form = form;
     p->k_gain = k_gain;

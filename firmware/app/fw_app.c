@@ -484,7 +484,11 @@ static void compensate(fw_app_t *app, real_t support_x_m)
     }
     const est_output_t *e = est_output(&app->est);
     const gait_ref_t *r = &app->ref;
-    const int single = r->phase == GAIT_PHASE_SS && app->support_leg >= 0;
+    /* A swing foot already down (early touchdown, a push that hurried the
+     * robot onto it) makes it a double support: the ZMP heads for that foot
+     * by right, and a band around the rear ankle would call it a fault. */
+    const int swing = app->support_leg == LEG_LEFT ? LEG_RIGHT : LEG_LEFT;
+    const int single = r->phase == GAIT_PHASE_SS && app->support_leg >= 0 && !app->contact[swing].in_contact;
     zc_input_t in;
     in.zmp_valid = app->zmp.valid && single;
     in.zmp_rel_m = app->zmp_rel_m;
@@ -611,7 +615,16 @@ static void pack_status(const fw_app_t *app, fw_frame_t *out)
     s.st_state = (uint8_t)app->state;
     s.st_faults = app->faults;
     if (app->state == FW_STATE_WALK) {
-        s.st_support = (uint8_t)(est_output(&app->est)->support & 3u);
+        /* The feet on the ground: the supporting ones and a swing foot the
+         * touchdown detector already has down (an early touchdown ends the
+         * single support for the ZMP, whatever the schedule says). */
+        unsigned feet = est_output(&app->est)->support & 3u;
+        for (int leg = 0; leg < 2; ++leg) {
+            if (app->contact[leg].in_contact) {
+                feet |= (leg == LEG_LEFT) ? 1u : 2u;
+            }
+        }
+        s.st_support = (uint8_t)feet;
         s.st_gait_phase = (uint8_t)app->ref.segment;
     } else {
         /* Both feet carry load while standing: double support. */

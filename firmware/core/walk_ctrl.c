@@ -31,7 +31,7 @@ void walk_params_default(walk_params_t *p)
      * supporting foot onto its toe and lifted the robot by a few mm, or
      * the ground is lower) goes on down instead of hovering above it
      * while the weight is scheduled across: 5 cm/s, at most 2 cm. */
-    p->touchdown_search_m_s = R(0.05f);
+    p->touchdown_search_m_s = R(0.30f);
     p->touchdown_search_max_m = R(0.02f);
     /* Base: M0 is the robot's own apparent inertia at the base with both
      * feet on the ground (at z0 = 0.58 m: 11.3 kg in x, 12.4 kg in z,
@@ -63,7 +63,7 @@ void walk_params_default(walk_params_t *p)
      * cannot take stays with the supporting foot, whose limit gives up
      * base x. Without this, a push that left both feet on their toes in
      * the double support tipped the landing foot over its toe (+15 N). */
-    p->accept_cop_margin_m = R(0.02f);
+    p->accept_cop_margin_m = R(0.01f);
     /* The paper ramps the weight across on a schedule; when the supporting
      * foot's sole cannot carry the moment the base impedance asks, the
      * weight goes across sooner (or later) instead: braking after a push
@@ -231,6 +231,43 @@ static void leg_mobility(const real_t H[FBD_NDOF][FBD_NDOF], const real_t J[3][F
 static real_t damping(real_t zeta, real_t mass, real_t stiffness)
 {
     return R(2.0f) * zeta * real_sqrt(real_abs(mass * stiffness));
+}
+
+
+/* Moves d (N along axis WALK_AX_Z, or N.m about WALK_AX_PITCH) of the
+ * ground's wrench onto the other foot, d in [d_lo, d_hi], so that the
+ * supporting foot's moment about its ground point comes to per_n times its
+ * load. Everything is linear in d: the base rows of the inverse dynamics
+ * change by -J_other^T e_axis, the support wrench by J_c,base^-T of that,
+ * and the joints' torques by -J_other^T e_axis too. Returns 1 if it moved. */
+static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], int axis, real_t d_lo,
+                          real_t d_hi, real_t per_n, real_t za, real_t fz_meas, fbd_wrench_t *wc,
+                          fbd_wrench_t *other, real_t gen[FBD_NDOF])
+{
+    real_t dgen[3], dw[3];
+    for (int r = 0; r < 3; ++r) {
+        dgen[r] = -Jo[axis][r];
+    }
+    (void)solve3(At, dgen, R(0.5f), dw);
+    const real_t load = real_clamp(wc->fz_n < fz_meas ? wc->fz_n : fz_meas, R(0.0f), R(1e4f));
+    const real_t dload = wc->fz_n < fz_meas ? dw[1] : R(0.0f);
+    const real_t c_g = wc->my_nm + za * wc->fx_n;
+    const real_t den = (dw[2] + za * dw[0]) - per_n * dload;
+    if (!(real_abs(den) > R(1e-4f)) || c_g >= per_n * load) {
+        return 0;
+    }
+    const real_t d = real_clamp((per_n * load - c_g) / den, d_lo, d_hi);
+    if (d == R(0.0f)) {
+        return 0;
+    }
+    (&other->fx_n)[axis] += d;
+    wc->fx_n += d * dw[0];
+    wc->fz_n += d * dw[1];
+    wc->my_nm += d * dw[2];
+    for (int c = 0; c < FBD_NDOF; ++c) {
+        gen[c] -= Jo[axis][c] * d;
+    }
+    return 1;
 }
 
 
@@ -499,38 +536,36 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
             ahead = other.x_m > ankle.x_m;
         }
         if (p->load_shift && ahead && c_g < c_lo - p->load_shift_deadband_nm) {
-            /* One newton more on the other foot changes the base rows by
-             * -J_other^T e_z, the support wrench by J_c,base^-T of that. */
-            real_t dgen[3], dw[3];
-            for (int r = 0; r < 3; ++r) {
-                dgen[r] = -J[shifter][WALK_AX_Z][r];
-            }
-            (void)solve3(At, dgen, R(0.5f), dw);
-            const real_t per_n = c_g < c_lo ? -(m->sole_toe_m - p->cop_margin_m)
-                                            : (m->sole_heel_m - p->cop_margin_m);
-            const real_t den = (dw[2] + za * dw[0]) - per_n * dw[1];
-            if (real_abs(den) > R(1e-3f)) {
-                /* c_g + dc d = per_n (load + dfz d): the shift that puts the
-                 * moment on the sole's edge, within what the feet carry. */
-                real_t d = (per_n * load - c_g) / den;
-                const real_t d_hi = dw[1] < R(-1e-3f) ? (wc.fz_n - p->load_shift_min_n) / -dw[1] : R(0.0f);
-                d = real_clamp(d, R(0.0f), d_hi > R(0.0f) ? d_hi : R(0.0f));
-                known[shifter].fz_n += d;
-                wc.fx_n += d * dw[0];
-                wc.fz_n += d * dw[1];
-                wc.my_nm += d * dw[2];
-                for (int r = 0; r < 3; ++r) {
-                    gen[r] += d * dgen[r];
+            /* First the moment, then the weight, then the moment the
+             * weight now allows: the foot ahead brakes with its own sole
+             * before the schedule of the weight is touched. */
+            fbd_pose_t other;
+            fbd_foot_pose(m, q, shifter, &other);
+            const real_t za_o = real_clamp(other.z_m, R(0.0f), R(0.5f));
+            const real_t per_n = -(m->sole_toe_m - p->cop_margin_m);
+            for (int k = 0; k < 3; ++k) {
+                const int axis = (k == 1) ? WALK_AX_Z : WALK_AX_PITCH;
+                real_t d_lo, d_hi;
+                if (axis == WALK_AX_Z) {
+                    d_lo = R(0.0f);
+                    d_hi = wc.fz_n - p->load_shift_min_n;   /* about: dfz_support = -dfz_other */
+                } else {
+                    const real_t fa = real_clamp(known[shifter].fz_n < meas[shifter].fz_n ? known[shifter].fz_n
+                                                                                           : meas[shifter].fz_n,
+                                                 R(0.0f), R(1e4f));
+                    const real_t c_o = known[shifter].my_nm + za_o * known[shifter].fx_n;
+                    d_lo = -(m->sole_toe_m - p->accept_cop_margin_m) * fa - c_o;
+                    d_hi = R(0.0f);
                 }
-                for (int c = FBD_JOINT0; c < FBD_NDOF; ++c) {
-                    gen[c] -= J[shifter][WALK_AX_Z][c] * d;
+                if (d_hi > d_lo &&
+                    shift_to_other(At, J[shifter], axis, d_lo, d_hi, per_n, za, fz_meas, &wc, &known[shifter], gen)) {
+                    flags |= WALK_FLAG_LOAD_SHIFTED;
                 }
-                const real_t load2 = real_clamp(wc.fz_n < fz_meas ? wc.fz_n : fz_meas, R(0.0f), R(1e4f));
-                c_lo = -(m->sole_toe_m - p->cop_margin_m) * load2;
-                c_hi = (m->sole_heel_m - p->cop_margin_m) * load2;
-                c_g = wc.my_nm + za * wc.fx_n;
-                flags |= WALK_FLAG_LOAD_SHIFTED;
             }
+            const real_t load2 = real_clamp(wc.fz_n < fz_meas ? wc.fz_n : fz_meas, R(0.0f), R(1e4f));
+            c_lo = -(m->sole_toe_m - p->cop_margin_m) * load2;
+            c_hi = (m->sole_heel_m - p->cop_margin_m) * load2;
+            c_g = wc.my_nm + za * wc.fx_n;
         }
         if (p->relax_base_x && (c_g < c_lo || c_g > c_hi)) {
             /* The sole cannot carry the moment: give up base x rather than

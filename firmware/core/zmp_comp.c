@@ -4,8 +4,15 @@ void zc_params_default(zc_params_t *p)
 {
     p->enabled = 1;
     p->form = ZC_FORM_FORCE;
-    p->k_gain = R(1.0f);
+    p->k_gain = R(3.0f);
     p->band_m = R(0.07f);
+    /* The heel side is watched, not acted on. Measured with the sweep
+     * (docs/firmware.md): behind the heel the base of a pulled robot
+     * lingers on the same side of the ZMP for the whole single support,
+     * so the offset's acceleration and its braking at the range's end
+     * pay about the same, and the braking came last: acting on both
+     * sides cost 1-2 N of pull at 4 of 8 onsets and bought 1 N at 2. */
+    p->act_on_heel = 0;
     p->m0_kg = R(13.0f);
     p->ms_kg = R(3.0f);
     p->m_total_kg = R(16.0f);
@@ -94,7 +101,7 @@ void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t
     const real_t dt = p->dt_s > R(1e-5f) ? p->dt_s : R(1e-5f);
     const real_t half = R(0.5f) * real_clamp(p->band_m, R(0.0f), R(0.5f));
     const real_t zmp = real_sanitize(in->zmp_rel_m);
-    const int outside = in->zmp_valid && (zmp > half || zmp < -half);
+    const int outside = in->zmp_valid && (zmp > half || (p->act_on_heel && zmp < -half));
     unsigned flags = 0;
     real_t a = R(0.0f), e = R(0.0f);
 

@@ -58,6 +58,7 @@ typedef struct {
     int form;                 /* ZC_FORM_* */
     real_t k_gain;            /* K_gain, 0..6 */
     real_t band_m;            /* the safety band's width around the ankle (7 cm: +-3.5 cm) */
+    int act_on_heel;          /* 1: a ZMP past the band's heel side is acted on too; 0: watched only */
     real_t m0_kg, ms_kg;      /* base (with the support leg) and swing leg, for Eq. 12 */
     real_t m_total_kg;        /* the robot, for the unloading guard */
     real_t gravity_m_s2;

@@ -1,6 +1,12 @@
-"""Walking over SocketCAN (issue 4): the paper's controller in biped-fw and
-the plant in biped-sim on vcan0, 5 s. It walks, and its summary and truth
-equal the in-process run's: the bus carries the same encoded frames."""
+"""Walking over SocketCAN (issues 4 and 5): the paper's controller in
+biped-fw and the plant in biped-sim on vcan0. Each run's summary and
+truth equal the in-process run's: the bus carries the same encoded
+frames, the compensator sees the same inputs.
+
+- The walk, 5 s: it walks.
+- +20 N at 1.8-2.0 s with the compensator on, 4 s (the push and the two
+  steps after it, where a fall would come): no fall, the compensator acts.
+"""
 import pytest
 
 from hilutil import both_transports
@@ -8,7 +14,15 @@ from hilutil import both_transports
 pytestmark = pytest.mark.hil
 
 SAME = ("fell", "fall_reason", "steps", "distance_m", "zmp_max_m", "zmp_min_m", "time_outside_boundary_s",
-        "single_support_s", "zmp_undefined_s", "duration_s")
+        "single_support_s", "zmp_undefined_s", "duration_s", "steps_after_push", "compensation_active_s", "push")
+
+
+def assert_same_as_inprocess(pair):
+    (s_dir, s), (i_dir, i) = pair["socketcan"], pair["inprocess"]
+    assert {k: s[k] for k in SAME} == {k: i[k] for k in SAME}
+    assert (s_dir / "truth.csv").read_bytes() == (i_dir / "truth.csv").read_bytes()
+    assert s["controller"]["fb_missed"] == 0 and s["devices"]["cmd_missing"] == 0
+    return s
 
 
 @pytest.fixture(scope="module")
@@ -16,11 +30,20 @@ def walks(vcan, tmp_path_factory):
     return both_transports("walk", tmp_path_factory.mktemp("walk"), 5.0)
 
 
+@pytest.fixture(scope="module")
+def pushed(vcan, tmp_path_factory):
+    return both_transports("push20", tmp_path_factory.mktemp("push20"), 4.0)
+
+
 def test_walk_over_socketcan_matches_inprocess(walks):
-    (s_dir, s), (i_dir, i) = walks["socketcan"], walks["inprocess"]
+    s = assert_same_as_inprocess(walks)
     assert not s["fell"]
     assert s["steps"] >= 4          # 5 s: the initial double support, then a step each 0.65 s
     assert s["distance_m"] > 0.3
-    assert {k: s[k] for k in SAME} == {k: i[k] for k in SAME}
-    assert (s_dir / "truth.csv").read_bytes() == (i_dir / "truth.csv").read_bytes()
-    assert s["controller"]["fb_missed"] == 0 and s["devices"]["cmd_missing"] == 0
+
+
+def test_push20_with_compensation_over_socketcan_matches_inprocess(pushed):
+    s = assert_same_as_inprocess(pushed)
+    assert s["compensation"] and s["push"] == {"force_n": 20.0, "start_s": 1.8, "duration_s": 0.2}
+    assert not s["fell"], s["fall_reason"]
+    assert s["compensation_active_s"] > 0.1

@@ -4,6 +4,7 @@
   busload    the bus-load budget from the DBC, or the load of a recorded log
   hil-tests  the HIL tests over vcan (inside one VM boot where the host has no CAN)
   sweep      the push-recovery sweep (in-process, over the cores)
+  paper      the paper's cases, Figures 4-9 and a report
   demo       the headline HIL session
   bench      the benchmark report
 
@@ -66,8 +67,20 @@ def _parser() -> argparse.ArgumentParser:
     sw.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: the cores)")
     sw.add_argument("--no-pulls", action="store_true", help="pushes only")
 
-    dm = sub.add_parser("demo", help="the headline HIL session")
-    dm.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
+    pp = sub.add_parser("paper", help="the paper's cases over the bus, Figures 4-9 and a report (out/paper)")
+    pp.add_argument("--out", type=Path, default=ROOT / "out" / "paper", help="output folder (default out/paper)")
+    pp.add_argument("--transport", choices=("socketcan", "inprocess"), default="socketcan")
+    pp.add_argument("--runs-only", action="store_true", help="the sessions, no figures")
+    pp.add_argument("--draw-only", action="store_true", help="the figures and the report from sessions already run")
+    pp.add_argument("--quiet", action="store_true", help="no progress output")
+
+    dm = sub.add_parser("demo", help="the headline HIL session: +20 N with and without compensation over "
+                        "SocketCAN (out/demo)")
+    dm.add_argument("--out", type=Path, default=ROOT / "out" / "demo", help="output folder (default out/demo)")
+    dm.add_argument("--transport", choices=("socketcan", "inprocess"), default="socketcan")
+    dm.add_argument("--runs-only", action="store_true", help="the sessions, no figure")
+    dm.add_argument("--draw-only", action="store_true", help="the figure from sessions already run")
+    dm.add_argument("--quiet", action="store_true", help="no progress output")
 
     bn = sub.add_parser("bench", help="benchmark report")
     bn.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
@@ -180,11 +193,11 @@ def cmd_hil_tests(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    argv = ["run", "--scenario", "stand", "--out", str(args.out.resolve()), "--transport", "socketcan",
-            "--duration", "10"]
-    rc = main(argv)
-    print(f"demo: the standing HIL session's files are in {args.out.resolve()}")
-    return rc
+    from . import paper
+    if args.runs_only and args.draw_only:
+        print("biped-hil: --runs-only and --draw-only exclude each other", file=sys.stderr)
+        return EXIT_USAGE
+    return paper.demo_main(args)
 
 
 def _sweep_usage(args) -> str | None:
@@ -221,6 +234,12 @@ def main(argv=None) -> int:
         return cmd_hil_tests(args)
     if args.cmd == "demo":
         return cmd_demo(args)
+    if args.cmd == "paper":
+        from . import paper
+        if args.runs_only and args.draw_only:
+            print("biped-hil: --runs-only and --draw-only exclude each other", file=sys.stderr)
+            return EXIT_USAGE
+        return paper.main(args)
     if args.cmd == "sweep":
         from . import sweep
         bad = _sweep_usage(args)

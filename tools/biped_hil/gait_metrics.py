@@ -51,18 +51,26 @@ def _touchdowns(fz, on_n: float, off_n: float):
             in_air, i_off = True, i
 
 
-def steps_from_truth(d) -> tuple[int, float]:
-    """Touchdowns of either foot after a real lift-off, and the base's travel in x."""
-    if len(d) == 0:
-        return 0, 0.0
+def step_times(d) -> list[float]:
+    """When either foot touched down after a real lift-off (a step), sorted."""
     t = d["t"]
-    steps = 0
+    times = []
     for side in ("l", "r"):
         foot_x = d[f"foot_{side}_x"]
         for i, i_off in _touchdowns(d[f"fz_{side}"], TOUCHDOWN_N, LIFTOFF_N):
             if t[i] - t[i_off] >= MIN_AIR_S and abs(foot_x[i] - foot_x[i_off]) >= MIN_STRIDE_M:
-                steps += 1
-    return steps, float(d["base_x"][-1] - d["base_x"][0])
+                times.append(float(t[i]))
+    return sorted(times)
+
+
+def steps_from_truth(d, until_s: float | None = None) -> tuple[int, float]:
+    """Steps and the base's travel in x, up to until_s (a fall: what the
+    robot does on the ground is not walking)."""
+    if until_s is not None:
+        d = d[d["t"] <= until_s]
+    if len(d) == 0:
+        return 0, 0.0
+    return len(step_times(d)), float(d["base_x"][-1] - d["base_x"][0])
 
 
 TD_WINDOW_S = 0.15           # the touchdown transient: the weight acceptance's first 150 ms
@@ -112,7 +120,7 @@ def frames(bus_log: Path, can_id: int):
                 continue                      # a torn line: not ours to judge
 
 
-def zmp_from_bus_log(bus_log: Path) -> ZmpFigures:
+def zmp_from_bus_log(bus_log: Path, until_s: float | None = None) -> ZmpFigures:
     rel = []
     ss = undefined = active = 0
     cycles = 0
@@ -122,6 +130,8 @@ def zmp_from_bus_log(bus_log: Path) -> ZmpFigures:
         except Exception:
             continue                          # counted by nobody: a bad frame is the firmware's business
         cycles += 1
+        if until_s is not None and cycles * CYCLE_S > until_s:
+            continue                          # after a fall: not walking any more
         active += int(m["st_comp_active"])
         single = m["st_support"] in (1, 2) and m["st_gait_phase"] == GAIT_SS
         if not single:

@@ -1,0 +1,111 @@
+"""The paper's experiments (Section 5), in-process: the walk without a
+push, +15 N and +20 N at the base CoM from 1.8 s to 2.0 s, with and
+without the on-line ZMP compensator (issue 5).
+
+- No push: the compensator never acts, so the walk with it on is the walk
+  without it, to the byte of truth.csv.
+- +15 N: no fall either way; the sensed ZMP leaves the band both ways, and
+  with compensation it spends less time outside and goes less far past
+  the band; the compensator is active during the push and after it, and
+  the base is back at its nominal height within the documented time.
+- +20 N without compensation: the ZMP runs to the toe and stays there, and
+  the robot falls. With compensation: no fall, and at least 5 steps after
+  the push.
+"""
+import numpy as np
+import pytest
+
+from biped_hil import gait_metrics, paper, protocol, scenario, session
+
+DURATION_S = 6.0
+PUSH_END_S = 2.0
+TOE_M = 0.045                 # the supporting sole's CoP limit: toe 5 cm less the 5 mm margin
+RETURN_S = 0.3                # zc_params_default: the cubic's duration (docs/firmware.md)
+
+
+def _run(out, name, comp, duration=DURATION_S):
+    req = session.Request(scenario=scenario.load(name), out=out, transport="inprocess", duration_s=duration,
+                          comp=comp, quiet=True)
+    return session.run(req)
+
+
+@pytest.fixture(scope="module")
+def runs(built, tmp_path_factory):
+    root = tmp_path_factory.mktemp("push")
+    got = {}
+    for key, name, comp, dur in (("walk_on", "walk", True, 10.0), ("walk_off", "walk", False, 10.0),
+                                 ("p15_on", "push15", True, DURATION_S), ("p15_off", "push15", False, DURATION_S),
+                                 ("p20_on", "push20", True, DURATION_S), ("p20_off", "push20", False, DURATION_S)):
+        got[key] = (_run(root / key, name, comp, dur), root / key)
+    return got
+
+
+def _beyond_band_cm_s(trace):
+    """The single-support ZMP's excursion past the band, integrated (cm s)."""
+    z = np.abs(np.nan_to_num(trace.zmp_rel_m)) * 100
+    ss = (trace.phase == gait_metrics.GAIT_SS) & np.isin(trace.support, (1, 2))
+    over = np.clip(z - gait_metrics.BAND_HALF_M * 100, 0, None)
+    return float(np.sum(over[ss]) * gait_metrics.CYCLE_S)
+
+
+def test_no_push_walk_is_the_same_with_the_compensator_on(runs):
+    (on, on_dir), (off, off_dir) = runs["walk_on"], runs["walk_off"]
+    assert on["compensation"] and not off["compensation"]
+    assert not on["fell"] and on["steps"] >= 10 and on["distance_m"] >= 1.0
+    assert on["time_outside_boundary_s"] == 0.0
+    assert on["compensation_active_s"] == 0.0
+    assert (on_dir / "truth.csv").read_bytes() == (off_dir / "truth.csv").read_bytes()
+
+
+def test_15n_no_fall_either_way_and_the_compensator_keeps_the_zmp_closer(runs):
+    (on, on_dir), (off, off_dir) = runs["p15_on"], runs["p15_off"]
+    assert on["push"] == {"force_n": 15.0, "start_s": 1.8, "duration_s": 0.2}
+    assert not on["fell"], on["fall_reason"]
+    assert not off["fell"], off["fall_reason"]
+    # The ZMP leaves the band either way (the paper's Fig. 5) ...
+    assert on["time_outside_boundary_s"] > 0.05 and off["time_outside_boundary_s"] > 0.05
+    assert on["zmp_max_m"] > gait_metrics.BAND_HALF_M and off["zmp_max_m"] > gait_metrics.BAND_HALF_M
+    # ... and with the compensator it is back inside sooner and goes less far past the band.
+    assert on["time_outside_boundary_s"] < off["time_outside_boundary_s"]
+    t_on, t_off = paper.load_trace(on_dir), paper.load_trace(off_dir)
+    assert _beyond_band_cm_s(t_on) < 0.8 * _beyond_band_cm_s(t_off)
+
+
+def test_15n_compensator_acts_during_and_after_the_push_and_the_base_returns(runs):
+    (on, on_dir), (walk, walk_dir) = runs["p15_on"], runs["walk_on"]
+    tr = paper.load_trace(on_dir)
+    active = tr.comp_active > 0
+    assert active[(tr.t >= 1.8) & (tr.t < PUSH_END_S)].any()
+    assert active[(tr.t >= PUSH_END_S) & (tr.t < 3.0)].any()    # Fig. 6: it goes on after the push
+    assert np.abs(tr.zdd_des[active]).max() > 1.0                 # it asked for something
+    # Back home: the offset is zero within RETURN_S of the compensator's
+    # last activity, and the base height is the unpushed walk's again.
+    last = tr.t[np.flatnonzero(active)[-1]]
+    assert last < 4.0
+    home = tr.t > last + RETURN_S + 0.002
+    assert np.all(tr.dz[home] == 0.0)
+    d = gait_metrics.load_truth(on_dir / "truth.csv")
+    w = gait_metrics.load_truth(walk_dir / "truth.csv")
+    n = len(d)
+    late = d["t"] > last + RETURN_S + 0.2
+    assert np.abs(d["base_z"][late] - w["base_z"][:n][late]).max() < 0.003
+
+
+def test_20n_without_compensation_zmp_stays_at_the_toe_and_the_robot_falls(runs):
+    s, out = runs["p20_off"]
+    assert s["fell"], "the paper's Fig. 7-8: without compensation +20 N is a fall"
+    assert s["fall_reason"].startswith(("foot_tipped", "base_pitch", "base_low", "body_contact"))
+    tr = paper.load_trace(out)
+    ss = (tr.phase == gait_metrics.GAIT_SS) & np.isin(tr.support, (1, 2)) & (tr.t < s["fall_time_s"])
+    at_toe = ss & (np.nan_to_num(tr.zmp_rel_m) >= TOE_M - 0.0005)
+    # It reaches the toe and stays there: the longest run of cycles at the toe.
+    runs_ = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], at_toe.astype(int), [0]]))))[::2]
+    assert s["zmp_max_m"] >= TOE_M
+    assert runs_.max() * gait_metrics.CYCLE_S >= 0.15
+
+
+def test_20n_with_compensation_walks_on(runs):
+    s, _ = runs["p20_on"]
+    assert not s["fell"], s["fall_reason"]
+    assert s["steps_after_push"] >= 5
+    assert s["compensation_active_s"] > 0.1

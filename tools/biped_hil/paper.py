@@ -1,0 +1,352 @@
+"""make paper: the paper's simulations (Section 5) as HIL sessions, the
+equivalents of its Figures 4-9, and a report.
+
+Five sessions, over SocketCAN by default (inside one VM boot on a host
+without CAN): the walk without a push, +15 N with and without the
+compensator, +20 N with and without it. The figures are drawn from what
+the sessions recorded: the sensed ZMP and the compensator's command as
+the controller reported them on the bus (FW_STATUS in bus.log), the base
+and the feet from the plant's truth.csv.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+from . import gait_metrics, protocol, scenario, session, vm
+from .paths import ROOT, VENV_BIN
+
+DURATION_S = 6.0          # the push ends at 2.0 s; 6 s leaves room for six steps after it
+
+
+@dataclass(frozen=True)
+class Case:
+    key: str
+    scenario: str
+    comp: bool
+    title: str
+
+
+CASES = (
+    Case("walk", "walk", True, "no disturbance"),
+    Case("push15_on", "push15", True, "+15 N, compensation on"),
+    Case("push15_off", "push15", False, "+15 N, compensation off"),
+    Case("push20_on", "push20", True, "+20 N, compensation on"),
+    Case("push20_off", "push20", False, "+20 N, compensation off"),
+)
+
+
+DEMO_CASES = tuple(c for c in CASES if c.scenario == "push20")
+
+
+def run_cases(out: Path, transport: str, duration_s: float = DURATION_S, quiet: bool = False,
+              cases=CASES) -> dict:
+    results = {}
+    for i, c in enumerate(cases, 1):
+        if not quiet:
+            print(f"[{i}/{len(cases)}] {c.key}: {c.title} ({transport}, {duration_s:g} s)",
+                  file=sys.stderr, flush=True)
+        req = session.Request(scenario=scenario.load(c.scenario), out=out / c.key, transport=transport,
+                              duration_s=duration_s, comp=c.comp, quiet=quiet)
+        results[c.key] = session.run(req)
+    return results
+
+
+# --- what the figures read -------------------------------------------------
+
+@dataclass
+class Trace:
+    t: "object"              # numpy arrays, one sample per control cycle
+    zmp_rel_m: "object"      # sensed ZMP relative to the supporting ankle (NaN: undefined)
+    support: "object"        # 1 left, 2 right, 3 both
+    phase: "object"          # FW_STATUS st_gait_phase
+    comp_active: "object"
+    zdd_des: "object"        # the compensator's desired base acceleration, m/s2
+    dz: "object"             # its base height offset, m
+    truth: "object"
+
+
+def load_trace(case_dir: Path) -> Trace:
+    import numpy as np
+    rows = [protocol.decode(gait_metrics.FW_STATUS_ID, b)
+            for b in gait_metrics.frames(case_dir / "bus.log", gait_metrics.FW_STATUS_ID)]
+    n = len(rows)
+    # FW_STATUS of cycle k answers SYNC k: the state at the end of period k.
+    t = (np.arange(n) + 1) * gait_metrics.CYCLE_S
+    zmp = np.array([r["st_zmp_rel_x"] if r["st_zmp_valid"] else np.nan for r in rows], dtype=float)
+    return Trace(t=t, zmp_rel_m=zmp,
+                 support=np.array([r["st_support"] for r in rows]),
+                 phase=np.array([r["st_gait_phase"] for r in rows]),
+                 comp_active=np.array([r["st_comp_active"] for r in rows]),
+                 zdd_des=np.array([r["st_base_zdd_des"] for r in rows], dtype=float),
+                 dz=np.array([r["st_comp_dz"] for r in rows], dtype=float),
+                 truth=gait_metrics.load_truth(case_dir / "truth.csv"))
+
+
+def _shade_phases(ax, tr: Trace, t0: float, t1: float):
+    """Double supports grey: the band is the single support's."""
+    import numpy as np
+    ds = (tr.phase != gait_metrics.GAIT_SS)
+    edges = np.flatnonzero(np.diff(ds.astype(int))) + 1
+    starts = [0] + list(edges)
+    for a, b in zip(starts, list(edges) + [len(ds)]):
+        if ds[a] and tr.t[min(b, len(tr.t) - 1)] >= t0 and tr.t[a] <= t1:
+            ax.axvspan(tr.t[a], tr.t[min(b, len(tr.t) - 1)], color="0.88", lw=0)
+
+
+def _zmp_axes(ax, t0: float, t1: float, push: dict | None):
+    band = gait_metrics.BAND_HALF_M * 100
+    ax.axhline(band, color="tab:red", lw=0.8, ls="--")
+    ax.axhline(-band, color="tab:red", lw=0.8, ls="--")
+    ax.axhline(5.0, color="0.4", lw=0.6, ls=":")
+    ax.axhline(-5.0, color="0.4", lw=0.6, ls=":")
+    if push and push.get("force_n"):
+        ax.axvspan(push["start_s"], push["start_s"] + push["duration_s"], color="tab:orange", alpha=0.15, lw=0)
+    ax.set_xlim(t0, t1)
+    ax.set_ylim(-8, 8)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("sensed ZMP − supporting ankle (cm)")
+    ax.grid(alpha=0.3)
+
+
+def _ss_only(tr: Trace):
+    import numpy as np
+    z = tr.zmp_rel_m * 100
+    return np.where(tr.phase == gait_metrics.GAIT_SS, z, np.nan)
+
+
+def _two_rows(top, bottom, ylabels, title, xlim=None, push=None):
+    """Two stacked panels over time; top and bottom are (t, y, style, label) lists."""
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(2, 1, figsize=(8, 4.8), sharex=True)
+    for ax, curves, ylabel in zip(axes, (top, bottom), ylabels):
+        for t, y, style, label in curves:
+            ax.plot(t, y, style, lw=0.9, label=label)
+        ax.set_ylabel(ylabel)
+        if push:
+            ax.axvspan(push[0], push[1], color="tab:orange", alpha=0.15, lw=0)
+        if xlim:
+            ax.set_xlim(*xlim)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[1].set_xlabel("time (s)")
+    axes[0].set_title(title)
+    axes[0].title.set_fontsize(9)
+    return fig
+
+
+def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
+    """Draws the figures into out; returns (file name, caption) per figure."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    tr = {c.key: load_trace(out / c.key) for c in CASES}
+    made = []
+
+    def save(fig, name, caption):
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=120)
+        plt.close(fig)
+        made.append((name, caption))
+
+    # Fig. 4: the walk without a disturbance, and its base trajectory.
+    w = tr["walk"]
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    _shade_phases(ax, w, 0.3, DURATION_S)
+    ax.plot(w.t, _ss_only(w), lw=0.9, label="sensed ZMP (single support)")
+    _zmp_axes(ax, 0.3, w.t[-1], None)
+    ax.set_title("Fig. 4: ZMP without disturbance (band ±3.5 cm dashed, sole ±5 cm dotted, double supports grey)")
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=8, loc="lower right")
+    save(fig, "fig4_zmp_walk.png", "ZMP without disturbance (the paper's Fig. 4).")
+
+    curves = [(tr[key].truth, key, style) for key, style in (("walk", "-"), ("push15_on", "-"), ("push15_off", "--"))]
+    fig = _two_rows([(d["t"], d["base_x"], style, key) for d, key, style in curves],
+                    [(d["t"], d["base_z"] * 100, style, key) for d, key, style in curves],
+                    ("base x (m)", "base z (cm)"),
+                    "Base trajectory (truth): no push, and +15 N with and without compensation")
+    save(fig, "fig4b_base_trajectory.png", "The base trajectory, x and z (the paper's Fig. 4, lower part).")
+
+    # Fig. 5: +15 N, with and without compensation, a closer view.
+    t0, t1 = 1.5, 3.2
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    _shade_phases(ax, tr["push15_on"], t0, t1)
+    ax.plot(tr["push15_off"].t, _ss_only(tr["push15_off"]), "--", lw=1.0, label="without compensation")
+    ax.plot(tr["push15_on"].t, _ss_only(tr["push15_on"]), lw=1.0, label="with compensation")
+    _zmp_axes(ax, t0, t1, summaries["push15_on"]["push"])
+    ax.set_title("Fig. 5: ZMP with +15 N at 1.8-2.0 s (orange), with and without compensation")
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=8, loc="lower left")
+    save(fig, "fig5_zmp_15n.png", "ZMP with +15 N, with and without compensation (the paper's Fig. 5).")
+
+    # Fig. 6: the compensator's desired base acceleration.
+    c = tr["push15_on"]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 4.6), sharex=True)
+    a1.plot(c.t, c.zdd_des, lw=0.9)
+    a1.fill_between(c.t, 0, 1, where=c.comp_active > 0, transform=a1.get_xaxis_transform(),
+                    color="tab:green", alpha=0.12, lw=0)
+    a1.set_ylabel("desired base z̈ (m/s²)")
+    a1.set_title("Fig. 6: the compensator's desired base acceleration, +15 N (green: ZMP outside, active)")
+    a1.title.set_fontsize(9)
+    a2.plot(c.t, c.dz * 100, lw=0.9)
+    a2.set_ylabel("base height offset (cm)")
+    a2.set_xlabel("time (s)")
+    for a in (a1, a2):
+        a.axvspan(1.8, 2.0, color="tab:orange", alpha=0.15, lw=0)
+        a.grid(alpha=0.3)
+        a.set_xlim(1.5, 3.5)
+    save(fig, "fig6_zdd_desired_15n.png", "The desired base acceleration from the compensator and the offset it "
+         "integrates, +15 N (the paper's Fig. 6).")
+
+    # Fig. 7 and 9: +20 N without and with compensation.
+    for key, name, num, what in (("push20_off", "fig7_zmp_20n_off.png", 7, "without"),
+                                 ("push20_on", "fig9_zmp_20n_on.png", 9, "with")):
+        x = tr[key]
+        s = summaries[key]
+        end = s["fall_time_s"] if s["fell"] else x.t[-1]
+        fig, ax = plt.subplots(figsize=(8, 3.6))
+        _shade_phases(ax, x, 1.5, end)
+        ax.plot(x.t, _ss_only(x), lw=1.0)
+        _zmp_axes(ax, 1.5, max(end, 2.5), s["push"])
+        outcome = f"fell at {s['fall_time_s']:.2f} s ({s['fall_reason']})" if s["fell"] else "no fall"
+        ax.set_title(f"Fig. {num}: ZMP with +20 N, {what} compensation: {outcome}")
+        ax.title.set_fontsize(9)
+        save(fig, name, f"ZMP with +20 N, {what} compensation (the paper's Fig. {num}).")
+
+    # Fig. 8: the feet at +20 N without compensation.
+    d = tr["push20_off"].truth
+    s = summaries["push20_off"]
+    end = (s["fall_time_s"] + 0.1) if s["fell"] else d["t"][-1]
+    sel = d["t"] <= end
+    sides = (("l", "left"), ("r", "right"))
+    fig = _two_rows([(d["t"][sel], d[f"foot_{k}_z"][sel] * 100, "-", f"{name} foot") for k, name in sides],
+                    [(d["t"][sel], np.degrees(d[f"foot_{k}_pitch"][sel]), "-", f"{name} foot") for k, name in sides],
+                    ("foot CoM height (cm)", "foot pitch (deg)"),
+                    "Fig. 8: the feet with +20 N, without compensation (dashed: the 10° tipping limit)",
+                    xlim=(1.5, max(end, 2.5)), push=(1.8, 2.0))
+    fig.axes[1].axhline(10, color="tab:red", lw=0.8, ls="--")
+    save(fig, "fig8_feet_20n_off.png", "The feet with +20 N, without compensation (the paper's Fig. 8).")
+    return made
+
+
+SUMMARY_KEYS = ("fell", "fall_reason", "fall_time_s", "steps", "steps_after_push", "zmp_max_m", "zmp_min_m",
+                "time_outside_boundary_s", "compensation_active_s")
+
+
+def summary_table(summaries: dict) -> str:
+    head = "| case | transport | fell | fall | steps | steps after push | ZMP max (cm) | ZMP min (cm) | " \
+           "outside band (s) | compensator active (s) |"
+    lines = [head, "|" + "---|" * 10]
+    for c in CASES:
+        s = summaries[c.key]
+        fall = f"{s['fall_reason']} at {s['fall_time_s']:.2f} s" if s["fell"] else "—"
+        sap = "—" if s.get("steps_after_push") is None else s["steps_after_push"]
+        cm = (lambda v: "—" if v is None else f"{v * 100:+.1f}")
+        lines.append(f"| {c.title} | {s['transport']} | {'yes' if s['fell'] else 'no'} | {fall} | {s['steps']} | "
+                     f"{sap} | {cm(s['zmp_max_m'])} | {cm(s['zmp_min_m'])} | {s['time_outside_boundary_s']} | "
+                     f"{s['compensation_active_s']} |")
+    return "\n".join(lines) + "\n"
+
+
+def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
+    md = ["# The paper's simulations as HIL sessions", "",
+          "Written by `make paper` (`biped-hil paper`). Each case is one session of "
+          f"{DURATION_S:g} s; the sensed ZMP is the controller's own (FW_STATUS on the bus), "
+          "relative to the supporting ankle, in single support. The band is ±3.5 cm (the paper's 7 cm).", "",
+          summary_table(summaries), ""]
+    for name, caption in made:
+        md += [f"![{caption}]({name})", "", caption, ""]
+    path = out / "report.md"
+    path.write_text("\n".join(md))
+    (out / "summaries.json").write_text(json.dumps(summaries, indent=1) + "\n")
+    return path
+
+
+def load_summaries(out: Path, cases=CASES) -> dict:
+    return {c.key: json.loads((out / c.key / "summary.json").read_text()) for c in cases}
+
+
+def _sessions(cmd_name: str, out: Path, transport: str, quiet: bool, cases) -> int:
+    """Runs the cases; over SocketCAN on a host without CAN, inside one VM boot."""
+    if transport == "socketcan" and not vm.host_can_run() and not vm.in_vm():
+        cmd = [str(VENV_BIN / "biped-hil"), cmd_name, "--out", str(out), "--runs-only",
+               "--transport", "socketcan"] + (["--quiet"] if quiet else [])
+        try:
+            rc = vm.run_in_vm(cmd, [out, ROOT / "build"])
+        except vm.VmError as e:
+            print(f"biped-hil: {e}", file=sys.stderr)
+            return 3
+        if rc != 0:
+            print(f"biped-hil: the sessions in the VM failed (exit {rc})", file=sys.stderr)
+            return 4
+        return 0
+    try:
+        run_cases(out, transport, quiet=quiet, cases=cases)
+    except session.SessionError as e:
+        print(f"biped-hil: session failed: {e}", file=sys.stderr)
+        return 4
+    return 0
+
+
+def _run_or_load(args, cmd_name: str, cases) -> tuple[Path, dict | None, int]:
+    """The sessions (unless --draw-only), then their summaries (unless
+    --runs-only): (out, summaries or None, exit code when None)."""
+    out: Path = args.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    if not args.draw_only:
+        rc = _sessions(cmd_name, out, args.transport, args.quiet, cases)
+        if rc or args.runs_only:
+            return out, None, rc
+    try:
+        return out, load_summaries(out, cases), 0
+    except FileNotFoundError as e:
+        print(f"biped-hil: no session in {out}: {e.filename}; run without --draw-only first", file=sys.stderr)
+        return out, None, 2
+
+
+def demo_main(args) -> int:
+    """make demo: +20 N with and without compensation over the bus."""
+    out, summaries, rc = _run_or_load(args, "demo", DEMO_CASES)
+    if summaries is None:
+        return rc
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    for c, style in zip(DEMO_CASES, ("-", "--")):
+        tr = load_trace(out / c.key)
+        s = summaries[c.key]
+        outcome = f"fell at {s['fall_time_s']:.2f} s" if s["fell"] else "no fall"
+        ax.plot(tr.t, _ss_only(tr), style, lw=1.0, label=f"{c.title}: {outcome}")
+    _zmp_axes(ax, 1.5, DURATION_S, summaries[DEMO_CASES[0].key]["push"])
+    ax.set_title("+20 N at 1.8-2.0 s over SocketCAN: sensed ZMP in single support, with and without compensation")
+    ax.title.set_fontsize(9)
+    ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    fig_path = out / "demo_zmp_20n.png"
+    fig.savefig(fig_path, dpi=120)
+    plt.close(fig)
+    for c in DEMO_CASES:
+        s = summaries[c.key]
+        what = (f"FELL ({s['fall_reason']} at {s['fall_time_s']:.2f} s)" if s["fell"]
+                else f"walked on: {s['steps_after_push']} steps after the push")
+        print(f"demo: {c.title} [{s['transport']}]: {what}; ZMP {s['zmp_min_m'] * 100:+.1f}.."
+              f"{s['zmp_max_m'] * 100:+.1f} cm, {s['time_outside_boundary_s']} s outside the band")
+    print(f"demo: figure {fig_path}")
+    return 0
+
+
+def main(args) -> int:
+    out, summaries, rc = _run_or_load(args, "paper", CASES)
+    if summaries is None:
+        return rc
+    made = figures(out, summaries)
+    path = report(out, summaries, made)
+    print(summary_table(summaries), end="")
+    print(f"report: {path}")
+    print(f"figures: {', '.join(str(out / n) for n, _ in made)}")
+    return 0
