@@ -15,7 +15,7 @@ without the on-line ZMP compensator (issue 5).
 import numpy as np
 import pytest
 
-from biped_hil import gait_metrics, paper, protocol, scenario, session
+from biped_hil import gait_metrics, paper, scenario, session
 
 DURATION_S = 6.0
 PUSH_END_S = 2.0
@@ -42,10 +42,9 @@ def runs(built, tmp_path_factory):
 
 def _beyond_band_cm_s(trace):
     """The single-support ZMP's excursion past the band, integrated (cm s)."""
-    z = np.abs(np.nan_to_num(trace.zmp_rel_m)) * 100
-    ss = (trace.phase == gait_metrics.GAIT_SS) & np.isin(trace.support, (1, 2))
+    z = np.abs(np.nan_to_num(paper.ss_zmp_cm(trace)))
     over = np.clip(z - gait_metrics.BAND_HALF_M * 100, 0, None)
-    return float(np.sum(over[ss]) * gait_metrics.CYCLE_S)
+    return float(np.sum(over) * gait_metrics.CYCLE_S)
 
 
 def test_no_push_walk_is_the_same_with_the_compensator_on(runs):
@@ -96,8 +95,8 @@ def test_20n_without_compensation_zmp_stays_at_the_toe_and_the_robot_falls(runs)
     assert s["fell"], "the paper's Fig. 7-8: without compensation +20 N is a fall"
     assert s["fall_reason"].startswith(("foot_tipped", "base_pitch", "base_low", "body_contact"))
     tr = paper.load_trace(out)
-    ss = (tr.phase == gait_metrics.GAIT_SS) & np.isin(tr.support, (1, 2)) & (tr.t < s["fall_time_s"])
-    at_toe = ss & (np.nan_to_num(tr.zmp_rel_m) >= TOE_M - 0.0005)
+    zmp_cm = np.where(tr.t < s["fall_time_s"], paper.ss_zmp_cm(tr), np.nan)
+    at_toe = np.nan_to_num(zmp_cm) >= (TOE_M - 0.0005) * 100
     # It reaches the toe and stays there: the longest run of cycles at the toe.
     runs_ = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], at_toe.astype(int), [0]]))))[::2]
     assert s["zmp_max_m"] >= TOE_M

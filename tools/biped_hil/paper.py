@@ -111,10 +111,11 @@ def _zmp_axes(ax, t0: float, t1: float, push: dict | None):
     ax.grid(alpha=0.3)
 
 
-def _ss_only(tr: Trace):
+def ss_zmp_cm(tr: Trace):
+    """The ZMP in cm where the summary judges it: single support, one foot down."""
     import numpy as np
     z = tr.zmp_rel_m * 100
-    return np.where(tr.phase == gait_metrics.GAIT_SS, z, np.nan)
+    return np.where((tr.phase == gait_metrics.GAIT_SS) & np.isin(tr.support, (1, 2)), z, np.nan)
 
 
 def _two_rows(top, bottom, ylabels, title, xlim=None, push=None):
@@ -157,7 +158,7 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
     w = tr["walk"]
     fig, ax = plt.subplots(figsize=(8, 3.6))
     _shade_phases(ax, w, 0.3, DURATION_S)
-    ax.plot(w.t, _ss_only(w), lw=0.9, label="sensed ZMP (single support)")
+    ax.plot(w.t, ss_zmp_cm(w), lw=0.9, label="sensed ZMP (single support)")
     _zmp_axes(ax, 0.3, w.t[-1], None)
     ax.set_title("Fig. 4: ZMP without disturbance (band ±3.5 cm dashed, sole ±5 cm dotted, double supports grey)")
     ax.title.set_fontsize(9)
@@ -175,8 +176,8 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
     t0, t1 = 1.5, 3.2
     fig, ax = plt.subplots(figsize=(8, 3.6))
     _shade_phases(ax, tr["push15_on"], t0, t1)
-    ax.plot(tr["push15_off"].t, _ss_only(tr["push15_off"]), "--", lw=1.0, label="without compensation")
-    ax.plot(tr["push15_on"].t, _ss_only(tr["push15_on"]), lw=1.0, label="with compensation")
+    ax.plot(tr["push15_off"].t, ss_zmp_cm(tr["push15_off"]), "--", lw=1.0, label="without compensation")
+    ax.plot(tr["push15_on"].t, ss_zmp_cm(tr["push15_on"]), lw=1.0, label="with compensation")
     _zmp_axes(ax, t0, t1, summaries["push15_on"]["push"])
     ax.set_title("Fig. 5: ZMP with +15 N at 1.8-2.0 s (orange), with and without compensation")
     ax.title.set_fontsize(9)
@@ -210,7 +211,7 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
         end = s["fall_time_s"] if s["fell"] else x.t[-1]
         fig, ax = plt.subplots(figsize=(8, 3.6))
         _shade_phases(ax, x, 1.5, end)
-        ax.plot(x.t, _ss_only(x), lw=1.0)
+        ax.plot(x.t, ss_zmp_cm(x), lw=1.0)
         _zmp_axes(ax, 1.5, max(end, 2.5), s["push"])
         outcome = f"fell at {s['fall_time_s']:.2f} s ({s['fall_reason']})" if s["fell"] else "no fall"
         ax.set_title(f"Fig. {num}: ZMP with +20 N, {what} compensation: {outcome}")
@@ -321,7 +322,10 @@ def demo_main(args) -> int:
         tr = load_trace(out / c.key)
         s = summaries[c.key]
         outcome = f"fell at {s['fall_time_s']:.2f} s" if s["fell"] else "no fall"
-        ax.plot(tr.t, _ss_only(tr), style, lw=1.0, label=f"{c.title}: {outcome}")
+        z = ss_zmp_cm(tr)
+        if s["fell"]:
+            z[tr.t > s["fall_time_s"]] = float("nan")     # on the ground: not a ZMP to judge
+        ax.plot(tr.t, z, style, lw=1.0, label=f"{c.title}: {outcome}")
     _zmp_axes(ax, 1.5, DURATION_S, summaries[DEMO_CASES[0].key]["push"])
     ax.set_title("+20 N at 1.8-2.0 s over SocketCAN: sensed ZMP in single support, with and without compensation")
     ax.title.set_fontsize(9)

@@ -27,6 +27,9 @@ from .paths import INPROC_BIN
 # support 0.10 s, two steps to a cycle; the paper's onset is mid single support.
 GAIT_CYCLE_S = 1.30
 PAPER_ONSET_S = 1.8
+# Session time of the walk's phases: it starts at 0.3 s, single support k
+# (1-based) begins at 1.0 + 0.65 (k - 1) s and lasts 0.55 s.
+FIRST_SS_S, STEP_S, SS_S = 1.0, 0.65, 0.55
 
 
 @dataclass(frozen=True)
@@ -152,9 +155,19 @@ def plot(rows: list[dict], path: Path, paper_onset_s: float = PAPER_ONSET_S):
             continue
         sign = -1 if key.startswith("pull") else 1
         ax.plot(x, [sign * r.get(key, float("nan")) for r in rows], style, label=label)
+    lo, hi = min(x), max(x)
+    k = 0
+    while FIRST_SS_S + k * STEP_S < hi + STEP_S:
+        ds0 = FIRST_SS_S + k * STEP_S + SS_S
+        if ds0 + STEP_S - SS_S > lo - STEP_S:
+            ax.axvspan(ds0, ds0 + STEP_S - SS_S, color="0.9", lw=0)
+        k += 1
+    ax.set_xlim(lo - 0.05, hi + 0.05)
     ax.axvline(paper_onset_s, color="0.6", lw=0.8)
+    ax.text(paper_onset_s, 0.98, " the paper's onset", transform=ax.get_xaxis_transform(), fontsize=7,
+            va="top", color="0.4")
     ax.axhline(0, color="0.3", lw=0.6)
-    ax.set_xlabel("push onset (s of session time; 0.2 s push)")
+    ax.set_xlabel("push onset (s of session time; 0.2 s push; grey: double supports)")
     ax.set_ylabel("largest force survived (N; pulls negative)")
     ax.set_title("Push recovery over one gait cycle")
     ax.legend(fontsize=8)
