@@ -47,6 +47,13 @@ def test_draw_only_redraws_from_the_sessions_and_refuses_an_empty_folder(made, t
     assert (out / "report.md").read_text() == before
     assert cli.main(["paper", "--out", str(tmp_path / "none"), "--draw-only"]) == 2
     assert "run without --draw-only" in capsys.readouterr().err
+    # A session folder with its summary but an empty bus log: a message, not a traceback.
+    import shutil
+    torn = tmp_path / "torn"
+    shutil.copytree(out, torn)
+    (torn / "walk" / "bus.log").write_text("")
+    assert cli.main(["paper", "--out", str(torn), "--draw-only"]) == 2
+    assert "bus.log" in capsys.readouterr().err
 
 
 def test_demo_prints_both_outcomes_and_the_figure(made, capsys):

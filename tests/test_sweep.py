@@ -35,7 +35,7 @@ def test_sweep_finds_the_first_fall_in_1_n_steps(swept):
 def test_sweep_writes_a_table_and_a_plot(swept):
     _, out = swept
     md = (out / "sweep.md").read_text()
-    assert "| 1.800 | 15 | ≥ 16 |" in md
+    assert "| 1.8000 | 15 | ≥ 16 |" in md
     png = (out / "sweep.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
 
@@ -46,7 +46,8 @@ def test_onsets_cover_one_gait_cycle_from_the_papers():
     assert o[-1] < 1.8 + sweep.GAIT_CYCLE_S and o[1] - o[0] == pytest.approx(sweep.GAIT_CYCLE_S / 8, abs=1e-4)
 
 
-@pytest.mark.parametrize("args", [["--onsets", "0"], ["--onset", "x"], ["--onset", "0.1"], ["--max-force", "0"],
+@pytest.mark.parametrize("args", [["--onsets", "0"], ["--onset", "x"], ["--onset", "0.1"], ["--onset", "nan"],
+                                  ["--onset", "inf"], ["--after", "nan"], ["--max-force", "0"],
                                   ["--push-duration", "-1"], ["--after", "0"], ["--jobs", "-2"],
                                   ["--bogus"]])
 def test_bad_sweep_arguments_exit_2(tmp_path, args, capsys):

@@ -30,7 +30,9 @@ void walk_params_default(walk_params_t *p)
     /* A foot due on the ground that has not touched it (a push tipped the
      * supporting foot onto its toe and lifted the robot by a few mm, or
      * the ground is lower) goes on down instead of hovering above it
-     * while the weight is scheduled across: 5 cm/s, at most 2 cm. */
+     * while the weight is scheduled across: 30 cm/s, at most 2 cm (the
+     * double support it would lose is the one that brakes after a push;
+     * 5 and 15 cm/s landed too late to save +15 N). */
     p->touchdown_search_m_s = R(0.30f);
     p->touchdown_search_max_m = R(0.02f);
     /* Base: M0 is the robot's own apparent inertia at the base with both
@@ -59,15 +61,17 @@ void walk_params_default(walk_params_t *p)
     p->cop_margin_m = R(0.005f);
     /* A landing foot is not the supporting one: its load is still coming
      * and its pad is still settling, so its share of the moment stops
-     * with its CoP 2 cm inside the sole (3 cm from the ankle); what it
+     * with its CoP 1 cm inside the sole (4 cm from the ankle); what it
      * cannot take stays with the supporting foot, whose limit gives up
      * base x. Without this, a push that left both feet on their toes in
      * the double support tipped the landing foot over its toe (+15 N). */
     p->accept_cop_margin_m = R(0.01f);
     /* The paper ramps the weight across on a schedule; when the supporting
      * foot's sole cannot carry the moment the base impedance asks, the
-     * weight goes across sooner (or later) instead: braking after a push
-     * is the front foot taking the load, not the rear one's toe. */
+     * moment and then the weight go to the foot ahead sooner instead:
+     * braking after a push is the front foot taking the load, not the
+     * rear one's toe. Any pressing foot ahead counts: a swing foot
+     * already down early in a single support too. */
     p->load_shift = 1;
     p->load_shift_min_n = R(10.0f);
     /* The nominal walk's rear toe touches its limit briefly in every
@@ -241,7 +245,7 @@ static real_t damping(real_t zeta, real_t mass, real_t stiffness)
  * change by -J_other^T e_axis, the support wrench by J_c,base^-T of that,
  * and the joints' torques by -J_other^T e_axis too. Returns 1 if it moved. */
 static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], int axis, real_t d_lo,
-                          real_t d_hi, real_t per_n, real_t za, real_t fz_meas, fbd_wrench_t *wc,
+                          real_t d_hi, real_t per_n, real_t slack, real_t za, real_t fz_meas, fbd_wrench_t *wc,
                           fbd_wrench_t *other, real_t gen[FBD_NDOF])
 {
     real_t dgen[3], dw[3];
@@ -253,10 +257,10 @@ static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], i
     const real_t dload = wc->fz_n < fz_meas ? dw[1] : R(0.0f);
     const real_t c_g = wc->my_nm + za * wc->fx_n;
     const real_t den = (dw[2] + za * dw[0]) - per_n * dload;
-    if (!(real_abs(den) > R(1e-4f)) || c_g >= per_n * load) {
+    if (!(real_abs(den) > R(1e-4f)) || c_g >= per_n * load - slack) {
         return 0;
     }
-    const real_t d = real_clamp((per_n * load - c_g) / den, d_lo, d_hi);
+    const real_t d = real_clamp((per_n * load - slack - c_g) / den, d_lo, d_hi);
     if (d == R(0.0f)) {
         return 0;
     }
@@ -529,18 +533,18 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
          * what binds: that is a base running ahead. (Both ways, the
          * nominal walk's weight transfer was rescheduled at every lift-off,
          * where the rear foot's limits shrink to nothing with its load.) */
-        int ahead = 0;
+        fbd_pose_t other = { R(0.0f), R(0.0f), R(0.0f) };
         if (shifter >= 0) {
-            fbd_pose_t other;
             fbd_foot_pose(m, q, shifter, &other);
-            ahead = other.x_m > ankle.x_m;
         }
+        const int ahead = shifter >= 0 && other.x_m > ankle.x_m;
+        /* Past the deadband only the excess beyond it moves (the shift's
+         * target is c_lo - deadband, base x takes the last part as below
+         * it): the law stays continuous where the shift sets in. */
         if (p->load_shift && ahead && c_g < c_lo - p->load_shift_deadband_nm) {
             /* First the moment, then the weight, then the moment the
-             * weight now allows: the foot ahead brakes with its own sole
-             * before the schedule of the weight is touched. */
-            fbd_pose_t other;
-            fbd_foot_pose(m, q, shifter, &other);
+             * measured load of the foot ahead allows: it brakes with its
+             * own sole before the schedule of the weight is touched. */
             const real_t za_o = real_clamp(other.z_m, R(0.0f), R(0.5f));
             const real_t per_n = -(m->sole_toe_m - p->cop_margin_m);
             for (int k = 0; k < 3; ++k) {
@@ -558,7 +562,8 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                     d_hi = R(0.0f);
                 }
                 if (d_hi > d_lo &&
-                    shift_to_other(At, J[shifter], axis, d_lo, d_hi, per_n, za, fz_meas, &wc, &known[shifter], gen)) {
+                    shift_to_other(At, J[shifter], axis, d_lo, d_hi, per_n, p->load_shift_deadband_nm, za, fz_meas,
+                                   &wc, &known[shifter], gen)) {
                     flags |= WALK_FLAG_LOAD_SHIFTED;
                 }
             }

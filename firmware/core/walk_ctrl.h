@@ -90,14 +90,14 @@ enum {
 
 /* Flags of one cycle (walk_out_t.flags). */
 enum {
-    WALK_FLAG_COP_LIMITED = 1u << 0,    /* the support moment was cut to the sole */
+    WALK_FLAG_COP_LIMITED = 1u << 0,    /* a foot's moment was cut to its sole (support or accepting) */
     WALK_FLAG_TAU_SATURATED = 1u << 1,  /* a torque hit its limit */
     WALK_FLAG_LEG_SINGULAR = 1u << 2,   /* a leg Jacobian's determinant was floored */
     WALK_FLAG_UNLOADED = 1u << 3,       /* the support foot would have to pull the ground */
     WALK_FLAG_BAD_INPUT = 1u << 4,      /* a NaN input was replaced by zero */
     WALK_FLAG_DAMPING_CAPPED = 1u << 5, /* a free foot's damping hit its cap */
     WALK_FLAG_BASE_X_RELAXED = 1u << 6, /* the base x acceleration gave way to the sole limit */
-    WALK_FLAG_LOAD_SHIFTED = 1u << 7    /* a double support moved weight off its schedule */
+    WALK_FLAG_LOAD_SHIFTED = 1u << 7    /* moment or weight moved to the pressing foot ahead */
 };
 
 typedef struct {

@@ -7,7 +7,8 @@
  * dz, dz', dz''. The walking controller tracks z_nom + dz (base impedance,
  * Eq. 7), so the offset is what the paper calls the on-line trajectory.
  *
- * ACTIVE (ZMP outside the band): dz'' = K_gain e_acc, with e_acc in one of
+ * ACTIVE (ZMP outside the band on the toe side; the heel side too with
+ * act_on_heel, else it is only watched): dz'' = K_gain e_acc, with e_acc in one of
  * two forms (zc_params_t.form):
  * - ZC_FORM_EQ12, the paper's Eq. 12 with only the base mass m0 and the
  *   swing-leg mass m_s (DESIGN section 7):

@@ -13,6 +13,7 @@ Exit codes: 0 done (for run: the robot did not fall), 1 the robot fell,
 """
 import argparse
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -205,15 +206,16 @@ def _sweep_usage(args) -> str | None:
         return "--onsets needs 1..100"
     if args.onset:
         try:
-            if any(float(v) < 0.5 for v in args.onset):
-                return "--onset needs S >= 0.5 (the walk starts at 0.3 s)"
+            values = [float(v) for v in args.onset]
         except ValueError:
             return "--onset needs a number of seconds"
+        if not all(math.isfinite(v) and 0.5 <= v <= 1e4 for v in values):
+            return "--onset needs 0.5 <= S <= 10000 (the walk starts at 0.3 s)"
     if not 1 <= args.max_force <= 500:
         return "--max-force needs 1..500 N"
-    if not 0 < args.push_duration <= 5:
+    if not (math.isfinite(args.push_duration) and 0 < args.push_duration <= 5):
         return "--push-duration needs 0 < S <= 5"
-    if not 0 < args.after <= 60:
+    if not (math.isfinite(args.after) and 0 < args.after <= 60):
         return "--after needs 0 < S <= 60"
     if args.jobs < 0:
         return "--jobs needs N >= 0"

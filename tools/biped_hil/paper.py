@@ -303,9 +303,17 @@ def _run_or_load(args, cmd_name: str, cases) -> tuple[Path, dict | None, int]:
         if rc or args.runs_only:
             return out, None, rc
     try:
-        return out, load_summaries(out, cases), 0
+        summaries = load_summaries(out, cases)
+        for c in cases:
+            for name in ("bus.log", "truth.csv"):
+                if not (out / c.key / name).is_file() or (out / c.key / name).stat().st_size == 0:
+                    raise FileNotFoundError(2, "missing or empty", str(out / c.key / name))
+        return out, summaries, 0
     except FileNotFoundError as e:
         print(f"biped-hil: no session in {out}: {e.filename}; run without --draw-only first", file=sys.stderr)
+        return out, None, 2
+    except (ValueError, KeyError) as e:
+        print(f"biped-hil: a session in {out} is unreadable ({e}); run without --draw-only", file=sys.stderr)
         return out, None, 2
 
 
@@ -338,8 +346,9 @@ def demo_main(args) -> int:
         s = summaries[c.key]
         what = (f"FELL ({s['fall_reason']} at {s['fall_time_s']:.2f} s)" if s["fell"]
                 else f"walked on: {s['steps_after_push']} steps after the push")
-        print(f"demo: {c.title} [{s['transport']}]: {what}; ZMP {s['zmp_min_m'] * 100:+.1f}.."
-              f"{s['zmp_max_m'] * 100:+.1f} cm, {s['time_outside_boundary_s']} s outside the band")
+        zmp = ("no single-support ZMP" if s["zmp_min_m"] is None or s["zmp_max_m"] is None
+               else f"ZMP {s['zmp_min_m'] * 100:+.1f}..{s['zmp_max_m'] * 100:+.1f} cm")
+        print(f"demo: {c.title} [{s['transport']}]: {what}; {zmp}, {s['time_outside_boundary_s']} s outside the band")
     print(f"demo: figure {fig_path}")
     return 0
 

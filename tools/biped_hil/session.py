@@ -173,7 +173,7 @@ def summarize(req: Request) -> dict:
     push_end = req.push["start_s"] + req.push["duration_s"]
     steps_after_push = sum(1 for t in gait_metrics.step_times(truth)
                            if t > push_end and (fall_t is None or t <= fall_t))
-    td = gait_metrics.touchdowns_from_truth(truth)
+    td = gait_metrics.touchdowns_from_truth(truth if fall_t is None else truth[truth["t"] <= fall_t])
     zmp = gait_metrics.zmp_from_bus_log(bus_log, fall_t) if bus_log.exists() else None
     summary = {
         "scenario": req.scenario.name,
@@ -200,7 +200,7 @@ def summarize(req: Request) -> dict:
         "modulation": req.scenario.modulation,
         "compensation_active_s": zmp.compensation_active_s if zmp else None,
         "push": req.push,
-        # Steps that began after the push had ended (up to a fall).
+        # Steps that landed after the push had ended (up to a fall).
         "steps_after_push": steps_after_push if req.push["force_n"] != 0 else None,
         "bus_load_max_pct": round(load.max_pct, 2) if load else None,
         "bus_load_mean_pct": round(load.mean_pct, 2) if load else None,

@@ -86,7 +86,8 @@ def sweep(onset_list: list[float], max_force_n: int, push_s: float, after_s: flo
     series = [Series(o, c, sg) for o in onset_list for c in (False, True) for sg in ((1, -1) if pulls else (1,))]
     results: list[SeriesResult] = []
     t0 = time.monotonic()
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+    pool = ProcessPoolExecutor(max_workers=jobs)
+    try:
         futs = {pool.submit(run_series, s, max_force_n, push_s, after_s, binary): s for s in series}
         for fut in as_completed(futs):
             r = fut.result()
@@ -97,6 +98,12 @@ def sweep(onset_list: list[float], max_force_n: int, push_s: float, after_s: flo
                       f"{'on ' if r.comp else 'off'}, {word}: survives {r.max_survived_n} N"
                       f"{'' if r.first_fall_n is None else f', falls at {r.first_fall_n} N ({r.fall_reason})'}"
                       f"  [{time.monotonic() - t0:.0f} s]", file=progress, flush=True)
+    except BaseException:
+        # A failed series or Ctrl-C: drop what is queued instead of running
+        # the rest of the grid first (the running sessions end by themselves).
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     results.sort(key=lambda r: (r.onset_s, r.sign, r.comp))
     return results
 
@@ -132,7 +139,7 @@ def markdown(rows: list[dict], max_force_n: int) -> str:
         return "—" if v is None else (f"≥ {v}" if v == max_force_n else str(v))
 
     for r in rows:
-        line = (f"| {r['onset_s']:.3f} | {cell(r.get('push_off_n'))} | {cell(r.get('push_on_n'))} | "
+        line = (f"| {r['onset_s']:.4f} | {cell(r.get('push_off_n'))} | {cell(r.get('push_on_n'))} | "
                 f"{r.get('push_ratio') if r.get('push_ratio') is not None else '—'} |")
         if has_pull:
             line += (f" {cell(r.get('pull_off_n'))} | {cell(r.get('pull_on_n'))} | "
@@ -194,6 +201,9 @@ def main(args) -> int:
     except RuntimeError as e:
         print(f"biped-hil: sweep failed: {e}", file=sys.stderr)
         return 4
+    except KeyboardInterrupt:
+        print("biped-hil: sweep interrupted; nothing written", file=sys.stderr)
+        return 130
     rows = table(results)
     doc = {"max_force_n": args.max_force, "push_duration_s": args.push_duration, "after_s": args.after,
            "wall_s": round(time.monotonic() - t0, 1), "series": [asdict(r) for r in results], "table": rows}
