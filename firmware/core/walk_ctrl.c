@@ -245,7 +245,7 @@ static real_t damping(real_t zeta, real_t mass, real_t stiffness)
  * change by -J_other^T e_axis, the support wrench by J_c,base^-T of that,
  * and the joints' torques by -J_other^T e_axis too. Returns 1 if it moved. */
 static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], int axis, real_t d_lo,
-                          real_t d_hi, real_t per_n, real_t slack, real_t za, real_t fz_meas, fbd_wrench_t *wc,
+                          real_t d_hi, real_t per_n, real_t za, real_t fz_meas, fbd_wrench_t *wc,
                           fbd_wrench_t *other, real_t gen[FBD_NDOF])
 {
     real_t dgen[3], dw[3];
@@ -257,10 +257,10 @@ static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], i
     const real_t dload = wc->fz_n < fz_meas ? dw[1] : R(0.0f);
     const real_t c_g = wc->my_nm + za * wc->fx_n;
     const real_t den = (dw[2] + za * dw[0]) - per_n * dload;
-    if (!(real_abs(den) > R(1e-4f)) || c_g >= per_n * load - slack) {
+    if (!(real_abs(den) > R(1e-4f)) || c_g >= per_n * load) {
         return 0;
     }
-    const real_t d = real_clamp((per_n * load - slack - c_g) / den, d_lo, d_hi);
+    const real_t d = real_clamp((per_n * load - c_g) / den, d_lo, d_hi);
     if (d == R(0.0f)) {
         return 0;
     }
@@ -538,10 +538,15 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
             fbd_foot_pose(m, q, shifter, &other);
         }
         const int ahead = shifter >= 0 && other.x_m > ankle.x_m;
-        /* Past the deadband only the excess beyond it moves (the shift's
-         * target is c_lo - deadband, base x takes the last part as below
-         * it): the law stays continuous where the shift sets in. */
-        if (p->load_shift && ahead && c_g < c_lo - p->load_shift_deadband_nm) {
+        /* The shift sets in with a step where the deadband ends: all of
+         * the excess moves at once, up to 2 N.m of ankle torque in one
+         * cycle. Measured against two continuous laws (moving only the
+         * excess past the deadband, or ramping up to all of it over a
+         * second deadband): they cost 3-6 N of the push survived without
+         * compensation at the late onsets of the sweep (19 N against 13
+         * and 16 N at 2.125 s) and changed nothing with it. */
+        const real_t db = p->load_shift_deadband_nm;
+        if (p->load_shift && ahead && c_g < c_lo - db) {
             /* First the moment, then the weight, then the moment the
              * measured load of the foot ahead allows: it brakes with its
              * own sole before the schedule of the weight is touched. */
@@ -562,7 +567,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                     d_hi = R(0.0f);
                 }
                 if (d_hi > d_lo &&
-                    shift_to_other(At, J[shifter], axis, d_lo, d_hi, per_n, p->load_shift_deadband_nm, za, fz_meas,
+                    shift_to_other(At, J[shifter], axis, d_lo, d_hi, per_n, za, fz_meas,
                                    &wc, &known[shifter], gen)) {
                     flags |= WALK_FLAG_LOAD_SHIFTED;
                 }
