@@ -238,6 +238,14 @@ static real_t damping(real_t zeta, real_t mass, real_t stiffness)
 }
 
 
+/* The load a foot is taken to carry: the smaller of the one the controller
+ * asks of it and the one its sensor reads (a foot the ground does not yet
+ * push back on cannot take a moment), never negative. */
+static real_t carried_n(real_t asked_n, real_t measured_n)
+{
+    return real_clamp(asked_n < measured_n ? asked_n : measured_n, R(0.0f), R(1e4f));
+}
+
 /* Moves d (N along axis WALK_AX_Z, or N.m about WALK_AX_PITCH) of the
  * ground's wrench onto the other foot, d in [d_lo, d_hi], so that the
  * supporting foot's moment about its ground point comes to per_n times its
@@ -253,7 +261,7 @@ static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], i
         dgen[r] = -Jo[axis][r];
     }
     (void)solve3(At, dgen, R(0.5f), dw);
-    const real_t load = real_clamp(wc->fz_n < fz_meas ? wc->fz_n : fz_meas, R(0.0f), R(1e4f));
+    const real_t load = carried_n(wc->fz_n, fz_meas);
     const real_t dload = wc->fz_n < fz_meas ? dw[1] : R(0.0f);
     const real_t c_g = wc->my_nm + za * wc->fx_n;
     const real_t den = (dw[2] + za * dw[0]) - per_n * dload;
@@ -300,9 +308,11 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     update_modulation(s, in, touched);
 
     real_t J[2][3][FBD_NDOF], jdqd[2][3];
+    fbd_pose_t foot_pose[2];             /* each ankle, once a cycle: the free feet, the sole limits */
     for (int leg = 0; leg < 2; ++leg) {
         fbd_foot_jacobian(m, q, leg, J[leg]);
         fbd_foot_jdot_qd(m, q, qd, leg, jdqd[leg]);
+        fbd_foot_pose(m, q, leg, &foot_pose[leg]);
     }
 
     /* 1. Base impedance (Eq. 7). */
@@ -341,8 +351,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         } else {
             real_t minv[3][3];
             leg_mobility(H, J[leg], leg, minv);
-            fbd_pose_t pose;
-            fbd_foot_pose(m, q, leg, &pose);
+            const fbd_pose_t pose = foot_pose[leg];
             const real_t x[WALK_NAX] = { pose.x_m, pose.z_m, pose.pitch_rad };
             const gait_state_t *fr = &ref->foot[leg];
             real_t xr[WALK_NAX] = { fr->x_m, fr->z_m, fr->pitch_rad };
@@ -482,16 +491,13 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                 continue;
             }
             /* Its share follows the load it has, not only the one it asks for. */
-            const real_t fa = real_clamp(known[leg].fz_n < meas[leg].fz_n ? known[leg].fz_n : meas[leg].fz_n,
-                                         R(0.0f), R(1e4f));
+            const real_t fa = carried_n(known[leg].fz_n, meas[leg].fz_n);
             const real_t fs = real_clamp(wc.fz_n, R(0.0f), R(1e4f));
             const real_t share = fa / (fa + fs + R(1.0f));   /* +1 N: never 0 / 0 */
             known[leg].fx_n += share * wc.fx_n;
             known[leg].my_nm += share * wc.my_nm;
             {
-                fbd_pose_t ankle;
-                fbd_foot_pose(m, q, leg, &ankle);
-                const real_t za = real_clamp(ankle.z_m, R(0.0f), R(0.5f));
+                const real_t za = real_clamp(foot_pose[leg].z_m, R(0.0f), R(0.5f));
                 const real_t lo = -(m->sole_toe_m - p->accept_cop_margin_m) * fa - za * known[leg].fx_n;
                 const real_t hi = (m->sole_heel_m - p->accept_cop_margin_m) * fa - za * known[leg].fx_n;
                 const real_t my = real_clamp(known[leg].my_nm, lo, hi < lo ? lo : hi);
@@ -511,11 +517,10 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
          * sole, for the load the foot has (the measured one, when it is
          * less than the computed one): an ankle torque the ground cannot
          * react spins the light foot instead of moving the base. */
-        fbd_pose_t ankle;
-        fbd_foot_pose(m, q, support, &ankle);
+        const fbd_pose_t ankle = foot_pose[support];
         const real_t za = real_clamp(ankle.z_m, R(0.0f), R(0.5f));
         const real_t fz_meas = meas[support].fz_n;
-        const real_t load = real_clamp(wc.fz_n < fz_meas ? wc.fz_n : fz_meas, R(0.0f), R(1e4f));
+        const real_t load = carried_n(wc.fz_n, fz_meas);
         if (wc.fz_n <= R(0.0f)) {
             flags |= WALK_FLAG_UNLOADED;
         }
@@ -533,11 +538,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
          * what binds: that is a base running ahead. (Both ways, the
          * nominal walk's weight transfer was rescheduled at every lift-off,
          * where the rear foot's limits shrink to nothing with its load.) */
-        fbd_pose_t other = { R(0.0f), R(0.0f), R(0.0f) };
-        if (shifter >= 0) {
-            fbd_foot_pose(m, q, shifter, &other);
-        }
-        const int ahead = shifter >= 0 && other.x_m > ankle.x_m;
+        const int ahead = shifter >= 0 && foot_pose[shifter].x_m > ankle.x_m;
         /* The shift sets in with a step where the deadband ends: all of
          * the excess moves at once, up to 2 N.m of ankle torque in one
          * cycle. Measured against two continuous laws (moving only the
@@ -550,7 +551,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
             /* First the moment, then the weight, then the moment the
              * measured load of the foot ahead allows: it brakes with its
              * own sole before the schedule of the weight is touched. */
-            const real_t za_o = real_clamp(other.z_m, R(0.0f), R(0.5f));
+            const real_t za_o = real_clamp(foot_pose[shifter].z_m, R(0.0f), R(0.5f));
             const real_t per_n = -(m->sole_toe_m - p->cop_margin_m);
             for (int k = 0; k < 3; ++k) {
                 const int axis = (k == 1) ? WALK_AX_Z : WALK_AX_PITCH;
@@ -559,9 +560,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                     d_lo = R(0.0f);
                     d_hi = wc.fz_n - p->load_shift_min_n;   /* about: dfz_support = -dfz_other */
                 } else {
-                    const real_t fa = real_clamp(known[shifter].fz_n < meas[shifter].fz_n ? known[shifter].fz_n
-                                                                                           : meas[shifter].fz_n,
-                                                 R(0.0f), R(1e4f));
+                    const real_t fa = carried_n(known[shifter].fz_n, meas[shifter].fz_n);
                     const real_t c_o = known[shifter].my_nm + za_o * known[shifter].fx_n;
                     d_lo = -(m->sole_toe_m - p->accept_cop_margin_m) * fa - c_o;
                     d_hi = R(0.0f);
@@ -572,7 +571,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                     flags |= WALK_FLAG_LOAD_SHIFTED;
                 }
             }
-            const real_t load2 = real_clamp(wc.fz_n < fz_meas ? wc.fz_n : fz_meas, R(0.0f), R(1e4f));
+            const real_t load2 = carried_n(wc.fz_n, fz_meas);
             c_lo = -(m->sole_toe_m - p->cop_margin_m) * load2;
             c_hi = (m->sole_heel_m - p->cop_margin_m) * load2;
             c_g = wc.my_nm + za * wc.fx_n;

@@ -16,7 +16,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from . import gait_metrics, protocol, scenario, session
+from . import gait_metrics, scenario, session
 from .paths import BUILD
 
 M4_HZ = 168e6
@@ -24,11 +24,6 @@ CPI = 1.25
 PERIOD_S = 1e-3
 SEGMENTS = {0: "initial double support", 1: "single support", 2: "double support", 3: "final double support",
             4: "at rest", 15: "not walking"}
-
-
-def _statuses(bus_log: Path) -> list[dict]:
-    return [protocol.decode(gait_metrics.FW_STATUS_ID, data)
-            for data in gait_metrics.frames(bus_log, gait_metrics.FW_STATUS_ID)]
 
 
 def _touchdown_cycles(truth: Path) -> set[int]:
@@ -66,7 +61,7 @@ def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], 
         if part and summ:
             counts[int(part.group(1)) - 1] = int(summ.group(1))   # part 1 is cycle 0
     shutil.rmtree(dumps)
-    statuses = _statuses(rec / "bus.log")
+    statuses = gait_metrics.statuses(rec / "bus.log")
     walking = [k for k in sorted(counts) if k < len(statuses) and statuses[k]["st_state"] == 3]
     ir = sorted(counts[k] for k in walking)
     median = ir[len(ir) // 2]

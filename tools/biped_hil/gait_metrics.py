@@ -120,6 +120,17 @@ def frames(bus_log: Path, can_id: int):
                 continue                      # a torn line: not ours to judge
 
 
+def statuses(bus_log: Path) -> list[dict]:
+    """Every FW_STATUS of a candump -L log, decoded, one per control cycle."""
+    return [protocol.decode(FW_STATUS_ID, data) for data in frames(bus_log, FW_STATUS_ID)]
+
+
+def single_support(support, phase):
+    """Where the sensed ZMP is judged against the band: the gait in single
+    support and one foot down (st_support). Scalars or numpy arrays."""
+    return (phase == GAIT_SS) & ((support == 1) | (support == 2))
+
+
 def zmp_from_bus_log(bus_log: Path, until_s: float | None = None) -> ZmpFigures:
     rel = []
     ss = undefined = active = 0
@@ -133,8 +144,7 @@ def zmp_from_bus_log(bus_log: Path, until_s: float | None = None) -> ZmpFigures:
         if until_s is not None and cycles * CYCLE_S > until_s:
             continue                          # after a fall: not walking any more
         active += int(m["st_comp_active"])
-        single = m["st_support"] in (1, 2) and m["st_gait_phase"] == GAIT_SS
-        if not single:
+        if not single_support(m["st_support"], m["st_gait_phase"]):
             continue
         ss += 1
         if m["st_zmp_valid"]:

@@ -15,7 +15,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import gait_metrics, protocol, scenario, session, vm
+from . import gait_metrics, scenario, session, vm
 from .paths import ROOT, VENV_BIN
 
 DURATION_S = 6.0          # the push ends at 2.0 s; 6 s leaves room for six steps after it
@@ -70,8 +70,7 @@ class Trace:
 
 def load_trace(case_dir: Path) -> Trace:
     import numpy as np
-    rows = [protocol.decode(gait_metrics.FW_STATUS_ID, b)
-            for b in gait_metrics.frames(case_dir / "bus.log", gait_metrics.FW_STATUS_ID)]
+    rows = gait_metrics.statuses(case_dir / "bus.log")
     n = len(rows)
     # FW_STATUS of cycle k answers SYNC k: the state at the end of period k.
     t = (np.arange(n) + 1) * gait_metrics.CYCLE_S
@@ -115,7 +114,7 @@ def ss_zmp_cm(tr: Trace):
     """The ZMP in cm where the summary judges it: single support, one foot down."""
     import numpy as np
     z = tr.zmp_rel_m * 100
-    return np.where((tr.phase == gait_metrics.GAIT_SS) & np.isin(tr.support, (1, 2)), z, np.nan)
+    return np.where(gait_metrics.single_support(tr.support, tr.phase), z, np.nan)
 
 
 def _two_rows(top, bottom, ylabels, title, xlim=None, push=None):
