@@ -17,6 +17,7 @@
 #include "plant/planar.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -61,14 +62,19 @@ int g_ode_users = 0;
 int child_body(int joint) { return 1 + joint; }                  // hip_l -> thigh_l, ...
 int parent_body(int joint) { return joint % 3 == 0 ? 0 : joint; }  // hip's parent is the base
 
+// One truth.csv field, byte for byte what "%.9g" prints (std::to_chars with
+// a precision is specified as printf's %.*g), at a fraction of its cost.
 void put(std::string& out, double v) {
-    char buf[40];
-    // "%.9g" prints NaN as "nan" or "-nan" depending on the sign bit; fix it
-    // so that files do not depend on how a NaN was produced.
-    if (std::isnan(v)) std::snprintf(buf, sizeof buf, "nan");
-    else std::snprintf(buf, sizeof buf, "%.9g", v + 0.0);   // + 0.0 turns -0 into 0
     if (!out.empty()) out += ',';
-    out += buf;
+    // NaN's sign would decide "nan" or "-nan"; files must not depend on how
+    // a NaN was produced.
+    if (std::isnan(v)) {
+        out += "nan";
+        return;
+    }
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v + 0.0, std::chars_format::general, 9);  // + 0.0: no "-0"
+    out.append(buf, r.ptr);
 }
 
 }  // namespace
@@ -84,6 +90,10 @@ struct Plant::Impl {
     std::array<std::vector<Vec2>, 2> sole;   // sole points, foot frame, relative to the foot CoM
     std::vector<PadContact> pads;            // one per foot
     std::vector<PadContact::PointForce> point_forces;   // scratch, reused every sub-step
+    mutable std::string row;                             // scratch for truth.csv, reused every period
+    // Every body's state at the end of the last period, read from ODE once
+    // (one atan2 per body) for everything that reports it.
+    std::array<Planar, kNumBodies> state{};
 
     std::array<double, kNumJoints> tau{};
     uint64_t cycles = 0;
@@ -117,6 +127,7 @@ struct Plant::Impl {
     void update_penetration();
     void check_fall();
     void check_diverged(uint64_t substep_index) const;
+    void refresh_state();
 };
 
 Plant::Impl::Impl(const Config& c) : cfg(c) {
@@ -259,6 +270,7 @@ Plant::Impl::Impl(const Config& c) : cfg(c) {
     const Vec2 sf(0.0, cfg.gravity_m_s2);
     imu.ax_m_s2 = sf.dot(fwd(th));
     imu.az_m_s2 = sf.dot(up(th));
+    refresh_state();
     update_penetration();
 }
 
@@ -371,11 +383,15 @@ void Plant::Impl::check_diverged(uint64_t substep_index) const {
     }
 }
 
+void Plant::Impl::refresh_state() {
+    for (int i = 0; i < kNumBodies; ++i) state[static_cast<size_t>(i)] = read_body(bodies[static_cast<size_t>(i)]);
+}
+
 // Geometric penetration at the end of the period (unclamped, so a bottomed
 // out pad shows as p > t_pad); 0 when the foot is clear of the pad.
 void Plant::Impl::update_penetration() {
     for (int side = 0; side < 2; ++side) {
-        const Planar f = read_body(bodies[static_cast<size_t>(3 + 3 * side)]);
+        const Planar& f = state[static_cast<size_t>(3 + 3 * side)];
         pen[static_cast<size_t>(side)] = pads[static_cast<size_t>(side)].max_penetration(f.c, f.th);
     }
 }
@@ -385,7 +401,7 @@ void Plant::Impl::update_penetration() {
 void Plant::Impl::check_fall() {
     if (fall.fell) return;
     std::string reason;
-    const Planar base = read_body(bodies[0]);
+    const Planar& base = state[0];
     if (base.c.y() < 0.6 * nominal_z) {
         reason = "base_low";
     } else if (std::abs(base.th) > 30.0 * kPi / 180.0) {
@@ -394,7 +410,7 @@ void Plant::Impl::check_fall() {
         const double hl = 0.5 * cfg.base_length_m, hh = 0.5 * cfg.base_height_m;
         for (int i = 0; i < kNumBodies && reason.empty(); ++i) {
             if (i % 3 == 0 && i != 0) continue;   // feet are allowed on the ground
-            const Planar b = read_body(bodies[static_cast<size_t>(i)]);
+            const Planar& b = state[static_cast<size_t>(i)];
             // Base box corners, or the two ends of a rod along body Y.
             const double half = 0.5 * ((i - 1) % 3 == 0 ? cfg.thigh_len_m : cfg.shank_len_m);
             const std::array<Vec2, 4> pts =
@@ -407,7 +423,7 @@ void Plant::Impl::check_fall() {
                 }
         }
         for (int side = 0; side < 2 && reason.empty(); ++side) {
-            const double th = read_body(bodies[static_cast<size_t>(3 + 3 * side)]).th;
+            const double th = state[static_cast<size_t>(3 + 3 * side)].th;
             if (wrench[static_cast<size_t>(side)].fz_n > 20.0 && std::abs(th) > 10.0 * kPi / 180.0)
                 reason = side == 0 ? "foot_tipped:l" : "foot_tipped:r";
         }
@@ -434,7 +450,7 @@ void Plant::step() {
     const Config& c = m.cfg;
     std::array<double, 2> fx{}, fz{}, my{};
     double x_fz = 0.0, push_sum = 0.0;
-    const Vec2 v0 = read_body(m.bodies[0]).v;
+    const Vec2 v0 = m.state[0].v;
     const uint64_t first = m.cycles * static_cast<uint64_t>(c.substeps);
 
     for (int i = 0; i < c.substeps; ++i) {
@@ -471,7 +487,8 @@ void Plant::step() {
     m.zmp_x = fz_total >= 1.0 ? (x_fz / ns) / fz_total : kNaN;
     m.push_avg = push_sum / ns;
 
-    const Planar base = read_body(m.bodies[0]);
+    m.refresh_state();
+    const Planar& base = m.state[0];
     const double period = c.physics_dt_s * ns;
     const Vec2 sf = (base.v - v0) / period + Vec2(0.0, c.gravity_m_s2);
     // Rotated with the end-of-period pitch, matching the pitch sample.
@@ -518,6 +535,7 @@ void Plant::set_state(double base_x, double base_z, double base_pitch, const std
     // An anchor belongs to a touchdown that no longer happened.
     m.pads.clear();
     for (int side = 0; side < 2; ++side) m.pads.emplace_back(c.pad, m.sole[static_cast<size_t>(side)]);
+    m.refresh_state();
     m.update_penetration();
 }
 
@@ -529,8 +547,8 @@ uint64_t Plant::cycles() const { return impl_->cycles; }
 std::array<double, kNumJoints> Plant::joint_q_rad() const {
     std::array<double, kNumJoints> q{};
     for (int j = 0; j < kNumJoints; ++j) {
-        const double d = read_body(impl_->bodies[static_cast<size_t>(child_body(j))]).th -
-                         read_body(impl_->bodies[static_cast<size_t>(parent_body(j))]).th;
+        const double d = impl_->state[static_cast<size_t>(child_body(j))].th -
+                         impl_->state[static_cast<size_t>(parent_body(j))].th;
         // Body pitches are each wrapped to (-pi, pi]; wrap the difference too.
         q[static_cast<size_t>(j)] = std::remainder(d, 2.0 * kPi);
     }
@@ -540,8 +558,8 @@ std::array<double, kNumJoints> Plant::joint_q_rad() const {
 std::array<double, kNumJoints> Plant::joint_qd_rad_s() const {
     std::array<double, kNumJoints> qd{};
     for (int j = 0; j < kNumJoints; ++j)
-        qd[static_cast<size_t>(j)] = read_body(impl_->bodies[static_cast<size_t>(child_body(j))]).w -
-                                     read_body(impl_->bodies[static_cast<size_t>(parent_body(j))]).w;
+        qd[static_cast<size_t>(j)] = impl_->state[static_cast<size_t>(child_body(j))].w -
+                                     impl_->state[static_cast<size_t>(parent_body(j))].w;
     return qd;
 }
 
@@ -562,7 +580,7 @@ ImuSample Plant::imu() const { return impl_->imu; }
 
 BodyState Plant::body(int index) const {
     if (index < 0 || index >= kNumBodies) throw std::out_of_range("plant::body: bad index");
-    const Planar b = read_body(impl_->bodies[static_cast<size_t>(index)]);
+    const Planar& b = impl_->state[static_cast<size_t>(index)];
     return BodyState{b.c.x(), b.c.y(), b.th, b.v.x(), b.v.y(), b.w};
 }
 
@@ -587,7 +605,8 @@ void Plant::write_truth_header(std::FILE* f) {
 }
 
 void Plant::write_truth_row(std::FILE* f) const {
-    std::string r;
+    std::string& r = impl_->row;
+    r.clear();
     put(r, time_s());
     for (int i = 0; i < kNumBodies; ++i) {
         const BodyState b = body(i);
@@ -603,7 +622,7 @@ void Plant::write_truth_row(std::FILE* f) const {
     put(r, impl_->pen[1]);
     put(r, impl_->pad_clamped ? 1.0 : 0.0);
     r += '\n';
-    std::fputs(r.c_str(), f);
+    std::fwrite(r.data(), 1, r.size(), f);
 }
 
 }  // namespace plant

@@ -36,10 +36,17 @@ public:
     }
     void log(long long cycle, uint32_t id, uint8_t len, const uint8_t* data) {
         if (!f_) return;
+        // Formatted by hand: printf per byte cost more than the controller.
+        static const char kHex[] = "0123456789ABCDEF";
         const long long us = cycle * 1000 + (slot_++);
-        std::fprintf(f_, "(%lld.%06lld) vcan0 %03X##1", us / 1000000, us % 1000000, id);
-        for (uint8_t i = 0; i < len; ++i) std::fprintf(f_, "%02X", data[i]);
-        std::fputc('\n', f_);
+        char line[192];
+        int n = std::snprintf(line, sizeof line, "(%lld.%06lld) vcan0 %03X##1", us / 1000000, us % 1000000, id);
+        for (uint8_t i = 0; i < len && n + 3 < static_cast<int>(sizeof line); ++i) {
+            line[n++] = kHex[data[i] >> 4];
+            line[n++] = kHex[data[i] & 0xF];
+        }
+        line[n++] = '\n';
+        std::fwrite(line, 1, static_cast<size_t>(n), f_);
     }
     void next_cycle() { slot_ = 0; }
 
