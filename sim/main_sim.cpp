@@ -153,6 +153,7 @@ int main(int argc, char** argv) {
         },
         usage);
     if (rc >= 0) return rc;
+    opt.bus_iface = iface;
 
     // Refuse impossible parameters before touching the bus or any file.
     try {
@@ -182,7 +183,10 @@ int main(int argc, char** argv) {
         std::vector<devices::Frame> out;
         int rc = 0;
         long long next_progress = 1000;
-        while (!session.done() && !g_stop) {
+        // After the last cycle, the controller's last outputs for the record;
+        // a controller that sends none is not waited for long.
+        constexpr double kRecordWaitS = 1.0;
+        while (!(session.done() && session.record_complete()) && !g_stop) {
             devices::Frame f;
             const int r = bus.read(f, 100);
             if (r < 0) {
@@ -191,6 +195,8 @@ int main(int argc, char** argv) {
                 break;
             }
             const auto now = std::chrono::steady_clock::now();
+            if (r == 0 && session.done() && std::chrono::duration<double>(now - last_rx).count() > kRecordWaitS)
+                break;
             if (r == 0) {
                 if (std::chrono::duration<double>(now - last_rx).count() > idle_timeout_s) {
                     std::fprintf(stderr, "biped-sim: no SYNC for %.0f s; is biped-fw running on %s?\n",

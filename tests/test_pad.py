@@ -51,7 +51,7 @@ def test_static_penetration_and_weight(tmp_path, built, mass_kg, points):
     expected = static_penetration(mass_kg * G)
     assert np.mean(d["pen"][last]) == pytest.approx(expected, rel=0.02)
     assert np.mean(d["fz"][last]) == pytest.approx(mass_kg * G, rel=0.005)
-    assert d["clamped"][-1] == 0
+    assert d["bottomed"][-1] == 0
 
 
 def hunt_crossley_drop(mass_kg, v0, duration_s):
@@ -109,3 +109,27 @@ def test_slips_above_the_friction_limit(tmp_path, built):
     # Sliding: the friction force sits at mu*f_z (to the CSV's 9 digits) and the block accelerates.
     assert np.abs(d["fx"][late]) == pytest.approx(MU * d["fz"][late], rel=1e-7)
     assert d["x"][-1] > 0.05 and d["vx"][-1] > 0.5
+
+
+def test_300_n_pressed_onto_one_point_stays_inside_the_pad(tmp_path, built):
+    """A 1 kg foot on one point of the robot's two (k0/2), pressed with
+    300 N in all (weight included) ramped over 0.1 s: it stays inside Eq.
+    14's range at every step and settles at the law's static root. (The old
+    clamp held the force at about 233 N, and the foot sank through.)"""
+    press = 300.0 - 1.0 * G
+    d = rig(tmp_path, "press", "--mass", 1.0, "--points", 1, "--k0", K0 / 2, "--force-z", -press,
+            "--force-ramp", 0.1, "--duration", 0.6, "--lock-pitch", "--dt", 2e-4)
+    assert np.max(d["pen"]) < 0.997 * T_PAD and d["bottomed"][-1] == 0
+    expected = brentq(lambda p: k_of_p(p) / 2 * p - 300.0, 0.0, 0.9999 * T_PAD)
+    assert np.mean(d["pen"][-500:]) == pytest.approx(expected, rel=0.002)
+    assert np.mean(d["fz"][-500:]) == pytest.approx(300.0, rel=0.002)
+
+
+def test_a_point_past_the_law_is_flagged_and_stays_finite(tmp_path, built):
+    """The same 300 N applied at once does more work than Eq. 14 can store
+    short of t_pad: the point goes past the law's range, which is flagged,
+    and the held force keeps every number finite."""
+    d = rig(tmp_path, "slam", "--mass", 1.0, "--points", 1, "--k0", K0 / 2, "--force-z", -(300.0 - G),
+            "--duration", 0.3, "--lock-pitch", "--dt", 2e-4)
+    assert d["bottomed"][-1] == 1 and np.max(d["pen"]) > 0.997 * T_PAD
+    assert np.all(np.isfinite(d["pen"])) and np.max(d["pen"]) < 2 * T_PAD

@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from biped_hil import convergence
 from conftest import ROOT, run
 
 HIL = ROOT / ".venv" / "bin" / "biped-hil"
@@ -62,18 +63,33 @@ def test_momentum_follows_the_logged_external_forces(tmp_path, built):
     assert np.max(np.abs(rate[0])) > 5.0            # the push did move the robot
 
 
-def test_substep_is_converged(tmp_path, built):
-    """The 0.1 ms sub-step against 0.025 ms through a landing that bottoms the pad."""
-    runs = {n: session(tmp_path, f"drop{n}", "--scenario", "drop", "--duration", 1,
-                       "--param", "contact_points=2")[0] for n in (10,)}
-    for n in (40,):
-        out = tmp_path / f"drop{n}"
-        sc = tmp_path / f"drop{n}.toml"
-        sc.write_text((ROOT / "scenarios" / "drop.toml").read_text().replace("[session]", f"[session]\nsubsteps = {n}"))
-        runs[n] = session(tmp_path, f"drop{n}", "--scenario", sc, "--duration", 1)[0]
-    fine, coarse = runs[40], runs[10]
-    assert np.max(np.abs(coarse["base_z"] - fine["base_z"])) < 5e-5
-    assert np.max(np.abs(coarse["fz_l"] - fine["fz_l"])) < 0.005 * np.max(fine["fz_l"])
+def test_substep_is_converged(built):
+    """The plant's default sub-step against a 0.05 ms reference through a
+    hard landing, the 10 s walk and the +20 N push both ways: the same
+    outcomes, the same validity, within docs/plant.md's bounds."""
+    bounds = convergence.BOUNDS
+    n = 5   # plant::Config's default, 0.2 ms
+    for case in ("drop", "walk", "push20_on", "push20_off"):
+        row = convergence.compare(case, convergence.run_case(case, n),
+                                  convergence.run_case(case, convergence.REF_SUBSTEPS))
+        assert row["fell"] == row["ref_fell"], case
+        assert row["model_valid"], case
+        if case == "drop":
+            assert row["base_z_mm"] < bounds["drop_base_z_mm"] and row["fz_pct"] < bounds["drop_fz_pct"]
+        if case == "walk":
+            assert row["base_z_mm"] < bounds["walk_base_z_mm"]
+        if "distance_mm" in row:
+            assert row["steps"] == row["ref_steps"] and row["distance_mm"] < bounds["distance_mm"], case
+        if "fall_time_ms" in row:
+            assert row["fall_time_ms"] < bounds["fall_time_ms"], case
+
+
+def test_the_default_substep_is_the_plants(tmp_path, built):
+    out = tmp_path / "s"
+    out.mkdir()
+    r = run([built.INPROC_BIN, "--out", out, "--duration", "0.01", "--quiet"])
+    assert r.returncode == 0, r.stderr
+    assert json.loads((out / "plant.json").read_text())["substeps"] == 5
 
 
 def test_joint_stops_hold(tmp_path, built):
@@ -153,3 +169,22 @@ def test_a_body_below_the_ground_is_a_fall(tmp_path, built):
                       "--param", "start_on_ground=0", "--param", "base_z0_m=0.2")
     assert s["fell"] is True and s["fall_reason"].startswith("body_contact:")
     assert s["fall_time_s"] == pytest.approx(0.001)
+
+
+def test_model_validity_flags(tmp_path, built):
+    """plant.json and summary.json say whether the run stayed inside the
+    plant's model (docs/plant.md): a 1 cm drop does, an 8 cm drop bottoms
+    the pad out, legs swinging freely into their stops crash them."""
+    _, soft, _ = session(tmp_path, "drop", "--scenario", "drop", "--duration", 1)
+    assert soft["model_valid"] is True and soft["model_invalid_reasons"] == []
+    assert 0.009 < max(soft["pad_max_penetration_m"].values()) < 0.997 * 0.01
+    assert soft["pad_bottomed_s"] == {"l": 0.0, "r": 0.0}
+
+    d, hard, out = session(tmp_path, "drop_hard", "--scenario", "drop_hard")
+    assert hard["model_valid"] is False and hard["model_invalid_reasons"] == ["pad_bottomed"]
+    assert min(hard["pad_bottomed_s"].values()) > 0 and max(hard["pad_max_penetration_m"].values()) > 0.00997
+    assert d["pad_bottomed"][-1] == 1
+    assert json.loads((out / "plant.json").read_text())["model_valid"] is False
+
+    _, swing, _ = session(tmp_path, "stops", "--scenario", "hang", "--param", "joint_limits=1")
+    assert swing["model_invalid_reasons"] == ["joint_stop_torque"] and swing["joint_stop_max_torque_nm"] > 100

@@ -108,3 +108,11 @@ def test_20n_with_compensation_walks_on(runs):
     assert not s["fell"], s["fall_reason"]
     assert s["steps_after_push"] >= 5
     assert s["compensation_active_s"] > 0.1
+
+
+def test_the_paper_cases_stay_inside_the_plants_model(runs):
+    """No sole point past Eq. 14's range, no crashed stop, no drift, in any
+    of the paper's cases (docs/plant.md): their outcomes count."""
+    for key, (s, _) in runs.items():
+        assert s["model_valid"] is True, (key, s["model_invalid_reasons"])
+        assert max(s["pad_max_penetration_m"].values()) < 0.997 * 0.01, key

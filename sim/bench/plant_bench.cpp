@@ -36,7 +36,7 @@ void usage(std::FILE* out) {
                  "realtime_factor, us_per_substep (plus the fall status and the feet's load\n"
                  "at the end, for context).\n\n"
                  "  --duration S   simulated time in seconds, a whole number of ms (default 5)\n"
-                 "  --substeps N   physics sub-steps per 1 ms period, step = 1 ms / N (default 10)\n"
+                 "  --substeps N   physics sub-steps per 1 ms period, step = 1 ms / N (default 5)\n"
                  "  --help         this text\n\n"
                  "exit codes: 0 done, 1 the plant failed (e.g. diverged), 2 bad arguments\n");
 }
@@ -72,7 +72,7 @@ std::string json_string(const std::string& s) {
 
 int main(int argc, char** argv) {
     double duration_s = 5.0;
-    long substeps = 10;
+    long substeps = plant::Config{}.substeps;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "--help" || a == "-h") {

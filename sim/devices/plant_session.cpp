@@ -1,5 +1,6 @@
 #include "devices/plant_session.hpp"
 
+#include "biped.h"   // generated from protocol/biped.dbc: the frame IDs
 #include "cli_numbers.hpp"
 #include "plant/plant_params.hpp"
 
@@ -17,10 +18,13 @@ const char* session_options_help() {
            "  --push N              horizontal force at the base CoM in N (negative pulls; default 0)\n"
            "  --push-start S        push onset in s (default 1.8)\n"
            "  --push-duration S     push length in s (default 0.2)\n"
-           "  --substeps N          physics sub-steps per 1 ms control period (default 10)\n"
+           "  --substeps N          physics sub-steps per 1 ms control period (default 5)\n"
            "  --param NAME=VALUE    set a plant parameter (repeatable; --list-params shows them all)\n"
            "  --list-params         print the parameters with units, ranges and defaults as JSON\n"
-           "  --end-on-fall         end the session 0.1 s after a fall (plant.json says when)\n";
+           "  --end-on-fall         end the session 0.1 s after a fall (plant.json says when)\n"
+           "  --no-truth            write no truth.csv (plant.json only)\n"
+           "  --bus-log FILE        the session's record of the bus: every frame the plant handles, candump -L,\n"
+           "                        stamped with simulated time (the same bytes on either transport)\n";
 }
 
 int parse_session_option(int argc, char** argv, int& i, SessionOptions& opt, std::string& err) {
@@ -30,7 +34,7 @@ int parse_session_option(int argc, char** argv, int& i, SessionOptions& opt, std
         std::exit(0);
     }
     static const char* const names[] = {"--out", "--duration", "--push", "--push-start",
-                                        "--push-duration", "--substeps", "--param"};
+                                        "--push-duration", "--substeps", "--param", "--bus-log"};
     bool known = false;
     for (const char* n : names) known = known || name == n;
     if (!known) return 0;
@@ -41,6 +45,10 @@ int parse_session_option(int argc, char** argv, int& i, SessionOptions& opt, std
     const char* value = argv[++i];
     if (name == "--out") {
         opt.out_dir = value;
+        return 1;
+    }
+    if (name == "--bus-log") {
+        opt.bus_log = value;
         return 1;
     }
     if (name == "--param") {
@@ -107,6 +115,10 @@ int parse_session_args(const char* prog, int argc, char** argv, SessionOptions& 
             opt.end_on_fall = true;
             continue;
         }
+        if (a == "--no-truth") {
+            opt.truth = false;
+            continue;
+        }
         if (a != "--quiet") {
             std::fprintf(stderr, "%s: unknown or incomplete option '%s' (see --help)\n", prog, a.c_str());
             return 2;
@@ -121,12 +133,38 @@ int parse_session_args(const char* prog, int argc, char** argv, SessionOptions& 
 }
 
 PlantSession::PlantSession(const SessionOptions& opt)
-    : opt_(opt), plant_(opt.plant), devices_(plant_) {
+    : opt_(opt), plant_(opt.plant), devices_(plant_), bus_log_(opt.bus_log, opt.bus_iface) {
     if (opt_.out_dir.empty()) throw std::runtime_error("--out DIR is required");
+    if (!opt_.truth) return;
     const std::string path = opt_.out_dir + "/truth.csv";
     truth_ = std::fopen(path.c_str(), "w");
     if (!truth_) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
     plant::Plant::write_truth_header(truth_);
+}
+
+void PlantSession::flush() const {
+    if (truth_) std::fflush(truth_);
+    bus_log_.flush();
+}
+
+void PlantSession::move_outputs(const std::string& out_dir) {
+    if (truth_) {
+        const std::string from = opt_.out_dir + "/truth.csv", to = out_dir + "/truth.csv";
+        std::fflush(truth_);
+        std::FILE* in = std::fopen(from.c_str(), "r");
+        std::FILE* out = std::fopen(to.c_str(), "w");
+        if (!in || !out) {
+            if (in) std::fclose(in);
+            if (out) std::fclose(out);
+            throw std::runtime_error("cannot copy " + from + " to " + to + ": " + std::strerror(errno));
+        }
+        char buf[1 << 16];
+        for (size_t n; (n = std::fread(buf, 1, sizeof buf, in)) > 0;) std::fwrite(buf, 1, n, out);
+        std::fclose(in);
+        std::fclose(truth_);   // flushed: closing this process's copy writes nothing twice
+        truth_ = out;
+    }
+    opt_.out_dir = out_dir;
 }
 
 PlantSession::~PlantSession() {
@@ -134,11 +172,22 @@ PlantSession::~PlantSession() {
 }
 
 void PlantSession::on_frame(const Frame& frame, std::vector<Frame>& out) {
-    if (done()) return;
+    if (done()) {
+        // The plant is finished, the record not yet: the controller's last
+        // outputs belong to the last cycle.
+        if (!record_complete_) bus_log_.log(frame);
+        record_complete_ = record_complete_ || frame.id == BIPED_FW_STATUS_FRAME_ID;
+        return;
+    }
+    const size_t first_out = out.size();
     if (devices_.on_frame(frame, out)) {
-        plant_.write_truth_row(truth_);
+        // A SYNC that stepped the plant opens the next cycle of the record.
+        bus_log_.start_cycle(stepped_);
+        if (truth_) plant_.write_truth_row(truth_);
         ++stepped_;
     }
+    bus_log_.log(frame);
+    for (size_t i = first_out; i < out.size(); ++i) bus_log_.log(out[i]);
 }
 
 // In lockstep every SYNC steps the plant once; in real-time mode a slow
@@ -151,8 +200,32 @@ bool PlantSession::done() const {
            (devices_.has_cycle() && static_cast<long long>(devices_.last_cycle()) + 1 >= opt_.cycles);
 }
 
+namespace {
+
+// plant.json's model-validity members (docs/summary.md): per foot l, r.
+std::string validity_json(const plant::ModelValidity& v) {
+    std::string reasons;
+    auto reason = [&reasons](bool ok, const char* name) {
+        if (!ok) reasons += std::string(reasons.empty() ? "\"" : ", \"") + name + "\"";
+    };
+    reason(v.pad_ok(), "pad_bottomed");
+    reason(v.stops_ok(), "joint_stop_torque");
+    reason(v.plane_ok(), "out_of_plane");
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "\"model_valid\": %s, \"model_invalid_reasons\": [%s],\n"
+                  " \"pad_max_penetration_m\": {\"l\": %.6f, \"r\": %.6f},"
+                  " \"pad_bottomed_s\": {\"l\": %.4f, \"r\": %.4f},\n"
+                  " \"joint_stop_max_torque_nm\": %.3f",
+                  v.valid() ? "true" : "false", reasons.c_str(), v.max_penetration_m[0], v.max_penetration_m[1],
+                  v.pad_bottomed_s[0], v.pad_bottomed_s[1], v.max_stop_torque_nm);
+    return buf;
+}
+
+}  // namespace
+
 void PlantSession::write_report(double wall_s, const std::string& transport) const {
-    if (truth_) std::fflush(truth_);
+    flush();
     const std::string path = opt_.out_dir + "/plant.json";
     std::FILE* f = std::fopen(path.c_str(), "w");
     if (!f) return;
@@ -165,13 +238,15 @@ void PlantSession::write_report(double wall_s, const std::string& transport) con
                  " \"nominal_base_height_m\": %.6f, \"base_x0_m\": %.6f, \"base_x_final_m\": %.6f,"
                  " \"base_z_final_m\": %.6f,\n"
                  " \"max_out_of_plane_m\": %.3e, \"substeps\": %d,\n"
+                 " %s,\n"
                  " \"devices\": {\"rx_ignored\": %u, \"rx_bad_len\": %u, \"rx_bad_crc\": %u,"
                  " \"rx_out_of_range\": %u, \"rx_stale\": %u, \"cmd_missing\": %u,"
                  " \"drive_timeouts\": %u, \"sync_repeats\": %u}}\n",
                  transport.c_str(), stepped_, plant_.time_s(), wall_s, fall.fell ? "true" : "false",
                  fall.reason.c_str(), fall.time_s, plant_.nominal_base_height_m(), opt_.plant.base_x0_m, base.x_m,
                  base.z_m,
-                 plant_.max_out_of_plane_m(), opt_.plant.substeps, c.rx_ignored, c.rx_bad_len,
+                 plant_.max_out_of_plane_m(), opt_.plant.substeps, validity_json(plant_.validity()).c_str(),
+                 c.rx_ignored, c.rx_bad_len,
                  c.rx_bad_crc, c.rx_out_of_range, c.rx_stale, c.cmd_missing, c.drive_timeouts,
                  c.sync_repeats);
     std::fclose(f);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "devices/bus_log.hpp"
 #include "devices/robot_devices.hpp"
 #include "plant/plant.hpp"
 
@@ -19,6 +20,9 @@ struct SessionOptions {
     long long cycles = 10000;  // the session ends after SYNC(cycles-1)
     bool quiet = false;        // no progress on stderr
     bool end_on_fall = false;  // end 0.1 s after a fall (sweeps: the rest is not looked at)
+    bool truth = true;         // false: no truth.csv (sweeps that only read plant.json)
+    std::string bus_log;       // the session's record of the bus (bus_log.hpp); empty: none
+    std::string bus_iface = "vcan0";   // the interface name the record gives
 
     SessionOptions() {
         plant.push_start_s = 1.8;     // the paper's push window
@@ -51,6 +55,16 @@ public:
     // Feeds one frame; appends what the devices transmit.
     void on_frame(const Frame& frame, std::vector<Frame>& out);
     bool done() const;
+    // The record has the controller's outputs of the last cycle too: its
+    // FW_STATUS, the last frame it sends in a cycle, came after done().
+    bool record_complete() const { return record_complete_; }
+    // Continues this session's outputs in another directory: truth.csv so
+    // far is copied there and goes on there, plant.json will be written
+    // there. For a forked process (biped-inproc --scan).
+    void move_outputs(const std::string& out_dir);
+    // Everything buffered on disk, so that a fork() duplicates nothing.
+    void flush() const;
+    void set_push_force(double force_n) { plant_.set_push_force(force_n); }
     // plant.json: cycles, fall, device counters, speed.
     void write_report(double wall_s, const std::string& transport) const;
 
@@ -62,6 +76,8 @@ private:
     plant::Plant plant_;
     RobotDevices devices_;
     std::FILE* truth_ = nullptr;
+    BusLog bus_log_;
+    bool record_complete_ = false;
     long long stepped_ = 0;
 };
 

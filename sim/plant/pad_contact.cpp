@@ -10,29 +10,28 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 }
 
-double pad_vertical_force(const PadParams& p, int n, double pen_m, double pen_rate_m_s, bool* clamped) {
+double pad_elastic_force(const PadParams& p, int n, double pen_m) {
     const double t = p.thickness_m;
-    double pc = pen_m;
-    if (pc > kPadClampFraction * t) {
-        // The pad would bottom out: hold the stiffness finite and flag the
-        // run rather than let tan() blow up.
-        pc = kPadClampFraction * t;
-        if (clamped) *clamped = true;
-    }
-    const double k = p.k0_n_per_m / n * (1.0 + 0.1 * std::tan(kPi * pc / (2.0 * t)));
+    const double pc = std::min(pen_m, kPadEq14Fraction * t);
+    return p.k0_n_per_m / n * pc * (1.0 + 0.1 * std::tan(kPi * pc / (2.0 * t)));
+}
+
+double pad_vertical_force(const PadParams& p, int n, double pen_m, double pen_rate_m_s, bool* bottomed) {
+    if (bottomed && pen_m > kPadEq14Fraction * p.thickness_m) *bottomed = true;
     // Hunt-Crossley damping scales with the elastic force, so the force is
     // continuous at touchdown; the clamp at 0 stops the pad pulling the foot
     // down while it separates fast.
-    return std::max(0.0, k * pc * (1.0 + 1.5 * p.alpha_s_per_m * pen_rate_m_s));
+    return std::max(0.0, pad_elastic_force(p, n, pen_m) * (1.0 + 1.5 * p.alpha_s_per_m * pen_rate_m_s));
 }
 
 PadContact::PadContact(const PadParams& params, std::vector<Vec2> points_local) : p_(params) {
     for (Vec2& l : points_local) pts_.push_back(Point{std::move(l)});
 }
 
-bool PadContact::evaluate(const Vec2& c, double th, const Vec2& v, double w, std::vector<PointForce>& out) {
+PadContact::Contact PadContact::evaluate(const Vec2& c, double th, const Vec2& v, double w,
+                                         std::vector<PointForce>& out) {
     out.clear();
-    bool clamped = false;
+    Contact contact;
     const int n = points();
     const double kh = p_.kh_n_per_m / n, bh = p_.bh_ns_per_m / n;
     for (Point& pt : pts_) {
@@ -44,11 +43,12 @@ bool PadContact::evaluate(const Vec2& c, double th, const Vec2& v, double w, std
             pt.anchored = false;   // lift-off: the next touchdown ties a new anchor
             continue;
         }
+        contact.max_pen_m = std::max(contact.max_pen_m, pen);
         if (!pt.anchored) {
             pt.anchored = true;
             pt.x_anchor = pos.x();
         }
-        const double f_z = pad_vertical_force(p_, n, pen, -vel.y(), &clamped);
+        const double f_z = pad_vertical_force(p_, n, pen, -vel.y(), &contact.bottomed);
         double f_x = -kh * (pos.x() - pt.x_anchor) - bh * vel.x();
         const double limit = p_.friction_mu * f_z;
         if (std::abs(f_x) > limit) {
@@ -59,7 +59,7 @@ bool PadContact::evaluate(const Vec2& c, double th, const Vec2& v, double w, std
         }
         out.push_back(PointForce{pos, Vec2(f_x, f_z)});
     }
-    return clamped;
+    return contact;
 }
 
 double PadContact::max_penetration(const Vec2& c, double th) const {

@@ -6,8 +6,13 @@
 // k_h/N, b_h/N per point, anchored where the point touched down, limited to
 // mu·f_z, and re-anchored when it slips. k0, k_h and b_h are per foot, so a
 // level foot carries the same load at the same penetration whatever N.
-// Penetration is held below the tan() singularity at 0.95·t_pad and the
-// clamp is reported.
+//
+// Eq. 14 is used as written up to kPadEq14Fraction·t_pad, where its
+// stiffness is already thousands of times k0/N and rising without bound.
+// Deeper, the point has bottomed out and is reported so: that run has left
+// the paper's pad law. The elastic force is then held at its value at the
+// limit, which keeps the rest of such a run integrable (a fallen robot's
+// feet can end up anywhere).
 //
 // The plant (ODE) and the pad rig (tests) share this code; it knows no ODE.
 #pragma once
@@ -27,10 +32,20 @@ struct PadParams {
     double friction_mu = 0.8;
 };
 
-constexpr double kPadClampFraction = 0.95;
+// Eq. 14 is used as written up to this fraction of t_pad, where a point of
+// the default pad carries over 2 kN and its tangent stiffness is over 7000
+// times k0/N. Deeper, the pad has bottomed out: the elastic force is held
+// at its value there and the run has left the model.
+constexpr double kPadEq14Fraction = 0.997;
+// Deeper than this the plant integrates finer (plant.cpp, kFineSplit): the
+// tangent stiffness is then over 25 times k0/N and still rising.
+constexpr double kPadFineFraction = 0.95;
 
-// Eq. 14 for one of n points; sets *clamped when p had to be held.
-double pad_vertical_force(const PadParams& p, int n, double pen_m, double pen_rate_m_s, bool* clamped);
+// The elastic part of Eq. 14 for one of n points (no damping), held beyond
+// kPadEq14Fraction·t_pad.
+double pad_elastic_force(const PadParams& p, int n, double pen_m);
+// Eq. 14 for one of n points; sets *bottomed when p is past the law's range.
+double pad_vertical_force(const PadParams& p, int n, double pen_m, double pen_rate_m_s, bool* bottomed);
 
 class PadContact {
 public:
@@ -42,9 +57,12 @@ public:
     // points_local: sole points in the foot frame, relative to the foot CoM.
     PadContact(const PadParams& params, std::vector<Vec2> points_local);
 
+    struct Contact {
+        bool bottomed = false;     // a point past Eq. 14's range (kPadEq14Fraction)
+        double max_pen_m = 0.0;    // deepest point, 0 when clear
+    };
     // Forces for the foot's CoM state (c, th, v, w); updates the anchors.
-    // Returns true if any point reached the penetration clamp.
-    bool evaluate(const Vec2& c, double th, const Vec2& v, double w, std::vector<PointForce>& out);
+    Contact evaluate(const Vec2& c, double th, const Vec2& v, double w, std::vector<PointForce>& out);
     // Largest geometric penetration over the points (0 when clear).
     double max_penetration(const Vec2& c, double th) const;
     int points() const { return static_cast<int>(pts_.size()); }

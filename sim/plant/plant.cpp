@@ -35,14 +35,32 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// A sub-step that starts with a sole point deeper than kPadFineFraction·t_pad
+// is integrated in this many pieces: there Eq. 14's stiffness outruns the
+// normal sub-step (docs/plant.md, "The pad's limit").
+constexpr int kFineSplit = 16;
 // Out-of-plane extent given to every body. The planar dynamics never see it;
 // it only keeps ODE's 3x3 inertia tensors well conditioned.
 constexpr double kOutOfPlaneRadius = 0.02;
+
+// A control period's sums over its sub-steps, each weighted by its share of
+// the period, for the period averages the sensors and truth.csv report.
+struct PeriodSums {
+    std::array<double, 2> fx{}, fz{}, my{};
+    double x_fz = 0.0, push = 0.0;
+};
 
 struct Planar {   // CoM state of one body in robot coordinates
     Vec2 c, v;
     double th, w;
 };
+
+// The body's rotation about ODE +Z. R is row-major 3x4; column 0 is the
+// image of body X, whose angle in the ODE XY plane this is.
+double ode_rot_z(dBodyID b) {
+    const dReal* R = dBodyGetRotation(b);
+    return std::atan2(R[4], R[0]);
+}
 
 Planar read_body(dBodyID b) {
     const dReal* p = dBodyGetPosition(b);
@@ -105,9 +123,14 @@ struct Plant::Impl {
     double push_avg = 0.0;
     ImuSample imu{};
     std::array<double, 2> pen{};
-    bool pad_clamped = false;   // latched for the whole run, so one bad instant stays visible
+    bool pad_bottomed = false;  // latched for the whole run, so one bad instant stays visible
     double max_oop = 0.0;
     FallStatus fall;
+    ModelValidity validity;
+    std::array<dJointID, kNumJoints> stops{};   // null without joint_limits
+    std::array<dJointFeedback, kNumJoints> feedback{};
+    std::array<double, kNumJoints> stop_torque_sum{};   // this period's sub-steps
+    std::array<double, 2> last_pen{};                   // deepest point per foot at the last evaluation
 
     explicit Impl(const Config& c);
     ~Impl();
@@ -121,13 +144,18 @@ struct Plant::Impl {
                                                       const Vec2& v_hip, double w,
                                                       const std::array<double, kNumJoints>& qd) const;
     void apply_joint_torques();
-    void apply_contact(int side, std::array<double, 2>& fx, std::array<double, 2>& fz,
-                       std::array<double, 2>& my, double& x_fz);
-    void correct_plane_drift();
+    void apply_contact(int side, double h, double weight, PeriodSums& sums);
+    void apply_push(double t, double weight, PeriodSums& sums);
+    void substep(double t, double h, double weight, PeriodSums& sums);
+    bool deep_contact() const;
+    void measure_plane_drift();
     void update_penetration();
     void check_fall();
     void check_diverged(uint64_t substep_index) const;
     void refresh_state();
+    void update_stop_angles();
+    void accumulate_stop_torques(double weight);
+    void record_stop_torques();
 };
 
 Plant::Impl::Impl(const Config& c) : cfg(c) {
@@ -227,9 +255,15 @@ Plant::Impl::Impl(const Config& c) : cfg(c) {
         bodies[static_cast<size_t>(i)] = b;
     }
 
-    // Hinge anchors are taken from the current body poses, so they must be
-    // set after placement. The joints are owned by the world.
+    // Each joint is a ball joint (3 constraint rows) at its anchor, not a
+    // hinge (5): the two rows that keep a hinge's axis aligned have nothing
+    // to do in a motion that is planar by construction (see below), and the
+    // system ODE factors every step shrinks from 30 rows to 18. The stops
+    // are a one-axis angular motor per joint, which adds a row only while a
+    // stop is engaged. Anchors come from the placed bodies, so this follows
+    // placement; the joints are owned by the world.
     for (int j = 0; j < kNumJoints; ++j) {
+        const size_t i = static_cast<size_t>(j);
         dBodyID parent = bodies[static_cast<size_t>(parent_body(j))];
         dBodyID child = bodies[static_cast<size_t>(child_body(j))];
         const Planar& pc = pose[static_cast<size_t>(child_body(j))];
@@ -238,29 +272,34 @@ Plant::Impl::Impl(const Config& c) : cfg(c) {
         // top of the thigh, etc.; for the foot it is the ankle.
         Vec2 a = j % 3 == 2 ? to_world(pc.c, pc.th, ankle_local)
                             : Vec2(pc.c - 0.5 * len_child[j % 3] * down(pc.th));
-        dJointID h = dJointCreateHinge(world, nullptr);
-        dJointAttach(h, parent, child);
-        dJointSetHingeAnchor(h, a.x(), a.y(), 0);
-        dJointSetHingeAxis(h, 0, 0, 1);
+        dJointID ball = dJointCreateBall(world, nullptr);
+        dJointAttach(ball, parent, child);
+        dJointSetBallAnchor(ball, a.x(), a.y(), 0);
         if (cfg.joint_limits) {
-            // With the axis on ODE +Z and the parent as body 1, ODE's hinge
-            // angle is q - q0 (zero at creation), so the stops shift by q0.
-            const double q0 = cfg.q0_rad[static_cast<size_t>(j)];
-            dJointSetHingeParam(h, dParamLoStop, cfg.q_min_rad[static_cast<size_t>(j % 3)] - q0);
-            dJointSetHingeParam(h, dParamHiStop, cfg.q_max_rad[static_cast<size_t>(j % 3)] - q0);
-            dJointSetHingeParam(h, dParamBounce, 0.0);
+            // User mode: the plant tells the motor the joint angle every
+            // sub-step (update_stop_angles). With the axis on ODE +Z and the
+            // parent as body 1 a stop acts on rotZ(parent) - rotZ(child),
+            // which is q (pitch = -rotZ).
+            dJointID stop = dJointCreateAMotor(world, nullptr);
+            dJointAttach(stop, parent, child);
+            dJointSetAMotorMode(stop, dAMotorUser);
+            dJointSetAMotorNumAxes(stop, 1);
+            dJointSetAMotorAxis(stop, 0, 1, 0, 0, 1);
+            dJointSetAMotorParam(stop, dParamLoStop, cfg.q_min_rad[i % 3]);
+            dJointSetAMotorParam(stop, dParamHiStop, cfg.q_max_rad[i % 3]);
+            dJointSetAMotorParam(stop, dParamBounce, 0.0);
+            dJointSetFeedback(stop, &feedback[i]);
+            stops[i] = stop;
         }
     }
-    // One Plane2D on the base: the Z hinges carry the constraint to the
-    // legs, which is about twice as cheap as a Plane2D per body.
+    // No Plane2D joint: every force acts in the plane and every torque about
+    // its normal, every inertia has a principal axis on that normal, so the
+    // motion stays planar by construction; measure_plane_drift() checks it.
     if (cfg.hang_base) {
         // Held by a fixed joint to the world: a rig for free leg swinging.
         hold = dJointCreateFixed(world, nullptr);
         dJointAttach(hold, bodies[0], nullptr);
         dJointSetFixed(hold);
-    } else {
-        dJointID plane = dJointCreatePlane2D(world, nullptr);
-        dJointAttach(plane, bodies[0], nullptr);
     }
 
     // Before the first period the robot is at rest; report the IMU as if
@@ -325,47 +364,79 @@ void Plant::Impl::apply_joint_torques() {
     }
 }
 
-// Eq. 14 per sole point plus the anchored horizontal spring-damper. Adds
-// this sub-step's ground-on-foot wrench about the ankle to fx/fz/my[side]
-// and sum(x * f_z - z * f_x) to x_fz for the ZMP on the ground.
-void Plant::Impl::apply_contact(int side, std::array<double, 2>& fx, std::array<double, 2>& fz,
-                                std::array<double, 2>& my, double& x_fz) {
-    dBodyID foot = bodies[static_cast<size_t>(3 + 3 * side)];
+// Eq. 14 per sole point plus the anchored horizontal spring-damper, for a
+// sub-step of length h that is `weight` of the period. Adds its share of the
+// ground-on-foot wrench about the ankle, and of sum(x * f_z - z * f_x) for
+// the ZMP on the ground, to sums.
+void Plant::Impl::apply_contact(int side, double h, double weight, PeriodSums& sums) {
+    const size_t s = static_cast<size_t>(side);
+    dBodyID foot = bodies[3 + 3 * s];
     const Planar f = read_body(foot);
     const Vec2 ankle = to_world(f.c, f.th, ankle_local);
     // Apply the force in the foot CoM's own ODE Z plane so that it creates no
     // torque about ODE X or Y, which would only feed the out-of-plane drift.
     const double z_ode = dBodyGetPosition(foot)[2];
-    if (pads[static_cast<size_t>(side)].evaluate(f.c, f.th, f.v, f.w, point_forces)) pad_clamped = true;
+    const PadContact::Contact pc = pads[s].evaluate(f.c, f.th, f.v, f.w, point_forces);
+    last_pen[s] = pc.max_pen_m;
+    pad_bottomed = pad_bottomed || pc.bottomed;
+    if (!fall.fell) {
+        validity.max_penetration_m[s] = std::max(validity.max_penetration_m[s], pc.max_pen_m);
+        if (pc.bottomed) validity.pad_bottomed_s[s] += h;
+    }
     for (const PadContact::PointForce& pf : point_forces) {
         dBodyAddForceAtPos(foot, pf.force.x(), pf.force.y(), 0, pf.pos.x(), pf.pos.y(), z_ode);
         const Vec2 r = pf.pos - ankle;
-        fx[static_cast<size_t>(side)] += pf.force.x();
-        fz[static_cast<size_t>(side)] += pf.force.y();
-        my[static_cast<size_t>(side)] += r.y() * pf.force.x() - r.x() * pf.force.y();
+        sums.fx[s] += weight * pf.force.x();
+        sums.fz[s] += weight * pf.force.y();
+        sums.my[s] += weight * (r.y() * pf.force.x() - r.x() * pf.force.y());
         // Moment balance on the ground plane (z = 0): a horizontal force
         // at the sole's height shifts the ZMP too, not only the vertical ones.
-        x_fz += pf.pos.x() * pf.force.y() - pf.pos.y() * pf.force.x();
+        sums.x_fz += weight * (pf.pos.x() * pf.force.y() - pf.pos.y() * pf.force.x());
     }
 }
 
-void Plant::Impl::correct_plane_drift() {
-    // Plane2D is a velocity-level constraint with only ERP feedback on
-    // position, so any numerical residual out of the plane would accumulate.
-    // Projecting the base back each step stops that, and the Z hinges make
-    // the legs follow. The figure is measured before the projection.
-    for (dBodyID b : bodies) max_oop = std::max(max_oop, std::abs(dBodyGetPosition(b)[2]));
-    dBodyID b = bodies[0];
-    const dReal* p = dBodyGetPosition(b);
-    dBodySetPosition(b, p[0], p[1], 0);
-    const dReal* v = dBodyGetLinearVel(b);
-    dBodySetLinearVel(b, v[0], v[1], 0);
-    const dReal* R = dBodyGetRotation(b);
-    dMatrix3 Rz;
-    dRFromAxisAndAngle(Rz, 0, 0, 1, std::atan2(R[4], R[0]));
-    dBodySetRotation(b, Rz);
-    const dReal* w = dBodyGetAngularVel(b);
-    dBodySetAngularVel(b, 0, 0, w[2]);
+// The disturbance, if its window holds the sub-step that starts at t.
+void Plant::Impl::apply_push(double t, double weight, PeriodSums& sums) {
+    if (!(t >= cfg.push_start_s && t < cfg.push_start_s + cfg.push_duration_s)) return;
+    if (cfg.push_body == 0) {
+        dBodyAddForce(bodies[0], cfg.push_force_n, 0, 0);
+    } else {
+        // At the ankle: no moment about the sensor's point.
+        dBodyID foot = bodies[static_cast<size_t>(3 + 3 * (cfg.push_body - 1))];
+        const Planar f = read_body(foot);
+        const Vec2 ankle = to_world(f.c, f.th, ankle_local);
+        dBodyAddForceAtPos(foot, cfg.push_force_n, 0, 0, ankle.x(), ankle.y(), dBodyGetPosition(foot)[2]);
+    }
+    sums.push += weight * cfg.push_force_n;
+}
+
+// One dWorldStep of length h; every force is applied again because ODE
+// clears them after each step.
+void Plant::Impl::substep(double t, double h, double weight, PeriodSums& sums) {
+    apply_joint_torques();
+    apply_contact(0, h, weight, sums);
+    apply_contact(1, h, weight, sums);
+    apply_push(t, weight, sums);
+    update_stop_angles();
+    dWorldStep(world, h);
+    accumulate_stop_torques(weight);
+}
+
+bool Plant::Impl::deep_contact() const {
+    const double deep = kPadFineFraction * cfg.pad.thickness_m;
+    return last_pen[0] > deep || last_pen[1] > deep;
+}
+
+// The largest excursion from the plane: a position off it, or the tilt of a
+// body's rotation axis away from its normal (sine of the angle, times the
+// robot's largest length scale, 0.3 m, to make it a distance).
+void Plant::Impl::measure_plane_drift() {
+    for (dBodyID b : bodies) {
+        const dReal* p = dBodyGetPosition(b);
+        const dReal* R = dBodyGetRotation(b);
+        const double tilt = std::max(std::abs(R[8 + 0]), std::abs(R[8 + 1]));   // body X, Y axes' ODE-Z parts
+        max_oop = std::max({max_oop, std::abs(p[2]), 0.3 * tilt});
+    }
 }
 
 // An unstable controller (e.g. a damping gain too high for the 1 kg foot at
@@ -385,6 +456,31 @@ void Plant::Impl::check_diverged(uint64_t substep_index) const {
 
 void Plant::Impl::refresh_state() {
     for (int i = 0; i < kNumBodies; ++i) state[static_cast<size_t>(i)] = read_body(bodies[static_cast<size_t>(i)]);
+}
+
+// Each stop motor needs its joint's angle before every step (user mode).
+void Plant::Impl::update_stop_angles() {
+    for (int j = 0; cfg.joint_limits && j < kNumJoints; ++j) {
+        const double rot_child = ode_rot_z(bodies[static_cast<size_t>(child_body(j))]);
+        const double rot_parent = ode_rot_z(bodies[static_cast<size_t>(parent_body(j))]);
+        dJointSetAMotorAngle(stops[static_cast<size_t>(j)], 0, std::remainder(rot_parent - rot_child, 2.0 * kPi));
+    }
+}
+
+// What each stop applied in the last step, about the joint axis: the motor's
+// feedback is its torque alone. Summed per period; record_stop_torques()
+// keeps the worst period average.
+void Plant::Impl::accumulate_stop_torques(double weight) {
+    for (int j = 0; cfg.joint_limits && j < kNumJoints; ++j)
+        stop_torque_sum[static_cast<size_t>(j)] += weight * std::abs(feedback[static_cast<size_t>(j)].t1[2]);
+}
+
+void Plant::Impl::record_stop_torques() {
+    for (double& sum : stop_torque_sum) {
+        if (!fall.fell)
+            validity.max_stop_torque_nm = std::max(validity.max_stop_torque_nm, sum / cfg.substeps);
+        sum = 0.0;
+    }
 }
 
 // Geometric penetration at the end of the period (unclamped, so a bottomed
@@ -448,30 +544,16 @@ void Plant::set_joint_torques(const std::array<double, kNumJoints>& tau_nm) {
 void Plant::step() {
     Impl& m = *impl_;
     const Config& c = m.cfg;
-    std::array<double, 2> fx{}, fz{}, my{};
-    double x_fz = 0.0, push_sum = 0.0;
+    PeriodSums sums;
     const Vec2 v0 = m.state[0].v;
     const uint64_t first = m.cycles * static_cast<uint64_t>(c.substeps);
 
     for (int i = 0; i < c.substeps; ++i) {
-        m.apply_joint_torques();
-        m.apply_contact(0, fx, fz, my, x_fz);
-        m.apply_contact(1, fx, fz, my, x_fz);
         const double t = m.time_at(first + static_cast<uint64_t>(i));
-        if (t >= c.push_start_s && t < c.push_start_s + c.push_duration_s) {
-            if (c.push_body == 0) {
-                dBodyAddForce(m.bodies[0], c.push_force_n, 0, 0);
-            } else {
-                // At the ankle: no moment about the sensor's point.
-                dBodyID foot = m.bodies[static_cast<size_t>(3 + 3 * (c.push_body - 1))];
-                const Planar f = read_body(foot);
-                const Vec2 ankle = to_world(f.c, f.th, m.ankle_local);
-                dBodyAddForceAtPos(foot, c.push_force_n, 0, 0, ankle.x(), ankle.y(), dBodyGetPosition(foot)[2]);
-            }
-            push_sum += c.push_force_n;
-        }
-        dWorldStep(m.world, c.physics_dt_s);
-        m.correct_plane_drift();
+        // The depth seen at the last evaluation decides; one sub-step moves
+        // a point by a small fraction of the pad.
+        const int split = m.deep_contact() ? kFineSplit : 1;
+        for (int k = 0; k < split; ++k) m.substep(t, c.physics_dt_s / split, 1.0 / split, sums);
         m.check_diverged(first + static_cast<uint64_t>(i) + 1);
     }
     ++m.cycles;
@@ -479,13 +561,13 @@ void Plant::step() {
     const double ns = static_cast<double>(c.substeps);
     double fz_total = 0.0;
     for (size_t s = 0; s < 2; ++s) {
-        m.wrench[s] = FootWrench{fx[s] / ns, fz[s] / ns, my[s] / ns};
+        m.wrench[s] = FootWrench{sums.fx[s] / ns, sums.fz[s] / ns, sums.my[s] / ns};
         fz_total += m.wrench[s].fz_n;
     }
     // Centre of pressure from the period-averaged forces, so it matches the
     // averaged wrenches the F/T sensors report for the same period.
-    m.zmp_x = fz_total >= 1.0 ? (x_fz / ns) / fz_total : kNaN;
-    m.push_avg = push_sum / ns;
+    m.zmp_x = fz_total >= 1.0 ? (sums.x_fz / ns) / fz_total : kNaN;
+    m.push_avg = sums.push / ns;
 
     m.refresh_state();
     const Planar& base = m.state[0];
@@ -495,10 +577,20 @@ void Plant::step() {
     m.imu = ImuSample{base.th, base.w, sf.dot(fwd(base.th)), sf.dot(up(base.th))};
 
     m.update_penetration();
+    m.measure_plane_drift();
+    m.record_stop_torques();
+    if (!m.fall.fell) m.validity.max_out_of_plane_m = m.max_oop;
     m.check_fall();
 }
 
 const Config& Plant::config() const { return impl_->cfg; }
+
+void Plant::set_push_force(double force_n) {
+    Config& c = impl_->cfg;
+    if (time_s() > c.push_start_s) throw std::logic_error("plant: the push window has begun");
+    if (!std::isfinite(force_n)) throw std::invalid_argument("plant: non-finite push force");
+    c.push_force_n = force_n;
+}
 
 void Plant::set_state(double base_x, double base_z, double base_pitch, const std::array<double, kNumJoints>& q,
                       const std::array<double, kNumJoints>& qd, double base_vx, double base_vz,
@@ -589,6 +681,7 @@ double Plant::push_fx_n() const { return impl_->push_avg; }
 double Plant::nominal_base_height_m() const { return impl_->nominal_z; }
 const FallStatus& Plant::fall() const { return impl_->fall; }
 double Plant::max_out_of_plane_m() const { return impl_->max_oop; }
+const ModelValidity& Plant::validity() const { return impl_->validity; }
 
 void Plant::write_truth_header(std::FILE* f) {
     std::string h = "t";
@@ -599,7 +692,7 @@ void Plant::write_truth_header(std::FILE* f) {
         col(s);
     for (const char* prefix : {"q_", "qd_", "tau_"})
         for (const char* j : kJointNames) col(std::string(prefix) + j);
-    for (const char* s : {"pen_l", "pen_r", "pad_clamped"}) col(s);
+    for (const char* s : {"pen_l", "pen_r", "pad_bottomed"}) col(s);
     h += '\n';
     std::fputs(h.c_str(), f);
 }
@@ -620,7 +713,7 @@ void Plant::write_truth_row(std::FILE* f) const {
         for (double v : a) put(r, v);
     put(r, impl_->pen[0]);
     put(r, impl_->pen[1]);
-    put(r, impl_->pad_clamped ? 1.0 : 0.0);
+    put(r, impl_->pad_bottomed ? 1.0 : 0.0);
     r += '\n';
     std::fwrite(r.data(), 1, r.size(), f);
 }

@@ -43,9 +43,10 @@ struct Config {
     PadParams pad;
     int contact_points = 2;
 
-    // Integration: control period = physics_dt_s * substeps.
-    double physics_dt_s = 1.0e-4;
-    int substeps = 10;
+    // Integration: control period = physics_dt_s * substeps. 0.2 ms is the
+    // largest step the convergence study accepts (docs/plant.md).
+    double physics_dt_s = 2.0e-4;
+    int substeps = 5;
     double gravity_m_s2 = 9.81;
 
     // Initial posture: base pose and joint angles; the plant places the
@@ -112,6 +113,26 @@ struct FallStatus {
     std::string reason;   // "", "base_low", "base_pitch", "body_contact:<name>", "foot_tipped:<l|r>"
 };
 
+// Whether a run stayed inside the plant's model, judged up to its fall (a
+// fallen robot's flailing is outside any model and decides nothing): no
+// sole point past Eq. 14's range, no joint stop carrying more torque over a
+// control period than a drive's whole range (a crash, not a stop: ODE's
+// stops are rigid), no drift out of the plane. docs/plant.md, "Staying
+// inside the model".
+constexpr double kStopTorqueBound_nm = 100.0;   // the drives' range (LEG_FB / DRIVE frames)
+constexpr double kOutOfPlaneBound_m = 1e-6;
+
+struct ModelValidity {
+    std::array<double, 2> max_penetration_m{};   // deepest sole point per foot (l, r), over every sub-step
+    std::array<double, 2> pad_bottomed_s{};      // time a point of that foot was past Eq. 14's range
+    double max_stop_torque_nm = 0.0;             // a stop's torque, averaged over a control period
+    double max_out_of_plane_m = 0.0;
+    bool pad_ok() const { return pad_bottomed_s[0] == 0.0 && pad_bottomed_s[1] == 0.0; }
+    bool stops_ok() const { return max_stop_torque_nm <= kStopTorqueBound_nm; }
+    bool plane_ok() const { return max_out_of_plane_m <= kOutOfPlaneBound_m; }
+    bool valid() const { return pad_ok() && stops_ok() && plane_ok(); }
+};
+
 class Plant {
 public:
     // Throws std::invalid_argument for an impossible Config (a mass or a
@@ -130,6 +151,10 @@ public:
     // set_joint_torques with std::invalid_argument.
     void step();
     const Config& config() const;
+    // A new push force for a window that has not begun (time_s() <=
+    // push_start_s); else std::logic_error. For runs forked from one
+    // unpushed prefix (biped-inproc --scan).
+    void set_push_force(double force_n);
     // Places every body by the forward kinematics of the given base pose and
     // joint angles, moving at the given base velocity (world frame, at the
     // base CoM) and joint rates, and forgets the pad anchors; time, torques,
@@ -156,6 +181,7 @@ public:
     double nominal_base_height_m() const;                   // base z at the initial posture
     const FallStatus& fall() const;                         // latched at first fall
     double max_out_of_plane_m() const;                      // worst drift seen so far
+    const ModelValidity& validity() const;                  // up to the fall, if any
 
     // truth.csv: one header, one row per control period (docs/truth.md).
     static void write_truth_header(std::FILE* f);

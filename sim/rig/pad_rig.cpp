@@ -7,9 +7,10 @@
 // penetration, the bounce of a drop, the horizontal spring and the slip.
 //
 // Output: CSV, one row per physics sub-step:
-//   t, x, z (CoM), vx, vz, pitch, pen (largest), fx, fz (ground on block), clamped
+//   t, x, z (CoM), vx, vz, pitch, pen (largest), fx, fz (ground on block), bottomed (latched)
 #include <ode/ode.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -30,6 +31,8 @@ struct Options {
     double z0_m = -1.0;              // rigid sole height at start; < 0: resting on the unloaded pad
     double vz0_m_s = 0.0;
     double force_x_n = 0.0;          // horizontal force at the CoM
+    double force_z_n = 0.0;          // vertical force at the CoM (negative presses), from force_start_s
+    double force_ramp_s = 0.0;       // both forces rise linearly to their value over this time
     double force_start_s = 0.0;
     bool lock_pitch = false;
     int points = 2;
@@ -45,7 +48,7 @@ void usage(std::FILE* f) {
                  "usage: pad-rig --out FILE [options]\n"
                  "One foot block on the plant's pad model, for physics tests.\n\n"
                  "  --mass KG --sole-length M --height M --z0 M --vz0 M/S --lock-pitch\n"
-                 "  --force-x N --force-start S --points N --dt S --duration S\n"
+                 "  --force-x N --force-z N --force-start S --force-ramp S --points N --dt S --duration S\n"
                  "  --k0 N/M --alpha S/M --kh N/M --bh NS/M --mu X --t-pad M\n\n"
                  "exit codes: 0 done, 1 file error, 2 bad arguments\n");
 }
@@ -77,6 +80,7 @@ int parse(int argc, char** argv, Options& o) {
             {"--mass", &o.mass_kg, 1e-3, 1e4},     {"--sole-length", &o.sole_length_m, 1e-3, 1.0},
             {"--height", &o.height_m, 1e-3, 1.0},  {"--z0", &o.z0_m, -1.0, 10.0},
             {"--vz0", &o.vz0_m_s, -10.0, 10.0},    {"--force-x", &o.force_x_n, -1e4, 1e4},
+            {"--force-z", &o.force_z_n, -1e5, 1e5}, {"--force-ramp", &o.force_ramp_s, 0.0, 100.0},
             {"--force-start", &o.force_start_s, 0.0, 1e4}, {"--points", &points, 1.0, 64.0},
             {"--dt", &o.dt_s, 1e-7, 1e-2},         {"--duration", &o.duration_s, 1e-4, 100.0},
             {"--k0", &o.pad.k0_n_per_m, 1.0, 1e9}, {"--alpha", &o.pad.alpha_s_per_m, 0.0, 100.0},
@@ -151,9 +155,9 @@ int main(int argc, char** argv) {
         dJointSetPlane2DAngleParam(plane, dParamFMax, 1e6);
     }
 
-    std::fprintf(out, "t,x,z,vx,vz,pitch,pen,fx,fz,clamped\n");
+    std::fprintf(out, "t,x,z,vx,vz,pitch,pen,fx,fz,bottomed\n");
     std::vector<plant::PadContact::PointForce> forces;
-    bool clamped = false;
+    bool bottomed = false;
     const long steps = std::lround(o.duration_s / o.dt_s);
     for (long k = 0; k < steps; ++k) {
         const dReal* p = dBodyGetPosition(b);
@@ -162,7 +166,7 @@ int main(int argc, char** argv) {
         const dReal* w = dBodyGetAngularVel(b);
         const double th = -std::atan2(R[4], R[0]);
         const plant::Vec2 c(p[0], p[1]), vel(v[0], v[1]);
-        if (pad.evaluate(c, th, vel, -w[2], forces)) clamped = true;
+        if (pad.evaluate(c, th, vel, -w[2], forces).bottomed) bottomed = true;
         double fx = 0.0, fz = 0.0;
         for (const auto& f : forces) {
             dBodyAddForceAtPos(b, f.force.x(), f.force.y(), 0, f.pos.x(), f.pos.y(), p[2]);
@@ -170,9 +174,12 @@ int main(int argc, char** argv) {
             fz += f.force.y();
         }
         const double t = k * o.dt_s;
-        if (t >= o.force_start_s && o.force_x_n != 0.0) dBodyAddForce(b, o.force_x_n, 0, 0);
+        if (t >= o.force_start_s) {
+            const double share = o.force_ramp_s > 0.0 ? std::min(1.0, (t - o.force_start_s) / o.force_ramp_s) : 1.0;
+            dBodyAddForce(b, share * o.force_x_n, share * o.force_z_n, 0);
+        }
         std::fprintf(out, "%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d\n", t, c.x(), c.y(), vel.x(),
-                     vel.y(), th, pad.max_penetration(c, th), fx, fz, clamped ? 1 : 0);
+                     vel.y(), th, pad.max_penetration(c, th), fx, fz, bottomed ? 1 : 0);
         dWorldStep(world, o.dt_s);
     }
     std::fclose(out);

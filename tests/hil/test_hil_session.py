@@ -1,5 +1,7 @@
 """SocketCAN sessions in lockstep: they agree with the in-process runner byte
-for byte, and their candump log is a real, decodable, in-budget bus log."""
+for byte, truth.csv and the plant's record of the bus alike; the record is a
+real, decodable, in-budget candump log, and an independent candump on the
+bus sees nothing the record lacks."""
 import json
 import subprocess
 
@@ -28,10 +30,16 @@ def test_socketcan_and_inprocess_truth_identical(sessions):
     assert s_sum["controller"]["fb_missed"] == 0 and s_sum["devices"]["cmd_missing"] == 0
 
 
+def test_the_record_is_the_same_on_both_transports(sessions):
+    (s_dir, _), (i_dir, _) = sessions["socketcan"], sessions["inprocess"]
+    record = (s_dir / "bus.log").read_bytes()
+    # 9 frames a cycle, the controller's outputs of the last one included.
+    assert len(record.splitlines()) == 2000 * 9
+    assert record == (i_dir / "bus.log").read_bytes()
+
+
 def test_bus_log_decodes_with_cantools(sessions):
     log = sessions["socketcan"][0] / "bus.log"
-    lines = log.read_text().splitlines()
-    assert len(lines) >= 2000 * 9
     r = subprocess.run([str(ROOT / ".venv" / "bin" / "python"), "-m", "cantools", "decode",
                         str(ROOT / "protocol" / "biped.dbc")], stdin=open(log), capture_output=True,
                        text=True, timeout=600)
@@ -66,3 +74,23 @@ def test_realtime_mode_is_paced_by_the_timer(vcan, tmp_path):
     # 500 timer ticks of 1 ms cannot take less than 0.5 s of wall time.
     assert fw["wall_s"] >= 0.499
     assert s["realtime"] is True
+
+
+def test_an_independent_candump_sees_nothing_the_record_lacks(vcan, tmp_path):
+    req = session.Request(scenario=scenario.load("stand"), out=tmp_path / "cd", transport="socketcan",
+                          duration_s=0.5, quiet=True, candump=True)
+    session.run(req)
+
+    def frames(path):
+        # ID and data; candump's flags digit follows the kernel (FDF since 6.x), the record's is BRS.
+        out = []
+        for line in path.read_text().splitlines():
+            can_id, payload = line.split(" ", 2)[2].split("##")
+            out.append((can_id, payload[1:]))
+        return out
+    record, seen = frames(req.out / "bus.log"), frames(req.out / "candump.log")
+    assert len(seen) >= 0.9 * len(record) > 0
+    # candump's frames in the record's order (it may have missed some).
+    it = iter(record)
+    missing = [f for f in seen if f not in it]
+    assert missing == []

@@ -16,6 +16,7 @@ from pathlib import Path
 from . import scenario, session, vm
 from .bench_ctrl import controller_section
 from .bench_plant import plant_section
+from .bench_speed import speed_section
 from .paths import BUILD, VENV_BIN
 
 
@@ -79,7 +80,7 @@ def main(args) -> int:
         "|---|---|---|",
         f"| in-process | host | {host_inproc['realtime_factor']:.2f} |",
         f"| in-process | {where} | {side['inprocess']['realtime_factor']:.3f} |",
-        f"| SocketCAN (biped-fw + biped-sim + candump) | {where} | {side['socketcan']['realtime_factor']:.3f} |",
+        f"| SocketCAN (biped-fw + biped-sim) | {where} | {side['socketcan']['realtime_factor']:.3f} |",
         "",
         f"In-process / SocketCAN, same environment, same run: **{ratio:.1f}x**.",
         f"Worst-cycle bus load measured from the SocketCAN session's bus.log: "
@@ -108,6 +109,9 @@ def main(args) -> int:
     plant_md, plant_figs = plant_section(out / "plant", BUILD / "plant-bench")
     md += plant_md
     report["plant"] = plant_figs
+    speed_md, speed_figs = speed_section(out / "speed")
+    md += speed_md
+    report["speed"] = speed_figs
     (out / "report.md").write_text("\n".join(md))
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     print("\n".join(md))

@@ -41,8 +41,8 @@ Q0 = (-0.3, 0.6, -0.3)                     # hip, knee, ankle, both legs
 Q_MIN = (-1.7, -0.05, -0.8)                # joint stops (joint_limits, on by default)
 Q_MAX = (0.7, 2.4, 0.8)
 GRAVITY = 9.81
-PHYSICS_DT = 1.0e-4                        # 10 sub-steps per 1 ms period
-SUBSTEPS = 10
+PHYSICS_DT = 2.0e-4                        # 5 sub-steps per 1 ms period (the plant default)
+SUBSTEPS = 5
 # Out-of-plane extent used for the 3x3 inertias, as in plant.cpp. Planar
 # motion never sees it; it only keeps the tensors physically valid.
 OUT_OF_PLANE_R = 0.02
@@ -410,7 +410,7 @@ def plant_section(out_dir: Path, plant_bench: Path, duration_s: float = 5.0, *,
             f"The same robot in MuJoCo {figs['mujoco_version']} (model: `plant_mujoco.xml` beside this "
             f"report), timed in the same call as the ODE runs (interleaved with them), {runs}:",
             "",
-            "| engine | µs per 0.1 ms step | real-time factor | wall s per simulated s |",
+            f"| engine | µs per {PHYSICS_DT * 1e3:g} ms step | real-time factor | wall s per simulated s |",
             "|---|---|---|---|",
             f"| ODE `dWorldStep` + pad (plant-bench) | {ode['us_per_substep']:.2f} | "
             f"{ode['realtime_factor']:.1f} | {ode['wall_s'] / duration_s:.4f} |",
@@ -423,7 +423,8 @@ def plant_section(out_dir: Path, plant_bench: Path, duration_s: float = 5.0, *,
             "\"Comparable\" means the same problem, not the same trajectory: the same 7 bodies with the "
             "same masses and pitch inertias (base 10 kg, box 0.20 × 0.30 m; thigh and shank 0.3 m / 1 kg "
             "rods; foot 1 kg box 0.10 × 0.04 m, ankle 0.04 m above the sole), the same initial posture "
-            "(q0 = -0.3, 0.6, -0.3, soles on the ground), the same joint stops, zero actuation, the same 0.1 ms step and "
+            "(q0 = -0.3, 0.6, -0.3, soles on the ground), the same joint stops, zero actuation, the same "
+            f"{PHYSICS_DT * 1e3:g} ms step and "
             "duration, and two contact points per sole of similar stiffness and damping: "
             f"k = k0/2 = {k:.0f} N/m and b ≈ {b:.0f} N·s/m per point vertically (the Hunt–Crossley "
             f"damping 1.5·α·f_z of Eq. 14 at the standing load), friction μ = {FRICTION_MU}. "
@@ -439,7 +440,7 @@ def plant_section(out_dir: Path, plant_bench: Path, duration_s: float = 5.0, *,
             "hanging, as in ODE).",
             "",
             "The engines also solve different problems per step: ODE integrates 7 free bodies (42 "
-            "coordinates) held together by 6 hinges and a Plane2D joint through an LCP, MuJoCo 9 "
+            "coordinates) held together by 6 ball joints (the stops as angular motors) through an LCP, MuJoCo 9 "
             "generalized coordinates with only the contacts as constraints.",
             "",
         ]

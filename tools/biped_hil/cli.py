@@ -3,7 +3,8 @@
   run        one session (summary.json, truth.csv, bus.log)
   busload    the bus-load budget from the DBC, or the load of a recorded log
   hil-tests  the HIL tests over vcan (inside one VM boot where the host has no CAN)
-  sweep      the push-recovery sweep (in-process, over the cores)
+  sweep      the push-recovery sweep (in-process, over the cores or a Dask cluster)
+  campaign   many in-process sessions over a grid or a random sample of overrides
   paper      the paper's cases, Figures 4-9 and a report
   demo       the headline HIL session
   bench      the benchmark report
@@ -18,16 +19,48 @@ import subprocess
 import sys
 from pathlib import Path
 
-from . import busload, scenario, session, vm
+from . import busload, campaign, scenario, session, vm
 from .paths import ROOT, VENV_BIN
 
 EXIT_FELL, EXIT_USAGE, EXIT_ENV, EXIT_SESSION = 1, 2, 3, 4
-
 
 def _on_off(text: str) -> bool:
     if text not in ("on", "off"):
         raise argparse.ArgumentTypeError("must be 'on' or 'off'")
     return text == "on"
+
+
+def _add_sweep(sub):
+    sw = sub.add_parser("sweep", help="push-recovery sweep: the largest push survived per onset and mode "
+                        "(in-process, parallel)")
+    sw.add_argument("--out", type=Path, default=ROOT / "out" / "sweep", help="output folder (default out/sweep)")
+    sw.add_argument("--onsets", type=int, default=8, help="onsets spread over one gait cycle from 1.8 s (default 8)")
+    sw.add_argument("--onset", action="append", metavar="S", help="an onset in s (repeatable; replaces --onsets)")
+    sw.add_argument("--max-force", type=int, default=40, help="stop a series at this force, N (default 40)")
+    sw.add_argument("--push-duration", type=float, default=0.2, help="push length, s (default 0.2)")
+    sw.add_argument("--after", type=float, default=4.0,
+                    help="survived = no fall until this long after the push, s (default 4: six steps)")
+    sw.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: the cores; the cluster's "
+                    "threads with --scheduler)")
+    sw.add_argument("--no-pulls", action="store_true", help="pushes only")
+    sw.add_argument("--keep-runs", type=Path, metavar="DIR",
+                    help="keep every run's plant.json, fw.json and truth.csv under DIR/onset_S/<on|off><+|->/N "
+                    "(a shared file system with --scheduler)")
+    sw.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                    help="run the series on this Dask scheduler's workers instead of a local pool "
+                    "(docs/campaign.md, 'On a cluster')")
+
+
+def _add_campaign(sub):
+    cp = sub.add_parser("campaign", help="many in-process sessions over a grid or a random sample of "
+                        "scenario overrides (docs/campaign.md)", description=campaign.HELP,
+                        epilog=campaign.EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    cp.add_argument("file", type=Path, metavar="FILE.toml", help="the campaign (e.g. scenarios/campaigns/example.toml)")
+    cp.add_argument("--out", type=Path, help="output folder (default out/campaign/NAME, NAME the file's stem)")
+    cp.add_argument("--jobs", type=int, default=0, help="parallel sessions on the local pool (default: the cores; "
+                    "the cluster's threads with --scheduler)")
+    cp.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                    help="run the sessions on this Dask scheduler's workers instead of a local pool")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -46,6 +79,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--transport", choices=("socketcan", "inprocess"), default="socketcan")
     run.add_argument("--iface", default="vcan0", help="CAN FD interface (default vcan0)")
     run.add_argument("--realtime", action="store_true", help="1 kHz timer instead of lockstep")
+    run.add_argument("--candump", action="store_true",
+                     help="SocketCAN: candump watches too, into candump.log (bus.log is the plant's own record)")
     run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                      help="override a plant parameter (repeatable; build/biped-sim --list-params)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
@@ -56,17 +91,8 @@ def _parser() -> argparse.ArgumentParser:
     ht = sub.add_parser("hil-tests", help="run the HIL tests (pytest -m hil) over vcan")
     ht.add_argument("pytest_args", nargs="*", help="extra pytest arguments (after --)")
 
-    sw = sub.add_parser("sweep", help="push-recovery sweep: the largest push survived per onset and mode "
-                        "(in-process, parallel)")
-    sw.add_argument("--out", type=Path, default=ROOT / "out" / "sweep", help="output folder (default out/sweep)")
-    sw.add_argument("--onsets", type=int, default=8, help="onsets spread over one gait cycle from 1.8 s (default 8)")
-    sw.add_argument("--onset", action="append", metavar="S", help="an onset in s (repeatable; replaces --onsets)")
-    sw.add_argument("--max-force", type=int, default=40, help="stop a series at this force, N (default 40)")
-    sw.add_argument("--push-duration", type=float, default=0.2, help="push length, s (default 0.2)")
-    sw.add_argument("--after", type=float, default=4.0,
-                    help="survived = no fall until this long after the push, s (default 4: six steps)")
-    sw.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: the cores)")
-    sw.add_argument("--no-pulls", action="store_true", help="pushes only")
+    _add_sweep(sub)
+    _add_campaign(sub)
 
     pp = sub.add_parser("paper", help="the paper's cases over the bus, Figures 4-9 and a report (out/paper)")
     pp.add_argument("--out", type=Path, default=ROOT / "out" / "paper", help="output folder (default out/paper)")
@@ -157,7 +183,7 @@ def cmd_run(args, argv) -> int:
     req = session.Request(scenario=sc, out=out, transport=args.transport, iface=args.iface,
                           realtime=args.realtime, duration_s=args.duration, push_n=args.push,
                           push_start_s=args.push_start, push_duration_s=args.push_duration,
-                          comp=args.comp, quiet=args.quiet)
+                          comp=args.comp, quiet=args.quiet, candump=args.candump)
     try:
         s = session.run(req)
     except session.SessionError as e:
@@ -219,7 +245,20 @@ def _sweep_usage(args) -> str | None:
         return "--after needs 0 < S <= 60"
     if args.jobs < 0:
         return "--jobs needs N >= 0"
-    return None
+    return _scheduler_usage(args)
+
+
+def _scheduler_usage(args) -> str | None:
+    from . import executor
+    return executor.check_address(args.scheduler) if args.scheduler is not None else None
+
+
+def cmd_campaign(args) -> int:
+    bad = "--jobs needs N >= 0" if args.jobs < 0 else _scheduler_usage(args)
+    if bad:
+        print(f"biped-hil: {bad}", file=sys.stderr)
+        return EXIT_USAGE
+    return campaign.main(args)
 
 
 def main(argv=None) -> int:
@@ -249,6 +288,8 @@ def main(argv=None) -> int:
             print(f"biped-hil: {bad}", file=sys.stderr)
             return EXIT_USAGE
         return sweep.main(args)
+    if args.cmd == "campaign":
+        return cmd_campaign(args)
     if args.cmd in ("bench", "bench-here"):
         from . import bench
         if args.cmd == "bench-here":

@@ -234,13 +234,22 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
 
 
 SUMMARY_KEYS = ("fell", "fall_reason", "fall_time_s", "steps", "steps_after_push", "zmp_max_m", "zmp_min_m",
-                "time_outside_boundary_s", "compensation_active_s")
+                "time_outside_boundary_s", "compensation_active_s", "model_valid", "pad_max_penetration_m")
+
+
+def model_cell(s: dict) -> str:
+    """The plant's word on whether the case stayed inside its model, and the deepest pad point."""
+    pen = s.get("pad_max_penetration_m") or {}
+    deepest = f", pad {max(pen.values()) * 1e3:.2f} mm" if pen else ""
+    if s.get("model_valid") is None:
+        return "—"
+    return ("yes" if s["model_valid"] else "NO (" + ", ".join(s.get("model_invalid_reasons") or []) + ")") + deepest
 
 
 def summary_table(summaries: dict) -> str:
     head = "| case | transport | fell | fall | steps | steps after push | ZMP max (cm) | ZMP min (cm) | " \
-           "outside band (s) | compensator active (s) |"
-    lines = [head, "|" + "---|" * 10]
+           "outside band (s) | compensator active (s) | inside the plant's model |"
+    lines = [head, "|" + "---|" * 11]
     for c in CASES:
         s = summaries[c.key]
         fall = f"{s['fall_reason']} at {s['fall_time_s']:.2f} s" if s["fell"] else "—"
@@ -248,7 +257,7 @@ def summary_table(summaries: dict) -> str:
         cm = (lambda v: "—" if v is None else f"{v * 100:+.1f}")
         lines.append(f"| {c.title} | {s['transport']} | {'yes' if s['fell'] else 'no'} | {fall} | {s['steps']} | "
                      f"{sap} | {cm(s['zmp_max_m'])} | {cm(s['zmp_min_m'])} | {s['time_outside_boundary_s']} | "
-                     f"{s['compensation_active_s']} |")
+                     f"{s['compensation_active_s']} | {model_cell(s)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -347,7 +356,8 @@ def demo_main(args) -> int:
                 else f"walked on: {s['steps_after_push']} steps after the push")
         zmp = ("no single-support ZMP" if s["zmp_min_m"] is None or s["zmp_max_m"] is None
                else f"ZMP {s['zmp_min_m'] * 100:+.1f}..{s['zmp_max_m'] * 100:+.1f} cm")
-        print(f"demo: {c.title} [{s['transport']}]: {what}; {zmp}, {s['time_outside_boundary_s']} s outside the band")
+        print(f"demo: {c.title} [{s['transport']}]: {what}; {zmp}, {s['time_outside_boundary_s']} s outside the band; "
+              f"inside the plant's model: {model_cell(s)}")
     print(f"demo: figure {fig_path}")
     return 0
 
@@ -359,6 +369,9 @@ def main(args) -> int:
     made = figures(out, summaries)
     path = report(out, summaries, made)
     print(summary_table(summaries), end="")
+    outside = [c.title for c in CASES if summaries[c.key].get("model_valid") is False]
+    print("paper: every case stayed inside the plant's model" if not outside else
+          f"paper: OUTSIDE the plant's model, so they count for nothing: {'; '.join(outside)}")
     print(f"report: {path}")
     print(f"figures: {', '.join(str(out / n) for n, _ in made)}")
     return 0

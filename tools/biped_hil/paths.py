@@ -1,4 +1,5 @@
 """Where the project's files are, from the package's own location."""
+import os
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -9,4 +10,6 @@ VENV_BIN = ROOT / ".venv" / "bin"
 
 FW_BIN = BUILD / "biped-fw"
 SIM_BIN = BUILD / "biped-sim"
-INPROC_BIN = BUILD / "biped-inproc"
+# Read where the module is imported, so a Dask worker finds its own build
+# (or the one its environment names) rather than the client's path.
+INPROC_BIN = Path(os.environ.get("BIPED_HIL_INPROC") or BUILD / "biped-inproc")

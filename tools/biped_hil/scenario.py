@@ -60,7 +60,7 @@ class Scenario:
     path: Path
     duration_s: float = 10.0
     compensation: bool = True
-    substeps: int = 10
+    substeps: int | None = None  # None: the plant's own default (docs/plant.md)
     autostart: bool = True
     mode: str = "stand"          # the controller's start: stand or walk
     modulation: bool = True      # impedance modulation at touchdown

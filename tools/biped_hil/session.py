@@ -1,5 +1,9 @@
-"""One HIL session: the controller and the plant over SocketCAN (with a
-candump recorder), or both in one process; then summary.json."""
+"""One HIL session: the controller and the plant over SocketCAN, or both in
+one process; then summary.json. Either way the plant writes bus.log, the
+session's record of every frame it handled (sim/devices/bus_log.hpp): the
+lockstep waits for the plant, so the record loses nothing. candump can
+watch as well (Request.candump: candump.log), as an independent observer
+that may fall behind."""
 import json
 import math
 import signal
@@ -20,6 +24,11 @@ from .scenario import Scenario
 CANDUMP_RCVBUF = 8 << 20
 
 
+# plant.json's model-validity members, carried into summary.json as they are.
+VALIDITY_KEYS = ("model_valid", "model_invalid_reasons", "pad_max_penetration_m", "pad_bottomed_s",
+                 "joint_stop_max_torque_nm")
+
+
 class SessionError(RuntimeError):
     pass
 
@@ -37,6 +46,7 @@ class Request:
     push_duration_s: float | None = None
     comp: bool | None = None
     quiet: bool = False
+    candump: bool = False      # SocketCAN: also record candump.log with candump
 
     # The effective values: command line over scenario file.
     @property
@@ -59,7 +69,8 @@ def _plant_args(req: Request) -> list[str]:
     p = req.push
     return ["--out", str(req.out), "--duration", repr(req.duration), "--push", repr(p["force_n"]),
             "--push-start", repr(p["start_s"]), "--push-duration", repr(p["duration_s"]),
-            "--substeps", str(req.scenario.substeps), *req.scenario.plant_args()]
+            *(["--substeps", str(req.scenario.substeps)] if req.scenario.substeps else []),
+            *req.scenario.plant_args()]
 
 
 def _controller_args(req: Request) -> list[str]:
@@ -101,6 +112,27 @@ def run_inprocess(req: Request) -> None:
                         "--bus-log", str(req.out / "bus.log")], "inprocess", req)
 
 
+def _start_candump(req: Request):
+    if not req.candump:
+        return None, None
+    log = open(req.out / "candump.log", "w")
+    return subprocess.Popen(["candump", "-L", "-r", str(CANDUMP_RCVBUF), req.iface], stdout=log,
+                            stderr=subprocess.PIPE), log
+
+
+def _stop_candump(recorder, log) -> None:
+    if recorder is None:
+        return
+    # candump flushes its output on SIGINT; give the socket a moment to drain.
+    time.sleep(0.2)
+    recorder.send_signal(signal.SIGINT)
+    try:
+        recorder.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        recorder.kill()
+    log.close()
+
+
 def _wait_ready(proc: subprocess.Popen, timeout_s: float) -> list[str]:
     """Reads biped-sim's stderr until it says it is ready."""
     lines = []
@@ -123,15 +155,13 @@ def _wait_ready(proc: subprocess.Popen, timeout_s: float) -> list[str]:
 def run_socketcan(req: Request) -> None:
     for b in (FW_BIN, SIM_BIN):
         _require(b)
-    log = open(req.out / "bus.log", "w")
-    recorder = subprocess.Popen(["candump", "-L", "-r", str(CANDUMP_RCVBUF), req.iface], stdout=log,
-                                stderr=subprocess.PIPE)
+    recorder, log = _start_candump(req)
     sim = fw = None
     try:
-        sim = subprocess.Popen([str(SIM_BIN), "--iface", req.iface, *_plant_args(req)],
-                               stderr=subprocess.PIPE, text=True)
+        sim = subprocess.Popen([str(SIM_BIN), "--iface", req.iface, *_plant_args(req),
+                                "--bus-log", str(req.out / "bus.log")], stderr=subprocess.PIPE, text=True)
         _wait_ready(sim, 60)
-        if recorder.poll() is not None:
+        if recorder is not None and recorder.poll() is not None:
             raise SessionError("candump failed: " + recorder.stderr.read().decode().strip())
         fw_cmd = [str(FW_BIN), "--iface", req.iface, "--duration", repr(req.duration),
                   "--stats", str(req.out / "fw.json"), *_controller_args(req)]
@@ -149,14 +179,7 @@ def run_socketcan(req: Request) -> None:
             if p and p.poll() is None:
                 p.kill()
                 p.wait()
-        # candump flushes its output on SIGINT; give the socket a moment to drain.
-        time.sleep(0.2)
-        recorder.send_signal(signal.SIGINT)
-        try:
-            recorder.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            recorder.kill()
-        log.close()
+        _stop_candump(recorder, log)
 
 
 def summarize(req: Request) -> dict:
@@ -210,6 +233,8 @@ def summarize(req: Request) -> dict:
         "controller": fw,
         "devices": plant["devices"],
         "max_out_of_plane_m": plant["max_out_of_plane_m"],
+        # Whether the plant stayed inside its model up to the fall (docs/plant.md).
+        **{k: plant[k] for k in VALIDITY_KEYS},
     }
     (req.out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
@@ -217,7 +242,7 @@ def summarize(req: Request) -> dict:
 
 def run(req: Request) -> dict:
     req.out.mkdir(parents=True, exist_ok=True)
-    for stale in ("summary.json", "plant.json", "fw.json", "truth.csv", "bus.log"):
+    for stale in ("summary.json", "plant.json", "fw.json", "truth.csv", "bus.log", "candump.log"):
         (req.out / stale).unlink(missing_ok=True)
     if req.transport == "inprocess":
         run_inprocess(req)

@@ -3,14 +3,21 @@
 // inside biped-sim) exchange the *encoded* frames through memory, in the
 // same lockstep order as on the bus, so a run gives the same truth.csv as
 // a SocketCAN session. Used for fast sweeps and closed-loop tests.
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cli_numbers.hpp"
 #include "devices/plant_session.hpp"
 
 extern "C" {
@@ -21,39 +28,6 @@ extern "C" {
 namespace {
 
 constexpr const char* kProg = "biped-inproc";
-
-class BusLog {
-public:
-    // candump -L format; timestamps are simulated time (cycle k at k ms,
-    // frames 1 us apart) because no wall clock exists in here.
-    explicit BusLog(const std::string& path) {
-        if (path.empty()) return;
-        f_ = std::fopen(path.c_str(), "w");
-        if (!f_) throw std::runtime_error("cannot write " + path);
-    }
-    ~BusLog() {
-        if (f_) std::fclose(f_);
-    }
-    void log(long long cycle, uint32_t id, uint8_t len, const uint8_t* data) {
-        if (!f_) return;
-        // Formatted by hand: printf per byte cost more than the controller.
-        static const char kHex[] = "0123456789ABCDEF";
-        const long long us = cycle * 1000 + (slot_++);
-        char line[192];
-        int n = std::snprintf(line, sizeof line, "(%lld.%06lld) vcan0 %03X##1", us / 1000000, us % 1000000, id);
-        for (uint8_t i = 0; i < len && n + 3 < static_cast<int>(sizeof line); ++i) {
-            line[n++] = kHex[data[i] >> 4];
-            line[n++] = kHex[data[i] & 0xF];
-        }
-        line[n++] = '\n';
-        std::fwrite(line, 1, static_cast<size_t>(n), f_);
-    }
-    void next_cycle() { slot_ = 0; }
-
-private:
-    std::FILE* f_ = nullptr;
-    long long slot_ = 0;
-};
 
 devices::Frame to_device(const fw_frame_t& f) {
     devices::Frame d;
@@ -115,24 +89,152 @@ void usage(std::FILE* out) {
                  "usage: biped-inproc --out DIR [options]\n"
                  "Controller and plant in one process, exchanging encoded CAN frames in memory.\n\n"
                  "%s"
-                 "  --bus-log FILE        also write the frames as a candump -L log (simulated time)\n"
                  "  --trace FILE          the walking controller's internals per cycle as CSV (in-process only:\n"
                  "                        estimate, commanded accelerations, support wrench, flags, torques)\n"
                  "  --no-autostart        the controller stays in STANDBY (zero torque)\n"
+                 "  --scan LIST           pushes of 1, 2, ... N (--scan-max) newtons per item of LIST (on+, on-,\n"
+                 "                        off+, off-: compensation, push or pull), each forked from one prefix run\n"
+                 "                        up to the push window; a scan stops at its first fall or invalid run.\n"
+                 "                        Each run's plant.json (truth.csv unless --no-truth) goes to\n"
+                 "                        DIR/<item>/<N>/. Exit 5 if the compensator acted before the push\n"
+                 "  --scan-max N          the largest force of a scan, N\n"
                  "  --quiet               no progress on stderr\n"
                  "%s"
                  "  --help                this text\n\n"
-                 "exit codes: 0 session complete, 1 file error, 2 bad arguments\n",
+                 "exit codes: 0 session complete, 1 file error, 2 bad arguments, 5 (--scan) no common prefix\n",
                  devices::session_options_help(), fw_options_help);
+}
+
+
+// One lockstep cycle per iteration, from cycle k until the session is done
+// or cycle `stop` is next; returns the next cycle.
+long long run_cycles(devices::PlantSession& session, fw_app_t& app, Trace& trace, bool quiet,
+                     long long k, long long stop) {
+    std::vector<devices::Frame> from_plant;
+    fw_frame_t sync;
+    fw_frame_t out[8];
+    for (; !session.done() && k < stop; ++k) {
+        fw_app_begin_cycle(&app, &sync);
+        from_plant.clear();
+        session.on_frame(to_device(sync), from_plant);
+        for (const devices::Frame& d : from_plant) {
+            const fw_frame_t f = to_fw(d);
+            fw_app_rx(&app, &f);
+        }
+        const size_t n = fw_app_end_cycle(&app, out, sizeof(out) / sizeof(out[0]));
+        for (size_t i = 0; i < n; ++i) {
+            from_plant.clear();
+            session.on_frame(to_device(out[i]), from_plant);
+        }
+        trace.row(k, app);
+        if (!quiet && k % 1000 == 999) std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (k + 1) * 1e-3);
+    }
+    return k;
+}
+
+void write_reports(const devices::PlantSession& session, const fw_app_t& app, const std::string& out_dir,
+                   double wall_s) {
+    session.write_report(wall_s, "inprocess");
+    std::FILE* fw = std::fopen((out_dir + "/fw.json").c_str(), "w");
+    if (fw) {
+        char members[512];
+        fw_app_format_stats(&app, members, sizeof(members));
+        std::fprintf(fw, "{%s}\n", members);
+        std::fclose(fw);
+    }
+}
+
+// --scan: pushes of 1, 2, ... N newtons, each run forked from one unpushed
+// prefix that ends just before the push window opens. Every run is the
+// plain run of its force to the byte (tests/test_sweep.py): up to the fork
+// nothing depends on the force, and fork() copies all the rest.
+struct Scan {
+    bool comp = true;
+    int sign = 1;
+};
+
+constexpr int kExitScanFell = 10;        // a scan's run: the robot fell
+constexpr int kExitScanInvalid = 11;     // ... or left the plant's model
+constexpr int kExitNotShareable = 5;     // the compensator acted before the push: no common prefix
+
+int run_scan_child(devices::PlantSession& session, fw_app_t& app, const Scan& scan, int force_n,
+                   const std::string& dir, long long k) {
+    session.move_outputs(dir);
+    session.set_push_force(scan.sign * force_n);
+    app.cfg.comp.enabled = scan.comp ? 1 : 0;
+    Trace no_trace("");
+    const auto t0 = std::chrono::steady_clock::now();
+    run_cycles(session, app, no_trace, true, k, std::numeric_limits<long long>::max());
+    write_reports(session, app, dir, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    session.flush();
+    // A fall ends the scan whatever the model said before it (a collapsing
+    // robot crashes its stops); a run that stood but left the model is no
+    // survival either, and ends it too.
+    if (session.plant().fall().fell) return kExitScanFell;
+    return session.plant().validity().valid() ? 0 : kExitScanInvalid;
+}
+
+// One scan: forces 1..max_n until the first fall or invalid run. Each run's
+// plant.json lands in OUT/<on|off><+|->/<force>/.
+int run_scan(devices::PlantSession& session, fw_app_t& app, const Scan& scan, int max_n,
+             const std::string& out_dir, long long k) {
+    const std::string scan_dir = out_dir + "/" + (scan.comp ? "on" : "off") + (scan.sign > 0 ? "+" : "-");
+    mkdir(scan_dir.c_str(), 0777);
+    for (int f = 1; f <= max_n; ++f) {
+        const std::string dir = scan_dir + "/" + std::to_string(f);
+        mkdir(dir.c_str(), 0777);
+        session.flush();
+        std::fflush(nullptr);
+        const pid_t pid = fork();
+        if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+        if (pid == 0) {
+            int rc = 1;
+            try {
+                rc = run_scan_child(session, app, scan, f, dir, k);
+            } catch (const std::exception& e) {
+                std::fprintf(stderr, "%s: %s\n", kProg, e.what());
+            }
+            std::fflush(nullptr);
+            _exit(rc);
+        }
+        int status = 0;
+        if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status))
+            throw std::runtime_error("a scan run died (force " + std::to_string(f) + " N)");
+        const int rc = WEXITSTATUS(status);
+        if (rc == kExitScanFell || rc == kExitScanInvalid) return 0;
+        if (rc != 0) throw std::runtime_error("a scan run failed (force " + std::to_string(f) + " N)");
+    }
+    return 0;
+}
+
+// "on+,off-,...": compensation and direction of each scan.
+bool parse_scans(const std::string& text, std::vector<Scan>& scans) {
+    size_t pos = 0;
+    while (pos <= text.size()) {
+        const size_t comma = text.find(',', pos);
+        const std::string item = text.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+        Scan s;
+        if (item == "on+" || item == "on-" || item == "off+" || item == "off-") {
+            s.comp = item[1] == 'n';
+            s.sign = item.back() == '+' ? 1 : -1;
+        } else {
+            return false;
+        }
+        scans.push_back(s);
+        if (comma == std::string::npos) break;
+        pos = comma + 1;
+    }
+    return !scans.empty();
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
     devices::SessionOptions opt;
-    std::string bus_log_path;
     std::string trace_path;
     bool autostart = true;
+    std::vector<Scan> scans;
+    int scan_max_n = 0;
     fw_config_t cfg;
     fw_config_default(&cfg);
     const int rc = devices::parse_session_args(
@@ -153,57 +255,58 @@ int main(int argc, char** argv) {
                 ++i;
                 return 1;
             }
-            if (a == "--trace" && i + 1 < n) {
-                trace_path = v[++i];
+            if (a == "--scan" || a == "--scan-max") {
+                if (i + 1 >= n) {
+                    err = a + " needs a value";
+                    return -1;
+                }
+                const std::string value = v[++i];
+                if (a == "--scan" && !parse_scans(value, scans)) {
+                    err = "--scan needs a list of on+, on-, off+, off-, got '" + value + "'";
+                    return -1;
+                }
+                long m = 0;
+                if (a == "--scan-max" && (!cli::parse_long(value.c_str(), m) || m < 1 || m > 1000)) {
+                    err = "--scan-max needs an integer 1..1000, got '" + value + "'";
+                    return -1;
+                }
+                if (a == "--scan-max") scan_max_n = static_cast<int>(m);
                 return 1;
             }
-            if (a != "--bus-log" || i + 1 >= n) return 0;
-            bus_log_path = v[++i];
+            if (a != "--trace" || i + 1 >= n) return 0;
+            trace_path = v[++i];
             return 1;
         },
         usage);
     if (rc >= 0) return rc;
+    if (!scans.empty() && (scan_max_n == 0 || !opt.bus_log.empty() || !trace_path.empty())) {
+        std::fprintf(stderr, "%s: --scan needs --scan-max N and takes no --bus-log or --trace (see --help)\n",
+                     kProg);
+        return 2;
+    }
     try {
         devices::PlantSession session(opt);
-        BusLog bus(bus_log_path);
         Trace trace(trace_path);
         cfg.autostart = autostart;
         static fw_app_t app;
+        if (!scans.empty()) cfg.comp.enabled = 1;   // the prefix must show whether the compensator acts
         fw_app_init(&app, &cfg);
 
         const auto t0 = std::chrono::steady_clock::now();
-        std::vector<devices::Frame> from_plant;
-        fw_frame_t sync;
-        fw_frame_t out[8];
-        for (long long k = 0; !session.done(); ++k) {
-            bus.next_cycle();
-            fw_app_begin_cycle(&app, &sync);
-            bus.log(k, sync.id, sync.len, sync.data);
-            from_plant.clear();
-            session.on_frame(to_device(sync), from_plant);
-            for (const devices::Frame& d : from_plant) {
-                bus.log(k, d.id, d.len, d.data);
-                const fw_frame_t f = to_fw(d);
-                fw_app_rx(&app, &f);
+        if (!scans.empty()) {
+            // The last cycle whose sub-steps all precede the push window.
+            const long long fork_k = static_cast<long long>(std::floor(opt.plant.push_start_s / 1e-3 + 1e-9));
+            const long long k = run_cycles(session, app, trace, opt.quiet, 0, fork_k);
+            if (app.zc.mode != ZC_IDLE || app.zc.dz_m != R(0.0f) || app.zc.dzd_m_s != R(0.0f)) {
+                std::fprintf(stderr, "%s: the compensator acted before the push: the runs share no prefix\n", kProg);
+                return kExitNotShareable;
             }
-            const size_t n = fw_app_end_cycle(&app, out, sizeof(out) / sizeof(out[0]));
-            for (size_t i = 0; i < n; ++i) {
-                bus.log(k, out[i].id, out[i].len, out[i].data);
-                from_plant.clear();
-                session.on_frame(to_device(out[i]), from_plant);
-            }
-            trace.row(k, app);
-            if (!opt.quiet && k % 1000 == 999) std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (k + 1) * 1e-3);
+            for (const Scan& s : scans) run_scan(session, app, s, scan_max_n, opt.out_dir, k);
+            return 0;
         }
-        const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        session.write_report(wall_s, "inprocess");
-        std::FILE* fw = std::fopen((opt.out_dir + "/fw.json").c_str(), "w");
-        if (fw) {
-            char members[512];
-            fw_app_format_stats(&app, members, sizeof(members));
-            std::fprintf(fw, "{%s}\n", members);
-            std::fclose(fw);
-        }
+        run_cycles(session, app, trace, opt.quiet, 0, std::numeric_limits<long long>::max());
+        write_reports(session, app, opt.out_dir,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         return 0;
     } catch (const std::invalid_argument& e) {
         // An impossible parameter is a bad argument, not a crash.
