@@ -55,13 +55,6 @@ struct Planar {   // CoM state of one body in robot coordinates
     double th, w;
 };
 
-// The body's rotation about ODE +Z. R is row-major 3x4; column 0 is the
-// image of body X, whose angle in the ODE XY plane this is.
-double ode_rot_z(dBodyID b) {
-    const dReal* R = dBodyGetRotation(b);
-    return std::atan2(R[4], R[0]);
-}
-
 Planar read_body(dBodyID b) {
     const dReal* p = dBodyGetPosition(b);
     const dReal* R = dBodyGetRotation(b);
@@ -458,12 +451,16 @@ void Plant::Impl::refresh_state() {
     for (int i = 0; i < kNumBodies; ++i) state[static_cast<size_t>(i)] = read_body(bodies[static_cast<size_t>(i)]);
 }
 
-// Each stop motor needs its joint's angle before every step (user mode).
+// Each stop motor needs its joint's angle before every step (user mode):
+// rotZ(parent) - rotZ(child) from the two rotations' cosines and sines, one
+// atan2 a joint, already wrapped to (-pi, pi].
 void Plant::Impl::update_stop_angles() {
     for (int j = 0; cfg.joint_limits && j < kNumJoints; ++j) {
-        const double rot_child = ode_rot_z(bodies[static_cast<size_t>(child_body(j))]);
-        const double rot_parent = ode_rot_z(bodies[static_cast<size_t>(parent_body(j))]);
-        dJointSetAMotorAngle(stops[static_cast<size_t>(j)], 0, std::remainder(rot_parent - rot_child, 2.0 * kPi));
+        const dReal* p = dBodyGetRotation(bodies[static_cast<size_t>(parent_body(j))]);
+        const dReal* c = dBodyGetRotation(bodies[static_cast<size_t>(child_body(j))]);
+        // R[0] = cos(rotZ), R[4] = sin(rotZ) for a rotation about ODE +Z.
+        const double sin_q = p[4] * c[0] - p[0] * c[4], cos_q = p[0] * c[0] + p[4] * c[4];
+        dJointSetAMotorAngle(stops[static_cast<size_t>(j)], 0, std::atan2(sin_q, cos_q));
     }
 }
 

@@ -301,7 +301,7 @@ def run_session(args: list[str]) -> dict:
     """One session where this runs; plant.json and fw.json as read, and which build ran it."""
     binary = INPROC_BIN
     with tempfile.TemporaryDirectory(prefix="campaign-") as tmp:
-        cmd = [str(binary), "--out", tmp, *args, "--quiet", "--end-on-fall"]
+        cmd = [str(binary), "--out", tmp, *args, "--quiet", "--end-on-fall", "--no-truth"]
         try:
             r = subprocess.run(cmd, capture_output=True, text=True)
         except OSError as e:
