@@ -38,7 +38,7 @@ PROTO_OBJ := $(BUILD)/obj/gen/biped.o $(BUILD)/obj/protocol/e2e.o
 PLANT_OBJ := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(PLANT_SRC))
 DEV_OBJ  := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(DEV_SRC))
 
-BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/codec-check \
+BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/codec-check $(BUILD)/format-check \
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
             $(BUILD)/walk-cost
 
@@ -128,6 +128,9 @@ $(BUILD)/walk-cost: $(BUILD)/obj/tools/walk_cost.o $(CORE_OBJ) $(APP_OBJ) $(PROT
 $(BUILD)/obj/tools/walk_cost.o: tools/walk_cost.c $(GEN)/biped.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
+
+$(BUILD)/format-check: $(BUILD)/obj/tools/format_check.o
+	$(CXX) -o $@ $^
 
 $(BUILD)/codec-check: $(BUILD)/obj/tools/codec_check.o $(BUILD)/obj/gen/codec_table.o $(PROTO_OBJ)
 	$(CC) -o $@ $^ -lm

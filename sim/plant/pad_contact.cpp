@@ -34,8 +34,9 @@ PadContact::Contact PadContact::evaluate(const Vec2& c, double th, const Vec2& v
     Contact contact;
     const int n = points();
     const double kh = p_.kh_n_per_m / n, bh = p_.bh_ns_per_m / n;
+    const Vec2 axis_fwd = fwd(th), axis_up = up(th);   // once per foot, not per point
     for (Point& pt : pts_) {
-        const Vec2 r = pt.local.x() * fwd(th) + pt.local.y() * up(th);
+        const Vec2 r = pt.local.x() * axis_fwd + pt.local.y() * axis_up;
         const Vec2 pos = c + r;
         const Vec2 vel = point_vel(v, w, r);
         const double pen = p_.thickness_m - pos.y();

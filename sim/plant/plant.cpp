@@ -13,11 +13,11 @@
 
 #include <ode/ode.h>
 
+#include "plant/number_format.hpp"
 #include "plant/pad_contact.hpp"
 #include "plant/planar.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -73,8 +73,7 @@ int g_ode_users = 0;
 int child_body(int joint) { return 1 + joint; }                  // hip_l -> thigh_l, ...
 int parent_body(int joint) { return joint % 3 == 0 ? 0 : joint; }  // hip's parent is the base
 
-// One truth.csv field, byte for byte what "%.9g" prints (std::to_chars with
-// a precision is specified as printf's %.*g), at a fraction of its cost.
+// One truth.csv field: "%.9g" (number_format.hpp).
 void put(std::string& out, double v) {
     if (!out.empty()) out += ',';
     // NaN's sign would decide "nan" or "-nan"; files must not depend on how
@@ -83,9 +82,7 @@ void put(std::string& out, double v) {
         out += "nan";
         return;
     }
-    char buf[32];
-    const auto r = std::to_chars(buf, buf + sizeof buf, v + 0.0, std::chars_format::general, 9);  // + 0.0: no "-0"
-    out.append(buf, r.ptr);
+    append_g9(out, v + 0.0);   // + 0.0: no "-0"
 }
 
 }  // namespace
