@@ -258,7 +258,12 @@ def plot(rows: list[dict], path: Path, paper_onset_s: float = PAPER_ONSET_S):
         if not any(key in r for r in rows):
             continue
         sign = -1 if key.startswith("pull") else 1
-        ax.plot(x, [sign * r.get(key, float("nan")) for r in rows], style, label=label)
+        line, = ax.plot(x, [sign * r.get(key, float("nan")) for r in rows], style, label=label)
+        # Ringed: the series stopped at a run outside the plant's model (the table's †).
+        ringed = [(r["onset_s"], sign * r[key]) for r in rows if r.get(key.replace("_n", "_invalid_n"))]
+        if ringed:
+            ax.plot(*zip(*ringed), "o", ms=13, mfc="none", color=line.get_color(), lw=0,
+                    label=f"{label}: the next force left the plant's model")
     lo, hi = min(x), max(x)
     k = 0
     while FIRST_SS_S + k * STEP_S < hi + STEP_S:
