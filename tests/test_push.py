@@ -116,3 +116,21 @@ def test_the_paper_cases_stay_inside_the_plants_model(runs):
     for key, (s, _) in runs.items():
         assert s["model_valid"] is True, (key, s["model_invalid_reasons"])
         assert max(s["pad_max_penetration_m"].values()) < 0.997 * 0.01, key
+
+
+def test_zmp_figures_are_judged_over_single_support_proper(runs):
+    """The summary's ZMP figures count only cycles in which the swing foot's
+    measured load is below 2 N (a landing foot carries load before the
+    touchdown detector fires), and give the plant's true ZMP over the same
+    cycles beside the sensed one; both stay on the sole."""
+    for key in ("p15_on", "p15_off", "p20_on", "p20_off"):
+        s, out = runs[key]
+        c = gait_metrics.cycles(out / "bus.log")
+        ss = gait_metrics.single_support(c["support"], c["phase"], c["fz_l"], c["fz_r"])
+        swing_fz = np.where(c["support"] == 1, c["fz_r"], c["fz_l"])
+        assert ss.sum() > 1000 and np.all(swing_fz[ss] < gait_metrics.SWING_UNLOADED_N), key
+        # The firmware's own single support is wider: it includes landing feet under load.
+        firmware_ss = (c["phase"] == gait_metrics.GAIT_SS) & ((c["support"] == 1) | (c["support"] == 2))
+        assert np.any(firmware_ss & ~ss & (swing_fz > 4.0)), key
+        assert -0.05 <= s["zmp_true_min_m"] < s["zmp_true_max_m"] <= 0.05, key
+        assert abs(s["zmp_true_max_m"] - s["zmp_max_m"]) < 0.005, key

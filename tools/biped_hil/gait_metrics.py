@@ -19,13 +19,21 @@ LIFTOFF_N = 5.0              # ... after having been below this
 MIN_AIR_S = 0.02             # for at least this long (a bounce is not a step) ...
 MIN_STRIDE_M = 0.02          # ... and this far from where it lifted off (nor is a foot hopping in place)
 FW_STATUS_ID = 0x300
+FOOT_FT_IDS = {"l": 0x191, "r": 0x192}
 GAIT_SS = 1
+# Single support proper: the gait's single support with the other foot's
+# *measured* load below this. The controller's touchdown detector fires at
+# 8 N, so a landing foot can carry 4-15 N before FW_STATUS says "both".
+SWING_UNLOADED_N = 2.0
+ANKLE_ABOVE_FOOT_COM_M = 0.02   # docs/plant.md: the ankle 2 cm above the foot's CoM, along the foot's up axis
 
 
 @dataclass
 class ZmpFigures:
     zmp_max_m: float | None
     zmp_min_m: float | None
+    zmp_true_max_m: float | None     # the plant's true ZMP over the same cycles (None without truth.csv)
+    zmp_true_min_m: float | None
     time_outside_boundary_s: float
     single_support_s: float
     zmp_undefined_s: float       # single-support cycles without a valid sensed ZMP
@@ -125,39 +133,74 @@ def statuses(bus_log: Path) -> list[dict]:
     return [protocol.decode(FW_STATUS_ID, data) for data in frames(bus_log, FW_STATUS_ID)]
 
 
-def single_support(support, phase):
-    """Where the sensed ZMP is judged against the band: the gait in single
-    support and one foot down (st_support). Scalars or numpy arrays."""
-    return (phase == GAIT_SS) & ((support == 1) | (support == 2))
+def single_support(support, phase, fz_l, fz_r):
+    """Where a ZMP is judged against the band: the gait in single support,
+    one foot down by the firmware (st_support 1 left, 2 right), and the
+    other foot's measured load below SWING_UNLOADED_N. Scalars or arrays."""
+    left = (support == 1) & (fz_r < SWING_UNLOADED_N)
+    right = (support == 2) & (fz_l < SWING_UNLOADED_N)
+    return (phase == GAIT_SS) & (left | right)
 
 
-def zmp_from_bus_log(bus_log: Path, until_s: float | None = None) -> ZmpFigures:
-    rel = []
-    ss = undefined = active = 0
-    cycles = 0
-    for data in frames(bus_log, FW_STATUS_ID):
-        try:
-            m = protocol.decode(FW_STATUS_ID, data)
-        except Exception:
-            continue                          # counted by nobody: a bad frame is the firmware's business
-        cycles += 1
-        if until_s is not None and cycles * CYCLE_S > until_s:
-            continue                          # after a fall: not walking any more
-        active += int(m["st_comp_active"])
-        if not single_support(m["st_support"], m["st_gait_phase"]):
-            continue
-        ss += 1
-        if m["st_zmp_valid"]:
-            rel.append(float(m["st_zmp_rel_x"]))
-        else:
-            undefined += 1
-    outside = sum(1 for r in rel if abs(r) > BAND_HALF_M)
+def cycles(bus_log: Path) -> dict:
+    """Per control cycle, in the record's order (the plant's record is
+    complete): FW_STATUS's sensed ZMP (NaN where invalid), support, gait
+    phase and compensator flag, and both feet's measured vertical force."""
+    import numpy as np
+    rows = statuses(bus_log)
+    fz = {side: np.array([protocol.decode(i, d)[f"fz_{side}"] for d in frames(bus_log, i)], dtype=float)
+          for side, i in FOOT_FT_IDS.items()}
+    if not rows:
+        return {"zmp_rel_m": np.zeros(0), "support": np.zeros(0, int), "phase": np.zeros(0, int),
+                "comp_active": np.zeros(0, int), "fz_l": np.zeros(0), "fz_r": np.zeros(0), "rows": []}
+    n = min(len(rows), len(fz["l"]), len(fz["r"]))
+    rows = rows[:n]
+    return {"zmp_rel_m": np.array([r["st_zmp_rel_x"] if r["st_zmp_valid"] else np.nan for r in rows], dtype=float),
+            "support": np.array([r["st_support"] for r in rows], dtype=int),
+            "phase": np.array([r["st_gait_phase"] for r in rows], dtype=int),
+            "comp_active": np.array([r["st_comp_active"] for r in rows], dtype=int),
+            "fz_l": fz["l"][:n], "fz_r": fz["r"][:n], "rows": rows}
+
+
+def true_zmp_rel_m(truth, support):
+    """The plant's true ZMP relative to the supporting ankle (support 1
+    left, 2 right; NaN otherwise), from truth.csv rows aligned with the
+    cycles (row k is the state after period k, as FW_STATUS k is)."""
+    import numpy as np
+    n = min(len(truth), len(support))
+    rel = np.full(len(support), np.nan)
+    for code, side in ((1, "l"), (2, "r")):
+        th = truth[f"foot_{side}_pitch"][:n]
+        ankle = truth[f"foot_{side}_x"][:n] + ANKLE_ABOVE_FOOT_COM_M * np.sin(th)
+        sel = support[:n] == code
+        rel[:n][sel] = (truth["zmp_x_true"][:n] - ankle)[sel]
+    return rel
+
+
+def zmp_from_bus_log(bus_log: Path, until_s: float | None = None, truth=None) -> ZmpFigures:
+    """The summary's ZMP figures over single support proper, up to a fall;
+    the true ZMP's too where truth.csv is given."""
+    import numpy as np
+    c = cycles(bus_log)
+    n = len(c["rows"])
+    if until_s is not None:
+        n = min(n, int(round(until_s / CYCLE_S)))   # after a fall: not walking any more
+    ss = single_support(c["support"], c["phase"], c["fz_l"], c["fz_r"])[:n]
+    sensed = c["zmp_rel_m"][:n][ss]
+    rel = sensed[~np.isnan(sensed)]
+    true_rel = None
+    if truth is not None:
+        t = true_zmp_rel_m(truth, c["support"][:n])[ss]
+        true_rel = t[~np.isnan(t)]
+
+    def extreme(v, f):
+        return round(float(f(v)), 4) if v is not None and len(v) else None
     return ZmpFigures(
-        zmp_max_m=round(max(rel), 4) if rel else None,
-        zmp_min_m=round(min(rel), 4) if rel else None,
-        time_outside_boundary_s=round(outside * CYCLE_S, 3),
-        single_support_s=round(ss * CYCLE_S, 3),
-        zmp_undefined_s=round(undefined * CYCLE_S, 3),
-        cycles=cycles,
-        compensation_active_s=round(active * CYCLE_S, 3),
+        zmp_max_m=extreme(rel, np.max), zmp_min_m=extreme(rel, np.min),
+        zmp_true_max_m=extreme(true_rel, np.max), zmp_true_min_m=extreme(true_rel, np.min),
+        time_outside_boundary_s=round(int(np.sum(np.abs(rel) > BAND_HALF_M)) * CYCLE_S, 3),
+        single_support_s=round(int(np.sum(ss)) * CYCLE_S, 3),
+        zmp_undefined_s=round(int(np.sum(np.isnan(sensed))) * CYCLE_S, 3),
+        cycles=len(c["rows"]),
+        compensation_active_s=round(int(np.sum(c["comp_active"][:n])) * CYCLE_S, 3),
     )

@@ -60,8 +60,10 @@ def run_cases(out: Path, transport: str, duration_s: float = DURATION_S, quiet: 
 class Trace:
     t: "object"              # numpy arrays, one sample per control cycle
     zmp_rel_m: "object"      # sensed ZMP relative to the supporting ankle (NaN: undefined)
+    true_zmp_rel_m: "object" # the plant's true ZMP relative to the same ankle
     support: "object"        # 1 left, 2 right, 3 both
     phase: "object"          # FW_STATUS st_gait_phase
+    ss: "object"             # single support proper (gait_metrics.single_support)
     comp_active: "object"
     zdd_des: "object"        # the compensator's desired base acceleration, m/s2
     dz: "object"             # its base height offset, m
@@ -70,18 +72,18 @@ class Trace:
 
 def load_trace(case_dir: Path) -> Trace:
     import numpy as np
-    rows = gait_metrics.statuses(case_dir / "bus.log")
-    n = len(rows)
+    c = gait_metrics.cycles(case_dir / "bus.log")
+    rows = c["rows"]
     # FW_STATUS of cycle k answers SYNC k: the state at the end of period k.
-    t = (np.arange(n) + 1) * gait_metrics.CYCLE_S
-    zmp = np.array([r["st_zmp_rel_x"] if r["st_zmp_valid"] else np.nan for r in rows], dtype=float)
-    return Trace(t=t, zmp_rel_m=zmp,
-                 support=np.array([r["st_support"] for r in rows]),
-                 phase=np.array([r["st_gait_phase"] for r in rows]),
-                 comp_active=np.array([r["st_comp_active"] for r in rows]),
+    t = (np.arange(len(rows)) + 1) * gait_metrics.CYCLE_S
+    truth = gait_metrics.load_truth(case_dir / "truth.csv")
+    return Trace(t=t, zmp_rel_m=c["zmp_rel_m"], true_zmp_rel_m=gait_metrics.true_zmp_rel_m(truth, c["support"]),
+                 support=c["support"], phase=c["phase"],
+                 ss=gait_metrics.single_support(c["support"], c["phase"], c["fz_l"], c["fz_r"]),
+                 comp_active=c["comp_active"],
                  zdd_des=np.array([r["st_base_zdd_des"] for r in rows], dtype=float),
                  dz=np.array([r["st_comp_dz"] for r in rows], dtype=float),
-                 truth=gait_metrics.load_truth(case_dir / "truth.csv"))
+                 truth=truth)
 
 
 def _shade_phases(ax, tr: Trace, t0: float, t1: float):
@@ -106,15 +108,20 @@ def _zmp_axes(ax, t0: float, t1: float, push: dict | None):
     ax.set_xlim(t0, t1)
     ax.set_ylim(-8, 8)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("sensed ZMP − supporting ankle (cm)")
+    ax.set_ylabel("ZMP − supporting ankle (cm)")
     ax.grid(alpha=0.3)
 
 
 def ss_zmp_cm(tr: Trace):
-    """The ZMP in cm where the summary judges it: single support, one foot down."""
+    """The sensed ZMP in cm where the summary judges it: single support proper."""
     import numpy as np
-    z = tr.zmp_rel_m * 100
-    return np.where(gait_metrics.single_support(tr.support, tr.phase), z, np.nan)
+    return np.where(tr.ss, tr.zmp_rel_m * 100, np.nan)
+
+
+def ss_true_zmp_cm(tr: Trace):
+    """The plant's true ZMP in cm over the same cycles."""
+    import numpy as np
+    return np.where(tr.ss, tr.true_zmp_rel_m * 100, np.nan)
 
 
 def _two_rows(top, bottom, ylabels, title, xlim=None, push=None):
@@ -158,6 +165,7 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
     fig, ax = plt.subplots(figsize=(8, 3.6))
     _shade_phases(ax, w, 0.3, DURATION_S)
     ax.plot(w.t, ss_zmp_cm(w), lw=0.9, label="sensed ZMP (single support)")
+    ax.plot(w.t, ss_true_zmp_cm(w), lw=0.6, color="0.35", label="true ZMP (plant)")
     _zmp_axes(ax, 0.3, w.t[-1], None)
     ax.set_title("Fig. 4: ZMP without disturbance (band ±3.5 cm dashed, sole ±5 cm dotted, double supports grey)")
     ax.title.set_fontsize(9)
@@ -175,8 +183,10 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
     t0, t1 = 1.5, 3.2
     fig, ax = plt.subplots(figsize=(8, 3.6))
     _shade_phases(ax, tr["push15_on"], t0, t1)
-    ax.plot(tr["push15_off"].t, ss_zmp_cm(tr["push15_off"]), "--", lw=1.0, label="without compensation")
-    ax.plot(tr["push15_on"].t, ss_zmp_cm(tr["push15_on"]), lw=1.0, label="with compensation")
+    for key, style, what in (("push15_off", "--", "without"), ("push15_on", "-", "with")):
+        line, = ax.plot(tr[key].t, ss_zmp_cm(tr[key]), style, lw=1.0, label=f"sensed, {what} compensation")
+        ax.plot(tr[key].t, ss_true_zmp_cm(tr[key]), style, lw=0.6, color=line.get_color(), alpha=0.6,
+                label=f"true, {what} compensation")
     _zmp_axes(ax, t0, t1, summaries["push15_on"]["push"])
     ax.set_title("Fig. 5: ZMP with +15 N at 1.8-2.0 s (orange), with and without compensation")
     ax.title.set_fontsize(9)
@@ -210,7 +220,9 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
         end = s["fall_time_s"] if s["fell"] else x.t[-1]
         fig, ax = plt.subplots(figsize=(8, 3.6))
         _shade_phases(ax, x, 1.5, end)
-        ax.plot(x.t, ss_zmp_cm(x), lw=1.0)
+        ax.plot(x.t, ss_zmp_cm(x), lw=1.0, label="sensed ZMP")
+        ax.plot(x.t, ss_true_zmp_cm(x), lw=0.6, color="0.35", label="true ZMP (plant)")
+        ax.legend(fontsize=8, loc="lower left")
         _zmp_axes(ax, 1.5, max(end, 2.5), s["push"])
         outcome = f"fell at {s['fall_time_s']:.2f} s ({s['fall_reason']})" if s["fell"] else "no fall"
         ax.set_title(f"Fig. {num}: ZMP with +20 N, {what} compensation: {outcome}")
@@ -234,6 +246,7 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
 
 
 SUMMARY_KEYS = ("fell", "fall_reason", "fall_time_s", "steps", "steps_after_push", "zmp_max_m", "zmp_min_m",
+                "zmp_true_max_m", "zmp_true_min_m",
                 "time_outside_boundary_s", "compensation_active_s", "model_valid", "pad_max_penetration_m")
 
 
@@ -248,15 +261,17 @@ def model_cell(s: dict) -> str:
 
 def summary_table(summaries: dict) -> str:
     head = "| case | transport | fell | fall | steps | steps after push | ZMP max (cm) | ZMP min (cm) | " \
-           "outside band (s) | compensator active (s) | inside the plant's model |"
-    lines = [head, "|" + "---|" * 11]
+           "true ZMP max (cm) | true ZMP min (cm) | outside band (s) | compensator active (s) | " \
+           "inside the plant's model |"
+    lines = [head, "|" + "---|" * 13]
     for c in CASES:
         s = summaries[c.key]
         fall = f"{s['fall_reason']} at {s['fall_time_s']:.2f} s" if s["fell"] else "—"
         sap = "—" if s.get("steps_after_push") is None else s["steps_after_push"]
         cm = (lambda v: "—" if v is None else f"{v * 100:+.1f}")
         lines.append(f"| {c.title} | {s['transport']} | {'yes' if s['fell'] else 'no'} | {fall} | {s['steps']} | "
-                     f"{sap} | {cm(s['zmp_max_m'])} | {cm(s['zmp_min_m'])} | {s['time_outside_boundary_s']} | "
+                     f"{sap} | {cm(s['zmp_max_m'])} | {cm(s['zmp_min_m'])} | {cm(s.get('zmp_true_max_m'))} | "
+                     f"{cm(s.get('zmp_true_min_m'))} | {s['time_outside_boundary_s']} | "
                      f"{s['compensation_active_s']} | {model_cell(s)} |")
     return "\n".join(lines) + "\n"
 
@@ -338,12 +353,14 @@ def demo_main(args) -> int:
         tr = load_trace(out / c.key)
         s = summaries[c.key]
         outcome = f"fell at {s['fall_time_s']:.2f} s" if s["fell"] else "no fall"
-        z = ss_zmp_cm(tr)
+        z, zt = ss_zmp_cm(tr), ss_true_zmp_cm(tr)
         if s["fell"]:
-            z[tr.t > s["fall_time_s"]] = float("nan")     # on the ground: not a ZMP to judge
-        ax.plot(tr.t, z, style, lw=1.0, label=f"{c.title}: {outcome}")
+            z[tr.t > s["fall_time_s"]] = zt[tr.t > s["fall_time_s"]] = float("nan")   # on the ground: no ZMP to judge
+        line, = ax.plot(tr.t, z, style, lw=1.0, label=f"{c.title}: {outcome} (sensed)")
+        ax.plot(tr.t, zt, style, lw=0.6, color=line.get_color(), alpha=0.6, label=f"{c.title} (true)")
     _zmp_axes(ax, 1.5, DURATION_S, summaries[DEMO_CASES[0].key]["push"])
-    ax.set_title("+20 N at 1.8-2.0 s over SocketCAN: sensed ZMP in single support, with and without compensation")
+    ax.set_title("+20 N at 1.8-2.0 s over SocketCAN: sensed and true ZMP in single support, with and without "
+                 "compensation")
     ax.title.set_fontsize(9)
     ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
@@ -355,7 +372,9 @@ def demo_main(args) -> int:
         what = (f"FELL ({s['fall_reason']} at {s['fall_time_s']:.2f} s)" if s["fell"]
                 else f"walked on: {s['steps_after_push']} steps after the push")
         zmp = ("no single-support ZMP" if s["zmp_min_m"] is None or s["zmp_max_m"] is None
-               else f"ZMP {s['zmp_min_m'] * 100:+.1f}..{s['zmp_max_m'] * 100:+.1f} cm")
+               else f"ZMP {s['zmp_min_m'] * 100:+.1f}..{s['zmp_max_m'] * 100:+.1f} cm sensed"
+               + ("" if s.get("zmp_true_max_m") is None else
+                  f", {s['zmp_true_min_m'] * 100:+.1f}..{s['zmp_true_max_m'] * 100:+.1f} cm true"))
         print(f"demo: {c.title} [{s['transport']}]: {what}; {zmp}, {s['time_outside_boundary_s']} s outside the band; "
               f"inside the plant's model: {model_cell(s)}")
     print(f"demo: figure {fig_path}")

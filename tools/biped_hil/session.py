@@ -197,7 +197,7 @@ def summarize(req: Request) -> dict:
     steps_after_push = sum(1 for t in gait_metrics.step_times(truth)
                            if t > push_end and (fall_t is None or t <= fall_t))
     td = gait_metrics.touchdowns_from_truth(truth if fall_t is None else truth[truth["t"] <= fall_t])
-    zmp = gait_metrics.zmp_from_bus_log(bus_log, fall_t) if bus_log.exists() else None
+    zmp = gait_metrics.zmp_from_bus_log(bus_log, fall_t, truth) if bus_log.exists() else None
     summary = {
         "scenario": req.scenario.name,
         "transport": req.transport,
@@ -213,6 +213,9 @@ def summarize(req: Request) -> dict:
         "distance_m": round(distance, 4),
         "zmp_max_m": zmp.zmp_max_m if zmp else None,
         "zmp_min_m": zmp.zmp_min_m if zmp else None,
+        # The plant's true ZMP over the same single-support cycles.
+        "zmp_true_max_m": zmp.zmp_true_max_m if zmp else None,
+        "zmp_true_min_m": zmp.zmp_true_min_m if zmp else None,
         "time_outside_boundary_s": zmp.time_outside_boundary_s if zmp else None,
         "single_support_s": zmp.single_support_s if zmp else None,
         "zmp_undefined_s": zmp.zmp_undefined_s if zmp else None,
