@@ -15,7 +15,12 @@ const char fw_options_help[] =
     "  --hold-at S           freeze the gait reference at gait time S (e.g. 0.975: mid first\n"
     "                        single support, balancing on the left foot)\n"
     "  --touchdown-depth M   how far below the pad surface the swing path sets a foot down,\n"
-    "                        0..0.009 m (default 0.002; deeper lands harder)\n";
+    "                        0..0.009 m (default 0.002; deeper lands harder)\n"
+    "  --step-length M       the walk's step, 0..0.3 m (default 0.12)\n"
+    "  --single-support S    each single support, 0.2..1 s (default 0.55)\n"
+    "  --double-support S    each double support between steps, 0.02..0.5 s (default 0.10)\n"
+    "  --base-height M       the base's height while walking, 0.45..0.62 m (default 0.58; the legs\n"
+    "                        reach 0.65 m straight)\n";
 
 static int number(const char *text, double lo, double hi, double *out)
 {
@@ -77,6 +82,12 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         { "--steps", 0.0, 1000.0, 1, "an integer 0..1000" },
         { "--hold-at", 0.0, 1.0e5, 0, "seconds >= 0" },
         { "--touchdown-depth", 0.0, 0.009, 0, "0..0.009 m" },
+        /* The gait planner's own ranges (gait.h), the base height narrowed
+         * to what the legs reach with the knee bent. */
+        { "--step-length", 0.0, 0.3, 0, "0..0.3 m" },
+        { "--single-support", 0.2, 1.0, 0, "0.2..1 s" },
+        { "--double-support", 0.02, 0.5, 0, "0.02..0.5 s" },
+        { "--base-height", 0.45, 0.62, 0, "0.45..0.62 m" },
     };
     for (size_t i = 0; i < sizeof(k_numbers) / sizeof(k_numbers[0]); ++i) {
         if (strcmp(name, k_numbers[i].name) != 0) {
@@ -90,7 +101,11 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         switch (i) {
         case 0: cfg->gait.n_steps = (int)v; break;
         case 1: cfg->hold_at_s = (real_t)v; break;
-        default: cfg->gait.touchdown_depth_m = (real_t)v; break;
+        case 2: cfg->gait.touchdown_depth_m = (real_t)v; break;
+        case 3: cfg->gait.step_len_m = (real_t)v; break;
+        case 4: cfg->gait.t_ss_s = (real_t)v; break;
+        case 5: cfg->gait.t_ds_s = (real_t)v; break;
+        default: cfg->gait.base_z_m = (real_t)v; break;
         }
         return 1;
     }

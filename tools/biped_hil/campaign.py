@@ -39,11 +39,15 @@ SESSION_AXES = {"push_n": ("push", "force_n"), "push_start_s": ("push", "start_s
                 "push_duration_s": ("push", "duration_s"), "comp": ("session", "compensation"),
                 "substeps": ("session", "substeps"), "autostart": ("controller", "autostart"),
                 "mode": ("controller", "mode"), "modulation": ("controller", "modulation"),
-                "steps": ("controller", "steps"), "hold_at_s": ("controller", "hold_at_s")}
+                "steps": ("controller", "steps"), "hold_at_s": ("controller", "hold_at_s"),
+                **{key: ("gait", key) for key in ("step_length_m", "single_support_s", "double_support_s",
+                                                  "base_height_m")}}
 LABELS = {"push_n": "push force (N)", "push_start_s": "push onset (s)", "push_duration_s": "push duration (s)",
           "comp": "compensation", "substeps": "physics sub-steps", "autostart": "autostart",
           "mode": "controller mode", "modulation": "impedance modulation", "steps": "steps of the walk",
-          "hold_at_s": "gait frozen at (s)"}
+          "hold_at_s": "gait frozen at (s)", "step_length_m": "step length (m)",
+          "single_support_s": "single support (s)", "double_support_s": "double support (s)",
+          "base_height_m": "base height (m)"}
 # wall_s differs from run to run: copied, it would make two runs of one campaign differ.
 NOT_COPIED = {"wall_s"}
 RANGE_BINS = 6

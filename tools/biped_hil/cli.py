@@ -84,6 +84,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                      help="override a plant parameter (repeatable; build/biped-sim --list-params)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--mode", help="the controller's start: stand or walk (default: the scenario's)")
+    run.add_argument("--modulation", type=_on_off, help="impedance modulation at touchdown on|off "
+                     "(default: the scenario's, on)")
+    run.add_argument("--steps", help="the walk's steps, 0..1000 (default: the scenario's, else 12)")
 
     bl = sub.add_parser("busload", help="bus load from the DBC schedule or a candump -L log")
     bl.add_argument("--log", type=Path, help="a candump -L log to measure")
@@ -163,6 +167,7 @@ def cmd_run(args, argv) -> int:
         sc = scenario.load(args.scenario)
         for assignment in args.param:
             sc.override(assignment)
+        sc.override_controller(mode=args.mode, modulation=args.modulation, steps=args.steps)
     except scenario.ScenarioError as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return EXIT_USAGE

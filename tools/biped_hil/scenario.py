@@ -39,7 +39,13 @@ _SESSION_SCHEMA = {
              "duration_s": (float, 0.0, 1e5)},
     "controller": {"autostart": (bool, None, None), "mode": (str, None, None), "modulation": (bool, None, None),
                    "steps": (int, 0, 1000), "hold_at_s": (float, 0.0, 1e5)},
+    # The walk's shape; the ranges are the controller's own (firmware/app/fw_options.c).
+    "gait": {"step_length_m": (float, 0.0, 0.3), "single_support_s": (float, 0.2, 1.0),
+             "double_support_s": (float, 0.02, 0.5), "base_height_m": (float, 0.45, 0.62)},
 }
+# Each gait key and the controller option that carries it.
+GAIT_OPTIONS = {"step_length_m": "--step-length", "single_support_s": "--single-support",
+                "double_support_s": "--double-support", "base_height_m": "--base-height"}
 CONTROLLER_MODES = ("stand", "walk")
 
 
@@ -66,6 +72,11 @@ class Scenario:
     modulation: bool = True      # impedance modulation at touchdown
     steps: int | None = None     # the gait's step count (None: the firmware's default)
     hold_at_s: float | None = None
+    # [gait]: None leaves the controller's default.
+    step_length_m: float | None = None
+    single_support_s: float | None = None
+    double_support_s: float | None = None
+    base_height_m: float | None = None
     push: Push = field(default_factory=Push)
     params: dict = field(default_factory=dict)   # plant parameter -> value
 
@@ -86,6 +97,24 @@ class Scenario:
         self.params[name] = _plant_value(Path("--param"), section, name,
                                          bool(parsed) if spec["unit"] == "0/1" else parsed)
 
+    def override_controller(self, mode: str | None = None, modulation: bool | None = None,
+                            steps: str | None = None) -> None:
+        """Command-line controller options, checked as a file's keys are (None: keep the scenario's)."""
+        where = Path("the command line")
+        if mode is not None:
+            if mode not in CONTROLLER_MODES:
+                raise ScenarioError(f"--mode must be one of {', '.join(CONTROLLER_MODES)}, got {mode!r}")
+            self.mode = mode
+        if modulation is not None:
+            self.modulation = modulation
+        if steps is not None:
+            try:
+                n = int(steps)
+            except ValueError:
+                raise ScenarioError(f"--steps needs an integer 0..1000, got {steps!r}") from None
+            _range(where, "--steps", n, *_SESSION_SCHEMA["controller"]["steps"][1:])
+            self.steps = n
+
     def controller_args(self) -> list[str]:
         """The controller options (firmware/app/fw_options.c), for biped-fw and biped-inproc alike."""
         out = ["--mode", self.mode, "--modulation", "on" if self.modulation else "off"]
@@ -93,6 +122,9 @@ class Scenario:
             out += ["--steps", str(self.steps)]
         if self.hold_at_s is not None:
             out += ["--hold-at", repr(self.hold_at_s)]
+        for key, option in GAIT_OPTIONS.items():
+            if getattr(self, key) is not None:
+                out += [option, repr(getattr(self, key))]
         return out
 
     def plant_args(self) -> list[str]:
