@@ -66,3 +66,18 @@ def test_bad_controller_options_exit_2(tmp_path, built, args, needle):
 def test_the_binaries_refuse_a_gait_out_of_range(tmp_path, built):
     r = run([built.INPROC_BIN, "--out", tmp_path, "--duration", "0.01", "--base-height", "0.7"])
     assert r.returncode == 2 and "--base-height needs 0.45..0.62 m" in r.stderr
+
+
+def test_the_base_impedance_options_name_the_defaults_exactly(tmp_path, built):
+    """--base-omega-x 8 --base-zeta 1 is the default base impedance to the
+    byte (K0 = M0·8², exact in floating point); a value out of range is refused."""
+    outs = []
+    for name, extra in (("default", []), ("named", ["--base-omega-x", "8", "--base-zeta", "1"])):
+        out = tmp_path / name
+        out.mkdir()
+        r = run([built.INPROC_BIN, "--out", out, "--duration", "3", "--mode", "walk", "--quiet", *extra])
+        assert r.returncode == 0, r.stderr
+        outs.append((out / "truth.csv").read_bytes())
+    assert outs[0] == outs[1]
+    r = run([built.INPROC_BIN, "--out", tmp_path, "--duration", "0.01", "--base-omega-x", "30"])
+    assert r.returncode == 2 and "--base-omega-x needs 0.5..20 rad/s" in r.stderr

@@ -20,7 +20,10 @@ const char fw_options_help[] =
     "  --single-support S    each single support, 0.2..1 s (default 0.55)\n"
     "  --double-support S    each double support between steps, 0.02..0.5 s (default 0.10)\n"
     "  --base-height M       the base's height while walking, 0.45..0.62 m (default 0.58; the legs\n"
-    "                        reach 0.65 m straight)\n";
+    "                        reach 0.65 m straight)\n"
+    "  --base-omega-x W      the base impedance's natural frequency in x, 0.5..20 rad/s (default 8:\n"
+    "                        K0 = M0 W^2), fixed for the walk as in the paper\n"
+    "  --base-zeta Z         the base impedance's damping ratio, every axis, 0.1..5 (default 1)\n";
 
 static int number(const char *text, double lo, double hi, double *out)
 {
@@ -88,6 +91,8 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         { "--single-support", 0.2, 1.0, 0, "0.2..1 s" },
         { "--double-support", 0.02, 0.5, 0, "0.02..0.5 s" },
         { "--base-height", 0.45, 0.62, 0, "0.45..0.62 m" },
+        { "--base-omega-x", 0.5, 20.0, 0, "0.5..20 rad/s" },
+        { "--base-zeta", 0.1, 5.0, 0, "0.1..5" },
     };
     for (size_t i = 0; i < sizeof(k_numbers) / sizeof(k_numbers[0]); ++i) {
         if (strcmp(name, k_numbers[i].name) != 0) {
@@ -105,7 +110,11 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         case 3: cfg->gait.step_len_m = (real_t)v; break;
         case 4: cfg->gait.t_ss_s = (real_t)v; break;
         case 5: cfg->gait.t_ds_s = (real_t)v; break;
-        default: cfg->gait.base_z_m = (real_t)v; break;
+        case 6: cfg->gait.base_z_m = (real_t)v; break;
+        case 7:
+            cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * (real_t)v * (real_t)v;
+            break;
+        default: cfg->walk.base_zeta = (real_t)v; break;
         }
         return 1;
     }
