@@ -88,3 +88,19 @@ def test_bad_scenario_files_name_key_and_file(tmp_path, text, needle):
     r = run([HIL, "run", "--scenario", path, "--out", tmp_path / "o", "--transport", "inprocess"])
     assert r.returncode == 2
     assert needle in r.stderr and str(path) in r.stderr
+
+
+def test_run_into_a_file_is_one_line_and_exit_2(tmp_path, built):
+    target = tmp_path / "not_a_dir"
+    target.write_text("x")
+    r = run([HIL, "run", "--scenario", "stand", "--out", target, "--transport", "inprocess", "--duration", "0.1"])
+    assert r.returncode == 2 and "is a file, not a directory" in r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert target.read_text() == "x"
+
+
+def test_a_refused_push_says_why(tmp_path, built):
+    """The binary's own reason reaches the user, and a refused argument is exit 2."""
+    r = run([HIL, "run", "--scenario", "stand", "--out", tmp_path / "o", "--transport", "inprocess",
+             "--duration", "0.1", "--push", "1e9", "--quiet"])
+    assert r.returncode == 2 and "--push needs |N| <= 1000" in r.stderr and "Traceback" not in r.stderr

@@ -187,3 +187,18 @@ def test_compensator_switch_over_the_bus_takes_effect_in_the_same_cycle(pushed):
             assert st["st_comp_active"] == 0 and st["st_k_gain"] == 0
         if k == k_on + 2:
             assert st["st_k_gain"] == pytest.approx(2.5) and st["st_band"] == pytest.approx(0.06)
+
+
+def test_the_status_reports_the_gain_the_node_applies(pushed):
+    """A K_gain that FW_CMD accepts (its range, 0..600, is the status's)
+    comes back in FW_STATUS as it is, not clamped to some smaller copy."""
+    app = fwapp.App(options=WALK)
+    for k, (feedback, _) in enumerate(pushed[:3]):
+        app.begin()
+        for cid, payload in feedback:
+            app.rx(cid, payload)
+        if k == 1:
+            app.rx(*protocol.encode("FW_CMD", {"fc_counter": 1, "fc_comp_mode": 2, "fc_params_valid": 1,
+                                                "fc_k_gain": 50.0, "fc_boundary": 0.07}))
+        st = protocol.decode(0x300, app.end_raw()[0x300])
+    assert st["st_k_gain"] == pytest.approx(50.0) and st["st_band"] == pytest.approx(0.07)

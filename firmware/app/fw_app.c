@@ -3,7 +3,8 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "biped.h"   /* generated from protocol/biped.dbc at build time */
+#include "biped.h"          /* generated from protocol/biped.dbc at build time */
+#include "biped_limits.h"   /* ... and its [min|max] of every signal */
 #include "e2e.h"
 
 void fw_config_default(fw_config_t *cfg)
@@ -646,8 +647,13 @@ static void pack_status(const fw_app_t *app, fw_frame_t *out)
     s.st_base_zdd_des = biped_fw_status_st_base_zdd_des_encode((double)real_clamp(app->zc_out.dzdd_m_s2, R(-30.0f), R(30.0f)));
     s.st_e_acc = biped_fw_status_st_e_acc_encode((double)real_clamp(app->zc_out.e_acc_m_s2, R(-30.0f), R(30.0f)));
     s.st_comp_dz = biped_fw_status_st_comp_dz_encode((double)real_clamp(app->zc_out.dz_m, R(-3.0f), R(3.0f)));
-    s.st_k_gain = biped_fw_status_st_k_gain_encode((double)real_clamp(app->cfg.comp.enabled ? app->cfg.comp.k_gain : R(0.0f), R(0.0f), R(6.0f)));
-    s.st_band = biped_fw_status_st_band_encode((double)real_clamp(app->cfg.comp.band_m, R(0.0f), R(0.5f)));
+    /* The gain and band the node applies, within the frame's generated range
+     * (which is FW_CMD's: a value the node accepts is a value it can report). */
+    s.st_k_gain = biped_fw_status_st_k_gain_encode((double)real_clamp(
+        app->cfg.comp.enabled ? app->cfg.comp.k_gain : R(0.0f), (real_t)BIPED_FW_STATUS_ST_K_GAIN_MIN,
+        (real_t)BIPED_FW_STATUS_ST_K_GAIN_MAX));
+    s.st_band = biped_fw_status_st_band_encode((double)real_clamp(
+        app->cfg.comp.band_m, (real_t)BIPED_FW_STATUS_ST_BAND_MIN, (real_t)BIPED_FW_STATUS_ST_BAND_MAX));
     set_diag_slot(app, &s);
     memset(out, 0, sizeof(*out));
     seal(out, BIPED_FW_STATUS_FRAME_ID, biped_fw_status_pack(out->data, &s, FW_FRAME_MAX_LEN));

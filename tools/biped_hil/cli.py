@@ -175,6 +175,9 @@ def cmd_run(args, argv) -> int:
         print("biped-hil: --duration needs 0 < S <= 100000", file=sys.stderr)
         return EXIT_USAGE
     out = args.out.resolve()
+    if out.exists() and not out.is_dir():
+        print(f"biped-hil: --out {args.out} is a file, not a directory; name a directory", file=sys.stderr)
+        return EXIT_USAGE
     if args.transport == "socketcan" and not vm.host_can_run(args.iface):
         if vm.in_vm():
             print(f"biped-hil: no CAN FD interface '{args.iface}' even inside the VM", file=sys.stderr)
@@ -193,7 +196,8 @@ def cmd_run(args, argv) -> int:
         s = session.run(req)
     except session.SessionError as e:
         print(f"biped-hil: session failed: {e}", file=sys.stderr)
-        return EXIT_SESSION
+        # A binary that refused an argument: a bad argument, not a failed session.
+        return EXIT_USAGE if e.child_rc == 2 else EXIT_SESSION
     _print_outcome(s, out)
     return EXIT_FELL if s["fell"] else 0
 

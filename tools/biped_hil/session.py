@@ -30,7 +30,12 @@ VALIDITY_KEYS = ("model_valid", "model_invalid_reasons", "pad_max_penetration_m"
 
 
 class SessionError(RuntimeError):
-    pass
+    """A session that could not run; `child_rc` is the binary's exit code
+    where one refused (2: it found an argument impossible)."""
+
+    def __init__(self, message: str, child_rc: int | None = None):
+        super().__init__(message)
+        self.child_rc = child_rc
 
 
 @dataclass
@@ -82,10 +87,14 @@ def _require(binary: Path):
         raise SessionError(f"{binary} is missing; run 'make'")
 
 
-def _progress(prefix: str, duration: float, stream, quiet: bool):
-    """Turns the binaries' 't=... s' lines into progress on stderr."""
+def _progress(prefix: str, duration: float, stream, quiet: bool) -> str:
+    """Turns the binaries' 't=... s' lines into progress on stderr; returns
+    the last other line (a binary's reason, when it stops)."""
+    last = ""
     for line in stream:
         line = line.rstrip()
+        if line and "t=" not in line:
+            last = line
         if quiet:
             continue
         if "t=" in line:
@@ -93,6 +102,7 @@ def _progress(prefix: str, duration: float, stream, quiet: bool):
             print(f"\r{prefix} {t}/{duration:g} s", end="", file=sys.stderr, flush=True)
         elif line:
             print(f"\n{line}", file=sys.stderr, flush=True)
+    return last
 
 
 def _run_with_progress(cmd: list[str], label: str, req: Request) -> subprocess.Popen:
@@ -100,9 +110,10 @@ def _run_with_progress(cmd: list[str], label: str, req: Request) -> subprocess.P
     if not req.scenario.autostart:
         cmd = [*cmd, "--no-autostart"]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
-    _progress(f"[{label}]", req.duration, proc.stderr, req.quiet)
+    reason = _progress(f"[{label}]", req.duration, proc.stderr, req.quiet)
     if proc.wait() != 0:
-        raise SessionError(f"{Path(cmd[0]).name} exited with {proc.returncode}")
+        raise SessionError(f"{Path(cmd[0]).name} exited with {proc.returncode}" + (f": {reason}" if reason else ""),
+                           proc.returncode)
     return proc
 
 
