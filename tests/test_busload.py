@@ -87,3 +87,29 @@ def test_log_load_assigns_frames_by_their_cycle_not_their_order(tmp_path, built)
     assert a.cycles == b.cycles == 10
     assert a.max_pct == pytest.approx(b.max_pct, rel=1e-12) == pytest.approx(a.mean_pct, rel=1e-12)
     assert c.cycles == 10 and c.max_pct == pytest.approx(a.max_pct)
+
+
+def test_the_record_is_checked_against_the_cycle_counters(tmp_path, built):
+    """Every cyclic frame in every cycle, by the counter it carries: a
+    complete record lacks none, a line taken out is found (cycle and ID),
+    and a torn line is counted, not skipped."""
+    out = tmp_path / "run"
+    out.mkdir()
+    assert run([built.INPROC_BIN, "--out", out, "--duration", "0.05", "--bus-log", out / "bus.log",
+                "--quiet"]).returncode == 0
+    lines = (out / "bus.log").read_text().splitlines()
+    full = busload.check_record(out / "bus.log")
+    assert (full.cycles, full.missing, full.bad_lines) == (50, 0, 0)
+    gone = next(i for i, line in enumerate(lines) if " 191##" in line and i > 100)
+    torn = lines[:gone] + lines[gone + 1:]
+    torn[200] = torn[200][:17]
+    (out / "torn.log").write_text("\n".join(torn) + "\n")
+    c = busload.check_record(out / "torn.log")
+    assert c.missing == 2 and c.bad_lines == 1 and "ID 0x191" in c.first_missing
+
+
+def test_a_session_summary_says_its_record_is_complete(tmp_path, built):
+    from biped_hil import scenario, session
+    s = session.run(session.Request(scenario=scenario.load("walk"), out=tmp_path / "w", duration_s=1.0,
+                                    quiet=True))
+    assert s["bus_frames_missing"] == 0 and s["bus_log_bad_lines"] == 0 and s["bus_log_cycles"] == 1000

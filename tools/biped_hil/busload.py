@@ -144,6 +144,45 @@ def log_load(path, sync_id: int = 0x080, bus: BusConfig | None = None) -> LogLoa
     return LogLoad(len(pct), frames, max(pct, default=0.0), sum(pct) / len(pct) if pct else 0.0, bad)
 
 
+@dataclass
+class RecordCheck:
+    cycles: int             # SYNC counters from the first to the last
+    missing: int            # (cycle, cyclic frame) pairs with no frame carrying that cycle
+    first_missing: str | None
+    bad_lines: int          # lines that are no frame at all
+
+
+def check_record(path, sync_id: int = 0x080) -> RecordCheck:
+    """Every cyclic frame of the DBC's schedule, in every cycle from the first
+    SYNC to the last, against the cycle counter it carries (not its place
+    in the log): what the record lacks, and what it cannot even parse."""
+    cyclic = sorted(m.frame_id for m in database().messages if m.cycle_time == 1)
+    seen: set[tuple[int, int]] = set()
+    latest = first = None
+    bad = 0
+    with open(path) as f:
+        for line in f:
+            m = _LOG_LINE.match(line)
+            if not m:
+                bad += line.strip() != ""
+                continue
+            can_id, data = int(m.group("id"), 16), bytes.fromhex(m.group("data"))
+            if can_id == sync_id and len(data) >= 5:
+                latest = int.from_bytes(data[1:5], "little")
+                first = latest if first is None else first
+                cycle = latest
+            elif latest is None or can_id not in cyclic or len(data) < 2:
+                continue
+            else:
+                cycle = latest + ((data[1] - latest + 128) & 0xFF) - 128
+            seen.add((cycle, can_id))
+    if first is None:
+        return RecordCheck(0, 0, None, bad)
+    gaps = [(k, i) for k in range(first, latest + 1) for i in cyclic if (k, i) not in seen]
+    return RecordCheck(latest - first + 1, len(gaps),
+                       f"cycle {gaps[0][0]}, ID 0x{gaps[0][1]:03X}" if gaps else None, bad)
+
+
 def schedule_table_markdown() -> str:
     bus = BusConfig.from_dbc()
     rows, total = schedule_load(bus)

@@ -199,6 +199,7 @@ def summarize(req: Request) -> dict:
     fw = json.loads(fw_path.read_text()) if fw_path.exists() else {}
     bus_log = req.out / "bus.log"
     load = busload.log_load(bus_log) if bus_log.exists() else None
+    record = busload.check_record(bus_log) if bus_log.exists() else None
     sim_time = plant["sim_time_s"]
     wall = plant["wall_s"]
     truth = gait_metrics.load_truth(req.out / "truth.csv")
@@ -241,8 +242,11 @@ def summarize(req: Request) -> dict:
         "steps_after_push": steps_after_push if req.push["force_n"] != 0 else None,
         "bus_load_max_pct": round(load.max_pct, 2) if load else None,
         "bus_load_mean_pct": round(load.mean_pct, 2) if load else None,
-        # Cycles seen in bus.log: fewer than the session's means the recorder lost frames.
+        # Cycles seen in bus.log, and every cyclic frame checked against the
+        # cycle counters: the plant's record must lack none.
         "bus_log_cycles": load.cycles if load else None,
+        "bus_frames_missing": record.missing if record else None,
+        "bus_log_bad_lines": record.bad_lines if record else None,
         "realtime_factor": round(sim_time / wall, 3) if wall > 0 else math.inf,
         "controller": fw,
         "devices": plant["devices"],
@@ -264,4 +268,12 @@ def run(req: Request) -> dict:
         run_socketcan(req)
     if not req.quiet:
         print(file=sys.stderr)
-    return summarize(req)
+    summary = summarize(req)
+    # In lockstep the record is the session's evidence: incomplete, nothing
+    # in it can be trusted. In real time a plant slower than the clock drops
+    # cycles by design (docs/protocol.md); the summary counts them.
+    if not req.realtime and (summary["bus_frames_missing"] or summary["bus_log_bad_lines"]):
+        check = busload.check_record(req.out / "bus.log")
+        raise SessionError(f"the session's record {req.out / 'bus.log'} is incomplete: {check.missing} frames "
+                           f"missing (first: {check.first_missing}), {check.bad_lines} unreadable lines")
+    return summary
