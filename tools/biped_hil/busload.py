@@ -102,8 +102,17 @@ class LogLoad:
     bad_lines: int
 
 
-def log_load(path, sync_id: int = 0x080, bus: BusConfig | None = None) -> LogLoad:
-    """Load per control cycle of a candump -L log.
+@dataclass
+class LogFrame:
+    can_id: int
+    data: bytes
+    fd: bool
+    cycle: int | None       # the cycle it belongs to; None before the first SYNC
+    cyclic: bool            # one of the schedule's 1 ms frames (SYNC included)
+
+
+def log_frames(path, counts: dict, sync_id: int = 0x080):
+    """The frames of a candump -L log, each with the cycle it carries.
 
     A frame belongs to the cycle whose number it carries: SYNC its 32-bit
     cycle, the cyclic frames the cycle's low byte in byte 1. The log's
@@ -111,37 +120,47 @@ def log_load(path, sync_id: int = 0x080, bus: BusConfig | None = None) -> LogLoa
     sender's frame after another sender's later ones (a feedback frame
     behind the next SYNC), and in lockstep the timestamps are not bus
     time either. Frames without a cycle (the harness command, foreign IDs)
-    count in the cycle of the last SYNC."""
-    bus = bus or BusConfig.from_dbc()
-    cyclic = {m.frame_id for m in database().messages if m.cycle_time == 1 and m.frame_id != sync_id}
-    per_cycle: dict[int, float] = {}
+    go to the cycle of the last SYNC. counts["bad"] counts the lines that
+    are no frame at all."""
+    cyclic = {m.frame_id for m in database().messages if m.cycle_time == 1}
     latest = None
-    frames = bad = 0
+    counts.setdefault("bad", 0)
     with open(path) as f:
         for line in f:
             m = _LOG_LINE.match(line)
             if not m:
-                bad += line.strip() != ""
+                counts["bad"] += line.strip() != ""
                 continue
-            frames += 1
-            can_id = int(m.group("id"), 16)
-            data = bytes.fromhex(m.group("data"))
-            t = bus.frame_time_s(len(data), m.group("fd") is not None)
-            if can_id == sync_id and len(data) >= 5:
+            can_id, data = int(m.group("id"), 16), bytes.fromhex(m.group("data"))
+            is_sync = can_id == sync_id and len(data) >= 5
+            counted = is_sync or (can_id in cyclic and can_id != sync_id and len(data) >= 2)
+            if is_sync:
                 latest = int.from_bytes(data[1:5], "little")
                 cycle = latest
             elif latest is None:
-                continue   # before the first SYNC: not part of any cycle
-            elif can_id in cyclic and len(data) >= 2:
+                cycle = None
+            elif counted:
                 # The cycle nearest the latest SYNC with this low byte: a
                 # frame may trail its SYNC, or lead it when the recorder lost
                 # that SYNC.
                 cycle = latest + ((data[1] - latest + 128) & 0xFF) - 128
             else:
                 cycle = latest
-            per_cycle[cycle] = per_cycle.get(cycle, 0.0) + t
+            yield LogFrame(can_id, data, m.group("fd") is not None, cycle, counted)
+
+
+def log_load(path, sync_id: int = 0x080, bus: BusConfig | None = None) -> LogLoad:
+    """Load per control cycle of a candump -L log (frames by the cycle they carry)."""
+    bus = bus or BusConfig.from_dbc()
+    per_cycle: dict[int, float] = {}
+    counts: dict = {}
+    frames = 0
+    for fr in log_frames(path, counts, sync_id):
+        frames += 1
+        if fr.cycle is not None:   # before the first SYNC: not part of any cycle
+            per_cycle[fr.cycle] = per_cycle.get(fr.cycle, 0.0) + bus.frame_time_s(len(fr.data), fr.fd)
     pct = [100.0 * x / CYCLE_S for x in per_cycle.values()]
-    return LogLoad(len(pct), frames, max(pct, default=0.0), sum(pct) / len(pct) if pct else 0.0, bad)
+    return LogLoad(len(pct), frames, max(pct, default=0.0), sum(pct) / len(pct) if pct else 0.0, counts["bad"])
 
 
 @dataclass
@@ -157,30 +176,15 @@ def check_record(path, sync_id: int = 0x080) -> RecordCheck:
     SYNC to the last, against the cycle counter it carries (not its place
     in the log): what the record lacks, and what it cannot even parse."""
     cyclic = sorted(m.frame_id for m in database().messages if m.cycle_time == 1)
-    seen: set[tuple[int, int]] = set()
-    latest = first = None
-    bad = 0
-    with open(path) as f:
-        for line in f:
-            m = _LOG_LINE.match(line)
-            if not m:
-                bad += line.strip() != ""
-                continue
-            can_id, data = int(m.group("id"), 16), bytes.fromhex(m.group("data"))
-            if can_id == sync_id and len(data) >= 5:
-                latest = int.from_bytes(data[1:5], "little")
-                first = latest if first is None else first
-                cycle = latest
-            elif latest is None or can_id not in cyclic or len(data) < 2:
-                continue
-            else:
-                cycle = latest + ((data[1] - latest + 128) & 0xFF) - 128
-            seen.add((cycle, can_id))
-    if first is None:
-        return RecordCheck(0, 0, None, bad)
-    gaps = [(k, i) for k in range(first, latest + 1) for i in cyclic if (k, i) not in seen]
-    return RecordCheck(latest - first + 1, len(gaps),
-                       f"cycle {gaps[0][0]}, ID 0x{gaps[0][1]:03X}" if gaps else None, bad)
+    counts: dict = {}
+    seen = {(fr.cycle, fr.can_id) for fr in log_frames(path, counts, sync_id) if fr.cycle is not None and fr.cyclic}
+    syncs = [k for k, i in seen if i == sync_id]
+    if not syncs:
+        return RecordCheck(0, 0, None, counts["bad"])
+    first, last = min(syncs), max(syncs)
+    gaps = [(k, i) for k in range(first, last + 1) for i in cyclic if (k, i) not in seen]
+    return RecordCheck(last - first + 1, len(gaps),
+                       f"cycle {gaps[0][0]}, ID 0x{gaps[0][1]:03X}" if gaps else None, counts["bad"])
 
 
 def schedule_table_markdown() -> str:
