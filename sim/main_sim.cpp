@@ -1,6 +1,6 @@
 // biped-sim: the plant and its devices on SocketCAN.
 //
-// It answers the controller's SYNCs (DESIGN section 3) until the session's
+// It answers the controller's SYNCs (docs/protocol.md, "The cycle") until the session's
 // last cycle, then writes plant.json. The wall clock is read only to report
 // speed and to give up on a silent bus.
 #include <linux/can.h>

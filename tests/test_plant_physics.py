@@ -1,5 +1,5 @@
-"""The plant against independent calculations, in-process (DESIGN section 6,
-issue 3): weight, energy, momentum, planarity, sub-step convergence, joint
+"""The plant against independent calculations, in-process (docs/plant.md):
+weight, energy, momentum, planarity, sub-step convergence, joint
 stops, seeded sensor noise, and impossible parameters. Body masses and
 inertias are restated here from docs/plant.md, not read from the plant."""
 import csv

@@ -1,5 +1,5 @@
 /* Base state estimate: leg odometry from the stance foot plus the IMU
- * (DESIGN section 7: the controller never reads plant truth).
+ * (the controller never reads plant truth).
  *
  * Model. A supporting foot does not slip and rests flat on a rigid floor:
  * its ankle is a point fixed in the world, latched when the foot enters

@@ -8,7 +8,7 @@
 // physics steps a period is cut into, so the physics step is 1 ms / N.
 //
 // The wall clock (steady_clock) is read only around the stepping loop, to
-// report speed (DESIGN section 3); the simulation itself never sees it. The
+// report speed (docs/protocol.md, "The cycle"); the simulation itself never sees it. The
 // result is one JSON line on stdout, so tools/biped_hil/bench_plant.py can
 // parse it without scraping text.
 #include <array>
@@ -25,7 +25,7 @@
 namespace {
 
 constexpr int kExitUsage = 2;
-constexpr double kPeriodS = 1.0e-3;   // control period, as in every session (DESIGN section 3)
+constexpr double kPeriodS = 1.0e-3;   // control period, as in every session (docs/protocol.md)
 
 void usage(std::FILE* out) {
     std::fprintf(out,

@@ -1,11 +1,12 @@
-"""Gait figures of a session for summary.json (DESIGN section 8).
+"""Gait figures of a session for summary.json (docs/summary.md).
 
 Two sources, on purpose:
 - steps and distance come from the plant's truth.csv, so that the judge of
   a walk does not take the controller's word for it;
-- the ZMP figures come from the controller's FW_STATUS frames in bus.log
-  (the *sensed* ZMP relative to the supporting ankle, as DESIGN section 8
-  asks), so they are what the firmware itself saw.
+- the sensed ZMP figures come from the controller's FW_STATUS frames in
+  bus.log (relative to the supporting ankle, docs/summary.md), so they are
+  what the firmware itself saw; the true ZMP beside them from truth.csv,
+  over the same single-support cycles, judged by the feet's measured load.
 """
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +14,7 @@ from pathlib import Path
 from . import protocol
 
 CYCLE_S = 1e-3
-BAND_HALF_M = 0.035          # the 7 cm safety band around the supporting ankle (DESIGN section 6)
+BAND_HALF_M = 0.035          # the 7 cm safety band around the supporting ankle (docs/plant.md)
 TOUCHDOWN_N = 20.0           # a foot lands when its true load rises above this ...
 LIFTOFF_N = 5.0              # ... after having been below this
 MIN_AIR_S = 0.02             # for at least this long (a bounce is not a step) ...
