@@ -112,21 +112,31 @@ def touchdowns_from_truth(d) -> TouchdownFigures:
     return TouchdownFigures(len(rates), round(float(np.median(rates)), 1), round(float(np.median(rebounds)), 6))
 
 
-def frames(bus_log: Path, can_id: int):
-    """(data bytes) of every frame with this ID in a candump -L log."""
-    wanted = f"{can_id:03X}#"
+def frames_by_id(bus_log: Path, can_ids) -> dict:
+    """{ID: [data bytes, ...]} of every frame with one of these IDs in a
+    candump -L log, in one pass over it."""
+    wanted = {f"{i:03X}": i for i in can_ids}
+    out = {i: [] for i in can_ids}
     with open(bus_log) as f:
         for line in f:
             parts = line.split()
-            if len(parts) != 3 or not parts[2].startswith(wanted):
+            if len(parts) != 3 or "#" not in parts[2]:
                 continue
-            body = parts[2][len(wanted):]
+            name, body = parts[2].split("#", 1)
+            if name not in wanted:
+                continue
             if body.startswith("#"):          # CAN FD: ##<flags><data>
                 body = body[2:]
             try:
-                yield bytes.fromhex(body)
+                out[wanted[name]].append(bytes.fromhex(body))
             except ValueError:
-                continue                      # a torn line: not ours to judge
+                continue                      # a torn line: the record check counts it
+    return out
+
+
+def frames(bus_log: Path, can_id: int) -> list:
+    """(data bytes) of every frame with this ID in a candump -L log."""
+    return frames_by_id(bus_log, (can_id,))[can_id]
 
 
 def statuses(bus_log: Path) -> list[dict]:
@@ -148,8 +158,9 @@ def cycles(bus_log: Path) -> dict:
     complete): FW_STATUS's sensed ZMP (NaN where invalid), support, gait
     phase and compensator flag, and both feet's measured vertical force."""
     import numpy as np
-    rows = statuses(bus_log)
-    fz = {side: np.array([protocol.decode(i, d)[f"fz_{side}"] for d in frames(bus_log, i)], dtype=float)
+    raw = frames_by_id(bus_log, (FW_STATUS_ID, *FOOT_FT_IDS.values()))
+    rows = [protocol.decode(FW_STATUS_ID, data) for data in raw[FW_STATUS_ID]]
+    fz = {side: np.array([protocol.decode(i, d)[f"fz_{side}"] for d in raw[i]], dtype=float)
           for side, i in FOOT_FT_IDS.items()}
     if not rows:
         return {"zmp_rel_m": np.zeros(0), "support": np.zeros(0, int), "phase": np.zeros(0, int),
