@@ -42,7 +42,7 @@ BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
             $(BUILD)/walk-cost
 
-.PHONY: all setup vcan test test-host test-hil demo paper sweep bench clean help
+.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench clean help
 all: $(BINARIES)
 
 help:
@@ -52,6 +52,7 @@ help:
 	@echo "make demo    the headline HIL session: +20 N with and without compensation over SocketCAN (out/demo)"
 	@echo "make paper   the paper's cases over SocketCAN, Figures 4-9 and a report (out/paper/report.md)"
 	@echo "make sweep   the push-recovery sweep, in-process over the cores (out/sweep)"
+	@echo "make tradeoff the paper's four push outcomes over a grid of base impedances (out/tradeoff)"
 	@echo "make bench   benchmark report (build/bench/report.md)"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
 	@echo "make clean   remove build/"
@@ -141,7 +142,7 @@ $(BUILD)/obj/tools/codec_check.o: tools/codec_check.c $(GEN)/biped.h
 
 # The node logic and core as a shared library for the pytest bindings
 # (tests/fwapp.py): position-independent copies of the same sources.
-PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c
+PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/balance_shim.c
 PIC_OBJ := $(patsubst %.c,$(BUILD)/pic/%.o,$(PIC_SRC)) $(BUILD)/pic/gen/biped.o
 $(BUILD)/pic/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)
@@ -175,6 +176,9 @@ paper: all
 
 sweep: all
 	$(HIL) sweep
+
+tradeoff: all
+	$(HIL) tradeoff --out out/tradeoff
 
 # MuJoCo is the benchmark's reference only: installed here, not by setup.
 bench: all

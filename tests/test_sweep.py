@@ -7,9 +7,14 @@ The files it writes agree with what it found, and bad arguments are
 refused with exit 2 before anything runs. The runs of one onset fork from
 one shared prefix (biped-inproc --scan): each is its plain run to the
 byte; a run that leaves the plant's model is never counted as survived.
+--modes sweeps other controllers (balance, stepping, compensator) with one
+task per onset and walk, and the default modes are today's sweep to the
+byte.
 """
+import io
 import json
 import stat
+import subprocess
 
 import pytest
 
@@ -113,3 +118,156 @@ def test_a_run_outside_the_model_is_never_survived():
     md = sweep.markdown(rows, 40)
     assert "| 1.8000 | 0 | 2 † |" in md and "left the plant's model" in md
     assert rows[0]["push_on_invalid_n"] == 3
+
+
+# --- --modes: the controller modes swept
+
+
+@pytest.mark.parametrize("text, name", [("paper", "paper"), ("comp+paper", "paper+comp"), ("dcm", "dcm"),
+                                        ("dcm+comp+stepping", "dcm+stepping+comp"),
+                                        ("stepping+dcm", "dcm+stepping"), (" paper + comp ", "paper+comp")])
+def test_a_mode_is_named_canonically(text, name):
+    assert sweep.parse_mode(text).name == name
+
+
+def test_the_default_modes_are_the_papers_comp_off_and_on():
+    modes = sweep.parse_modes(sweep.DEFAULT_MODES)
+    assert [m.name for m in modes] == ["paper", "paper+comp"]
+    assert sweep.is_default(modes) and sweep.is_default(sweep.parse_modes("paper+comp,paper"))
+    assert not sweep.is_default(sweep.parse_modes("paper+comp"))
+
+
+@pytest.mark.parametrize("modes, bad", [("paper+foo", "paper+foo"), ("paper+dcm+comp", "paper+dcm+comp"),
+                                        ("comp", "comp"), ("stepping+comp", "stepping+comp"),
+                                        ("dcm+comp+comp", "dcm+comp+comp"), ("paper+paper", "paper+paper"),
+                                        ("paper+", "paper+"), ("Paper", "Paper"), ("paper,,dcm", "paper,,dcm"),
+                                        ("", "''"), ("paper+comp,comp+paper", "comp+paper")])
+def test_bad_modes_exit_2_in_one_line(tmp_path, modes, bad, capsys):
+    assert cli.main(["sweep", "--out", str(tmp_path / "s"), "--modes", modes]) == 2
+    assert not (tmp_path / "s").exists()
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert bad in err and sweep.MODE_GRAMMAR in err
+
+
+def test_one_task_per_onset_and_walk_with_the_comp_settings_its_modes_need():
+    modes = sweep.parse_modes("paper,paper+comp,dcm+comp,dcm+stepping+comp")
+    got = sweep.tasks([1.8, 2.45], modes)
+    assert [[(s.onset_s, s.mode, s.sign) for s in t] for t in got[:3]] == [
+        [(1.8, "paper", 1), (1.8, "paper", -1), (1.8, "paper+comp", 1), (1.8, "paper+comp", -1)],
+        [(1.8, "dcm+comp", 1), (1.8, "dcm+comp", -1)],
+        [(1.8, "dcm+stepping+comp", 1), (1.8, "dcm+stepping+comp", -1)]]
+    assert len(got) == 6 and {s.onset_s for t in got[3:] for s in t} == {2.45}
+    assert [sweep._scan_name(s) for s in sweep.tasks([1.8], sweep.parse_modes("dcm+comp"))[0]] == ["on+", "on-"]
+    # The paper's walk runs the commands it always has; the others say which walk.
+    cmd = sweep._session_cmd(sweep.INPROC_BIN, sweep.Path("/o"), 1.8, 6.0, 0.2, False)
+    assert "--balance" not in cmd and "--stepping" not in cmd
+    cmd = sweep._session_cmd(sweep.INPROC_BIN, sweep.Path("/o"), 1.8, 6.0, 0.2, False, "dcm", True)
+    assert cmd[-4:] == ["--balance", "dcm", "--stepping", "on"]
+    with pytest.raises(ValueError):
+        sweep.run_onset(1.8, [sweep.Series(1.8, True, 1), sweep.Series(1.8, True, 1, "dcm")], 2, 0.2, 1.0)
+
+
+@pytest.fixture(scope="module")
+def swept_modes(built, tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep-modes")
+    rc = cli.main(["sweep", "--out", str(out / "out"), "--onset", "1.8", "--max-force", "16", "--no-pulls",
+                   "--modes", "paper+comp,dcm+comp", "--keep-runs", str(out / "keep")])
+    return rc, out
+
+
+def test_modes_sweep_tabulates_every_mode(swept_modes):
+    rc, out = swept_modes
+    assert rc == 0
+    md = (out / "out" / "sweep.md").read_text()
+    assert md.startswith("| onset (s) | push, paper+comp (N) | push, dcm+comp (N) |\n|---|---|---|\n| 1.8000 | ")
+    assert "compensator is worth" not in md, "no walk was swept both without and with compensation"
+    doc = json.loads((out / "out" / "sweep.json").read_text())
+    assert doc["modes"] == ["paper+comp", "dcm+comp"] and doc["comp_worth"] == []
+    assert [(s["mode"], s["balance"], s["stepping"], s["comp"]) for s in doc["series"]] == [
+        ("paper+comp", "paper", False, True), ("dcm+comp", "dcm", False, True)]
+    assert all(s["forked"] for s in doc["series"])
+    assert (out / "out" / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_modes_sweep_paper_comp_is_the_default_sweeps_comp_on(swept, swept_modes):
+    default = json.loads((swept[1] / "sweep.json").read_text())["series"]
+    modes = json.loads((swept_modes[1] / "out" / "sweep.json").read_text())["series"]
+    assert [s for s in modes if s["mode"] == "paper+comp"] == [s for s in default if s["comp"]]
+
+
+def test_modes_sweep_ran_dcm_with_the_dcm_balance(built, swept_modes):
+    """The dcm series' last run, forked, is a plain biped-inproc --balance dcm
+    run; the paper's balance at that force is another run."""
+    _, out = swept_modes
+    dcm = next(s for s in json.loads((out / "out" / "sweep.json").read_text())["series"] if s["mode"] == "dcm+comp")
+    force = dcm["runs"]
+    forked = out / "keep" / "onset_1.8000-dcm" / "on+" / str(force)
+    reps = {}
+    for balance in ("dcm", "paper"):
+        d = out / f"direct-{balance}"
+        d.mkdir()
+        r = subprocess.run([str(built.INPROC_BIN), "--out", str(d), "--duration", repr(1.8 + 0.2 + 4.0),
+                            "--push-start", "1.8", "--push-duration", "0.2", "--mode", "walk", "--quiet",
+                            "--end-on-fall", "--push", str(force), "--comp", "on", "--balance", balance],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        reps[balance] = json.loads((d / "plant.json").read_text())
+    got = json.loads((forked / "plant.json").read_text())
+    assert (got["fell"], got["fall_time_s"]) == (reps["dcm"]["fell"], reps["dcm"]["fall_time_s"])
+    _same_run(forked, out / "direct-dcm")
+    assert got["base_x_final_m"] != reps["paper"]["base_x_final_m"]
+
+
+def test_default_modes_write_todays_table_to_the_byte(swept, tmp_path):
+    out = tmp_path / "s"
+    assert cli.main(["sweep", "--out", str(out), "--onset", "1.8", "--max-force", "16", "--no-pulls",
+                     "--modes", "paper,paper+comp"]) == 0
+    assert (out / "sweep.md").read_bytes() == (swept[1] / "sweep.md").read_bytes()
+    assert json.loads((out / "sweep.json").read_text())["table"] == \
+        json.loads((swept[1] / "sweep.json").read_text())["table"]
+
+
+def test_without_a_shared_prefix_a_walks_plain_runs_keep_its_balance_and_stepping(built, tmp_path):
+    log = tmp_path / "calls"
+    fake = tmp_path / "inproc"
+    fake.write_text(f"#!/bin/sh\necho \"$*\" >> {log}\ncase \"$*\" in *--scan*) exit 5;; esac\n"
+                    f"exec {built.INPROC_BIN} \"$@\"\n")
+    fake.chmod(fake.stat().st_mode | stat.S_IXUSR)
+    series = [sweep.Series(1.8, True, 1, "dcm", True)]
+    plain = sweep.run_onset(1.8, series, 2, 0.2, 1.0, fake)
+    forked = sweep.run_onset(1.8, series, 2, 0.2, 1.0, built.INPROC_BIN)
+    assert not plain[0].forked and forked[0].forked and plain[0].mode == "dcm+stepping+comp"
+    assert (plain[0].max_survived_n, plain[0].first_fall_n, plain[0].fall_time_s) == \
+        (forked[0].max_survived_n, forked[0].first_fall_n, forked[0].fall_time_s)
+    calls = log.read_text().splitlines()
+    assert len(calls) == 1 + plain[0].runs
+    assert all("--balance dcm" in c and "--stepping on" in c for c in calls)
+
+
+def test_progress_names_the_mode(built):
+    progress = io.StringIO()
+    rs = sweep.sweep([1.8], 2, 0.2, 1.0, 1, pulls=False, progress=progress,
+                     modes=sweep.parse_modes("dcm+stepping+comp"))
+    assert [r.mode for r in rs] == ["dcm+stepping+comp"]
+    assert "onset 1.800 s, dcm+stepping+comp, push: survives" in progress.getvalue()
+
+
+def test_modes_table_marks_invalid_runs_and_says_what_the_compensator_is_worth():
+    def res(mode, sign, reps):
+        m = sweep.parse_mode(mode)
+        return sweep.series_result(sweep.Series(1.8, m.comp, sign, m.balance, m.stepping), reps, 40, True)
+    modes = sweep.parse_modes("dcm,dcm+comp,paper+comp")
+    results = [res("dcm", 1, [_rep()] * 2 + [_rep(fell=True)]), res("dcm", -1, [_rep()] * 4 + [_rep(fell=True)]),
+               res("dcm+comp", 1, [_rep()] * 3 + [_rep(valid=False, reasons=["pad_bottomed"])]),
+               res("dcm+comp", -1, [_rep()] * 40), res("paper+comp", 1, [_rep(fell=True)]),
+               res("paper+comp", -1, [_rep()] * 5 + [_rep(fell=True)])]
+    rows = sweep.mode_table(results)
+    worth = sweep.worth_table(rows, modes)
+    assert worth == [{"onset_s": 1.8, "push_dcm_ratio": 1.5, "pull_dcm_ratio": 10.0}]
+    md = sweep.modes_markdown(rows, worth, modes, 40)
+    assert ("| onset (s) | push, dcm (N) | push, dcm+comp (N) | push, paper+comp (N) | pull, dcm (N) | "
+            "pull, dcm+comp (N) | pull, paper+comp (N) |\n") in md
+    assert "| 1.8000 | 2 | 3 † | 0 | 4 | ≥ 40 | 5 |\n" in md and "left the plant's model" in md
+    assert "What the compensator is worth" in md
+    assert "| onset (s) | push, dcm | pull, dcm |\n|---|---|---|\n| 1.8000 | 1.5 | 10.0 |\n" in md

@@ -35,6 +35,7 @@ void fw_config_default(fw_config_t *cfg)
     cfg->contact.on_n = R(8.0f);
     cfg->contact.off_n = R(3.0f);
     walk_params_default(&cfg->walk);
+    sa_params_default(&cfg->step_adjust);
     est_params_default(&cfg->est);
     /* The estimator models what it can of the pad: its sink under load and
      * the foot rocking on it (docs/firmware.md, the estimator's errors). */
@@ -352,6 +353,12 @@ static void start_walk(fw_app_t *app)
     gp.base_z_start_m = e->base_z_m;
     gp.foot_x_start_m = R(0.5f) * (e->ankle_x_m[LEG_LEFT] + e->ankle_x_m[LEG_RIGHT]);
     (void)gait_plan(&app->plan, &gp);   /* out-of-range values are clamped, never rejected */
+    /* The DCM law's and the stepping's pendulum is the plan's. */
+    app->cfg.walk.dcm.omega_rad_s = app->plan.omega_rad_s;
+    app->cfg.step_adjust.omega_rad_s = app->plan.omega_rad_s;
+    app->cfg.step_adjust.swing_com_ratio = app->plan.p.swing_com_ratio;
+    app->cfg.step_adjust.dt_s = app->cfg.dt_s;
+    sa_reset(&app->sa);
     app->walk_start_cycle = app->cycle;
     for (int leg = 0; leg < 2; ++leg) {
         gait_contact_reset(&app->contact[leg], 1);
@@ -457,6 +464,11 @@ static void estimate(fw_app_t *app)
     est_update(&app->est, &app->cfg.est, &in);
 
     const est_output_t *e = est_output(&app->est);
+    if (app->state == FW_STATE_WALK) {
+        /* The footholds re-planned from this cycle's DCM (off: the plan as is). */
+        const sa_input_t sa_in = { e->base_x_m, e->vx_m_s };
+        sa_step(&app->cfg.step_adjust, &app->sa, &sa_in, &app->ref);
+    }
     zmp_foot_t feet[2];
     for (int leg = 0; leg < 2; ++leg) {
         feet[leg].fx_n = sn->foot_fx_n[leg];

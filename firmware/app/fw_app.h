@@ -18,6 +18,7 @@
 #include "fw_frame.h"
 #include "gait.h"
 #include "stand_ctrl.h"
+#include "step_adjust.h"
 #include "walk_ctrl.h"
 #include "zmp.h"
 #include "zmp_comp.h"
@@ -71,6 +72,7 @@ typedef struct {
     gait_params_t gait;         /* start positions are taken from the estimate */
     gait_contact_params_t contact;
     walk_params_t walk;
+    sa_params_t step_adjust;    /* capture-point stepping (off: the paper's fixed footholds) */
     est_params_t est;
     zmp_params_t zmp;
     zc_params_t comp;           /* the ZMP compensator; switched and tuned at run time by FW_CMD */
@@ -106,6 +108,7 @@ typedef struct {
     walk_roles_t roles;
     gait_contact_t contact[2];
     walk_state_t walk_state;
+    sa_state_t sa;
     walk_out_t walk_out;
     zmp_result_t zmp;
     real_t zmp_rel_m;              /* sensed ZMP minus the supporting ankle */

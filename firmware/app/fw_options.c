@@ -23,7 +23,12 @@ const char fw_options_help[] =
     "                        reach 0.65 m straight)\n"
     "  --base-omega-x W      the base impedance's natural frequency in x, 0.5..20 rad/s (default 8:\n"
     "                        K0 = M0 W^2), fixed for the walk as in the paper\n"
-    "  --base-zeta Z         the base impedance's damping ratio, every axis, 0.1..5 (default 1)\n";
+    "  --base-zeta Z         the base impedance's damping ratio, every axis, 0.1..5 (default 1)\n"
+    "  --balance paper|dcm   how the base's x acceleration is chosen (default paper: the base\n"
+    "                        impedance above; dcm: the capture point's CoP law, beyond the paper)\n"
+    "  --dcm-gain K          the DCM law's CoP per DCM error, 1..10 (default 1.5)\n"
+    "  --stepping on|off     capture-point stepping: each landing re-planned from the measured DCM\n"
+    "                        (default off: the paper's fixed footholds; beyond the paper)\n";
 
 static int number(const char *text, double lo, double hi, double *out)
 {
@@ -61,9 +66,20 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         }
         return 1;
     }
+    if (strcmp(name, "--balance") == 0) {
+        if (value && strcmp(value, "paper") == 0) {
+            cfg->walk.balance = WALK_BALANCE_PAPER;
+        } else if (value && strcmp(value, "dcm") == 0) {
+            cfg->walk.balance = WALK_BALANCE_DCM;
+        } else {
+            snprintf(err, err_len, "--balance needs paper or dcm, got '%s'", value ? value : "");
+            return -1;
+        }
+        return 1;
+    }
     /* The switches: on or off, and where the value goes. */
-    int *const switches[] = { &cfg->comp.enabled, &cfg->walk.modulation };
-    static const char *const k_switches[] = { "--comp", "--modulation" };
+    int *const switches[] = { &cfg->comp.enabled, &cfg->walk.modulation, &cfg->step_adjust.enabled };
+    static const char *const k_switches[] = { "--comp", "--modulation", "--stepping" };
     for (size_t i = 0; i < sizeof(k_switches) / sizeof(k_switches[0]); ++i) {
         if (strcmp(name, k_switches[i]) != 0) {
             continue;
@@ -93,6 +109,7 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         { "--base-height", 0.45, 0.62, 0, "0.45..0.62 m" },
         { "--base-omega-x", 0.5, 20.0, 0, "0.5..20 rad/s" },
         { "--base-zeta", 0.1, 5.0, 0, "0.1..5" },
+        { "--dcm-gain", 1.0, 10.0, 0, "1..10" },
     };
     for (size_t i = 0; i < sizeof(k_numbers) / sizeof(k_numbers[0]); ++i) {
         if (strcmp(name, k_numbers[i].name) != 0) {
@@ -114,7 +131,8 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         case 7:
             cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * (real_t)v * (real_t)v;
             break;
-        default: cfg->walk.base_zeta = (real_t)v; break;
+        case 8: cfg->walk.base_zeta = (real_t)v; break;
+        default: cfg->walk.dcm.gain = (real_t)v; break;
         }
         return 1;
     }

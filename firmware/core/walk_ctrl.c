@@ -50,6 +50,12 @@ void walk_params_default(walk_params_t *p)
     p->base_stiffness[WALK_AX_Z] = R(12.4f) * R(64.0f);
     p->base_stiffness[WALK_AX_PITCH] = R(0.108f) * R(100.0f);
     p->base_zeta = R(1.0f);
+    p->balance = WALK_BALANCE_PAPER;
+    dcm_params_default(&p->dcm);
+    /* The sole limit below keeps the CoP 5 mm inside; the DCM law aims
+     * 1 cm inside, so that the limit catches the model's error rather
+     * than the law's plan. */
+    p->dcm_cop_margin_m = R(0.01f);
     p->modulation = 1;
     p->pad_thickness_m = R(0.01f);
     p->contact_z_m = m->ankle_height_m + p->pad_thickness_m;
@@ -283,6 +289,52 @@ static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], i
 }
 
 
+/* 1. The base's acceleration: the paper's impedance (Eq. 7) on every axis,
+ * or on z and pitch only with the x row from the capture point's CoP law,
+ * whose CoP may lie under any foot on the ground. */
+static void base_acceleration(const walk_params_t *p, const walk_input_t *in, const real_t q[FBD_NDOF],
+                              const real_t qd[FBD_NDOF], const fbd_pose_t foot_pose[2], const int touched[2],
+                              real_t qdd[FBD_NDOF], walk_out_t *out)
+{
+    const gait_ref_t *ref = in->ref;
+    const real_t base_ref[WALK_NAX][3] = {
+        { ref->base.x_m, ref->base.xd_m_s, ref->base.xdd_m_s2 },
+        { ref->base.z_m + real_clamp(real_sanitize(in->base_dz_m), R(-0.2f), R(0.2f)),
+          ref->base.zd_m_s + real_clamp(real_sanitize(in->base_dzd_m_s), R(-5.0f), R(5.0f)),
+          ref->base.zdd_m_s2 + real_clamp(real_sanitize(in->base_dzdd_m_s2), R(-50.0f), R(50.0f)) },
+        { ref->base.pitch_rad, ref->base.pitchd_rad_s, ref->base.pitchdd_rad_s2 },
+    };
+    for (int a = 0; a < WALK_NAX; ++a) {
+        const real_t b0 = damping(p->base_zeta, p->base_mass[a], p->base_stiffness[a]);
+        const real_t f = -b0 * (qd[a] - base_ref[a][1]) - p->base_stiffness[a] * (q[a] - base_ref[a][0]);
+        /* M0 floored: a parameter, but a division all the same. */
+        qdd[a] = base_ref[a][2] + f / real_clamp(p->base_mass[a], R(1e-3f), R(1e4f));
+        out->base_acc_cmd[a] = qdd[a];
+    }
+    out->dcm = (dcm_out_t){ R(0.0f), R(0.0f), R(0.0f), R(0.0f), R(0.0f), 0 };
+    if (p->balance != WALK_BALANCE_DCM) {
+        return;
+    }
+    const robot_model_t *m = &p->model;
+    dcm_input_t d = { q[FBD_BASE_X], qd[FBD_BASE_X], base_ref[WALK_AX_X][0], base_ref[WALK_AX_X][1],
+                      base_ref[WALK_AX_X][2], ref->u_m_s2, R(1e4f), R(-1e4f) };
+    for (int leg = 0; leg < 2; ++leg) {
+        const int role = in->roles.role[leg];
+        if (role == WALK_ROLE_SUPPORT || touched[leg]) {
+            const real_t heel = foot_pose[leg].x_m - m->sole_heel_m + p->dcm_cop_margin_m;
+            const real_t toe = foot_pose[leg].x_m + m->sole_toe_m - p->dcm_cop_margin_m;
+            d.cop_lo_m = heel < d.cop_lo_m ? heel : d.cop_lo_m;
+            d.cop_hi_m = toe > d.cop_hi_m ? toe : d.cop_hi_m;
+        }
+    }
+    if (d.cop_hi_m < d.cop_lo_m) {   /* no foot on the ground: the law has nothing to steer with */
+        return;
+    }
+    dcm_step(&p->dcm, &d, &out->dcm);
+    qdd[FBD_BASE_X] = out->dcm.xdd_cmd_m_s2;
+    out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
+}
+
 void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_out_t *out)
 {
     const robot_model_t *m = &p->model;
@@ -315,22 +367,8 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         fbd_foot_pose(m, q, leg, &foot_pose[leg]);
     }
 
-    /* 1. Base impedance (Eq. 7). */
-    const real_t base_ref[WALK_NAX][3] = {
-        { ref->base.x_m, ref->base.xd_m_s, ref->base.xdd_m_s2 },
-        { ref->base.z_m + real_clamp(real_sanitize(in->base_dz_m), R(-0.2f), R(0.2f)),
-          ref->base.zd_m_s + real_clamp(real_sanitize(in->base_dzd_m_s), R(-5.0f), R(5.0f)),
-          ref->base.zdd_m_s2 + real_clamp(real_sanitize(in->base_dzdd_m_s2), R(-50.0f), R(50.0f)) },
-        { ref->base.pitch_rad, ref->base.pitchd_rad_s, ref->base.pitchdd_rad_s2 },
-    };
     real_t qdd[FBD_NDOF];
-    for (int a = 0; a < WALK_NAX; ++a) {
-        const real_t b0 = damping(p->base_zeta, p->base_mass[a], p->base_stiffness[a]);
-        const real_t f = -b0 * (qd[a] - base_ref[a][1]) - p->base_stiffness[a] * (q[a] - base_ref[a][0]);
-        /* M0 floored: a parameter, but a division all the same. */
-        qdd[a] = base_ref[a][2] + f / real_clamp(p->base_mass[a], R(1e-3f), R(1e4f));
-        out->base_acc_cmd[a] = qdd[a];
-    }
+    base_acceleration(p, in, q, qd, foot_pose, touched, qdd, out);
 
     /* 2. Foot accelerations, 3. joint accelerations. */
     real_t H[FBD_NDOF][FBD_NDOF];

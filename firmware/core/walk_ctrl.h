@@ -8,7 +8,9 @@
  * 1. Base (Eq. 7). The base acceleration the supporting leg must produce:
  *        a0 = a0_d - M0^-1 [B0 (v0 - v0_d) + K0 (x0 - x0_d)]
  *    per axis (x, z, pitch), the z reference offset by the ZMP
- *    compensator's dz, dz', dz'' (zmp_comp).
+ *    compensator's dz, dz', dz'' (zmp_comp). With WALK_BALANCE_DCM the
+ *    x row is the capture point's CoP law instead (dcm.h), its CoP range
+ *    the feet on the ground.
  * 2. Free feet (Eq. 4). A leg that is not the supporting one (swinging,
  *    or accepting weight in double support) follows its foot impedance
  *        M_u (xdd - xdd_d) + B_u (xd - xd_d) + K_u (x - x_d) = f0 - f,
@@ -76,11 +78,18 @@
 #ifndef WALK_CTRL_H
 #define WALK_CTRL_H
 
+#include "dcm.h"
 #include "fbd.h"
 #include "gait.h"
 #include "robot_model.h"
 
 enum { WALK_AX_X = 0, WALK_AX_Z = 1, WALK_AX_PITCH = 2, WALK_NAX = 3 };
+
+/* How the base's x acceleration is chosen (walk_params_t.balance). */
+enum {
+    WALK_BALANCE_PAPER = 0,   /* the paper's base impedance, Eq. 7, fixed through the walk */
+    WALK_BALANCE_DCM = 1      /* the capture point's CoP law (dcm.h); z and pitch keep Eq. 7 */
+};
 
 enum {
     WALK_ROLE_SUPPORT = 0,   /* the constrained leg of Eq. 1 / 6 */
@@ -123,6 +132,9 @@ typedef struct {
     /* Base impedance (M0, K0 per axis). */
     real_t base_mass[WALK_NAX], base_stiffness[WALK_NAX];
     real_t base_zeta;
+    int balance;                 /* WALK_BALANCE_* */
+    dcm_params_t dcm;            /* WALK_BALANCE_DCM; omega from the gait plan */
+    real_t dcm_cop_margin_m;     /* the DCM law's CoP kept this far inside the feet on the ground */
     int modulation;              /* 1: the paper; 0: the ablation */
     real_t pad_thickness_m;      /* t_pad */
     real_t contact_z_m;          /* z_c: the ankle of a sole resting on the unloaded pad */
@@ -166,6 +178,7 @@ typedef struct {
     real_t foot_acc_cmd[2][WALK_NAX];   /* step 2 */
     real_t foot_mass[2][WALK_NAX];      /* M_u = Lambda_ii of the free legs (0 for the support leg) */
     real_t foot_damping[2][WALK_NAX];   /* B_u as applied */
+    dcm_out_t dcm;                      /* WALK_BALANCE_DCM: the law's figures (zero otherwise) */
     fbd_wrench_t support_wrench;        /* w_c, after the sole limit */
     fbd_wrench_t free_wrench[2];        /* the free feet's wrenches the torques assume (measured, or pressed) */
     int support_leg;                    /* -1 when no leg supports */

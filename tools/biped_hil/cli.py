@@ -5,6 +5,7 @@
   hil-tests  the HIL tests over vcan (inside one VM boot where the host has no CAN)
   sweep      the push-recovery sweep (in-process, over the cores or a Dask cluster)
   campaign   many in-process sessions over a grid or a random sample of overrides
+  tradeoff   the paper's four push outcomes over a grid of base impedances (in-process, parallel)
   paper      the paper's cases, Figures 4-9 and a report
   demo       the headline HIL session
   bench      the benchmark report
@@ -43,9 +44,17 @@ def _add_sweep(sub):
     sw.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: the cores; the cluster's "
                     "threads with --scheduler)")
     sw.add_argument("--no-pulls", action="store_true", help="pushes only")
+    # Parsed by sweep.main, which refuses a bad list in one line (argparse would add its usage).
+    sw.add_argument("--modes", metavar="LIST", default="paper,paper+comp",
+                    help="the controller modes to sweep, comma-separated, each BALANCE[+stepping][+comp]: "
+                    "BALANCE paper (the paper's base impedance) or dcm (the capture point's CoP law), "
+                    "+stepping capture-point stepping, +comp the ZMP compensator; e.g. "
+                    "paper+comp,dcm+comp,dcm+stepping+comp (default paper,paper+comp: the paper's controller "
+                    "without and with compensation, with their ratio)")
     sw.add_argument("--keep-runs", type=Path, metavar="DIR",
-                    help="keep every run's plant.json, fw.json and truth.csv under DIR/onset_S/<on|off><+|->/N "
-                    "(a shared file system with --scheduler)")
+                    help="keep every run's plant.json, fw.json and truth.csv under "
+                    "DIR/onset_S[-VARIANT]/<on|off><+|->/N, VARIANT dcm, paper+stepping or dcm+stepping "
+                    "(none: the paper's balance without stepping; a shared file system with --scheduler)")
     sw.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                     help="run the series on this Dask scheduler's workers instead of a local pool "
                     "(docs/campaign.md, 'On a cluster')")
@@ -61,6 +70,20 @@ def _add_campaign(sub):
                     "the cluster's threads with --scheduler)")
     cp.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                     help="run the sessions on this Dask scheduler's workers instead of a local pool")
+
+
+def _add_tradeoff(sub):
+    from .tradeoff import DEFAULT_OMEGAS, DEFAULT_ZETAS
+    tr = sub.add_parser("tradeoff", help="the paper's four push outcomes over a grid of the walking controller's "
+                        "base impedance in x (in-process, parallel)")
+    tr.add_argument("--omega", default=",".join(f"{w:g}" for w in DEFAULT_OMEGAS), metavar="W,W,...",
+                    help="natural frequencies in x, rad/s, 0.5..20 (default %(default)s)")
+    tr.add_argument("--zeta", default=",".join(f"{z:g}" for z in DEFAULT_ZETAS), metavar="Z,Z,...",
+                    help="damping ratios, 0.1..5 (default %(default)s)")
+    tr.add_argument("--out", type=Path, default=ROOT / "out" / "tradeoff", help="output folder (default out/tradeoff)")
+    tr.add_argument("--jobs", type=int, default=0, help="parallel grid points (default: the cores)")
+    tr.add_argument("--quiet", action="store_true", help="no progress output")
+    tr.add_argument("--binary", type=Path, help="the biped-inproc to run (default build/biped-inproc)")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -88,6 +111,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--modulation", type=_on_off, help="impedance modulation at touchdown on|off "
                      "(default: the scenario's, on)")
     run.add_argument("--steps", help="the walk's steps, 0..1000 (default: the scenario's, else 12)")
+    run.add_argument("--balance", help="the base's balance in x: paper (the paper's impedance) or dcm (the "
+                     "capture point's CoP law, beyond the paper; default: the scenario's, else paper)")
+    run.add_argument("--stepping", type=_on_off, help="capture-point stepping on|off (beyond the paper; "
+                     "default: the scenario's, else off)")
 
     bl = sub.add_parser("busload", help="bus load from the DBC schedule or a candump -L log")
     bl.add_argument("--log", type=Path, help="a candump -L log to measure")
@@ -97,6 +124,7 @@ def _parser() -> argparse.ArgumentParser:
 
     _add_sweep(sub)
     _add_campaign(sub)
+    _add_tradeoff(sub)
 
     pp = sub.add_parser("paper", help="the paper's cases over the bus, Figures 4-9 and a report (out/paper)")
     pp.add_argument("--out", type=Path, default=ROOT / "out" / "paper", help="output folder (default out/paper)")
@@ -167,7 +195,8 @@ def cmd_run(args, argv) -> int:
         sc = scenario.load(args.scenario)
         for assignment in args.param:
             sc.override(assignment)
-        sc.override_controller(mode=args.mode, modulation=args.modulation, steps=args.steps)
+        sc.override_controller(mode=args.mode, modulation=args.modulation, steps=args.steps,
+                               balance=args.balance, stepping=args.stepping)
     except scenario.ScenarioError as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return EXIT_USAGE
@@ -299,6 +328,9 @@ def main(argv=None) -> int:
         return sweep.main(args)
     if args.cmd == "campaign":
         return cmd_campaign(args)
+    if args.cmd == "tradeoff":
+        from . import tradeoff
+        return tradeoff.main(args)
     if args.cmd in ("bench", "bench-here"):
         from . import bench
         if args.cmd == "bench-here":

@@ -38,7 +38,8 @@ _SESSION_SCHEMA = {
     "push": {"force_n": (float, -1000.0, 1000.0), "start_s": (float, 0.0, 1e5),
              "duration_s": (float, 0.0, 1e5)},
     "controller": {"autostart": (bool, None, None), "mode": (str, None, None), "modulation": (bool, None, None),
-                   "steps": (int, 0, 1000), "hold_at_s": (float, 0.0, 1e5)},
+                   "steps": (int, 0, 1000), "hold_at_s": (float, 0.0, 1e5), "balance": (str, None, None),
+                   "stepping": (bool, None, None)},
     # The walk's shape; the ranges are the controller's own (firmware/app/fw_options.c).
     "gait": {"step_length_m": (float, 0.0, 0.3), "single_support_s": (float, 0.2, 1.0),
              "double_support_s": (float, 0.02, 0.5), "base_height_m": (float, 0.45, 0.62)},
@@ -47,6 +48,9 @@ _SESSION_SCHEMA = {
 GAIT_OPTIONS = {"step_length_m": "--step-length", "single_support_s": "--single-support",
                 "double_support_s": "--double-support", "base_height_m": "--base-height"}
 CONTROLLER_MODES = ("stand", "walk")
+# How the walking controller balances the base in x: the paper's impedance,
+# or the capture point's CoP law (beyond the paper; docs/firmware.md).
+BALANCE_MODES = ("paper", "dcm")
 
 
 class ScenarioError(ValueError):
@@ -72,6 +76,8 @@ class Scenario:
     modulation: bool = True      # impedance modulation at touchdown
     steps: int | None = None     # the gait's step count (None: the firmware's default)
     hold_at_s: float | None = None
+    balance: str = "paper"       # paper or dcm
+    stepping: bool = False       # capture-point stepping (beyond the paper)
     # [gait]: None leaves the controller's default.
     step_length_m: float | None = None
     single_support_s: float | None = None
@@ -98,7 +104,8 @@ class Scenario:
                                          bool(parsed) if spec["unit"] == "0/1" else parsed)
 
     def override_controller(self, mode: str | None = None, modulation: bool | None = None,
-                            steps: str | None = None) -> None:
+                            steps: str | None = None, balance: str | None = None,
+                            stepping: bool | None = None) -> None:
         """Command-line controller options, checked as a file's keys are (None: keep the scenario's)."""
         where = Path("the command line")
         if mode is not None:
@@ -107,6 +114,12 @@ class Scenario:
             self.mode = mode
         if modulation is not None:
             self.modulation = modulation
+        if balance is not None:
+            if balance not in BALANCE_MODES:
+                raise ScenarioError(f"--balance must be one of {', '.join(BALANCE_MODES)}, got {balance!r}")
+            self.balance = balance
+        if stepping is not None:
+            self.stepping = stepping
         if steps is not None:
             try:
                 n = int(steps)
@@ -118,6 +131,10 @@ class Scenario:
     def controller_args(self) -> list[str]:
         """The controller options (firmware/app/fw_options.c), for biped-fw and biped-inproc alike."""
         out = ["--mode", self.mode, "--modulation", "on" if self.modulation else "off"]
+        if self.balance != "paper":
+            out += ["--balance", self.balance]
+        if self.stepping:
+            out += ["--stepping", "on"]
         if self.steps is not None:
             out += ["--steps", str(self.steps)]
         if self.hold_at_s is not None:
@@ -207,6 +224,9 @@ def load(name_or_path: str) -> Scenario:
                 _range(path, f"{section}.{key}", value, lo, hi)
                 if key == "mode" and value not in CONTROLLER_MODES:
                     raise ScenarioError(f"{path}: 'controller.mode' must be one of {', '.join(CONTROLLER_MODES)}, "
+                                        f"got {value!r}")
+                if key == "balance" and value not in BALANCE_MODES:
+                    raise ScenarioError(f"{path}: 'controller.balance' must be one of {', '.join(BALANCE_MODES)}, "
                                         f"got {value!r}")
                 setattr(sc.push if section == "push" else sc, key, value)
         else:

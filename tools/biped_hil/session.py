@@ -235,6 +235,8 @@ def summarize(req: Request) -> dict:
         "touchdown_peak_force_rate_n_s": td.peak_force_rate_n_s,
         "touchdown_rebound_m": td.rebound_m,
         "controller_mode": req.scenario.mode,
+        "balance": req.scenario.balance,
+        "stepping": req.scenario.stepping,
         "modulation": req.scenario.modulation,
         "compensation_active_s": zmp.compensation_active_s if zmp else None,
         "push": req.push,

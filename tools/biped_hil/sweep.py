@@ -1,19 +1,27 @@
-"""The push-recovery sweep: for push onsets spread over one gait cycle, with
-and without compensation, pushes and pulls, the largest force (in 1 N
-steps from 1 N up) that the walking robot survives.
+"""The push-recovery sweep: for push onsets spread over one gait cycle, per
+controller mode, pushes and pulls, the largest force (in 1 N steps from
+1 N up) that the walking robot survives.
+
+A mode is a balance (paper: the paper's base impedance; dcm: the capture
+point's CoP law), optionally capture-point stepping, optionally the ZMP
+compensator: BALANCE[+stepping][+comp]. The default, paper and paper+comp,
+is the paper's controller without and with compensation, and keeps the
+table that compares the two.
 
 Each (onset, mode, direction) is one series run in order, 1 N, 2 N, ...
 up to the first fall or the first run that leaves the plant's model
 (model_valid false: such a run counts for nothing, so the series stops
-there and says so). The onsets are spread over the cores (or a Dask
-cluster's workers: executor.py, docs/campaign.md). Every run is an
-in-process session (biped-inproc: the controller and the plant in one
-process exchanging the same encoded frames as over SocketCAN), ended 0.1 s
-after a fall, without truth.csv unless asked (--keep-runs). All runs of
-one onset fork from one walk up to the push (biped-inproc --scan), which
-gives the plain runs' results to the byte. "Survived" means no fall until
-`after_s` after the push has ended, by the plant's fall rule
-(docs/plant.md).
+there and says so). The work is one task per onset, balance and stepping,
+spread over the cores (or a Dask cluster's workers: executor.py,
+docs/campaign.md). Every run is an in-process session (biped-inproc: the
+controller and the plant in one process exchanging the same encoded frames
+as over SocketCAN), ended 0.1 s after a fall, without truth.csv unless
+asked (--keep-runs). All runs of one task fork from one walk up to the push
+(biped-inproc --scan), which gives the plain runs' results to the byte: the
+compensator does not act before the push, so its on and off share that
+walk, while balance and stepping change the walk from its start and so
+cannot. "Survived" means no fall until `after_s` after the push has ended,
+by the plant's fall rule (docs/plant.md).
 """
 from __future__ import annotations
 
@@ -37,11 +45,93 @@ PAPER_ONSET_S = 1.8
 FIRST_SS_S, STEP_S, SS_S = 1.0, 0.65, 0.55
 
 
+BALANCES = ("paper", "dcm")
+MODE_GRAMMAR = ("a mode is a balance, paper or dcm, then optionally +stepping and +comp "
+                "(e.g. paper, paper+comp, dcm+comp, dcm+stepping+comp)")
+DEFAULT_MODES = "paper,paper+comp"
+
+
+def mode_name(balance: str, stepping: bool, comp: bool) -> str:
+    return balance + ("+stepping" if stepping else "") + ("+comp" if comp else "")
+
+
+def variant_name(balance: str, stepping: bool) -> str:
+    """The walk a mode's runs share with its comp on/off twin: balance[+stepping]."""
+    return balance + ("+stepping" if stepping else "")
+
+
+@dataclass(frozen=True)
+class Mode:
+    balance: str = "paper"
+    stepping: bool = False
+    comp: bool = False
+
+    @property
+    def name(self) -> str:
+        return mode_name(self.balance, self.stepping, self.comp)
+
+    @property
+    def variant(self) -> tuple[str, bool]:
+        return self.balance, self.stepping
+
+
+class ModeError(ValueError):
+    """A --modes list that does not parse; the message is one line and says the grammar."""
+
+
+def parse_mode(text: str) -> Mode:
+    """One mode, its tokens in any order, as its Mode (whose name is canonical)."""
+    tokens = [t.strip() for t in text.split("+")]
+
+    def bad(why: str) -> ModeError:
+        return ModeError(f"mode '{text}': {why}; {MODE_GRAMMAR}")
+
+    seen: set[str] = set()
+    for t in tokens:
+        if not t:
+            raise bad("an empty token")
+        if t not in BALANCES and t not in ("stepping", "comp"):
+            raise bad(f"unknown token '{t}'")
+        if t in seen:
+            raise bad(f"'{t}' twice")
+        seen.add(t)
+    balances = [t for t in tokens if t in BALANCES]
+    if not balances:
+        raise bad("no balance")
+    if len(balances) > 1:
+        raise bad(f"two balances ({' and '.join(balances)})")
+    return Mode(balances[0], "stepping" in seen, "comp" in seen)
+
+
+def parse_modes(text: str) -> list[Mode]:
+    """A comma list of modes, in the order given (the table's columns)."""
+    modes: list[Mode] = []
+    for item in text.split(","):
+        if not item.strip():
+            raise ModeError(f"'{text}' has an empty mode; {MODE_GRAMMAR}")
+        m = parse_mode(item.strip())
+        if m in modes:
+            raise ModeError(f"mode '{item.strip()}': {m.name} is already in the list; {MODE_GRAMMAR}")
+        modes.append(m)
+    return modes
+
+
+def is_default(modes: list[Mode]) -> bool:
+    """The paper's controller without and with compensation, in either order: today's table and plot."""
+    return set(modes) == set(parse_modes(DEFAULT_MODES))
+
+
 @dataclass(frozen=True)
 class Series:
     onset_s: float
     comp: bool
     sign: int                 # +1 push (+x), -1 pull
+    balance: str = "paper"
+    stepping: bool = False
+
+    @property
+    def mode(self) -> str:
+        return mode_name(self.balance, self.stepping, self.comp)
 
 
 @dataclass
@@ -60,6 +150,15 @@ class SeriesResult:
     first_invalid_n: int | None = None
     invalid_reasons: list[str] | None = None
     forked: bool = False      # the runs forked from one prefix (biped-inproc --scan)
+    balance: str = "paper"
+    stepping: bool = False
+
+    @property
+    def mode(self) -> str:
+        return mode_name(self.balance, self.stepping, self.comp)
+
+    def to_json(self) -> dict:
+        return {**asdict(self), "mode": self.mode}
 
 
 def outcome(rep: dict) -> str:
@@ -74,23 +173,30 @@ def outcome(rep: dict) -> str:
 
 def series_result(s: Series, reps: list[dict], max_force_n: int, forked: bool) -> SeriesResult:
     """The series from its runs' plant.json in force order, 1 N first."""
+    v = {"balance": s.balance, "stepping": s.stepping}
     for f, rep in enumerate(reps, 1):
         o = outcome(rep)
         if o == "invalid":
             return SeriesResult(s.onset_s, s.comp, s.sign, f - 1, None, None, None, f, f,
-                                list(rep.get("model_invalid_reasons", [])), forked)
+                                list(rep.get("model_invalid_reasons", [])), forked, **v)
         if o == "fell":
             return SeriesResult(s.onset_s, s.comp, s.sign, f - 1, f, rep.get("fall_reason") or None,
                                 rep.get("fall_time_s"), f, forked=forked,
-                                invalid_reasons=list(rep.get("model_invalid_reasons", [])) or None)
-    return SeriesResult(s.onset_s, s.comp, s.sign, len(reps), None, None, None, len(reps), forked=forked)
+                                invalid_reasons=list(rep.get("model_invalid_reasons", [])) or None, **v)
+    return SeriesResult(s.onset_s, s.comp, s.sign, len(reps), None, None, None, len(reps), forked=forked, **v)
+
+
+def _variant_args(balance: str, stepping: bool) -> list[str]:
+    # Only what differs from the binary's defaults, so that the paper's sweep
+    # runs exactly the commands it always has.
+    return ([] if balance == "paper" else ["--balance", balance]) + (["--stepping", "on"] if stepping else [])
 
 
 def _session_cmd(binary: Path, out: Path, onset_s: float, duration_s: float, push_s: float,
-                 truth: bool) -> list[str]:
+                 truth: bool, balance: str = "paper", stepping: bool = False) -> list[str]:
     return [str(binary), "--out", str(out), "--duration", repr(duration_s), "--push-start", repr(onset_s),
             "--push-duration", repr(push_s), "--mode", "walk", "--quiet", "--end-on-fall",
-            *([] if truth else ["--no-truth"])]
+            *([] if truth else ["--no-truth"]), *_variant_args(balance, stepping)]
 
 
 def _check(cmd: list[str], r: subprocess.CompletedProcess, ok=(0,)) -> None:
@@ -99,12 +205,13 @@ def _check(cmd: list[str], r: subprocess.CompletedProcess, ok=(0,)) -> None:
 
 
 def run_one(force_n: float, onset_s: float, comp: bool, duration_s: float, push_s: float,
-            binary: Path = INPROC_BIN, keep: Path | None = None) -> dict:
+            binary: Path = INPROC_BIN, keep: Path | None = None, balance: str = "paper",
+            stepping: bool = False) -> dict:
     """One plain in-process session; its plant.json. No truth.csv unless kept."""
     with tempfile.TemporaryDirectory(prefix="sweep-") as tmp:
         out = keep or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
-        cmd = _session_cmd(binary, out, onset_s, duration_s, push_s, keep is not None)
+        cmd = _session_cmd(binary, out, onset_s, duration_s, push_s, keep is not None, balance, stepping)
         cmd += ["--push", repr(force_n), "--comp", "on" if comp else "off"]
         r = subprocess.run(cmd, capture_output=True, text=True)
         _check(cmd, r)
@@ -118,7 +225,7 @@ def run_series(s: Series, max_force_n: int, push_s: float, after_s: float,
     reps = []
     for f in range(1, max_force_n + 1):
         kept = keep / _scan_name(s) / str(f) if keep else None
-        reps.append(run_one(s.sign * f, s.onset_s, s.comp, duration, push_s, binary, kept))
+        reps.append(run_one(s.sign * f, s.onset_s, s.comp, duration, push_s, binary, kept, s.balance, s.stepping))
         if outcome(reps[-1]) != "survived":
             break
     return series_result(s, reps, max_force_n, forked=False)
@@ -130,14 +237,20 @@ def _scan_name(s: Series) -> str:
 
 def run_onset(onset_s: float, series: list[Series], max_force_n: int, push_s: float, after_s: float,
               binary: Path = INPROC_BIN, keep: Path | None = None) -> list[SeriesResult]:
-    """Every series of one onset from one shared prefix: biped-inproc --scan
-    runs the walk up to the push once and forks each run from there. If the
-    compensator acted before the push (no common prefix), plain runs."""
+    """Every series of one onset and one balance/stepping from one shared
+    prefix: biped-inproc --scan runs the walk up to the push once and forks
+    each run from there. If the compensator acted before the push (no common
+    prefix), plain runs."""
+    variants = {(s.balance, s.stepping) for s in series}
+    if len(variants) != 1:
+        # Balance and stepping act from the walk's start: series that differ in them share no prefix.
+        raise ValueError(f"run_onset: one balance and stepping per call, not {sorted(variants)}")
+    (balance, stepping), = variants
     duration = onset_s + push_s + after_s
     with tempfile.TemporaryDirectory(prefix="sweep-") as tmp:
         out = keep or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
-        cmd = _session_cmd(binary, out, onset_s, duration, push_s, keep is not None)
+        cmd = _session_cmd(binary, out, onset_s, duration, push_s, keep is not None, balance, stepping)
         cmd += ["--scan", ",".join(_scan_name(s) for s in series), "--scan-max", str(max_force_n)]
         r = subprocess.run(cmd, capture_output=True, text=True)
         _check(cmd, r, ok=(0, NOT_SHAREABLE))
@@ -155,29 +268,54 @@ def run_onset(onset_s: float, series: list[Series], max_force_n: int, push_s: fl
 NOT_SHAREABLE = 5   # biped-inproc --scan: the compensator acted before the push
 
 
+def keep_dir(onset_s: float, balance: str = "paper", stepping: bool = False) -> str:
+    """A task's folder under --keep-runs: the paper's walk where it always was, the others beside it."""
+    v = variant_name(balance, stepping)
+    return f"onset_{onset_s:.4f}" + ("" if v == "paper" else f"-{v}")
+
+
 def onsets(n: int, first_s: float = PAPER_ONSET_S, cycle_s: float = GAIT_CYCLE_S) -> list[float]:
     """n onsets, the paper's first, evenly over one gait cycle."""
     return [round(first_s + k * cycle_s / n, 4) for k in range(n)]
 
 
+def tasks(onset_list: list[float], modes: list[Mode], pulls: bool = True) -> list[list[Series]]:
+    """The series, one list per task: per onset, per balance/stepping in the
+    order the modes first ask for it, the comp settings those modes need."""
+    variants = list(dict.fromkeys(m.variant for m in modes))
+    signs = (1, -1) if pulls else (1,)
+    out = []
+    for o in onset_list:
+        for b, st in variants:
+            comps = {m.comp for m in modes if m.variant == (b, st)}
+            out.append([Series(o, c, sg, b, st) for c in (False, True) if c in comps for sg in signs])
+    return out
+
+
 def sweep(onset_list: list[float], max_force_n: int, push_s: float, after_s: float, jobs: int,
           pulls: bool = True, progress=sys.stderr, binary: Path | None = None,
-          pool: executor.Pool | None = None, keep: Path | None = None) -> list[SeriesResult]:
+          pool: executor.Pool | None = None, keep: Path | None = None,
+          modes: list[Mode] | None = None) -> list[SeriesResult]:
     """The series on `pool` (a Dask cluster, say), or on a local pool of
-    `jobs`; one task per onset. `keep`: every run's files under it."""
+    `jobs`; one task per onset and balance/stepping. `keep`: every run's
+    files under it. `modes`: default the paper's, comp off and on."""
+    modes = modes or parse_modes(DEFAULT_MODES)
     if pool is None:
         with executor.Pool(jobs) as own:
-            return sweep(onset_list, max_force_n, push_s, after_s, jobs, pulls, progress, binary, own, keep)
-    by_onset = [[Series(o, c, sg) for c in (False, True) for sg in ((1, -1) if pulls else (1,))]
-                for o in onset_list]
-    def extra(o):
-        # Without an explicit binary each onset finds its own where it runs (a Dask worker's build).
+            return sweep(onset_list, max_force_n, push_s, after_s, jobs, pulls, progress, binary, own, keep,
+                         modes)
+    by_task = tasks(onset_list, modes, pulls)
+
+    def extra(ser):
+        # Without an explicit binary each task finds its own where it runs (a Dask worker's build).
         if binary is None and keep is None:
             return ()
-        return (binary or INPROC_BIN, keep / f"onset_{o:.4f}" if keep else None)
+        return (binary or INPROC_BIN, keep / keep_dir(ser[0].onset_s, ser[0].balance, ser[0].stepping)
+                if keep else None)
     results: list[SeriesResult] = []
     t0 = time.monotonic()
-    args = [(o, ser, max_force_n, push_s, after_s, *extra(o)) for o, ser in zip(onset_list, by_onset)]
+    args = [(ser[0].onset_s, ser, max_force_n, push_s, after_s, *extra(ser)) for ser in by_task]
+    width = max(len(m.name) for m in modes) + 1
     for done, (_, rs) in enumerate(pool.run(run_onset, args), 1):
         results.extend(rs)
         if progress is not None:
@@ -186,15 +324,17 @@ def sweep(onset_list: list[float], max_force_n: int, push_s: float, after_s: flo
                 stop = ("" if r.first_fall_n is None else f", falls at {r.first_fall_n} N ({r.fall_reason})") + \
                        ("" if r.first_invalid_n is None else f", {r.first_invalid_n} N left the model "
                         f"({', '.join(r.invalid_reasons or [])})")
-                print(f"sweep [{done}/{len(args)} onsets] onset {r.onset_s:.3f} s, comp "
-                      f"{'on ' if r.comp else 'off'}, {word}: survives {r.max_survived_n} N{stop}"
-                      f"  [{time.monotonic() - t0:.0f} s]", file=progress, flush=True)
-    results.sort(key=lambda r: (r.onset_s, r.sign, r.comp))
+                print(f"sweep [{done}/{len(args)} tasks] onset {r.onset_s:.3f} s, {r.mode + ',':<{width}} "
+                      f"{word}: survives {r.max_survived_n} N{stop}  [{time.monotonic() - t0:.0f} s]",
+                      file=progress, flush=True)
+    order = {m.name: i for i, m in enumerate(modes)}
+    results.sort(key=lambda r: (r.onset_s, r.sign, order[r.mode]))
     return results
 
 
 def table(results: list[SeriesResult]) -> list[dict]:
-    """One row per onset: the largest push and pull survived with and without compensation."""
+    """One row per onset: the largest push and pull survived with and without
+    compensation (the default modes' table: the paper's balance, no stepping)."""
     rows = {}
     for r in results:
         row = rows.setdefault(r.onset_s, {"onset_s": r.onset_s})
@@ -223,12 +363,7 @@ def markdown(rows: list[dict], max_force_n: int) -> str:
     lines = [head, sep]
 
     def cell(r, key):
-        v = r.get(key)
-        if v is None:
-            return "—"
-        if r.get(key.replace("_n", "_invalid_n")) is not None:
-            return f"{v} †"
-        return f"≥ {v}" if v == max_force_n else str(v)
+        return _cell(r.get(key), r.get(key.replace("_n", "_invalid_n")), max_force_n)
 
     for r in rows:
         line = (f"| {r['onset_s']:.4f} | {cell(r, 'push_off_n')} | {cell(r, 'push_on_n')} | "
@@ -237,12 +372,27 @@ def markdown(rows: list[dict], max_force_n: int) -> str:
             line += (f" {cell(r, 'pull_off_n')} | {cell(r, 'pull_on_n')} | "
                      f"{r.get('pull_ratio') if r.get('pull_ratio') is not None else '—'} |")
         lines.append(line)
-    if any(k.endswith("_invalid_n") for r in rows for k in r):
-        lines += ["", "† the next force's run left the plant's model (model_valid false): the series stopped "
-                  "there, so the margin is at least this, not known to be this."]
-    else:
-        lines += ["", "Every run counted was inside the plant's model (model_valid true)."]
+    lines += ["", _footnote(rows)]
     return "\n".join(lines) + "\n"
+
+
+def _cell(v: int | None, invalid_n: int | None, max_force_n: int) -> str:
+    if v is None:
+        return "—"
+    if invalid_n is not None:
+        return f"{v} †"
+    return f"≥ {v}" if v == max_force_n else str(v)
+
+
+def _ratio(v: float | None) -> str:
+    return "—" if v is None else str(v)
+
+
+def _footnote(rows: list[dict]) -> str:
+    if any(k.endswith("_invalid_n") for r in rows for k in r):
+        return ("† the next force's run left the plant's model (model_valid false): the series stopped "
+                "there, so the margin is at least this, not known to be this.")
+    return "Every run counted was inside the plant's model (model_valid true)."
 
 
 def plot(rows: list[dict], path: Path, paper_onset_s: float = PAPER_ONSET_S):
@@ -264,6 +414,13 @@ def plot(rows: list[dict], path: Path, paper_onset_s: float = PAPER_ONSET_S):
         if ringed:
             ax.plot(*zip(*ringed), "o", ms=13, mfc="none", color=line.get_color(), lw=0,
                     label=f"{label}: the next force left the plant's model")
+    _decorate(ax, x, paper_onset_s)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _decorate(ax, x: list[float], paper_onset_s: float) -> None:
     lo, hi = min(x), max(x)
     k = 0
     while FIRST_SS_S + k * STEP_S < hi + STEP_S:
@@ -281,12 +438,109 @@ def plot(rows: list[dict], path: Path, paper_onset_s: float = PAPER_ONSET_S):
     ax.set_title("Push recovery over one gait cycle")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
+
+
+def _key(sign: int, mode: str, what: str = "n") -> str:
+    return f"{'push' if sign > 0 else 'pull'}_{mode}_{what}"
+
+
+def mode_table(results: list[SeriesResult]) -> list[dict]:
+    """One row per onset: per mode, the largest push and pull survived
+    (push_<mode>_n, pull_<mode>_n; push_<mode>_invalid_n etc. where the
+    series stopped at a run outside the plant's model)."""
+    rows: dict[float, dict] = {}
+    for r in results:
+        row = rows.setdefault(r.onset_s, {"onset_s": r.onset_s})
+        row[_key(r.sign, r.mode)] = r.max_survived_n
+        if r.first_invalid_n is not None:
+            row[_key(r.sign, r.mode, "invalid_n")] = r.first_invalid_n
+    return [rows[o] for o in sorted(rows)]
+
+
+def comp_pairs(modes: list[Mode]) -> list[tuple[str, bool]]:
+    """The balance/stepping variants swept both without and with compensation."""
+    return [v for v in dict.fromkeys(m.variant for m in modes)
+            if Mode(*v, comp=False) in modes and Mode(*v, comp=True) in modes]
+
+
+def worth_table(rows: list[dict], modes: list[Mode]) -> list[dict]:
+    """What the compensator is worth: per onset and variant swept both ways,
+    comp on / comp off of the largest push and pull survived (None where
+    comp off survived nothing); empty without such a variant."""
+    pairs = comp_pairs(modes)
+    if not pairs:
+        return []
+    out = []
+    for row in rows:
+        w = {"onset_s": row["onset_s"]}
+        for b, st in pairs:
+            for sign in (1, -1):
+                on, off = row.get(_key(sign, mode_name(b, st, True))), row.get(_key(sign, mode_name(b, st, False)))
+                if on is not None and off is not None:
+                    w[_key(sign, variant_name(b, st), "ratio")] = round(on / off, 3) if off > 0 else None
+        out.append(w)
+    return out
+
+
+def modes_markdown(rows: list[dict], worth: list[dict], modes: list[Mode], max_force_n: int) -> str:
+    signs = (1, -1) if any(k.startswith("pull_") for r in rows for k in r) else (1,)
+    cols = [(sg, m.name) for sg in signs for m in modes]
+    lines = ["| onset (s) | " + " | ".join(f"{'push' if sg > 0 else 'pull'}, {name} (N)" for sg, name in cols) + " |",
+             "|---|" + "---|" * len(cols)]
+    for r in rows:
+        lines.append(f"| {r['onset_s']:.4f} | " + " | ".join(
+            _cell(r.get(_key(sg, name)), r.get(_key(sg, name, "invalid_n")), max_force_n) for sg, name in cols)
+            + " |")
+    lines += ["", _footnote(rows)]
+    if worth:
+        wcols = [(sg, variant_name(*v)) for v in comp_pairs(modes) for sg in signs]
+        lines += ["", "What the compensator is worth: the largest force survived with it over that without "
+                  "(comp on / comp off), for each balance and stepping swept both ways.", "",
+                  "| onset (s) | " + " | ".join(f"{'push' if sg > 0 else 'pull'}, {v}" for sg, v in wcols) + " |",
+                  "|---|" + "---|" * len(wcols)]
+        for w in worth:
+            lines.append(f"| {w['onset_s']:.4f} | " + " | ".join(_ratio(w.get(_key(sg, v, "ratio")))
+                                                                 for sg, v in wcols) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_modes(rows: list[dict], modes: list[Mode], path: Path, paper_onset_s: float = PAPER_ONSET_S):
+    """One colour per mode, pushes above zero and pulls below; dashed without
+    compensation, as the default plot draws comp off."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    x = [r["onset_s"] for r in rows]
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    ring_label = "ringed: the next force left the plant's model"
+    for i, m in enumerate(modes):
+        color = f"C{i % 10}"
+        labelled = False
+        for sign, marker in ((1, "o"), (-1, "s")):
+            key = _key(sign, m.name)
+            if not any(key in r for r in rows):
+                continue
+            ax.plot(x, [sign * r.get(key, float("nan")) for r in rows], ("-" if m.comp else "--") + marker,
+                    color=color, label=None if labelled else m.name)
+            labelled = True
+            ringed = [(r["onset_s"], sign * r[key]) for r in rows if r.get(_key(sign, m.name, "invalid_n"))]
+            if ringed:
+                ax.plot(*zip(*ringed), "o", ms=13, mfc="none", color=color, lw=0, label=ring_label)
+                ring_label = None
+    _decorate(ax, x, paper_onset_s)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
 def main(args) -> int:
+    try:
+        # An empty --modes is refused, not taken for the default.
+        given = getattr(args, "modes", None)
+        modes = parse_modes(DEFAULT_MODES if given is None else given)
+    except ModeError as e:
+        print(f"biped-hil: --modes: {e}", file=sys.stderr)
+        return 2
     scheduler = getattr(args, "scheduler", None)
     # On a cluster the workers' builds count, not this machine's.
     if scheduler is None and not INPROC_BIN.exists():
@@ -295,16 +549,18 @@ def main(args) -> int:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     ol = [float(v) for v in args.onset] if args.onset else onsets(args.onsets)
-    n_series = len(ol) * 2 * (1 if args.no_pulls else 2)
+    n_series = len(ol) * len(modes) * (1 if args.no_pulls else 2)
+    n_tasks = len(tasks(ol, modes))
     t0 = time.monotonic()
     try:
         with executor.Pool(args.jobs, scheduler) as pool:
-            print(f"sweep: {len(ol)} onsets x comp on/off x {'push' if args.no_pulls else 'push/pull'} = "
-                  f"{n_series} series, 1..{args.max_force} N, on {pool.describe()}; results in {out}",
-                  file=sys.stderr)
+            print(f"sweep: {len(ol)} onsets x modes {', '.join(m.name for m in modes)} x "
+                  f"{'push' if args.no_pulls else 'push/pull'} = {n_series} series in {n_tasks} tasks "
+                  f"(one per onset, balance and stepping), 1..{args.max_force} N, on {pool.describe()}; "
+                  f"results in {out}", file=sys.stderr)
             keep = args.keep_runs.resolve() if getattr(args, "keep_runs", None) else None
             results = sweep(ol, args.max_force, args.push_duration, args.after, pool.jobs, not args.no_pulls,
-                            pool=pool, keep=keep)
+                            pool=pool, keep=keep, modes=modes)
     except executor.SchedulerError as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return 4
@@ -314,13 +570,24 @@ def main(args) -> int:
     except KeyboardInterrupt:
         print("biped-hil: sweep interrupted; nothing written", file=sys.stderr)
         return 130
-    rows = table(results)
     doc = {"max_force_n": args.max_force, "push_duration_s": args.push_duration, "after_s": args.after,
-           "wall_s": round(time.monotonic() - t0, 1), "series": [asdict(r) for r in results], "table": rows}
+           "modes": [m.name for m in modes], "wall_s": round(time.monotonic() - t0, 1),
+           "series": [r.to_json() for r in results]}
+    if is_default(modes):
+        rows = table(results)
+        md = markdown(rows, args.max_force)
+        doc["table"] = rows
+    else:
+        rows = mode_table(results)
+        worth = worth_table(rows, modes)
+        md = modes_markdown(rows, worth, modes, args.max_force)
+        doc["table"], doc["comp_worth"] = rows, worth
     (out / "sweep.json").write_text(json.dumps(doc, indent=1) + "\n")
-    md = markdown(rows, args.max_force)
     (out / "sweep.md").write_text(md)
-    plot(rows, out / "sweep.png")
+    if is_default(modes):
+        plot(rows, out / "sweep.png")
+    else:
+        plot_modes(rows, modes, out / "sweep.png")
     print(md, end="")
     print(f"files: {out / 'sweep.json'}, sweep.md, sweep.png")
     return 0

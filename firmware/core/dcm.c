@@ -1,0 +1,30 @@
+#include "dcm.h"
+
+void dcm_params_default(dcm_params_t *p)
+{
+    /* z0 = 0.58 m; the node sets it from its gait plan at each walk's start. */
+    p->omega_rad_s = R(4.11f);
+    /* The DCM error decays at (k - 1) w. As an impedance on the base the
+     * law is a stiffness w^2 (k - 1) with a damping ratio k / (2 sqrt(k - 1)),
+     * which is smallest, critical, at k = 2: a CoP shift of 2 cm per cm of
+     * DCM error, and an equivalent base stiffness of w instead of 8 rad/s. */
+    p->gain = R(1.5f);
+}
+
+void dcm_step(const dcm_params_t *p, const dcm_input_t *in, dcm_out_t *out)
+{
+    const real_t w = real_clamp(real_sanitize(p->omega_rad_s), R(1.0f), R(10.0f));
+    const real_t k = real_clamp(real_sanitize(p->gain), R(1.0f), R(10.0f));
+    const real_t x = real_sanitize(in->x_m), xr = real_sanitize(in->x_ref_m);
+    const real_t u = real_sanitize(in->u_m_s2);
+    const real_t inv_w = R(1.0f) / w;
+    out->xi_m = x + real_sanitize(in->xd_m_s) * inv_w;
+    out->xi_ref_m = xr + real_sanitize(in->xd_ref_m_s) * inv_w;
+    out->cop_ref_m = xr - (real_sanitize(in->xdd_ref_m_s2) - u) * inv_w * inv_w;
+    const real_t want = out->cop_ref_m + k * (out->xi_m - out->xi_ref_m);
+    const real_t lo = real_sanitize(in->cop_lo_m);
+    const real_t hi = real_sanitize(in->cop_hi_m) < lo ? lo : real_sanitize(in->cop_hi_m);
+    out->cop_cmd_m = real_clamp(want, lo, hi);
+    out->saturated = out->cop_cmd_m != want;
+    out->xdd_cmd_m_s2 = w * w * (x - out->cop_cmd_m) + u;
+}

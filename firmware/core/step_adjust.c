@@ -1,0 +1,205 @@
+#include "step_adjust.h"
+
+void sa_params_default(sa_params_t *p)
+{
+    p->enabled = 0;
+    p->omega_rad_s = R(4.11f);     /* z0 = 0.58 m; the node sets it from its plan */
+    /* The support CoP's reach: the 5 cm sole less the controller's own
+     * 5 mm margin (walk_params_t.cop_margin_m). */
+    p->sole_ahead_m = R(0.045f);
+    p->sole_behind_m = R(0.045f);
+    /* Below 1 cm of predicted error the footholds stay nominal (the
+     * undisturbed walk's own DCM error is a few mm); from 2 cm on the foot
+     * lands on the predicted capture point, in between on a ramp. */
+    p->deadband_m = R(0.01f);
+    /* From the support ankle. Ahead: at the end of the double support
+     * after a landing the base is still about 9 cm behind the front ankle,
+     * and the rear leg (0.6 m, 0.53 m of hip height) reaches about 0.25 m
+     * behind the hip; 0.32 m keeps the rear knee off its stop. Behind: a
+     * step back (the planar robot's feet pass each other in every step). */
+    p->step_min_m = R(-0.30f);
+    p->step_max_m = R(0.32f);
+    p->swing_speed_max_m_s = R(1.5f);
+    /* 5 m/s: a target that moves 5 mm per cycle moves the swing path's
+     * point by at most that, and by less early in the swing; a slower one
+     * lagged the DCM of a hard push by centimetres at the freeze. */
+    p->rate_max_m_s = R(5.0f);
+    /* The last 0.1 s: the foot is on its way down, and a landing moved
+     * there would be reached with a jerk the swing cannot follow. */
+    p->freeze_s = R(0.1f);
+    /* The DCM's velocity part carries the estimator's noise at a hard
+     * landing, which the prediction multiplies by exp(w T): 20 ms. */
+    p->filter_s = R(0.02f);
+    p->swing_com_ratio = R(2.0f) / R(3.0f);
+    p->dt_s = R(0.001f);
+}
+
+void sa_reset(sa_state_t *s)
+{
+    s->off_m[0] = s->off_m[1] = R(0.0f);
+    s->base_off_m = R(0.0f);
+    s->delta_m = s->delta_rate_m_s = R(0.0f);
+    s->xi_err_m = s->xi_err_land_m = R(0.0f);
+    s->step = 0;
+    s->swing_leg = LEG_RIGHT;
+    s->limited = 0;
+}
+
+static int other_leg(int leg)
+{
+    return leg == LEG_LEFT ? LEG_RIGHT : LEG_LEFT;
+}
+
+/* exp(x) for 0 <= x <= 10 (clamped): halve until x <= 1/2, six terms of
+ * the series, square back. Relative error below float's resolution. */
+static real_t exp_pos(real_t x)
+{
+    x = real_clamp(real_sanitize(x), R(0.0f), R(10.0f));
+    int halvings = 0;
+    while (x > R(0.5f) && halvings < 8) {
+        x *= R(0.5f);
+        ++halvings;
+    }
+    real_t e = R(1.0f) + x * (R(1.0f) + x * (R(0.5f) + x * (R(1.0f / 6.0f) +
+               x * (R(1.0f / 24.0f) + x * (R(1.0f / 120.0f) + x * R(1.0f / 720.0f))))));
+    for (int k = 0; k < halvings; ++k) {
+        e *= e;
+    }
+    return e;
+}
+
+/* The DCM error at the landing, the support CoP held at the sole's edge
+ * where the ankle cannot hold the error (header). */
+static real_t predicted_error(const sa_params_t *p, real_t e, real_t remaining_s)
+{
+    const real_t c = e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m;
+    const real_t mag = real_abs(e);
+    if (mag <= c) {
+        return e;
+    }
+    const real_t grown = c + (mag - c) * exp_pos(p->omega_rad_s * remaining_s);
+    return e > R(0.0f) ? grown : -grown;
+}
+
+/* A single support's end puts its swing foot down at its new foothold; the
+ * plan from there is translated onto it. */
+static void fold_landing(sa_state_t *s)
+{
+    const int swing = s->swing_leg;
+    s->off_m[swing] = s->off_m[other_leg(swing)] + s->delta_m;
+    s->base_off_m = s->off_m[swing];
+    s->delta_m = s->delta_rate_m_s = R(0.0f);
+    s->step = 0;
+}
+
+/* This cycle's landing offset: towards its target within reach, swing
+ * speed and rate, held over the swing's last freeze_s. */
+static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
+{
+    const int swing = s->swing_leg, sup = other_leg(swing);
+    const real_t w = real_clamp(real_sanitize(p->omega_rad_s), R(1.0f), R(10.0f));
+    const real_t remaining = real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(10.0f));
+    const real_t xi = real_sanitize(in->base_x_m) + real_sanitize(in->base_xd_m_s) / w;
+    const real_t xi_ref = ref->base.x_m + s->base_off_m + ref->base.xd_m_s / w;
+    s->xi_err_m = real_clamp(xi - xi_ref, R(-10.0f), R(10.0f));
+    const real_t a = real_clamp(p->dt_s / real_clamp(p->filter_s + p->dt_s, R(1e-4f), R(1.0f)), R(0.0f), R(1.0f));
+    s->xi_err_land_m += a * (predicted_error(p, s->xi_err_m, remaining) - s->xi_err_land_m);
+    const real_t db = real_clamp(p->deadband_m, R(1e-4f), R(0.05f));
+    real_t target = s->xi_err_land_m * real_clamp((real_abs(s->xi_err_land_m) - db) / db, R(0.0f), R(1.0f));
+
+    /* Reach: the step from the support foothold. */
+    const real_t step_nom = ref->foothold_x_m[swing] - ref->foothold_x_m[sup];
+    real_t lo = p->step_min_m - step_nom, hi = p->step_max_m - step_nom;
+    /* Speed: the whole swing's span at most swing_speed_max over the swing. */
+    const real_t span_nom = ref->foothold_x_m[swing] - ref->liftoff_x_m + s->off_m[sup] - s->off_m[swing];
+    const real_t span_max = p->swing_speed_max_m_s * ref->phase_duration_s;
+    lo = real_clamp(lo, -span_max - span_nom, R(10.0f));
+    hi = real_clamp(hi, R(-10.0f), span_max - span_nom);
+    const real_t reached = real_clamp(target, lo, hi < lo ? lo : hi);
+    s->limited = reached != target;
+    target = reached;
+
+    const real_t before = s->delta_m;
+    if (remaining > p->freeze_s) {
+        const real_t step_max = p->rate_max_m_s * p->dt_s;
+        s->delta_m += real_clamp(target - s->delta_m, -step_max, step_max);
+        s->limited = s->limited || s->delta_m != target;
+    }
+    s->delta_rate_m_s = (s->delta_m - before) / real_clamp(p->dt_s, R(1e-4f), R(0.1f));
+}
+
+/* The swing foot on the plan's quintic from its lift-off point to the new
+ * foothold: the nominal path's progress q = (x - a) / (b - a), stretched. */
+static void move_swing(const sa_state_t *s, gait_ref_t *ref)
+{
+    const int swing = s->swing_leg, sup = other_leg(swing);
+    gait_state_t *f = &ref->foot[swing];
+    const real_t a = ref->liftoff_x_m, b = ref->foothold_x_m[swing];
+    const real_t span = b - a;
+    real_t q = R(0.0f), qd = R(0.0f), qdd = R(0.0f);
+    if (real_abs(span) > R(1e-3f)) {
+        const real_t inv = R(1.0f) / span;
+        q = (f->x_m - a) * inv;
+        qd = f->xd_m_s * inv;
+        qdd = f->xdd_m_s2 * inv;
+    }
+    const real_t a_new = a + s->off_m[swing];
+    const real_t b_new = b + s->off_m[sup] + s->delta_m;
+    /* As offsets to the nominal path, so that zero offsets leave it exact. */
+    const real_t stretch = s->off_m[sup] + s->delta_m - s->off_m[swing];
+    f->x_m += s->off_m[swing] + stretch * q;
+    f->xd_m_s += stretch * qd + s->delta_rate_m_s * q;
+    f->xdd_m_s2 += stretch * qdd;
+    ref->foothold_x_m[swing] = b_new;
+    ref->liftoff_x_m = a_new;
+}
+
+void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref_t *ref)
+{
+    if (!p->enabled) {
+        return;
+    }
+    const int ss = ref->segment == GAIT_SEG_SS;
+    if (s->step > 0 && (!ss || ref->step != s->step)) {
+        fold_landing(s);
+    }
+    if (ss && s->step != ref->step) {
+        s->step = ref->step;
+        s->swing_leg = ref->swing_leg == LEG_LEFT ? LEG_LEFT : LEG_RIGHT;
+        s->delta_m = s->delta_rate_m_s = R(0.0f);
+        s->xi_err_land_m = R(0.0f);
+    }
+    if (ss) {
+        update_delta(p, s, in, ref);
+    } else {
+        s->limited = 0;
+        s->xi_err_m = R(0.0f);
+    }
+
+    /* The rear foot of a double support is the one the nominal lift-off
+     * point names; it keeps its own offset. */
+    const real_t rear_nom = ref->liftoff_x_m;
+    const real_t swing_nom_x = ss ? ref->foot[s->swing_leg].x_m : R(0.0f);
+    for (int leg = 0; leg < 2; ++leg) {
+        if (ss && leg == s->swing_leg) {
+            continue;
+        }
+        ref->foot[leg].x_m += s->off_m[leg];
+        ref->foothold_x_m[leg] += s->off_m[leg];
+    }
+    ref->base.x_m += s->base_off_m;
+    if (ss) {
+        move_swing(s, ref);
+        ref->support_x_m += s->off_m[other_leg(s->swing_leg)];
+        /* The swing mass point lies on the hip-ankle line: the hip moves
+         * with the base, the ankle with the swing foot. */
+        const real_t foot_shift = ref->foot[s->swing_leg].x_m - swing_nom_x;
+        ref->swing_com_x_m += s->base_off_m + p->swing_com_ratio * (foot_shift - s->base_off_m);
+    } else {
+        const int rear = real_abs(ref->foothold_x_m[LEG_LEFT] - s->off_m[LEG_LEFT] - rear_nom) <=
+                         real_abs(ref->foothold_x_m[LEG_RIGHT] - s->off_m[LEG_RIGHT] - rear_nom)
+                             ? LEG_LEFT : LEG_RIGHT;
+        ref->liftoff_x_m += s->off_m[rear];
+        ref->support_x_m = R(0.5f) * (ref->foothold_x_m[LEG_LEFT] + ref->foothold_x_m[LEG_RIGHT]);
+    }
+}

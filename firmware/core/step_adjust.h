@@ -1,0 +1,77 @@
+/* Capture-point stepping: the swing foot's landing point re-planned on line
+ * from the measured divergent component of motion (DCM), beyond the paper
+ * (docs/firmware.md, "Balance modes"). After Pratt 2006 and Englsberger
+ * 2015; the timing rule of Khadiv 2016 is not taken (see the docs).
+ *
+ * The gait plan stays the nominal one (gait.h); this module keeps where the
+ * walk stands against it and rewrites each cycle's reference:
+ * - every foot carries an offset off[leg], where it stands (or, swinging,
+ *   stood) relative to its nominal foothold;
+ * - the base's reference is offset by the support foot's offset in single
+ *   support and by the newest foothold's from the end of a single support
+ *   on: the plan from there is the nominal one translated onto the new
+ *   foothold, whose middle steps differ only by their support point;
+ * - in single support the landing foothold moves by delta from its nominal
+ *   place, and the swing path becomes the plan's quintic from the lift-off
+ *   point to the new foothold (the same profile, a new end).
+ *
+ * delta comes from the DCM xi = x + x'/w against its reference: with the
+ * support CoP held at the sole's edge c (the most the ankle can do), the
+ * DCM error e at the landing, T from now, is
+ *     e_T = c + (e - c) exp(w T)   if |e| > c (the ankle cannot hold it),
+ *     e_T = e                      otherwise (it can: the error shrinks),
+ * and the new foothold is the predicted capture point: delta = e_T, so the
+ * next stance starts with its DCM on its reference. Below a deadband delta
+ * is exactly 0, so an undisturbed walk keeps its nominal footholds, and it
+ * ramps to e_T over a second deadband. delta is
+ * limited to the legs' reach (the step from the support ankle), the swing
+ * foot's speed, and a rate, and held over the swing's last freeze_s.
+ *
+ * Pure: parameters, state and the nominal reference in; the rewritten
+ * reference and the state out. One exp, by a series, no division by a
+ * state-dependent quantity without a floor.
+ */
+#ifndef STEP_ADJUST_H
+#define STEP_ADJUST_H
+
+#include "gait.h"
+
+typedef struct {
+    int enabled;
+    real_t omega_rad_s;        /* w, 1..10 rad/s: the plan's sqrt(g / z0) */
+    real_t sole_ahead_m;       /* c towards the toe: the support CoP's reach ahead of the ankle */
+    real_t sole_behind_m;      /* ... and behind it (towards the heel) */
+    real_t deadband_m;         /* no adjustment below this predicted error, all of it from twice it, 1e-4..0.05 m */
+    real_t step_min_m;         /* a landing foothold from the support ankle, at least ... */
+    real_t step_max_m;         /* ... and at most (the legs' reach) */
+    real_t swing_speed_max_m_s;    /* the swing foot's average speed over its swing */
+    real_t rate_max_m_s;       /* how fast the landing target may move */
+    real_t freeze_s;           /* the target is held over the swing's last freeze_s */
+    real_t filter_s;           /* low pass of the predicted error, 0..1 s */
+    real_t swing_com_ratio;    /* the gait's swing mass point, hip to ankle (gait_params_t) */
+    real_t dt_s;               /* control period */
+} sa_params_t;
+
+typedef struct {
+    real_t off_m[2];           /* each foot's offset from its nominal foothold */
+    real_t base_off_m;         /* the base reference's offset */
+    real_t delta_m;            /* this swing's landing offset, beyond off of the support foot */
+    real_t delta_rate_m_s;     /* its rate this cycle */
+    real_t xi_err_m;           /* the DCM error this cycle */
+    real_t xi_err_land_m;      /* ... predicted at the landing, low-passed */
+    int step;                  /* the single support delta belongs to (0: none yet) */
+    int swing_leg;             /* its swing leg */
+    int limited;               /* delta was cut this cycle (reach, speed or rate) */
+} sa_state_t;
+
+typedef struct {
+    real_t base_x_m, base_xd_m_s;   /* the base, estimated */
+} sa_input_t;
+
+void sa_params_default(sa_params_t *p);
+void sa_reset(sa_state_t *s);
+/* Updates the state from the nominal reference of this cycle and rewrites
+ * ref into the adjusted one. Disabled, ref is left as it is. */
+void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref_t *ref);
+
+#endif

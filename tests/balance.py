@@ -1,0 +1,68 @@
+"""ctypes bindings of the balance modules beyond the paper (firmware/core
+dcm.h and step_adjust.h through tools/balance_shim.c in build/libfwapp.so)."""
+import ctypes
+
+import numpy as np
+
+from fwapp import lib
+
+_F = ctypes.POINTER(ctypes.c_float)
+DCM_IN = ("x", "xd", "x_ref", "xd_ref", "xdd_ref", "u", "cop_lo", "cop_hi")
+DCM_OUT = ("xi", "xi_ref", "cop_ref", "cop_cmd", "xdd_cmd", "saturated")
+SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "deadband", "step_min", "step_max",
+             "swing_speed_max", "rate_max", "freeze", "filter", "swing_com_ratio", "dt")
+REF = ("segment", "step", "swing_leg", "phase_time", "phase_duration", "base_x", "base_xd", "foot_l_x",
+       "foot_l_xd", "foot_l_xdd", "foot_r_x", "foot_r_xd", "foot_r_xdd", "foothold_l", "foothold_r", "liftoff",
+       "support_x", "swing_com_x", "base_xdd")
+SA_STATE = ("off_l", "off_r", "base_off", "delta", "delta_rate", "xi_err", "xi_err_land", "step", "swing_leg",
+            "limited")
+SEG_SS = 1
+
+
+def _f32(values) -> np.ndarray:
+    return np.ascontiguousarray(values, dtype=np.float32)
+
+
+def dcm_defaults() -> dict:
+    out = np.zeros(2, dtype=np.float32)
+    lib().dcm_shim_defaults(out.ctypes.data_as(_F))
+    return {"omega": float(out[0]), "gain": float(out[1])}
+
+
+def dcm_step(omega: float, gain: float, **inputs) -> dict:
+    x = _f32([inputs.get(k, 0.0) for k in DCM_IN])
+    out = np.zeros(len(DCM_OUT), dtype=np.float32)
+    lib().dcm_shim_step(ctypes.c_float(omega), ctypes.c_float(gain), x.ctypes.data_as(_F), out.ctypes.data_as(_F))
+    return dict(zip(DCM_OUT, out.astype(float)))
+
+
+def sa_defaults() -> dict:
+    out = np.zeros(len(SA_PARAMS), dtype=np.float32)
+    lib().sa_shim_defaults(out.ctypes.data_as(_F))
+    return dict(zip(SA_PARAMS, out.astype(float)))
+
+
+class Stepper:
+    """One step_adjust state on the gait module's default plan."""
+
+    def __init__(self, **params):
+        p = sa_defaults()
+        p.update(params)
+        self.params = p
+        self._p = _f32([p[k] for k in SA_PARAMS])
+        self._state = ctypes.create_string_buffer(lib().sa_shim_state_size())
+        self._plan = ctypes.create_string_buffer(lib().sa_shim_plan_size())
+        lib().sa_shim_reset(self._state)
+        lib().sa_shim_plan_default(self._plan)
+
+    def step(self, t_s: float, base_x: float, base_xd: float) -> tuple[dict, dict, dict]:
+        """(nominal reference, adjusted reference, state) of one cycle at gait time t_s."""
+        nom = np.zeros(len(REF), dtype=np.float32)
+        adj = np.zeros(len(REF), dtype=np.float32)
+        st = np.zeros(len(SA_STATE), dtype=np.float32)
+        base = _f32([base_x, base_xd])
+        lib().sa_shim_step(self._p.ctypes.data_as(_F), self._state, self._plan, ctypes.c_float(t_s),
+                           base.ctypes.data_as(_F), nom.ctypes.data_as(_F), adj.ctypes.data_as(_F),
+                           st.ctypes.data_as(_F))
+        return dict(zip(REF, nom.astype(float))), dict(zip(REF, adj.astype(float))), \
+            dict(zip(SA_STATE, st.astype(float)))

@@ -1,0 +1,89 @@
+"""The balance modes beyond the paper, in-process: DCM balance
+(--balance dcm) and capture-point stepping (--stepping on), judged on the
+plant's truth; and their refusals of bad input."""
+import json
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, run
+
+HIL = ROOT / ".venv" / "bin" / "biped-hil"
+SS2_END_S = 2.20     # the pushed single support's planned landing (session time)
+
+
+def _inproc(built, out, *args):
+    out.mkdir(parents=True, exist_ok=True)
+    r = run([built.INPROC_BIN, "--out", out, "--mode", "walk", "--quiet", *args])
+    assert r.returncode == 0, r.stderr
+    return json.loads((out / "plant.json").read_text()), np.genfromtxt(out / "truth.csv", delimiter=",", names=True)
+
+
+def test_stepping_without_a_push_keeps_the_walk_to_the_byte(tmp_path, built):
+    """30 s, 44 steps: below its deadband the stepping changes nothing, so
+    every foothold is the nominal one exactly (0 m from it)."""
+    common = ["--duration", "30", "--steps", "44", "--balance", "dcm"]
+    p_off, _ = _inproc(built, tmp_path / "off", *common)
+    p_on, _ = _inproc(built, tmp_path / "on", *common, "--stepping", "on")
+    assert not p_on["fell"] and p_on["model_valid"]
+    assert (tmp_path / "on" / "truth.csv").read_bytes() == (tmp_path / "off" / "truth.csv").read_bytes()
+
+
+def test_a_pushed_robot_steps_where_it_planned_and_walks_on(tmp_path, built):
+    """+20 N at the paper's onset, DCM balance, stepping and compensation:
+    the pushed swing lands ahead of its nominal place by the offset the
+    controller planned from the DCM (within 1.5 cm, the landing foot's own
+    settling on its pad), and the robot walks on for at least 5 steps."""
+    args = ["--duration", "8", "--balance", "dcm", "--stepping", "on", "--comp", "on"]
+    plant, pushed = _inproc(built, tmp_path / "pushed", *args, "--push", "20", "--trace",
+                            tmp_path / "pushed" / "trace.csv")
+    _, nominal = _inproc(built, tmp_path / "nominal", *args)
+    assert not plant["fell"] and plant["model_valid"]
+    trace = np.genfromtxt(tmp_path / "pushed" / "trace.csv", delimiter=",", names=True)
+    k = int(round((SS2_END_S - 0.002) / 0.001))
+    planned = float(trace["step_delta"][k])
+    assert planned > 0.1
+    after = int(round((SS2_END_S + 0.1) / 0.001))
+    # The landed (left) foot against the support (right) foot, both against the unpushed walk.
+    moved = (pushed["foot_l_x"][after] - nominal["foot_l_x"][after]) - \
+            (pushed["foot_r_x"][after] - nominal["foot_r_x"][after])
+    assert moved == pytest.approx(planned, abs=0.015)
+    from biped_hil import gait_metrics
+    steps_after = [t for t in gait_metrics.step_times(pushed) if t > 2.0]
+    assert len(steps_after) >= 5
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--balance", "zmp"], "--balance must be one of paper, dcm"),
+    (["--stepping", "maybe"], "--stepping"),
+])
+def test_bad_balance_options_exit_2(tmp_path, built, args, needle):
+    r = run([HIL, "run", "--out", tmp_path / "bad", "--transport", "inprocess", "--quiet", "--scenario", "walk",
+             "--duration", "0.1", *args])
+    assert r.returncode == 2 and needle in r.stderr
+
+
+def test_a_bad_balance_key_exits_2_with_one_line(tmp_path, built):
+    sc = tmp_path / "bad.toml"
+    sc.write_text('format = 1\n[controller]\nbalance = "lipm"\n')
+    r = run([HIL, "run", "--out", tmp_path / "bad", "--transport", "inprocess", "--quiet", "--scenario", sc])
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "'controller.balance' must be one of paper, dcm" in r.stderr
+
+
+def test_the_binaries_refuse_a_bad_balance(tmp_path, built):
+    r = run([built.INPROC_BIN, "--out", tmp_path, "--duration", "0.01", "--balance", "lipm"])
+    assert r.returncode == 2 and "--balance needs paper or dcm" in r.stderr
+    r = run([built.INPROC_BIN, "--out", tmp_path, "--duration", "0.01", "--dcm-gain", "0.5"])
+    assert r.returncode == 2 and "--dcm-gain needs 1..10" in r.stderr
+
+
+def test_a_scenario_selects_the_modes(tmp_path, built):
+    sc = tmp_path / "modes.toml"
+    sc.write_text('format = 1\n[session]\nduration_s = 2.0\n[controller]\nmode = "walk"\nbalance = "dcm"\n'
+                  "stepping = true\n")
+    out = tmp_path / "modes"
+    r = run([HIL, "run", "--out", out, "--transport", "inprocess", "--quiet", "--scenario", sc])
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["balance"] == "dcm" and s["stepping"] is True

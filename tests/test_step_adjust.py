@@ -1,0 +1,155 @@
+"""Capture-point stepping alone (firmware/core/step_adjust.h, through
+tests/balance.py) on the gait module's default plan, against a float64
+reference written here from the header's rules."""
+import math
+
+import numpy as np
+import pytest
+
+import balance
+
+pytestmark = pytest.mark.usefixtures("built")
+
+DT = 0.001
+SS2 = (1.65, 2.20)          # the default plan's second single support (gait time): the left foot swings
+
+
+class Reference:
+    """The landing offset of one single support, in float64."""
+
+    def __init__(self, p):
+        self.p, self.delta, self.land = p, 0.0, 0.0
+
+    def predicted(self, e, remaining):
+        c = self.p["sole_ahead"] if e > 0 else self.p["sole_behind"]
+        if abs(e) <= c:
+            return e
+        grown = c + (abs(e) - c) * math.exp(self.p["omega"] * remaining)
+        return math.copysign(grown, e)
+
+    def step(self, nom, st, base_x, base_xd):
+        p, w = self.p, self.p["omega"]
+        swing = int(nom["swing_leg"])
+        sup = 1 - swing
+        remaining = nom["phase_duration"] - nom["phase_time"]
+        e = (base_x + base_xd / w) - (nom["base_x"] + st["base_off"] + nom["base_xd"] / w)
+        a = p["dt"] / (p["filter"] + p["dt"])
+        self.land += a * (self.predicted(e, remaining) - self.land)
+        db = p["deadband"]
+        target = self.land * min(max((abs(self.land) - db) / db, 0.0), 1.0)
+        fh = (nom["foothold_l"], nom["foothold_r"])
+        off = (st["off_l"], st["off_r"])
+        step_nom = fh[swing] - fh[sup]
+        lo, hi = p["step_min"] - step_nom, p["step_max"] - step_nom
+        span_nom = fh[swing] - nom["liftoff"] + off[sup] - off[swing]
+        span_max = p["swing_speed_max"] * nom["phase_duration"]
+        lo, hi = max(lo, -span_max - span_nom), min(hi, span_max - span_nom)
+        target = min(max(target, lo), max(hi, lo))
+        if remaining > p["freeze"]:
+            r = p["rate_max"] * p["dt"]
+            self.delta += min(max(target - self.delta, -r), r)
+        return self.delta
+
+
+
+
+def run(stepper, t0, t1, disturb=None):
+    """Cycles from t0 to t1 with the base on its nominal reference plus
+    disturb(t) = (dx, dxd), which adds to the estimate the module sees."""
+    out = []
+    probe = balance.Stepper(**stepper.params)   # the nominal base of each instant, from a disabled twin
+    probe._p[0] = 0.0
+    for k in range(int(round(t0 / DT)), int(round(t1 / DT))):
+        t = k * DT
+        nom, _, _ = probe.step(t, 0.0, 0.0)
+        dx, dxd = disturb(t) if disturb else (0.0, 0.0)
+        out.append((t, *stepper.step(t, nom["base_x"] + dx, nom["base_xd"] + dxd)))
+    return out
+
+
+def test_disabled_the_reference_passes_untouched():
+    s = balance.Stepper(enabled=0)
+    for t in np.arange(0.0, 9.0, 0.037):
+        nom, adj, st = s.step(float(t), 0.5, 3.0)
+        assert adj == nom and st["delta"] == 0.0
+
+
+def test_an_undisturbed_walk_keeps_every_nominal_foothold_exactly():
+    s = balance.Stepper(enabled=1)
+    for t, nom, adj, st in run(s, 0.0, 9.0):
+        assert adj == nom, t
+
+
+def test_the_landing_offset_follows_the_float64_reference():
+    """A 0.3 m/s velocity error from 1.8 s on (a push's aftermath): each
+    cycle's offset against the reference's, from the same state."""
+    s = balance.Stepper(enabled=1)
+    ref = Reference(s.params)
+    worst, moved = 0.0, 0.0
+    for t, nom, adj, st in run(s, 0.0, SS2[1] - DT, lambda t: (0.0, 0.3) if t >= 1.8 else (0.0, 0.0)):
+        if nom["segment"] != balance.SEG_SS or not SS2[0] <= t:
+            continue
+        want = ref.step(nom, st, nom["base_x"], nom["base_xd"] + (0.3 if t >= 1.8 else 0.0))
+        worst = max(worst, abs(st["delta"] - want))
+        moved = max(moved, st["delta"])
+    assert moved > 0.05          # the error is far past the deadband: the foothold moved
+    assert worst < 2e-5
+
+
+def test_the_foothold_lands_on_the_predicted_capture_point():
+    """A DCM error e held ahead of the sole's reach: the landing moves by
+    c + (e - c) exp(w T), T the time to the landing, as long as the legs
+    reach (the rate limit has caught up well before the freeze)."""
+    s = balance.Stepper(enabled=1)
+    e = 0.06
+    p = s.params
+    rows = run(s, 0.0, 1.95, lambda t: (e, 0.0) if t >= 1.85 else (0.0, 0.0))
+    t, nom, adj, st = rows[-1]
+    # The low pass lags a prediction that falls as the landing nears by
+    # its time constant: the prediction of filter_s ago.
+    remaining = nom["phase_duration"] - nom["phase_time"] + p["filter"]
+    want = p["sole_ahead"] + (e - p["sole_ahead"]) * math.exp(p["omega"] * remaining)
+    assert st["delta"] == pytest.approx(want, abs=1e-3)
+    assert adj["foothold_l"] == pytest.approx(nom["foothold_l"] + st["delta"], abs=1e-6)
+
+
+def test_the_swing_path_runs_from_its_lift_off_to_the_new_foothold():
+    s = balance.Stepper(enabled=1)
+    rows = run(s, 0.0, SS2[1] + 0.05, lambda t: (0.05, 0.2) if t >= 1.7 else (0.0, 0.0))
+    ss = [r for r in rows if SS2[0] <= r[0] < SS2[1] - DT / 2 and r[1]["segment"] == balance.SEG_SS]
+    first, last = ss[0], ss[-1]
+    assert first[2]["foot_l_x"] == pytest.approx(first[1]["liftoff"], abs=1e-6)
+    delta = last[3]["delta"]
+    assert last[2]["foot_l_x"] == pytest.approx(last[1]["foothold_l"] + delta, abs=2e-4)
+    # The reference's velocity is the path's own: d/dt of x where the target held still (the freeze).
+    frozen = [r for r in ss if r[1]["segment"] == balance.SEG_SS
+              and r[1]["phase_duration"] - r[1]["phase_time"] < 0.09]
+    xs = np.array([r[2]["foot_l_x"] for r in frozen])
+    vs = np.array([r[2]["foot_l_xd"] for r in frozen])
+    assert np.max(np.abs(np.gradient(xs, DT)[1:-1] - vs[1:-1])) < 5e-3
+    # After the landing the plan is translated onto the new foothold: the base and the next footholds.
+    after = rows[-1]
+    assert after[3]["off_l"] == pytest.approx(delta, abs=1e-7)
+    assert after[3]["base_off"] == pytest.approx(delta, abs=1e-7)
+    assert after[2]["base_x"] == pytest.approx(after[1]["base_x"] + delta, abs=1e-6)
+    assert after[2]["foothold_l"] == pytest.approx(after[1]["foothold_l"] + delta, abs=1e-6)
+    assert after[2]["foothold_r"] == pytest.approx(after[1]["foothold_r"], abs=1e-7)
+
+
+def test_the_legs_reach_bounds_the_step_both_ways():
+    p = balance.sa_defaults()
+    for e, bound in ((1.0, p["step_max"]), (-1.0, p["step_min"])):
+        s = balance.Stepper(enabled=1)
+        rows = run(s, 0.0, 2.05, lambda t: (e, 0.0) if t >= 1.7 else (0.0, 0.0))
+        t, nom, adj, st = rows[-1]
+        assert adj["foothold_l"] - adj["foothold_r"] == pytest.approx(bound, abs=1e-5)
+        assert st["limited"] == 1
+
+
+def test_the_target_is_held_over_the_swings_last_part():
+    s = balance.Stepper(enabled=1)
+    rows = run(s, 0.0, SS2[1] - DT, lambda t: (0.0, 0.5 * (t - 1.8)) if t >= 1.8 else (0.0, 0.0))
+    p = s.params
+    late = [r[3]["delta"] for r in rows if r[1]["segment"] == balance.SEG_SS and SS2[0] <= r[0]
+            and r[1]["phase_duration"] - r[1]["phase_time"] <= p["freeze"] - DT]
+    assert len(late) > 80 and max(late) == min(late) and late[0] > 0.0

@@ -1,0 +1,96 @@
+/* Flat ctypes API of the balance modules beyond the paper (firmware/core
+ * dcm.h, step_adjust.h) for tests/balance.py: arrays of float in and out,
+ * so the tests need no struct layouts. */
+#include <stddef.h>
+
+#include "dcm.h"
+#include "gait.h"
+#include "step_adjust.h"
+
+/* in: x, xd, x_ref, xd_ref, xdd_ref, u, cop_lo, cop_hi
+ * out: xi, xi_ref, cop_ref, cop_cmd, xdd_cmd, saturated */
+void dcm_shim_step(float omega, float gain, const float in[8], float out[6])
+{
+    const dcm_params_t p = { omega, gain };
+    const dcm_input_t d = { in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7] };
+    dcm_out_t o;
+    dcm_step(&p, &d, &o);
+    out[0] = o.xi_m;
+    out[1] = o.xi_ref_m;
+    out[2] = o.cop_ref_m;
+    out[3] = o.cop_cmd_m;
+    out[4] = o.xdd_cmd_m_s2;
+    out[5] = (float)o.saturated;
+}
+
+void dcm_shim_defaults(float out[2])
+{
+    dcm_params_t p;
+    dcm_params_default(&p);
+    out[0] = p.omega_rad_s;
+    out[1] = p.gain;
+}
+
+size_t sa_shim_state_size(void) { return sizeof(sa_state_t); }
+size_t sa_shim_plan_size(void) { return sizeof(gait_plan_t); }
+void sa_shim_reset(void *state) { sa_reset((sa_state_t *)state); }
+
+/* The gait module's default walk, planned. */
+void sa_shim_plan_default(void *plan)
+{
+    gait_params_t gp;
+    gait_params_default(&gp);
+    (void)gait_plan((gait_plan_t *)plan, &gp);
+}
+
+#define SA_NPARAM 13
+/* enabled, omega, sole_ahead, sole_behind, deadband, step_min, step_max,
+ * swing_speed_max, rate_max, freeze, filter, swing_com_ratio, dt */
+void sa_shim_defaults(float out[SA_NPARAM])
+{
+    sa_params_t p;
+    sa_params_default(&p);
+    const float v[SA_NPARAM] = { (float)p.enabled, p.omega_rad_s, p.sole_ahead_m, p.sole_behind_m,
+                                 p.deadband_m, p.step_min_m, p.step_max_m, p.swing_speed_max_m_s,
+                                 p.rate_max_m_s, p.freeze_s, p.filter_s, p.swing_com_ratio, p.dt_s };
+    for (int i = 0; i < SA_NPARAM; ++i) {
+        out[i] = v[i];
+    }
+}
+
+#define SA_NREF 19
+/* segment, step, swing_leg, phase_time, phase_duration, base x, base xd,
+ * foot l x, xd, xdd, foot r x, xd, xdd, foothold l, foothold r, liftoff,
+ * support_x, swing_com_x, base xdd */
+static void ref_out(const gait_ref_t *r, float out[SA_NREF])
+{
+    const float v[SA_NREF] = { (float)r->segment, (float)r->step, (float)r->swing_leg, r->phase_time_s,
+                               r->phase_duration_s, r->base.x_m, r->base.xd_m_s, r->foot[0].x_m,
+                               r->foot[0].xd_m_s, r->foot[0].xdd_m_s2, r->foot[1].x_m, r->foot[1].xd_m_s,
+                               r->foot[1].xdd_m_s2, r->foothold_x_m[0], r->foothold_x_m[1], r->liftoff_x_m,
+                               r->support_x_m, r->swing_com_x_m, r->base.xdd_m_s2 };
+    for (int i = 0; i < SA_NREF; ++i) {
+        out[i] = v[i];
+    }
+}
+
+/* st: off l, off r, base_off, delta, delta_rate, xi_err, xi_err_land, step, swing_leg, limited */
+void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, float t_s, const float base[2],
+                  float nominal[SA_NREF], float adjusted[SA_NREF], float st[10])
+{
+    const sa_params_t p = { (int)prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
+                            prm[8], prm[9], prm[10], prm[11], prm[12] };
+    sa_state_t *s = (sa_state_t *)state;
+    gait_ref_t ref;
+    gait_eval((const gait_plan_t *)plan, t_s, &ref);
+    ref_out(&ref, nominal);
+    const sa_input_t in = { base[0], base[1] };
+    sa_step(&p, s, &in, &ref);
+    ref_out(&ref, adjusted);
+    const float v[10] = { s->off_m[0], s->off_m[1], s->base_off_m, s->delta_m, s->delta_rate_m_s,
+                          s->xi_err_m, s->xi_err_land_m, (float)s->step, (float)s->swing_leg,
+                          (float)s->limited };
+    for (int i = 0; i < 10; ++i) {
+        st[i] = v[i];
+    }
+}
