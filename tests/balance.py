@@ -10,12 +10,12 @@ _F = ctypes.POINTER(ctypes.c_float)
 DCM_IN = ("x", "xd", "x_ref", "xd_ref", "xdd_ref", "u", "cop_lo", "cop_hi")
 DCM_OUT = ("xi", "xi_ref", "cop_ref", "cop_cmd", "xdd_cmd", "saturated")
 SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "deadband", "step_min", "step_max",
-             "swing_speed_max", "rate_max", "freeze", "filter", "swing_com_ratio", "dt")
+             "swing_speed_max", "follow", "rate_max", "acc_max", "freeze", "filter", "swing_com_ratio", "dt")
 REF = ("segment", "step", "swing_leg", "phase_time", "phase_duration", "base_x", "base_xd", "foot_l_x",
        "foot_l_xd", "foot_l_xdd", "foot_r_x", "foot_r_xd", "foot_r_xdd", "foothold_l", "foothold_r", "liftoff",
        "support_x", "swing_com_x", "base_xdd")
 SA_STATE = ("off_l", "off_r", "base_off", "delta", "delta_rate", "xi_err", "xi_err_land", "step", "swing_leg",
-            "limited")
+            "limited", "target")
 SEG_SS = 1
 
 

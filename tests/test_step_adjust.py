@@ -18,7 +18,7 @@ class Reference:
     """The landing offset of one single support, in float64."""
 
     def __init__(self, p):
-        self.p, self.delta, self.land = p, 0.0, 0.0
+        self.p, self.delta, self.rate, self.target, self.land = p, 0.0, 0.0, 0.0, 0.0
 
     def predicted(self, e, remaining):
         c = self.p["sole_ahead"] if e > 0 else self.p["sole_behind"]
@@ -46,8 +46,11 @@ class Reference:
         lo, hi = max(lo, -span_max - span_nom), min(hi, span_max - span_nom)
         target = min(max(target, lo), max(hi, lo))
         if remaining > p["freeze"]:
-            r = p["rate_max"] * p["dt"]
-            self.delta += min(max(target - self.delta, -r), r)
+            self.target = target
+        wf, dt = p["follow"], p["dt"]
+        acc = min(max(wf * wf * (self.target - self.delta) - 2 * wf * self.rate, -p["acc_max"]), p["acc_max"])
+        self.rate = min(max(self.rate + acc * dt, -p["rate_max"]), p["rate_max"])
+        self.delta += self.rate * dt
         return self.delta
 
 
@@ -99,7 +102,7 @@ def test_the_landing_offset_follows_the_float64_reference():
 def test_the_foothold_lands_on_the_predicted_capture_point():
     """A DCM error e held ahead of the sole's reach: the landing moves by
     c + (e - c) exp(w T), T the time to the landing, as long as the legs
-    reach (the rate limit has caught up well before the freeze)."""
+    reach."""
     s = balance.Stepper(enabled=1)
     e = 0.06
     p = s.params
@@ -109,7 +112,12 @@ def test_the_foothold_lands_on_the_predicted_capture_point():
     # its time constant: the prediction of filter_s ago.
     remaining = nom["phase_duration"] - nom["phase_time"] + p["filter"]
     want = p["sole_ahead"] + (e - p["sole_ahead"]) * math.exp(p["omega"] * remaining)
-    assert st["delta"] == pytest.approx(want, abs=1e-3)
+    assert st["target"] == pytest.approx(want, abs=1e-3)
+    # The offset follows its target (30 rad/s, critically damped) and has
+    # caught up by the landing; the foothold is the offset.
+    t, nom, adj, st = run(balance.Stepper(enabled=1), 0.0, SS2[1] - DT,
+                          lambda t: (e, 0.0) if t >= 1.85 else (0.0, 0.0))[-1]
+    assert st["delta"] == pytest.approx(st["target"], abs=0.05 * abs(st["target"]))
     assert adj["foothold_l"] == pytest.approx(nom["foothold_l"] + st["delta"], abs=1e-6)
 
 
@@ -142,14 +150,21 @@ def test_the_legs_reach_bounds_the_step_both_ways():
         s = balance.Stepper(enabled=1)
         rows = run(s, 0.0, 2.05, lambda t: (e, 0.0) if t >= 1.7 else (0.0, 0.0))
         t, nom, adj, st = rows[-1]
-        assert adj["foothold_l"] - adj["foothold_r"] == pytest.approx(bound, abs=1e-5)
+        assert st["target"] + nom["foothold_l"] - nom["foothold_r"] == pytest.approx(bound, abs=1e-5)
+        assert adj["foothold_l"] - adj["foothold_r"] == pytest.approx(bound, abs=1e-3)
         assert st["limited"] == 1
 
 
 def test_the_target_is_held_over_the_swings_last_part():
+    """Over the last freeze_s the target stands still while the error keeps
+    growing; the offset settles on it without a jump in its rate."""
     s = balance.Stepper(enabled=1)
     rows = run(s, 0.0, SS2[1] - DT, lambda t: (0.0, 0.5 * (t - 1.8)) if t >= 1.8 else (0.0, 0.0))
     p = s.params
-    late = [r[3]["delta"] for r in rows if r[1]["segment"] == balance.SEG_SS and SS2[0] <= r[0]
+    late = [r[3] for r in rows if r[1]["segment"] == balance.SEG_SS and SS2[0] <= r[0]
             and r[1]["phase_duration"] - r[1]["phase_time"] <= p["freeze"] - DT]
-    assert len(late) > 80 and max(late) == min(late) and late[0] > 0.0
+    targets = [st["target"] for st in late]
+    assert len(late) > 80 and max(targets) == min(targets) and targets[0] > 0.0
+    rates = np.array([st["delta_rate"] for st in late])
+    assert np.max(np.abs(np.diff(rates))) <= p["acc_max"] * DT * 1.0001
+    assert late[-1]["delta"] == pytest.approx(targets[0], abs=2e-3)

@@ -43,16 +43,16 @@ void sa_shim_plan_default(void *plan)
     (void)gait_plan((gait_plan_t *)plan, &gp);
 }
 
-#define SA_NPARAM 13
+#define SA_NPARAM 15
 /* enabled, omega, sole_ahead, sole_behind, deadband, step_min, step_max,
- * swing_speed_max, rate_max, freeze, filter, swing_com_ratio, dt */
+ * swing_speed_max, follow, rate_max, acc_max, freeze, filter, swing_com_ratio, dt */
 void sa_shim_defaults(float out[SA_NPARAM])
 {
     sa_params_t p;
     sa_params_default(&p);
     const float v[SA_NPARAM] = { (float)p.enabled, p.omega_rad_s, p.sole_ahead_m, p.sole_behind_m,
                                  p.deadband_m, p.step_min_m, p.step_max_m, p.swing_speed_max_m_s,
-                                 p.rate_max_m_s, p.freeze_s, p.filter_s, p.swing_com_ratio, p.dt_s };
+                                 p.follow_rad_s, p.rate_max_m_s, p.acc_max_m_s2, p.freeze_s, p.filter_s, p.swing_com_ratio, p.dt_s };
     for (int i = 0; i < SA_NPARAM; ++i) {
         out[i] = v[i];
     }
@@ -74,12 +74,12 @@ static void ref_out(const gait_ref_t *r, float out[SA_NREF])
     }
 }
 
-/* st: off l, off r, base_off, delta, delta_rate, xi_err, xi_err_land, step, swing_leg, limited */
+/* st: off l, off r, base_off, delta, delta_rate, xi_err, xi_err_land, step, swing_leg, limited, target */
 void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, float t_s, const float base[2],
-                  float nominal[SA_NREF], float adjusted[SA_NREF], float st[10])
+                  float nominal[SA_NREF], float adjusted[SA_NREF], float st[11])
 {
     const sa_params_t p = { (int)prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
-                            prm[8], prm[9], prm[10], prm[11], prm[12] };
+                            prm[8], prm[9], prm[10], prm[11], prm[12], prm[13], prm[14] };
     sa_state_t *s = (sa_state_t *)state;
     gait_ref_t ref;
     gait_eval((const gait_plan_t *)plan, t_s, &ref);
@@ -87,10 +87,10 @@ void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, flo
     const sa_input_t in = { base[0], base[1] };
     sa_step(&p, s, &in, &ref);
     ref_out(&ref, adjusted);
-    const float v[10] = { s->off_m[0], s->off_m[1], s->base_off_m, s->delta_m, s->delta_rate_m_s,
+    const float v[11] = { s->off_m[0], s->off_m[1], s->base_off_m, s->delta_m, s->delta_rate_m_s,
                           s->xi_err_m, s->xi_err_land_m, (float)s->step, (float)s->swing_leg,
-                          (float)s->limited };
-    for (int i = 0; i < 10; ++i) {
+                          (float)s->limited, s->target_m };
+    for (int i = 0; i < 11; ++i) {
         st[i] = v[i];
     }
 }

@@ -20,10 +20,12 @@ void sa_params_default(sa_params_t *p)
     p->step_min_m = R(-0.30f);
     p->step_max_m = R(0.32f);
     p->swing_speed_max_m_s = R(1.5f);
-    /* 5 m/s: a target that moves 5 mm per cycle moves the swing path's
-     * point by at most that, and by less early in the swing; a slower one
-     * lagged the DCM of a hard push by centimetres at the freeze. */
-    p->rate_max_m_s = R(5.0f);
+    /* The offset's own dynamics: 30 rad/s settles within a tenth of the
+     * swing; 3 m/s and 60 m/s2 are what the swing foot's impedance follows
+     * without loading the support foot beyond its friction. */
+    p->follow_rad_s = R(30.0f);
+    p->rate_max_m_s = R(3.0f);
+    p->acc_max_m_s2 = R(60.0f);
     /* The last 0.1 s: the foot is on its way down, and a landing moved
      * there would be reached with a jerk the swing cannot follow. */
     p->freeze_s = R(0.1f);
@@ -38,7 +40,7 @@ void sa_reset(sa_state_t *s)
 {
     s->off_m[0] = s->off_m[1] = R(0.0f);
     s->base_off_m = R(0.0f);
-    s->delta_m = s->delta_rate_m_s = R(0.0f);
+    s->delta_m = s->delta_rate_m_s = s->delta_acc_m_s2 = s->target_m = R(0.0f);
     s->xi_err_m = s->xi_err_land_m = R(0.0f);
     s->step = 0;
     s->swing_leg = LEG_RIGHT;
@@ -88,8 +90,20 @@ static void fold_landing(sa_state_t *s)
     const int swing = s->swing_leg;
     s->off_m[swing] = s->off_m[other_leg(swing)] + s->delta_m;
     s->base_off_m = s->off_m[swing];
-    s->delta_m = s->delta_rate_m_s = R(0.0f);
+    s->delta_m = s->delta_rate_m_s = s->delta_acc_m_s2 = s->target_m = R(0.0f);
     s->step = 0;
+}
+
+/* delta after its target: a critically damped pair, its acceleration and
+ * rate bounded, integrated once per cycle. */
+static void follow_target(const sa_params_t *p, sa_state_t *s)
+{
+    const real_t w = real_clamp(p->follow_rad_s, R(5.0f), R(100.0f));
+    const real_t dt = real_clamp(p->dt_s, R(1e-4f), R(0.1f));
+    s->delta_acc_m_s2 = real_clamp(w * w * (s->target_m - s->delta_m) - R(2.0f) * w * s->delta_rate_m_s,
+                                   -p->acc_max_m_s2, p->acc_max_m_s2);
+    s->delta_rate_m_s = real_clamp(s->delta_rate_m_s + s->delta_acc_m_s2 * dt, -p->rate_max_m_s, p->rate_max_m_s);
+    s->delta_m += s->delta_rate_m_s * dt;
 }
 
 /* This cycle's landing offset: towards its target within reach, swing
@@ -117,15 +131,10 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
     hi = real_clamp(hi, R(-10.0f), span_max - span_nom);
     const real_t reached = real_clamp(target, lo, hi < lo ? lo : hi);
     s->limited = reached != target;
-    target = reached;
-
-    const real_t before = s->delta_m;
     if (remaining > p->freeze_s) {
-        const real_t step_max = p->rate_max_m_s * p->dt_s;
-        s->delta_m += real_clamp(target - s->delta_m, -step_max, step_max);
-        s->limited = s->limited || s->delta_m != target;
+        s->target_m = reached;
     }
-    s->delta_rate_m_s = (s->delta_m - before) / real_clamp(p->dt_s, R(1e-4f), R(0.1f));
+    follow_target(p, s);
 }
 
 /* The swing foot on the plan's quintic from its lift-off point to the new
@@ -148,8 +157,9 @@ static void move_swing(const sa_state_t *s, gait_ref_t *ref)
     /* As offsets to the nominal path, so that zero offsets leave it exact. */
     const real_t stretch = s->off_m[sup] + s->delta_m - s->off_m[swing];
     f->x_m += s->off_m[swing] + stretch * q;
+    /* d/dt and d2/dt2 of delta q: the offset's own motion carries the path. */
     f->xd_m_s += stretch * qd + s->delta_rate_m_s * q;
-    f->xdd_m_s2 += stretch * qdd;
+    f->xdd_m_s2 += stretch * qdd + s->delta_acc_m_s2 * q + R(2.0f) * s->delta_rate_m_s * qd;
     ref->foothold_x_m[swing] = b_new;
     ref->liftoff_x_m = a_new;
 }
@@ -166,7 +176,7 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
     if (ss && s->step != ref->step) {
         s->step = ref->step;
         s->swing_leg = ref->swing_leg == LEG_LEFT ? LEG_LEFT : LEG_RIGHT;
-        s->delta_m = s->delta_rate_m_s = R(0.0f);
+        s->delta_m = s->delta_rate_m_s = s->delta_acc_m_s2 = s->target_m = R(0.0f);
         s->xi_err_land_m = R(0.0f);
     }
     if (ss) {

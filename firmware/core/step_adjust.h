@@ -45,7 +45,9 @@ typedef struct {
     real_t step_min_m;         /* a landing foothold from the support ankle, at least ... */
     real_t step_max_m;         /* ... and at most (the legs' reach) */
     real_t swing_speed_max_m_s;    /* the swing foot's average speed over its swing */
-    real_t rate_max_m_s;       /* how fast the landing target may move */
+    real_t follow_rad_s;       /* the landing offset follows its target as a critically damped pair, 5..100 */
+    real_t rate_max_m_s;       /* ... at most this fast */
+    real_t acc_max_m_s2;       /* ... with at most this acceleration */
     real_t freeze_s;           /* the target is held over the swing's last freeze_s */
     real_t filter_s;           /* low pass of the predicted error, 0..1 s */
     real_t swing_com_ratio;    /* the gait's swing mass point, hip to ankle (gait_params_t) */
@@ -56,7 +58,9 @@ typedef struct {
     real_t off_m[2];           /* each foot's offset from its nominal foothold */
     real_t base_off_m;         /* the base reference's offset */
     real_t delta_m;            /* this swing's landing offset, beyond off of the support foot */
-    real_t delta_rate_m_s;     /* its rate this cycle */
+    real_t delta_rate_m_s;     /* its rate */
+    real_t delta_acc_m_s2;     /* its acceleration this cycle */
+    real_t target_m;           /* where it is heading (held over the freeze) */
     real_t xi_err_m;           /* the DCM error this cycle */
     real_t xi_err_land_m;      /* ... predicted at the landing, low-passed */
     int step;                  /* the single support delta belongs to (0: none yet) */
