@@ -10,12 +10,13 @@ _F = ctypes.POINTER(ctypes.c_float)
 DCM_IN = ("x", "xd", "x_ref", "xd_ref", "xdd_ref", "u", "cop_lo", "cop_hi")
 DCM_OUT = ("xi", "xi_ref", "cop_ref", "cop_cmd", "xdd_cmd", "saturated")
 SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "deadband", "step_min", "step_max",
-             "swing_speed_max", "follow", "rate_max", "acc_max", "freeze", "filter", "swing_com_ratio", "dt")
+             "swing_speed_max", "follow", "rate_max", "acc_max", "freeze", "filter", "timing", "time_rate_max",
+             "time_rate_slew", "swing_height", "swing_com_ratio", "dt")
 REF = ("segment", "step", "swing_leg", "phase_time", "phase_duration", "base_x", "base_xd", "foot_l_x",
        "foot_l_xd", "foot_l_xdd", "foot_r_x", "foot_r_xd", "foot_r_xdd", "foothold_l", "foothold_r", "liftoff",
-       "support_x", "swing_com_x", "base_xdd")
+       "support_x", "swing_com_x", "base_xdd", "foot_l_z", "foot_l_zd", "foot_r_z", "foot_r_zd", "foothold_z")
 SA_STATE = ("off_l", "off_r", "base_off", "delta", "delta_rate", "xi_err", "xi_err_land", "step", "swing_leg",
-            "limited", "target")
+            "limited", "target", "phase", "time_rate", "remaining", "warped")
 SEG_SS = 1
 
 
@@ -34,6 +35,12 @@ def dcm_step(omega: float, gain: float, **inputs) -> dict:
     out = np.zeros(len(DCM_OUT), dtype=np.float32)
     lib().dcm_shim_step(ctypes.c_float(omega), ctypes.c_float(gain), x.ctypes.data_as(_F), out.ctypes.data_as(_F))
     return dict(zip(DCM_OUT, out.astype(float)))
+
+
+def swing_shape(c: float) -> dict:
+    out = np.zeros(6, dtype=np.float32)
+    lib().sa_shim_swing_shape(ctypes.c_float(c), out.ctypes.data_as(_F))
+    return dict(zip(("q", "dq", "ddq", "beta", "dbeta", "ddbeta"), out.astype(float)))
 
 
 def sa_defaults() -> dict:

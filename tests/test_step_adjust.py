@@ -168,3 +168,48 @@ def test_the_target_is_held_over_the_swings_last_part():
     rates = np.array([st["delta_rate"] for st in late])
     assert np.max(np.abs(np.diff(rates))) <= p["acc_max"] * DT * 1.0001
     assert late[-1]["delta"] == pytest.approx(targets[0], abs=2e-3)
+
+
+def test_the_swing_shape_is_the_plans_own():
+    """gait_swing_shape at the plan's own clock gives the plan's swing path:
+    x = a + (b - a) q(c), z = z_f + h beta(c), and their rates."""
+    s = balance.Stepper(enabled=0)
+    h, T = s.params["swing_height"], SS2[1] - SS2[0]
+    worst = 0.0
+    for t in np.arange(SS2[0] + 0.01, SS2[1] - 0.01, 0.013):
+        nom, _, _ = s.step(float(t), 0.0, 0.0)
+        c = 2.0 * nom["phase_time"] / T - 1.0
+        g = balance.swing_shape(c)
+        a, b = nom["liftoff"], nom["foothold_l"]
+        worst = max(worst, abs(a + (b - a) * g["q"] - nom["foot_l_x"]),
+                    abs(nom["foothold_z"] + h * g["beta"] - nom["foot_l_z"]),
+                    abs((b - a) * g["dq"] * 2.0 / T - nom["foot_l_xd"]) * 0.01,
+                    abs(h * g["dbeta"] * 2.0 / T - nom["foot_l_zd"]) * 0.01)
+    assert worst < 2e-6
+
+
+def test_timing_lands_sooner_where_the_capture_point_is_out_of_reach():
+    """A DCM error whose capture point at the planned landing lies beyond
+    the legs' reach: the swing's clock runs faster (at most time_rate_max,
+    slewing), the swing reaches its foothold before the gait's single
+    support ends, and waits there at rest. Without timing it does not."""
+    p = balance.sa_defaults()
+    assert p["timing"] == 0.0          # an option, off by default
+    for timing in (0, 1):
+        s = balance.Stepper(enabled=1, timing=timing)
+        rows = run(s, 0.0, SS2[1] - 2 * DT, lambda t: (0.15, 0.0) if t >= 1.85 else (0.0, 0.0))
+        st = [r[3] for r in rows if SS2[0] <= r[0]]
+        rates = np.array([x["time_rate"] for x in st])
+        if not timing:
+            assert np.all(rates == 1.0) and st[-1]["warped"] == 0
+            continue
+        t, nom, adj, last = rows[-1]
+        # The rate's bound: time_rate_max, or the swing's average speed over its new span.
+        span = adj["foothold_l"] - adj["liftoff"]
+        cap = min(p["time_rate_max"], p["swing_speed_max"] * (SS2[1] - SS2[0]) / span)
+        assert rates.max() == pytest.approx(cap, rel=0.01) and st[-1]["warped"] == 1
+        assert np.max(np.abs(np.diff(rates))) <= p["time_rate_slew"] * DT * 1.0001
+        assert last["phase"] == 1.0
+        assert adj["foot_l_z"] == pytest.approx(adj["foothold_z"], abs=1e-7) and adj["foot_l_zd"] == 0.0
+        assert adj["foot_l_x"] == pytest.approx(adj["foothold_l"], abs=1e-6) and adj["foot_l_xd"] == pytest.approx(
+            last["delta_rate"] * 1.0, abs=1e-6)

@@ -43,43 +43,49 @@ void sa_shim_plan_default(void *plan)
     (void)gait_plan((gait_plan_t *)plan, &gp);
 }
 
-#define SA_NPARAM 15
+#define SA_NPARAM 19
 /* enabled, omega, sole_ahead, sole_behind, deadband, step_min, step_max,
- * swing_speed_max, follow, rate_max, acc_max, freeze, filter, swing_com_ratio, dt */
+ * swing_speed_max, follow, rate_max, acc_max, freeze, filter, timing, time_rate_max,
+ * time_rate_slew, swing_height, swing_com_ratio, dt */
 void sa_shim_defaults(float out[SA_NPARAM])
 {
     sa_params_t p;
     sa_params_default(&p);
     const float v[SA_NPARAM] = { (float)p.enabled, p.omega_rad_s, p.sole_ahead_m, p.sole_behind_m,
                                  p.deadband_m, p.step_min_m, p.step_max_m, p.swing_speed_max_m_s,
-                                 p.follow_rad_s, p.rate_max_m_s, p.acc_max_m_s2, p.freeze_s, p.filter_s, p.swing_com_ratio, p.dt_s };
+                                 p.follow_rad_s, p.rate_max_m_s, p.acc_max_m_s2, p.freeze_s, p.filter_s,
+                                 (float)p.timing, p.time_rate_max, p.time_rate_slew_per_s, p.swing_height_m,
+                                 p.swing_com_ratio, p.dt_s };
     for (int i = 0; i < SA_NPARAM; ++i) {
         out[i] = v[i];
     }
 }
 
-#define SA_NREF 19
+#define SA_NREF 24
 /* segment, step, swing_leg, phase_time, phase_duration, base x, base xd,
  * foot l x, xd, xdd, foot r x, xd, xdd, foothold l, foothold r, liftoff,
- * support_x, swing_com_x, base xdd */
+ * support_x, swing_com_x, base xdd, foot l z, zd, foot r z, zd, foothold z */
 static void ref_out(const gait_ref_t *r, float out[SA_NREF])
 {
     const float v[SA_NREF] = { (float)r->segment, (float)r->step, (float)r->swing_leg, r->phase_time_s,
                                r->phase_duration_s, r->base.x_m, r->base.xd_m_s, r->foot[0].x_m,
                                r->foot[0].xd_m_s, r->foot[0].xdd_m_s2, r->foot[1].x_m, r->foot[1].xd_m_s,
                                r->foot[1].xdd_m_s2, r->foothold_x_m[0], r->foothold_x_m[1], r->liftoff_x_m,
-                               r->support_x_m, r->swing_com_x_m, r->base.xdd_m_s2 };
+                               r->support_x_m, r->swing_com_x_m, r->base.xdd_m_s2, r->foot[0].z_m,
+                               r->foot[0].zd_m_s, r->foot[1].z_m, r->foot[1].zd_m_s, r->foothold_z_m };
     for (int i = 0; i < SA_NREF; ++i) {
         out[i] = v[i];
     }
 }
 
-/* st: off l, off r, base_off, delta, delta_rate, xi_err, xi_err_land, step, swing_leg, limited, target */
+/* st: off l, off r, base_off, delta, delta_rate, xi_err, xi_err_land, step, swing_leg, limited, target,
+ * phase, time_rate, remaining, warped */
 void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, float t_s, const float base[2],
-                  float nominal[SA_NREF], float adjusted[SA_NREF], float st[11])
+                  float nominal[SA_NREF], float adjusted[SA_NREF], float st[15])
 {
     const sa_params_t p = { (int)prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
-                            prm[8], prm[9], prm[10], prm[11], prm[12], prm[13], prm[14] };
+                            prm[8], prm[9], prm[10], prm[11], prm[12], (int)prm[13], prm[14], prm[15],
+                            prm[16], prm[17], prm[18] };
     sa_state_t *s = (sa_state_t *)state;
     gait_ref_t ref;
     gait_eval((const gait_plan_t *)plan, t_s, &ref);
@@ -87,10 +93,24 @@ void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, flo
     const sa_input_t in = { base[0], base[1] };
     sa_step(&p, s, &in, &ref);
     ref_out(&ref, adjusted);
-    const float v[11] = { s->off_m[0], s->off_m[1], s->base_off_m, s->delta_m, s->delta_rate_m_s,
+    const float v[15] = { s->off_m[0], s->off_m[1], s->base_off_m, s->delta_m, s->delta_rate_m_s,
                           s->xi_err_m, s->xi_err_land_m, (float)s->step, (float)s->swing_leg,
-                          (float)s->limited, s->target_m };
-    for (int i = 0; i < 11; ++i) {
+                          (float)s->limited, s->target_m, s->phase, s->time_rate, s->remaining_s,
+                          (float)s->warped };
+    for (int i = 0; i < 15; ++i) {
         st[i] = v[i];
     }
+}
+
+/* out: q, dq, ddq, beta, dbeta, ddbeta at c */
+void sa_shim_swing_shape(float c, float out[6])
+{
+    gait_swing_shape_t g;
+    gait_swing_shape(c, &g);
+    out[0] = g.q;
+    out[1] = g.dq;
+    out[2] = g.ddq;
+    out[3] = g.beta;
+    out[4] = g.dbeta;
+    out[5] = g.ddbeta;
 }

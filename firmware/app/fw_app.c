@@ -357,6 +357,7 @@ static void start_walk(fw_app_t *app)
     app->cfg.walk.dcm.omega_rad_s = app->plan.omega_rad_s;
     app->cfg.step_adjust.omega_rad_s = app->plan.omega_rad_s;
     app->cfg.step_adjust.swing_com_ratio = app->plan.p.swing_com_ratio;
+    app->cfg.step_adjust.swing_height_m = app->plan.swing_height_m;
     app->cfg.step_adjust.dt_s = app->cfg.dt_s;
     sa_reset(&app->sa);
     app->walk_start_cycle = app->cycle;

@@ -28,7 +28,9 @@ const char fw_options_help[] =
     "                        impedance above; dcm: the capture point's CoP law, beyond the paper)\n"
     "  --dcm-gain K          the DCM law's CoP per DCM error, 1..10 (default 1.5)\n"
     "  --stepping on|off     capture-point stepping: each landing re-planned from the measured DCM\n"
-    "                        (default off: the paper's fixed footholds; beyond the paper)\n";
+    "                        (default off: the paper's fixed footholds; beyond the paper)\n"
+    "  --step-timing on|off  with --stepping: a swing lands sooner where the legs cannot reach the\n"
+    "                        capture point at its planned landing (default off)\n";
 
 static int number(const char *text, double lo, double hi, double *out)
 {
@@ -78,8 +80,9 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         return 1;
     }
     /* The switches: on or off, and where the value goes. */
-    int *const switches[] = { &cfg->comp.enabled, &cfg->walk.modulation, &cfg->step_adjust.enabled };
-    static const char *const k_switches[] = { "--comp", "--modulation", "--stepping" };
+    int *const switches[] = { &cfg->comp.enabled, &cfg->walk.modulation, &cfg->step_adjust.enabled,
+                              &cfg->step_adjust.timing };
+    static const char *const k_switches[] = { "--comp", "--modulation", "--stepping", "--step-timing" };
     for (size_t i = 0; i < sizeof(k_switches) / sizeof(k_switches[0]); ++i) {
         if (strcmp(name, k_switches[i]) != 0) {
             continue;

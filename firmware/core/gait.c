@@ -127,6 +127,13 @@ static void poly_eval(const real_t *a, int n, real_t c, real_t *v, real_t *d, re
     *dd = R(2.0f) * pdd;
 }
 
+void gait_swing_shape(real_t c, gait_swing_shape_t *out)
+{
+    c = real_clamp(real_sanitize(c), R(-1.0f), R(1.0f));
+    poly_eval(Q_COEF, Q_N, c, &out->q, &out->dq, &out->ddq);
+    poly_eval(BETA_COEF, BETA_N, c, &out->beta, &out->dbeta, &out->ddbeta);
+}
+
 /* ------------------------------------------------------------ one single support */
 
 /* The swing ankle (relative to the support ankle) and the swing leg's

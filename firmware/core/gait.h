@@ -191,6 +191,18 @@ real_t gait_ss_start_s(const gait_plan_t *plan, int k);
 /* Landing x of step k (k = 0: where the feet start). */
 real_t gait_foothold_x(const gait_plan_t *plan, int k);
 
+/* The swing's shape at c in [-1, 1] (c = 2 tau / t_ss - 1): the foot's
+ * progress q(c) from its lift-off point (0) to its foothold (1) and the
+ * height bump beta(c) (0 -> 1 -> 0, times swing_height above the
+ * foothold), with their first and second derivatives in c. For a caller
+ * that re-times a swing (step_adjust). */
+typedef struct {
+    real_t q, dq, ddq;
+    real_t beta, dbeta, ddbeta;
+} gait_swing_shape_t;
+
+void gait_swing_shape(real_t c, gait_swing_shape_t *out);
+
 /* Touchdown detector on one foot's measured vertical force, with
  * hysteresis: contact after on_cycles consecutive samples above on_n, no
  * contact after off_cycles consecutive samples below off_n; in between the

@@ -32,6 +32,16 @@ void sa_params_default(sa_params_t *p)
     /* The DCM's velocity part carries the estimator's noise at a hard
      * landing, which the prediction multiplies by exp(w T): 20 ms. */
     p->filter_s = R(0.02f);
+    /* Off by default: landing sooner did not raise the pushes survived in
+     * the mode sweep (docs/firmware.md): what binds is the rear leg's reach
+     * at the next lift-off, not the landing. When on: up to 2.5 times
+     * sooner (the plan's swing peaks near 0.8 m/s, the swing impedance
+     * follows about 2 m/s), the rate moving by at most 10 per second so
+     * the swing's reference velocity changes smoothly. */
+    p->timing = 0;
+    p->time_rate_max = R(2.5f);
+    p->time_rate_slew_per_s = R(10.0f);
+    p->swing_height_m = R(0.032f);   /* clearance 3 cm + touchdown 2 mm: the node sets the plan's */
     p->swing_com_ratio = R(2.0f) / R(3.0f);
     p->dt_s = R(0.001f);
 }
@@ -42,6 +52,9 @@ void sa_reset(sa_state_t *s)
     s->base_off_m = R(0.0f);
     s->delta_m = s->delta_rate_m_s = s->delta_acc_m_s2 = s->target_m = R(0.0f);
     s->xi_err_m = s->xi_err_land_m = R(0.0f);
+    s->phase = s->remaining_s = R(0.0f);
+    s->time_rate = R(1.0f);
+    s->warped = 0;
     s->step = 0;
     s->swing_leg = LEG_RIGHT;
     s->limited = 0;
@@ -91,6 +104,8 @@ static void fold_landing(sa_state_t *s)
     s->off_m[swing] = s->off_m[other_leg(swing)] + s->delta_m;
     s->base_off_m = s->off_m[swing];
     s->delta_m = s->delta_rate_m_s = s->delta_acc_m_s2 = s->target_m = R(0.0f);
+    s->time_rate = R(1.0f);
+    s->warped = 0;
     s->step = 0;
 }
 
@@ -106,13 +121,75 @@ static void follow_target(const sa_params_t *p, sa_state_t *s)
     s->delta_m += s->delta_rate_m_s * dt;
 }
 
+/* The swing's clock: the gait's own until the timing first speeds it up,
+ * then its own at rate r; the time left to the landing at that rate. */
+static void advance_swing_clock(const sa_params_t *p, sa_state_t *s, const gait_ref_t *ref)
+{
+    const real_t T = real_clamp(ref->phase_duration_s, R(0.05f), R(10.0f));
+    if (!s->warped) {
+        s->phase = real_clamp(ref->phase_time_s / T, R(0.0f), R(1.0f));
+        s->remaining_s = real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(10.0f));
+        return;
+    }
+    s->phase = real_clamp(s->phase + s->time_rate * p->dt_s / T, R(0.0f), R(1.0f));
+    s->remaining_s = (R(1.0f) - s->phase) * T / s->time_rate;
+}
+
+/* The time from now at which the capture point is `reach` from the nominal
+ * foothold, the support CoP on the sole's edge c: c + (|e| - c) exp(w T) =
+ * reach, by bisection over [0, t_max] (exp is monotone; no logarithm). */
+static real_t landing_time_for(const sa_params_t *p, real_t mag, real_t c, real_t reach, real_t t_max)
+{
+    if (reach <= mag) {
+        return R(0.0f);
+    }
+    real_t lo = R(0.0f), hi = t_max;
+    for (int k = 0; k < 16; ++k) {
+        const real_t mid = R(0.5f) * (lo + hi);
+        if (c + (mag - c) * exp_pos(p->omega_rad_s * mid) > reach) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    return lo;
+}
+
+/* Timing: the rate that lands the swing when the capture point is where the
+ * legs can put the foot; 1 where the planned landing's capture point is
+ * within reach. */
+static void update_time_rate(const sa_params_t *p, sa_state_t *s, real_t reach_m, real_t span_m,
+                             real_t duration_s)
+{
+    real_t want = R(1.0f);
+    const real_t e = s->xi_err_m, mag = real_abs(e);
+    const real_t c = e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m;
+    const real_t T = real_clamp(duration_s, R(0.05f), R(10.0f));
+    const real_t left_at_1 = (R(1.0f) - s->phase) * T;     /* the landing at the gait's rate */
+    const real_t rmax = real_clamp(p->time_rate_max, R(1.0f), R(4.0f));
+    if (p->timing && mag > c && s->remaining_s > p->freeze_s &&
+        real_abs(predicted_error(p, e, left_at_1)) > reach_m) {
+        const real_t t_land = landing_time_for(p, mag, c, reach_m, left_at_1);
+        want = left_at_1 / real_clamp(t_land, left_at_1 / rmax, R(10.0f));
+        /* The swing's average speed over what is left of it at that rate. */
+        const real_t speed_cap = p->swing_speed_max_m_s * T / real_clamp(real_abs(span_m), R(0.01f), R(10.0f));
+        want = real_clamp(want, R(1.0f), speed_cap < rmax ? (speed_cap < R(1.0f) ? R(1.0f) : speed_cap) : rmax);
+    }
+    const real_t slew = p->time_rate_slew_per_s * p->dt_s;
+    s->time_rate = real_clamp(s->time_rate + real_clamp(want - s->time_rate, -slew, slew), R(1.0f), rmax);
+    if (s->time_rate != R(1.0f)) {
+        s->warped = 1;
+    }
+}
+
 /* This cycle's landing offset: towards its target within reach, swing
  * speed and rate, held over the swing's last freeze_s. */
 static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
 {
     const int swing = s->swing_leg, sup = other_leg(swing);
     const real_t w = real_clamp(real_sanitize(p->omega_rad_s), R(1.0f), R(10.0f));
-    const real_t remaining = real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(10.0f));
+    advance_swing_clock(p, s, ref);
+    const real_t remaining = s->remaining_s;
     const real_t xi = real_sanitize(in->base_x_m) + real_sanitize(in->base_xd_m_s) / w;
     const real_t xi_ref = ref->base.x_m + s->base_off_m + ref->base.xd_m_s / w;
     s->xi_err_m = real_clamp(xi - xi_ref, R(-10.0f), R(10.0f));
@@ -135,11 +212,31 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
         s->target_m = reached;
     }
     follow_target(p, s);
+    update_time_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo), span_nom + s->target_m,
+                     ref->phase_duration_s);
 }
 
 /* The swing foot on the plan's quintic from its lift-off point to the new
  * foothold: the nominal path's progress q = (x - a) / (b - a), stretched. */
-static void move_swing(const sa_state_t *s, gait_ref_t *ref)
+/* A swing on its own clock: the plan's shape at the swing's phase, its
+ * rates at the clock's rate; at its foothold, at rest, once it is over. */
+static void retime_swing(const sa_params_t *p, const sa_state_t *s, real_t a_new, real_t b_new,
+                         const gait_ref_t *ref, gait_state_t *f)
+{
+    gait_swing_shape_t g;
+    gait_swing_shape(R(2.0f) * s->phase - R(1.0f), &g);
+    const real_t T = real_clamp(ref->phase_duration_s, R(0.05f), R(10.0f));
+    const real_t cd = s->phase < R(1.0f) ? R(2.0f) * s->time_rate / T : R(0.0f);   /* dc/dt */
+    const real_t span = b_new - a_new;
+    f->x_m = a_new + span * g.q;
+    f->xd_m_s = span * g.dq * cd + s->delta_rate_m_s * g.q;
+    f->xdd_m_s2 = span * g.ddq * cd * cd + s->delta_acc_m_s2 * g.q + R(2.0f) * s->delta_rate_m_s * g.dq * cd;
+    f->z_m = ref->foothold_z_m + p->swing_height_m * g.beta;
+    f->zd_m_s = p->swing_height_m * g.dbeta * cd;
+    f->zdd_m_s2 = p->swing_height_m * g.ddbeta * cd * cd;
+}
+
+static void move_swing(const sa_params_t *p, const sa_state_t *s, gait_ref_t *ref)
 {
     const int swing = s->swing_leg, sup = other_leg(swing);
     gait_state_t *f = &ref->foot[swing];
@@ -154,14 +251,18 @@ static void move_swing(const sa_state_t *s, gait_ref_t *ref)
     }
     const real_t a_new = a + s->off_m[swing];
     const real_t b_new = b + s->off_m[sup] + s->delta_m;
+    ref->foothold_x_m[swing] = b_new;
+    ref->liftoff_x_m = a_new;
+    if (s->warped) {
+        retime_swing(p, s, a_new, b_new, ref, f);
+        return;
+    }
     /* As offsets to the nominal path, so that zero offsets leave it exact. */
     const real_t stretch = s->off_m[sup] + s->delta_m - s->off_m[swing];
     f->x_m += s->off_m[swing] + stretch * q;
     /* d/dt and d2/dt2 of delta q: the offset's own motion carries the path. */
     f->xd_m_s += stretch * qd + s->delta_rate_m_s * q;
     f->xdd_m_s2 += stretch * qdd + s->delta_acc_m_s2 * q + R(2.0f) * s->delta_rate_m_s * qd;
-    ref->foothold_x_m[swing] = b_new;
-    ref->liftoff_x_m = a_new;
 }
 
 void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref_t *ref)
@@ -199,7 +300,7 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
     }
     ref->base.x_m += s->base_off_m;
     if (ss) {
-        move_swing(s, ref);
+        move_swing(p, s, ref);
         ref->support_x_m += s->off_m[other_leg(s->swing_leg)];
         /* The swing mass point lies on the hip-ankle line: the hip moves
          * with the base, the ankle with the swing foot. */

@@ -27,6 +27,16 @@
  * limited to the legs' reach (the step from the support ankle), the swing
  * foot's speed, and a rate, and held over the swing's last freeze_s.
  *
+ * Timing: where the capture point at the planned landing lies beyond what
+ * the legs reach, the swing runs on its own clock, faster by r (1..
+ * time_rate_max), so that it lands when the predicted capture point is
+ * where the foot can go: c + (|e| - c) exp(w T') = the reachable offset,
+ * solved for T' by bisection. Its path is the plan's shape (gait_swing_shape)
+ * at the faster clock; a foot that lands early stays at its foothold until
+ * the gait's double support begins (the walking controller treats a swing
+ * foot already down as pressing). The rate slews, and the swing's average
+ * speed stays within swing_speed_max.
+ *
  * Pure: parameters, state and the nominal reference in; the rewritten
  * reference and the state out. One exp, by a series, no division by a
  * state-dependent quantity without a floor.
@@ -50,6 +60,10 @@ typedef struct {
     real_t acc_max_m_s2;       /* ... with at most this acceleration */
     real_t freeze_s;           /* the target is held over the swing's last freeze_s */
     real_t filter_s;           /* low pass of the predicted error, 0..1 s */
+    int timing;                /* 1: land sooner where the legs cannot reach the capture point */
+    real_t time_rate_max;      /* the swing's clock at most this much faster, 1..4 */
+    real_t time_rate_slew_per_s;   /* how fast that rate may change */
+    real_t swing_height_m;     /* the plan's swing bump (gait_plan_t.swing_height_m) */
     real_t swing_com_ratio;    /* the gait's swing mass point, hip to ankle (gait_params_t) */
     real_t dt_s;               /* control period */
 } sa_params_t;
@@ -63,6 +77,10 @@ typedef struct {
     real_t target_m;           /* where it is heading (held over the freeze) */
     real_t xi_err_m;           /* the DCM error this cycle */
     real_t xi_err_land_m;      /* ... predicted at the landing, low-passed */
+    real_t phase;              /* the swing's progress 0..1 on its own clock */
+    real_t time_rate;          /* r: that clock's rate against the gait's */
+    real_t remaining_s;        /* time to its landing at that rate */
+    int warped;                /* the swing left the gait's clock this step */
     int step;                  /* the single support delta belongs to (0: none yet) */
     int swing_leg;             /* its swing leg */
     int limited;               /* delta was cut this cycle (reach, speed or rate) */

@@ -59,7 +59,7 @@ public:
                          "a0_x,a0_z,a0_pitch,facc_l_x,facc_l_z,facc_l_pitch,facc_r_x,facc_r_z,facc_r_pitch,"
                          "wc_fx,wc_fz,wc_my,flags,zmp_rel,zmp_valid,tau_hip_l,tau_knee_l,tau_ankle_l,"
                          "tau_hip_r,tau_knee_r,tau_ankle_r,ref_x,xi,xi_ref,cop_cmd,xi_err,xi_err_land,step_delta,"
-                         "foothold_l,foothold_r,ref_foot_l_x,ref_foot_r_x\n");
+                         "foothold_l,foothold_r,ref_foot_l_x,ref_foot_r_x,time_rate,swing_phase,ref_foot_l_z,ref_foot_r_z\n");
     }
     ~Trace() {
         if (f_) std::fclose(f_);
@@ -70,7 +70,7 @@ public:
         const walk_out_t& o = app.walk_out;
         std::fprintf(f_, "%lld,%d,%d,%u,%.5f,%.5f,%.5f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,"
                          "%.3f,%.3f,%.3f,%u,%.4f,%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,"
-                         "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f\n",
+                         "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%.4f,%.4f,%.5f,%.5f\n",
                      k, (int)app.state, app.state == FW_STATE_WALK ? app.ref.segment : -1, e->support,
                      (double)e->base_x_m, (double)e->base_z_m, (double)e->pitch_rad, (double)e->vx_m_s,
                      (double)e->vz_m_s, (double)e->wy_rad_s, (double)o.base_acc_cmd[0], (double)o.base_acc_cmd[1],
@@ -83,7 +83,8 @@ public:
                      (double)app.ref.base.x_m, (double)o.dcm.xi_m, (double)o.dcm.xi_ref_m, (double)o.dcm.cop_cmd_m,
                      (double)app.sa.xi_err_m, (double)app.sa.xi_err_land_m, (double)app.sa.delta_m,
                      (double)app.ref.foothold_x_m[0], (double)app.ref.foothold_x_m[1],
-                     (double)app.ref.foot[0].x_m, (double)app.ref.foot[1].x_m);
+                     (double)app.ref.foot[0].x_m, (double)app.ref.foot[1].x_m, (double)app.sa.time_rate,
+                     (double)app.sa.phase, (double)app.ref.foot[0].z_m, (double)app.ref.foot[1].z_m);
     }
 
 private:
