@@ -6,6 +6,8 @@ frames, the compensator sees the same inputs.
 - The walk, 5 s: it walks.
 - +20 N at 1.8-2.0 s with the compensator on, 4 s (the push and the two
   steps after it, where a fall would come): no fall, the compensator acts.
+- The same push met by DCM balance and capture-point stepping (beyond the
+  paper), 3 s: the landing moved, and the bus gives the in-process truth.
 """
 import pytest
 
@@ -35,6 +37,11 @@ def pushed(vcan, tmp_path_factory):
     return both_transports("push20", tmp_path_factory.mktemp("push20"), 4.0)
 
 
+@pytest.fixture(scope="module")
+def stepped(vcan, tmp_path_factory):
+    return both_transports("push20_step", tmp_path_factory.mktemp("push20_step"), 3.0)
+
+
 def test_walk_over_socketcan_matches_inprocess(walks):
     s = assert_same_as_inprocess(walks)
     assert not s["fell"]
@@ -47,3 +54,14 @@ def test_push20_with_compensation_over_socketcan_matches_inprocess(pushed):
     assert s["compensation"] and s["push"] == {"force_n": 20.0, "start_s": 1.8, "duration_s": 0.2}
     assert not s["fell"], s["fall_reason"]
     assert s["compensation_active_s"] > 0.1
+
+
+def test_push20_with_stepping_over_socketcan_matches_inprocess(stepped):
+    s = assert_same_as_inprocess(stepped)
+    assert s["balance"] == "dcm" and s["stepping"] is True
+    assert not s["fell"], s["fall_reason"]
+    # The pushed swing landed ahead of its nominal 0.24 m travel: the step moved.
+    import numpy as np
+    truth = np.genfromtxt(stepped["socketcan"][0] / "truth.csv", delimiter=",", names=True)
+    k = int(round(2.3 / 0.001))
+    assert truth["foot_l_x"][k] - truth["foot_r_x"][k] > 0.12 + 0.1

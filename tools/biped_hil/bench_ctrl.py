@@ -38,20 +38,18 @@ def _touchdown_cycles(truth: Path) -> set[int]:
     return cycles
 
 
-def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], dict]:
-    valgrind = shutil.which("valgrind")
-    if not valgrind:
-        return (["## Controller cost per cycle", "",
-                 "valgrind is not installed ('make setup' installs it); section skipped.", ""], {})
-    rec = out / "walk"
-    walk = scenario.load("walk")
-    s = session.run(session.Request(scenario=walk, out=rec, transport="inprocess", duration_s=duration_s,
+def _profile(valgrind: str, out: Path, name: str, duration_s: float) -> dict:
+    """One scenario's walk, recorded in-process and replayed through the node
+    under callgrind: the instructions of each walking cycle, and where."""
+    rec = out / name
+    sc = scenario.load(name)
+    s = session.run(session.Request(scenario=sc, out=rec, transport="inprocess", duration_s=duration_s,
                                     quiet=True))
     dumps = out / "callgrind"
     shutil.rmtree(dumps, ignore_errors=True)
     dumps.mkdir(parents=True)
     cmd = [valgrind, "--tool=callgrind", "--collect-atstart=no", f"--callgrind-out-file={dumps / 'cg'}",
-           str(BUILD / "walk-cost"), str(rec / "bus.log"), *walk.controller_args()]
+           str(BUILD / "walk-cost"), str(rec / "bus.log"), *sc.controller_args()]
     subprocess.run(cmd, check=True, capture_output=True, text=True)
     counts = {}
     for f in dumps.glob("cg.*"):
@@ -63,21 +61,40 @@ def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], 
     shutil.rmtree(dumps)
     statuses = gait_metrics.statuses(rec / "bus.log")
     walking = [k for k in sorted(counts) if k < len(statuses) and statuses[k]["st_state"] == 3]
+    return {"counts": counts, "walking": walking, "statuses": statuses, "rec": rec, "fell": s["fell"]}
+
+
+def _share(n: int) -> float:
+    return 100.0 * n * CPI / (M4_HZ * PERIOD_S)
+
+
+# The modes beyond the paper, each where it does its most: stepping under a push.
+MODE_CASES = (("paper (the walk)", "walk"), ("paper + comp, +20 N", "push20"),
+              ("dcm + stepping + comp, +20 N", "push20_step"))
+
+
+def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], dict]:
+    valgrind = shutil.which("valgrind")
+    if not valgrind:
+        return (["## Controller cost per cycle", "",
+                 "valgrind is not installed ('make setup' installs it); section skipped.", ""], {})
+    prof = _profile(valgrind, out, "walk", duration_s)
+    counts, walking, statuses = prof["counts"], prof["walking"], prof["statuses"]
     ir = sorted(counts[k] for k in walking)
     median = ir[len(ir) // 2]
     start_k = walking[0]                       # gait_plan solves the whole walk here, once
     steady = walking[1:]
     worst_k = max(steady, key=lambda k: counts[k])
-    touch = _touchdown_cycles(rec / "truth.csv")
+    touch = _touchdown_cycles(prof["rec"] / "truth.csv")
     td = [counts[k] for k in walking if k in touch]
     td_worst = max(td) if td else None
-    share = lambda n: 100.0 * n * CPI / (M4_HZ * PERIOD_S)   # noqa: E731
+    share = _share
     seg = SEGMENTS.get(statuses[worst_k]["st_gait_phase"], "?")
     figs = {"cycles": len(walking), "median_ir": median, "p99_ir": ir[int(0.99 * (len(ir) - 1))],
             "worst_ir": counts[worst_k], "worst_cycle": worst_k, "worst_segment": seg,
             "start_cycle_ir": counts[start_k], "m4_start_pct": round(share(counts[start_k]), 1),
             "touchdown_worst_ir": td_worst, "m4_median_pct": round(share(median), 1),
-            "m4_worst_pct": round(share(counts[worst_k]), 1), "walk_fell": s["fell"]}
+            "m4_worst_pct": round(share(counts[worst_k]), 1), "walk_fell": prof["fell"]}
     md = [
         "## Controller cost per control cycle",
         "",
@@ -96,5 +113,19 @@ def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], 
         md.append(f"| worst within 20 ms of a touchdown | {td_worst:,} | {share(td_worst):.1f} % |")
     md.append(f"| the walk's first cycle (cycle {start_k}: `gait_plan` solves the whole walk) | "
               f"{counts[start_k]:,} | {share(counts[start_k]):.1f} % |")
+    md += ["", "### By balance mode", "",
+           "The same count for each mode, where it works hardest; the walk's first cycle (the plan) left "
+           "out of the worst.", "",
+           "| mode | cycles | median | 99th percentile | worst | worst share of the M4F |",
+           "|---|---|---|---|---|---|"]
+    figs["modes"] = {}
+    for label, name in MODE_CASES:
+        p = prof if name == "walk" else _profile(valgrind, out, name, duration_s)
+        vals = sorted(p["counts"][k] for k in p["walking"][1:])
+        row = {"median_ir": vals[len(vals) // 2], "p99_ir": vals[int(0.99 * (len(vals) - 1))],
+               "worst_ir": vals[-1], "fell": p["fell"]}
+        figs["modes"][label] = row
+        md.append(f"| {label} | {len(vals)} | {row['median_ir']:,} | {row['p99_ir']:,} | {row['worst_ir']:,} | "
+                  f"{share(row['worst_ir']):.1f} % |")
     md.append("")
     return md, figs
