@@ -10,7 +10,7 @@ _F = ctypes.POINTER(ctypes.c_float)
 DCM_IN = ("x", "xd", "x_ref", "xd_ref", "xdd_ref", "u", "cop_lo", "cop_hi")
 DCM_OUT = ("xi", "xi_ref", "cop_ref", "cop_cmd", "xdd_cmd", "saturated")
 SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "deadband", "step_min", "step_max",
-             "swing_speed_max", "follow", "rate_max", "acc_max", "freeze", "filter", "timing", "time_rate_max",
+             "swing_speed_max", "follow", "rate_max", "acc_max", "freeze", "filter", "touchdown_lead", "timing", "time_rate_max",
              "time_rate_slew", "swing_height", "swing_com_ratio", "dt")
 REF = ("segment", "step", "swing_leg", "phase_time", "phase_duration", "base_x", "base_xd", "foot_l_x",
        "foot_l_xd", "foot_l_xdd", "foot_r_x", "foot_r_xd", "foot_r_xdd", "foothold_l", "foothold_r", "liftoff",
@@ -25,15 +25,25 @@ def _f32(values) -> np.ndarray:
 
 
 def dcm_defaults() -> dict:
-    out = np.zeros(2, dtype=np.float32)
+    out = np.zeros(3, dtype=np.float32)
     lib().dcm_shim_defaults(out.ctypes.data_as(_F))
-    return {"omega": float(out[0]), "gain": float(out[1])}
+    return {"omega": float(out[0]), "gain": float(out[1]), "cop_rate": float(out[2])}
 
 
-def dcm_step(omega: float, gain: float, **inputs) -> dict:
+class DcmState:
+    """The law's memory (the last commanded CoP), for rate-limited calls."""
+
+    def __init__(self):
+        self.buf = ctypes.create_string_buffer(lib().dcm_shim_state_size())
+        lib().dcm_shim_reset(self.buf)
+
+
+def dcm_step(omega: float, gain: float, state: DcmState | None = None, cop_rate: float = 2.0, **inputs) -> dict:
+    """One call; without a state the call has no memory (no rate limit)."""
     x = _f32([inputs.get(k, 0.0) for k in DCM_IN])
     out = np.zeros(len(DCM_OUT), dtype=np.float32)
-    lib().dcm_shim_step(ctypes.c_float(omega), ctypes.c_float(gain), x.ctypes.data_as(_F), out.ctypes.data_as(_F))
+    lib().dcm_shim_step(ctypes.c_float(omega), ctypes.c_float(gain), ctypes.c_float(cop_rate),
+                        state.buf if state else None, x.ctypes.data_as(_F), out.ctypes.data_as(_F))
     return dict(zip(DCM_OUT, out.astype(float)))
 
 
@@ -62,12 +72,13 @@ class Stepper:
         lib().sa_shim_reset(self._state)
         lib().sa_shim_plan_default(self._plan)
 
-    def step(self, t_s: float, base_x: float, base_xd: float) -> tuple[dict, dict, dict]:
-        """(nominal reference, adjusted reference, state) of one cycle at gait time t_s."""
+    def step(self, t_s: float, base_x: float, base_xd: float, contact=(0, 0)) -> tuple[dict, dict, dict]:
+        """(nominal reference, adjusted reference, state) of one cycle at gait
+        time t_s; contact: the touchdown detectors (left, right)."""
         nom = np.zeros(len(REF), dtype=np.float32)
         adj = np.zeros(len(REF), dtype=np.float32)
         st = np.zeros(len(SA_STATE), dtype=np.float32)
-        base = _f32([base_x, base_xd])
+        base = _f32([base_x, base_xd, float(contact[0]), float(contact[1])])
         lib().sa_shim_step(self._p.ctypes.data_as(_F), self._state, self._plan, ctypes.c_float(t_s),
                            base.ctypes.data_as(_F), nom.ctypes.data_as(_F), adj.ctypes.data_as(_F),
                            st.ctypes.data_as(_F))

@@ -34,7 +34,8 @@ class Reference:
         remaining = nom["phase_duration"] - nom["phase_time"]
         e = (base_x + base_xd / w) - (nom["base_x"] + st["base_off"] + nom["base_xd"] / w)
         a = p["dt"] / (p["filter"] + p["dt"])
-        self.land += a * (self.predicted(e, remaining) - self.land)
+        horizon = max(remaining - p["touchdown_lead"], 0.0)
+        self.land += a * (self.predicted(e, horizon) - self.land)
         db = p["deadband"]
         target = self.land * min(max((abs(self.land) - db) / db, 0.0), 1.0)
         fh = (nom["foothold_l"], nom["foothold_r"])
@@ -110,7 +111,7 @@ def test_the_foothold_lands_on_the_predicted_capture_point():
     t, nom, adj, st = rows[-1]
     # The low pass lags a prediction that falls as the landing nears by
     # its time constant: the prediction of filter_s ago.
-    remaining = nom["phase_duration"] - nom["phase_time"] + p["filter"]
+    remaining = nom["phase_duration"] - nom["phase_time"] - p["touchdown_lead"] + p["filter"]
     want = p["sole_ahead"] + (e - p["sole_ahead"]) * math.exp(p["omega"] * remaining)
     assert st["target"] == pytest.approx(want, abs=1e-3)
     # The offset follows its target (30 rad/s, critically damped) and has
@@ -122,7 +123,7 @@ def test_the_foothold_lands_on_the_predicted_capture_point():
 
 
 def test_the_swing_path_runs_from_its_lift_off_to_the_new_foothold():
-    s = balance.Stepper(enabled=1)
+    s = balance.Stepper(enabled=1, timing=0)
     rows = run(s, 0.0, SS2[1] + 0.05, lambda t: (0.05, 0.2) if t >= 1.7 else (0.0, 0.0))
     ss = [r for r in rows if SS2[0] <= r[0] < SS2[1] - DT / 2 and r[1]["segment"] == balance.SEG_SS]
     first, last = ss[0], ss[-1]
@@ -147,7 +148,7 @@ def test_the_swing_path_runs_from_its_lift_off_to_the_new_foothold():
 def test_the_legs_reach_bounds_the_step_both_ways():
     p = balance.sa_defaults()
     for e, bound in ((1.0, p["step_max"]), (-1.0, p["step_min"])):
-        s = balance.Stepper(enabled=1)
+        s = balance.Stepper(enabled=1, timing=0)
         rows = run(s, 0.0, 2.05, lambda t: (e, 0.0) if t >= 1.7 else (0.0, 0.0))
         t, nom, adj, st = rows[-1]
         assert st["target"] + nom["foothold_l"] - nom["foothold_r"] == pytest.approx(bound, abs=1e-5)
@@ -194,7 +195,7 @@ def test_timing_lands_sooner_where_the_capture_point_is_out_of_reach():
     slewing), the swing reaches its foothold before the gait's single
     support ends, and waits there at rest. Without timing it does not."""
     p = balance.sa_defaults()
-    assert p["timing"] == 0.0          # an option, off by default
+    assert p["timing"] == 1.0          # on by default (--step-timing off turns it off)
     for timing in (0, 1):
         s = balance.Stepper(enabled=1, timing=timing)
         rows = run(s, 0.0, SS2[1] - 2 * DT, lambda t: (0.15, 0.0) if t >= 1.85 else (0.0, 0.0))
@@ -211,5 +212,13 @@ def test_timing_lands_sooner_where_the_capture_point_is_out_of_reach():
         assert np.max(np.abs(np.diff(rates))) <= p["time_rate_slew"] * DT * 1.0001
         assert last["phase"] == 1.0
         assert adj["foot_l_z"] == pytest.approx(adj["foothold_z"], abs=1e-7) and adj["foot_l_zd"] == 0.0
-        assert adj["foot_l_x"] == pytest.approx(adj["foothold_l"], abs=1e-6) and adj["foot_l_xd"] == pytest.approx(
-            last["delta_rate"] * 1.0, abs=1e-6)
+        assert adj["foot_l_x"] == pytest.approx(adj["foothold_l"], abs=1e-6) and adj["foot_l_xd"] == 0.0
+        # On its own clock the path's velocity is its position's rate.
+        warped = [r for r in rows if r[3]["warped"] and r[3]["phase"] < 0.95 and r[1]["segment"] == balance.SEG_SS]
+        xs = np.array([r[2]["foot_l_x"] for r in warped])
+        vs = np.array([r[2]["foot_l_xd"] for r in warped])
+        zs = np.array([r[2]["foot_l_z"] for r in warped])
+        zvs = np.array([r[2]["foot_l_zd"] for r in warped])
+        assert len(warped) > 20
+        assert np.max(np.abs(np.gradient(xs, DT)[1:-1] - vs[1:-1])) < 0.02
+        assert np.max(np.abs(np.gradient(zs, DT)[1:-1] - zvs[1:-1])) < 0.02

@@ -9,12 +9,18 @@
 
 /* in: x, xd, x_ref, xd_ref, xdd_ref, u, cop_lo, cop_hi
  * out: xi, xi_ref, cop_ref, cop_cmd, xdd_cmd, saturated */
-void dcm_shim_step(float omega, float gain, const float in[8], float out[6])
+size_t dcm_shim_state_size(void) { return sizeof(dcm_state_t); }
+void dcm_shim_reset(void *state) { dcm_reset((dcm_state_t *)state); }
+
+/* state: NULL for a memoryless call (no rate limit) */
+void dcm_shim_step(float omega, float gain, float cop_rate, void *state, const float in[8], float out[6])
 {
-    const dcm_params_t p = { omega, gain };
+    const dcm_params_t p = { omega, gain, cop_rate, 0.001f };
+    dcm_state_t fresh;
+    dcm_reset(&fresh);
     const dcm_input_t d = { in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7] };
     dcm_out_t o;
-    dcm_step(&p, &d, &o);
+    dcm_step(&p, state ? (dcm_state_t *)state : &fresh, &d, &o);
     out[0] = o.xi_m;
     out[1] = o.xi_ref_m;
     out[2] = o.cop_ref_m;
@@ -23,12 +29,13 @@ void dcm_shim_step(float omega, float gain, const float in[8], float out[6])
     out[5] = (float)o.saturated;
 }
 
-void dcm_shim_defaults(float out[2])
+void dcm_shim_defaults(float out[3])
 {
     dcm_params_t p;
     dcm_params_default(&p);
     out[0] = p.omega_rad_s;
     out[1] = p.gain;
+    out[2] = p.cop_rate_max_m_s;
 }
 
 size_t sa_shim_state_size(void) { return sizeof(sa_state_t); }
@@ -43,9 +50,9 @@ void sa_shim_plan_default(void *plan)
     (void)gait_plan((gait_plan_t *)plan, &gp);
 }
 
-#define SA_NPARAM 19
+#define SA_NPARAM 20
 /* enabled, omega, sole_ahead, sole_behind, deadband, step_min, step_max,
- * swing_speed_max, follow, rate_max, acc_max, freeze, filter, timing, time_rate_max,
+ * swing_speed_max, follow, rate_max, acc_max, freeze, filter, touchdown_lead, timing, time_rate_max,
  * time_rate_slew, swing_height, swing_com_ratio, dt */
 void sa_shim_defaults(float out[SA_NPARAM])
 {
@@ -54,7 +61,7 @@ void sa_shim_defaults(float out[SA_NPARAM])
     const float v[SA_NPARAM] = { (float)p.enabled, p.omega_rad_s, p.sole_ahead_m, p.sole_behind_m,
                                  p.deadband_m, p.step_min_m, p.step_max_m, p.swing_speed_max_m_s,
                                  p.follow_rad_s, p.rate_max_m_s, p.acc_max_m_s2, p.freeze_s, p.filter_s,
-                                 (float)p.timing, p.time_rate_max, p.time_rate_slew_per_s, p.swing_height_m,
+                                 p.touchdown_lead_s, (float)p.timing, p.time_rate_max, p.time_rate_slew_per_s, p.swing_height_m,
                                  p.swing_com_ratio, p.dt_s };
     for (int i = 0; i < SA_NPARAM; ++i) {
         out[i] = v[i];
@@ -80,17 +87,18 @@ static void ref_out(const gait_ref_t *r, float out[SA_NREF])
 
 /* st: off l, off r, base_off, delta, delta_rate, xi_err, xi_err_land, step, swing_leg, limited, target,
  * phase, time_rate, remaining, warped */
-void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, float t_s, const float base[2],
+/* base: x, xd, the left and right touchdown detectors (0/1) */
+void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, float t_s, const float base[4],
                   float nominal[SA_NREF], float adjusted[SA_NREF], float st[15])
 {
     const sa_params_t p = { (int)prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
-                            prm[8], prm[9], prm[10], prm[11], prm[12], (int)prm[13], prm[14], prm[15],
-                            prm[16], prm[17], prm[18] };
+                            prm[8], prm[9], prm[10], prm[11], prm[12], prm[13], (int)prm[14], prm[15],
+                            prm[16], prm[17], prm[18], prm[19] };
     sa_state_t *s = (sa_state_t *)state;
     gait_ref_t ref;
     gait_eval((const gait_plan_t *)plan, t_s, &ref);
     ref_out(&ref, nominal);
-    const sa_input_t in = { base[0], base[1] };
+    const sa_input_t in = { base[0], base[1], { base[2] != 0.0f, base[3] != 0.0f } };
     sa_step(&p, s, &in, &ref);
     ref_out(&ref, adjusted);
     const float v[15] = { s->off_m[0], s->off_m[1], s->base_off_m, s->delta_m, s->delta_rate_m_s,

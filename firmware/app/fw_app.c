@@ -355,6 +355,7 @@ static void start_walk(fw_app_t *app)
     (void)gait_plan(&app->plan, &gp);   /* out-of-range values are clamped, never rejected */
     /* The DCM law's and the stepping's pendulum is the plan's. */
     app->cfg.walk.dcm.omega_rad_s = app->plan.omega_rad_s;
+    app->cfg.walk.dcm.dt_s = app->cfg.dt_s;
     app->cfg.step_adjust.omega_rad_s = app->plan.omega_rad_s;
     app->cfg.step_adjust.swing_com_ratio = app->plan.p.swing_com_ratio;
     app->cfg.step_adjust.swing_height_m = app->plan.swing_height_m;
@@ -377,7 +378,8 @@ static void freeze(gait_state_t *s)
 
 static void gait_reference(fw_app_t *app)
 {
-    real_t t = (real_t)(app->cycle - app->walk_start_cycle) * app->cfg.dt_s;
+    /* The stepping's timing may have moved the gait on (0 unless it did). */
+    real_t t = (real_t)(app->cycle - app->walk_start_cycle) * app->cfg.dt_s + app->sa.time_skip_s;
     const int hold = app->cfg.hold_at_s >= R(0.0f) && t >= app->cfg.hold_at_s;
     if (hold) {
         t = app->cfg.hold_at_s;
@@ -465,11 +467,6 @@ static void estimate(fw_app_t *app)
     est_update(&app->est, &app->cfg.est, &in);
 
     const est_output_t *e = est_output(&app->est);
-    if (app->state == FW_STATE_WALK) {
-        /* The footholds re-planned from this cycle's DCM (off: the plan as is). */
-        const sa_input_t sa_in = { e->base_x_m, e->vx_m_s };
-        sa_step(&app->cfg.step_adjust, &app->sa, &sa_in, &app->ref);
-    }
     zmp_foot_t feet[2];
     for (int leg = 0; leg < 2; ++leg) {
         feet[leg].fx_n = sn->foot_fx_n[leg];
@@ -482,6 +479,12 @@ static void estimate(fw_app_t *app)
     const real_t ref_x = app->support_leg >= 0 ? e->ankle_x_m[app->support_leg]
                                                : R(0.5f) * (e->ankle_x_m[LEG_LEFT] + e->ankle_x_m[LEG_RIGHT]);
     app->zmp_rel_m = zmp_relative(&app->zmp, ref_x);
+    if (app->state == FW_STATE_WALK) {
+        /* The footholds re-planned from this cycle's DCM (off: the plan as is). */
+        const sa_input_t sa_in = { e->base_x_m, e->vx_m_s,
+                                   { app->contact[LEG_LEFT].in_contact, app->contact[LEG_RIGHT].in_contact } };
+        sa_step(&app->cfg.step_adjust, &app->sa, &sa_in, &app->ref);
+    }
     compensate(app, ref_x);
 }
 

@@ -9,9 +9,19 @@ void dcm_params_default(dcm_params_t *p)
      * which is smallest, critical, at k = 2: a CoP shift of 2 cm per cm of
      * DCM error, and an equivalent base stiffness of w instead of 8 rad/s. */
     p->gain = R(1.5f);
+    /* 2 m/s: the CoP crosses a 24 cm step onto the landing foot in about
+     * 0.12 s, near the double support's own 0.1 s. */
+    p->cop_rate_max_m_s = R(5.0f);
+    p->dt_s = R(0.001f);
 }
 
-void dcm_step(const dcm_params_t *p, const dcm_input_t *in, dcm_out_t *out)
+void dcm_reset(dcm_state_t *s)
+{
+    s->cop_m = R(0.0f);
+    s->valid = 0;
+}
+
+void dcm_step(const dcm_params_t *p, dcm_state_t *s, const dcm_input_t *in, dcm_out_t *out)
 {
     const real_t w = real_clamp(real_sanitize(p->omega_rad_s), R(1.0f), R(10.0f));
     const real_t k = real_clamp(real_sanitize(p->gain), R(1.0f), R(10.0f));
@@ -24,7 +34,15 @@ void dcm_step(const dcm_params_t *p, const dcm_input_t *in, dcm_out_t *out)
     const real_t want = out->cop_ref_m + k * (out->xi_m - out->xi_ref_m);
     const real_t lo = real_sanitize(in->cop_lo_m);
     const real_t hi = real_sanitize(in->cop_hi_m) < lo ? lo : real_sanitize(in->cop_hi_m);
-    out->cop_cmd_m = real_clamp(want, lo, hi);
-    out->saturated = out->cop_cmd_m != want;
+    real_t cop = real_clamp(want, lo, hi);
+    if (s->valid) {
+        const real_t step = real_clamp(p->cop_rate_max_m_s, R(0.1f), R(100.0f)) *
+                            real_clamp(p->dt_s, R(1e-4f), R(0.1f));
+        cop = real_clamp(real_clamp(cop, s->cop_m - step, s->cop_m + step), lo, hi);
+    }
+    s->cop_m = cop;
+    s->valid = 1;
+    out->cop_cmd_m = cop;
+    out->saturated = cop != want;
     out->xdd_cmd_m_s2 = w * w * (x - out->cop_cmd_m) + u;
 }

@@ -15,6 +15,11 @@
  * not stiffer, so a push moves the CoP in proportion to what it did to the
  * DCM instead of saturating the sole.
  *
+ * The commanded CoP moves at most cop_rate_max_m_s (dcm_state_t keeps the
+ * last one): a foot that touches down widens the CoP's range at once, but
+ * the load can only follow its CoP as fast as the legs move it; a CoP
+ * that jumped onto a landing foot tipped it.
+ *
  * Pure, float real_t, one division by a floored w^2.
  */
 #ifndef DCM_H
@@ -25,7 +30,14 @@
 typedef struct {
     real_t omega_rad_s;   /* w of the pendulum, 1..10 rad/s (sqrt(g / z0)) */
     real_t gain;          /* k, 1..10: the DCM error's feedback onto the CoP */
+    real_t cop_rate_max_m_s;  /* the commanded CoP's speed, 0.1..100 m/s */
+    real_t dt_s;          /* control period */
 } dcm_params_t;
+
+typedef struct {
+    real_t cop_m;         /* the last commanded CoP */
+    int valid;            /* 0: none yet, the next command is not rate limited */
+} dcm_state_t;
 
 typedef struct {
     real_t x_m, xd_m_s;                       /* the base, estimated */
@@ -39,10 +51,11 @@ typedef struct {
     real_t cop_ref_m;             /* p_r */
     real_t cop_cmd_m;             /* p, after the clamp */
     real_t xdd_cmd_m_s2;          /* the base acceleration that realises it */
-    int saturated;                /* the clamp acted */
+    int saturated;                /* the clamp or the rate limit acted */
 } dcm_out_t;
 
 void dcm_params_default(dcm_params_t *p);
-void dcm_step(const dcm_params_t *p, const dcm_input_t *in, dcm_out_t *out);
+void dcm_reset(dcm_state_t *s);
+void dcm_step(const dcm_params_t *p, dcm_state_t *s, const dcm_input_t *in, dcm_out_t *out);
 
 #endif

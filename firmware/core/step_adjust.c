@@ -32,13 +32,19 @@ void sa_params_default(sa_params_t *p)
     /* The DCM's velocity part carries the estimator's noise at a hard
      * landing, which the prediction multiplies by exp(w T): 20 ms. */
     p->filter_s = R(0.02f);
+    /* The plan sets a foot down 2 mm into the pad: the sole meets the pad
+     * about 60 ms before the planned end (docs/firmware.md, "The gait"),
+     * and from then on the CoP can brake on it. The capture point is
+     * predicted for that moment; predicted for the planned end, the
+     * landing overshot the braked DCM by centimetres. */
+    p->touchdown_lead_s = R(0.06f);
     /* Off by default: landing sooner did not raise the pushes survived in
      * the mode sweep (docs/firmware.md): what binds is the rear leg's reach
      * at the next lift-off, not the landing. When on: up to 2.5 times
      * sooner (the plan's swing peaks near 0.8 m/s, the swing impedance
      * follows about 2 m/s), the rate moving by at most 10 per second so
      * the swing's reference velocity changes smoothly. */
-    p->timing = 0;
+    p->timing = 1;
     p->time_rate_max = R(2.5f);
     p->time_rate_slew_per_s = R(10.0f);
     p->swing_height_m = R(0.032f);   /* clearance 3 cm + touchdown 2 mm: the node sets the plan's */
@@ -55,6 +61,8 @@ void sa_reset(sa_state_t *s)
     s->phase = s->remaining_s = R(0.0f);
     s->time_rate = R(1.0f);
     s->warped = 0;
+    s->landed = 0;
+    s->time_skip_s = R(0.0f);
     s->step = 0;
     s->swing_leg = LEG_RIGHT;
     s->limited = 0;
@@ -84,7 +92,10 @@ static real_t exp_pos(real_t x)
 }
 
 /* The DCM error at the landing, the support CoP held at the sole's edge
- * where the ankle cannot hold the error (header). */
+ * c where the ankle cannot hold the error (header). The sensed CoP in
+ * place of the edge was measured too: it cost pushes and pulls alike at
+ * most onsets (the CoP rises to the edge over the first tens of ms, and a
+ * prediction from the rising CoP overshoots). */
 static real_t predicted_error(const sa_params_t *p, real_t e, real_t remaining_s)
 {
     const real_t c = e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m;
@@ -106,6 +117,7 @@ static void fold_landing(sa_state_t *s)
     s->delta_m = s->delta_rate_m_s = s->delta_acc_m_s2 = s->target_m = R(0.0f);
     s->time_rate = R(1.0f);
     s->warped = 0;
+    s->landed = 0;
     s->step = 0;
 }
 
@@ -133,6 +145,23 @@ static void advance_swing_clock(const sa_params_t *p, sa_state_t *s, const gait_
     }
     s->phase = real_clamp(s->phase + s->time_rate * p->dt_s / T, R(0.0f), R(1.0f));
     s->remaining_s = (R(1.0f) - s->phase) * T / s->time_rate;
+}
+
+/* The swing is over: on its own clock, or a moved swing already down. The
+ * gait then moves on to its double support (the rest of the single
+ * support skipped), and the next cycle folds the landing. */
+static void end_swing_early(sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
+{
+    const int moved = s->warped || s->delta_m != R(0.0f);
+    const int down = in->contact[s->swing_leg] != 0 && s->phase >= R(0.5f);
+    if ((s->warped && s->phase >= R(1.0f)) || (moved && down)) {
+        s->time_skip_s += real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(10.0f));
+        s->phase = R(1.0f);
+        s->landed = 1;
+        /* The foot is down where it is: its offset stops. */
+        s->target_m = s->delta_m;
+        s->delta_rate_m_s = s->delta_acc_m_s2 = R(0.0f);
+    }
 }
 
 /* The time from now at which the capture point is `reach` from the nominal
@@ -194,7 +223,8 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
     const real_t xi_ref = ref->base.x_m + s->base_off_m + ref->base.xd_m_s / w;
     s->xi_err_m = real_clamp(xi - xi_ref, R(-10.0f), R(10.0f));
     const real_t a = real_clamp(p->dt_s / real_clamp(p->filter_s + p->dt_s, R(1e-4f), R(1.0f)), R(0.0f), R(1.0f));
-    s->xi_err_land_m += a * (predicted_error(p, s->xi_err_m, remaining) - s->xi_err_land_m);
+    const real_t horizon = real_clamp(remaining - p->touchdown_lead_s, R(0.0f), R(10.0f));
+    s->xi_err_land_m += a * (predicted_error(p, s->xi_err_m, horizon) - s->xi_err_land_m);
     const real_t db = real_clamp(p->deadband_m, R(1e-4f), R(0.05f));
     real_t target = s->xi_err_land_m * real_clamp((real_abs(s->xi_err_land_m) - db) / db, R(0.0f), R(1.0f));
 
@@ -214,6 +244,7 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
     follow_target(p, s);
     update_time_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo), span_nom + s->target_m,
                      ref->phase_duration_s);
+    end_swing_early(s, in, ref);
 }
 
 /* The swing foot on the plan's quintic from its lift-off point to the new
@@ -280,9 +311,9 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
         s->delta_m = s->delta_rate_m_s = s->delta_acc_m_s2 = s->target_m = R(0.0f);
         s->xi_err_land_m = R(0.0f);
     }
-    if (ss) {
+    if (ss && !s->landed) {
         update_delta(p, s, in, ref);
-    } else {
+    } else if (!ss) {
         s->limited = 0;
         s->xi_err_m = R(0.0f);
     }

@@ -32,10 +32,11 @@
  * time_rate_max), so that it lands when the predicted capture point is
  * where the foot can go: c + (|e| - c) exp(w T') = the reachable offset,
  * solved for T' by bisection. Its path is the plan's shape (gait_swing_shape)
- * at the faster clock; a foot that lands early stays at its foothold until
- * the gait's double support begins (the walking controller treats a swing
- * foot already down as pressing). The rate slews, and the swing's average
- * speed stays within swing_speed_max.
+ * at the faster clock. When the swing is over, the gait's clock skips the
+ * rest of its single support (time_skip_s, which the node adds to the
+ * gait time): the double support, and the rear foot's lift-off after it,
+ * come as much sooner, as the landing did. The rate slews, and the swing's
+ * average speed stays within swing_speed_max.
  *
  * Pure: parameters, state and the nominal reference in; the rewritten
  * reference and the state out. One exp, by a series, no division by a
@@ -60,6 +61,7 @@ typedef struct {
     real_t acc_max_m_s2;       /* ... with at most this acceleration */
     real_t freeze_s;           /* the target is held over the swing's last freeze_s */
     real_t filter_s;           /* low pass of the predicted error, 0..1 s */
+    real_t touchdown_lead_s;   /* a swing touches down this long before its planned end, 0..0.2 s */
     int timing;                /* 1: land sooner where the legs cannot reach the capture point */
     real_t time_rate_max;      /* the swing's clock at most this much faster, 1..4 */
     real_t time_rate_slew_per_s;   /* how fast that rate may change */
@@ -81,6 +83,8 @@ typedef struct {
     real_t time_rate;          /* r: that clock's rate against the gait's */
     real_t remaining_s;        /* time to its landing at that rate */
     int warped;                /* the swing left the gait's clock this step */
+    int landed;                /* it ended early: the gait skips to its double support */
+    real_t time_skip_s;        /* gait time skipped so far: the node's gait clock runs this far ahead */
     int step;                  /* the single support delta belongs to (0: none yet) */
     int swing_leg;             /* its swing leg */
     int limited;               /* delta was cut this cycle (reach, speed or rate) */
@@ -88,6 +92,7 @@ typedef struct {
 
 typedef struct {
     real_t base_x_m, base_xd_m_s;   /* the base, estimated */
+    int contact[2];                 /* the touchdown detectors [leg] */
 } sa_input_t;
 
 void sa_params_default(sa_params_t *p);

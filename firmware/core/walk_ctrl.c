@@ -90,6 +90,7 @@ void walk_params_default(walk_params_t *p)
 
 void walk_state_reset(walk_state_t *s)
 {
+    dcm_reset(&s->dcm);
     for (int leg = 0; leg < 2; ++leg) {
         s->modulated[leg] = 0;
         s->prev_role[leg] = WALK_ROLE_SUPPORT;
@@ -292,7 +293,8 @@ static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], i
 /* 1. The base's acceleration: the paper's impedance (Eq. 7) on every axis,
  * or on z and pitch only with the x row from the capture point's CoP law,
  * whose CoP may lie under any foot on the ground. */
-static void base_acceleration(const walk_params_t *p, const walk_input_t *in, const real_t q[FBD_NDOF],
+static void base_acceleration(const walk_params_t *p, walk_state_t *s, const walk_input_t *in,
+                              const real_t q[FBD_NDOF],
                               const real_t qd[FBD_NDOF], const fbd_pose_t foot_pose[2], const int touched[2],
                               real_t qdd[FBD_NDOF], walk_out_t *out)
 {
@@ -328,9 +330,10 @@ static void base_acceleration(const walk_params_t *p, const walk_input_t *in, co
         }
     }
     if (d.cop_hi_m < d.cop_lo_m) {   /* no foot on the ground: the law has nothing to steer with */
+        s->dcm.valid = 0;
         return;
     }
-    dcm_step(&p->dcm, &d, &out->dcm);
+    dcm_step(&p->dcm, &s->dcm, &d, &out->dcm);
     qdd[FBD_BASE_X] = out->dcm.xdd_cmd_m_s2;
     out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
 }
@@ -368,7 +371,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     }
 
     real_t qdd[FBD_NDOF];
-    base_acceleration(p, in, q, qd, foot_pose, touched, qdd, out);
+    base_acceleration(p, s, in, q, qd, foot_pose, touched, qdd, out);
 
     /* 2. Foot accelerations, 3. joint accelerations. */
     real_t H[FBD_NDOF][FBD_NDOF];

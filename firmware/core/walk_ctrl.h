@@ -167,6 +167,7 @@ typedef struct {
 } walk_input_t;
 
 typedef struct {
+    dcm_state_t dcm;             /* WALK_BALANCE_DCM: the last commanded CoP */
     int modulated[2];            /* a free foot after its touchdown */
     int prev_role[2];
     int prev_contact[2];
