@@ -290,10 +290,60 @@ static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], i
 }
 
 
+/* Everything in step 4 is linear in the base's x acceleration: one unit of
+ * it moves each leg's joints by -J_leg^-1 J_base e_x, the inverse dynamics
+ * by H dqdd, the support wrench by J_c,base^-T dgen. Moves the x
+ * acceleration so that the supporting foot's moment about its ground point
+ * (c_g now) becomes c_target. Returns 0, changing nothing, where the moment
+ * hardly depends on it. */
+static int steer_base_x(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
+                        const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3], const real_t At[3][3],
+                        real_t za, real_t c_g, real_t c_target, real_t qdd[FBD_NDOF], real_t gen[FBD_NDOF],
+                        fbd_wrench_t *wc)
+{
+    real_t dqdd[FBD_NDOF];
+    for (int i = 0; i < FBD_NDOF; ++i) {
+        dqdd[i] = R(0.0f);
+    }
+    dqdd[FBD_BASE_X] = R(1.0f);
+    for (int leg = 0; leg < 2; ++leg) {
+        real_t b[3], x[3];
+        for (int r = 0; r < 3; ++r) {
+            b[r] = -J[leg][r][FBD_BASE_X];
+        }
+        (void)solve3(leg_A[leg], b, p->leg_det_min_m2, x);
+        for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
+            dqdd[leg_col(leg, j)] = x[j];
+        }
+    }
+    real_t dgen[FBD_NDOF], dw[3];
+    for (int r = 0; r < FBD_NDOF; ++r) {
+        dgen[r] = R(0.0f);
+        for (int k = 0; k < FBD_NDOF; ++k) {
+            dgen[r] += H[r][k] * dqdd[k];
+        }
+    }
+    (void)solve3(At, dgen, R(0.5f), dw);
+    const real_t dc = dw[2] + za * dw[0];
+    if (!(real_abs(dc) > R(0.05f))) {    /* N.m per m/s2: about m z0 = 9 here */
+        return 0;
+    }
+    const real_t t = real_clamp((c_target - c_g) / dc, R(-20.0f), R(20.0f));
+    for (int i = 0; i < FBD_NDOF; ++i) {
+        qdd[i] += t * dqdd[i];
+        gen[i] += t * dgen[i];
+    }
+    wc->fx_n += t * dw[0];
+    wc->fz_n += t * dw[1];
+    wc->my_nm += t * dw[2];
+    return 1;
+}
+
 /* 1. The base's acceleration: the paper's impedance (Eq. 7) on every axis,
  * or on z and pitch only with the x row from the capture point's CoP law,
- * whose CoP may lie under any foot on the ground. */
-static void base_acceleration(const walk_params_t *p, walk_state_t *s, const walk_input_t *in,
+ * whose CoP may lie under any foot on the ground. Returns 1 where the DCM
+ * law commanded a CoP (out->dcm). */
+static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk_input_t *in,
                               const real_t q[FBD_NDOF],
                               const real_t qd[FBD_NDOF], const fbd_pose_t foot_pose[2], const int touched[2],
                               real_t qdd[FBD_NDOF], walk_out_t *out)
@@ -315,7 +365,7 @@ static void base_acceleration(const walk_params_t *p, walk_state_t *s, const wal
     }
     out->dcm = (dcm_out_t){ R(0.0f), R(0.0f), R(0.0f), R(0.0f), R(0.0f), 0 };
     if (p->balance != WALK_BALANCE_DCM) {
-        return;
+        return 0;
     }
     const robot_model_t *m = &p->model;
     dcm_input_t d = { q[FBD_BASE_X], qd[FBD_BASE_X], base_ref[WALK_AX_X][0], base_ref[WALK_AX_X][1],
@@ -331,11 +381,12 @@ static void base_acceleration(const walk_params_t *p, walk_state_t *s, const wal
     }
     if (d.cop_hi_m < d.cop_lo_m) {   /* no foot on the ground: the law has nothing to steer with */
         s->dcm.valid = 0;
-        return;
+        return 0;
     }
     dcm_step(&p->dcm, &s->dcm, &d, &out->dcm);
     qdd[FBD_BASE_X] = out->dcm.xdd_cmd_m_s2;
     out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
+    return 1;
 }
 
 void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_out_t *out)
@@ -371,7 +422,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     }
 
     real_t qdd[FBD_NDOF];
-    base_acceleration(p, s, in, q, qd, foot_pose, touched, qdd, out);
+    const int dcm_cop = base_acceleration(p, s, in, q, qd, foot_pose, touched, qdd, out);
 
     /* 2. Foot accelerations, 3. joint accelerations. */
     real_t H[FBD_NDOF][FBD_NDOF];
@@ -580,6 +631,17 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
          * nominal walk's weight transfer was rescheduled at every lift-off,
          * where the rear foot's limits shrink to nothing with its load.) */
         const int ahead = shifter >= 0 && foot_pose[shifter].x_m > ankle.x_m;
+        if (dcm_cop && shifter < 0) {
+            /* The DCM law's CoP on one foot, realised through the whole
+             * body: its pendulum (the base with the swing leg's planned
+             * forcing) put the CoP centimetres from where the torques
+             * did, at the heel most of all. */
+            const real_t c_dcm = real_clamp((ankle.x_m - out->dcm.cop_cmd_m) * load, c_lo, c_hi);
+            if (steer_base_x(p, H, J, leg_A, At, za, c_g, c_dcm, qdd, gen, &wc)) {
+                out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
+                c_g = wc.my_nm + za * wc.fx_n;
+            }
+        }
         /* The shift sets in with a step where the deadband ends: all of
          * the excess moves at once, up to 2 N.m of ankle torque in one
          * cycle. Measured against two continuous laws (moving only the
@@ -619,47 +681,12 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         }
         if (p->relax_base_x && (c_g < c_lo || c_g > c_hi)) {
             /* The sole cannot carry the moment: give up base x rather than
-             * pitch. Everything here is linear in the base's x
-             * acceleration: one unit of it moves each leg's joints by
-             * -J_leg^-1 J_base e_x, the inverse dynamics by H dqdd, the
-             * support wrench by J_c,base^-T dgen. Take the x acceleration
-             * that puts the moment on the sole's edge: the base then falls
-             * forward (or back) as the pendulum it is, while the trunk
-             * keeps its pitch; clamping the moment instead took it out of
-             * the pitch, and a push of 15 N threw the trunk past 30 deg. */
-            real_t dqdd[FBD_NDOF];
-            for (int i = 0; i < FBD_NDOF; ++i) {
-                dqdd[i] = R(0.0f);
-            }
-            dqdd[FBD_BASE_X] = R(1.0f);
-            for (int leg = 0; leg < 2; ++leg) {
-                real_t b[3], x[3];
-                for (int r = 0; r < 3; ++r) {
-                    b[r] = -J[leg][r][FBD_BASE_X];
-                }
-                (void)solve3(leg_A[leg], b, p->leg_det_min_m2, x);
-                for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
-                    dqdd[leg_col(leg, j)] = x[j];
-                }
-            }
-            real_t dgen[FBD_NDOF], dw[3];
-            for (int r = 0; r < FBD_NDOF; ++r) {
-                dgen[r] = R(0.0f);
-                for (int k = 0; k < FBD_NDOF; ++k) {
-                    dgen[r] += H[r][k] * dqdd[k];
-                }
-            }
-            (void)solve3(At, dgen, R(0.5f), dw);
-            const real_t dc = dw[2] + za * dw[0];
-            if (real_abs(dc) > R(0.05f)) {    /* N.m per m/s2: about m z0 = 9 here */
-                const real_t t = real_clamp(((c_g < c_lo ? c_lo : c_hi) - c_g) / dc, R(-20.0f), R(20.0f));
-                for (int i = 0; i < FBD_NDOF; ++i) {
-                    qdd[i] += t * dqdd[i];
-                    gen[i] += t * dgen[i];
-                }
-                wc.fx_n += t * dw[0];
-                wc.fz_n += t * dw[1];
-                wc.my_nm += t * dw[2];
+             * pitch. Take the x acceleration that puts the moment on the
+             * sole's edge: the base then falls forward (or back) as the
+             * pendulum it is, while the trunk keeps its pitch; clamping the
+             * moment instead took it out of the pitch, and a push of 15 N
+             * threw the trunk past 30 deg. */
+            if (steer_base_x(p, H, J, leg_A, At, za, c_g, c_g < c_lo ? c_lo : c_hi, qdd, gen, &wc)) {
                 out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
                 flags |= WALK_FLAG_BASE_X_RELAXED;
             }
