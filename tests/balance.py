@@ -9,7 +9,7 @@ from fwapp import lib
 _F = ctypes.POINTER(ctypes.c_float)
 DCM_IN = ("x", "xd", "x_ref", "xd_ref", "xdd_ref", "u", "cop_lo", "cop_hi")
 DCM_OUT = ("xi", "xi_ref", "cop_ref", "cop_cmd", "xdd_cmd", "saturated")
-SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "deadband", "step_min", "step_max",
+SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "step_gain_ahead", "step_gain_behind", "deadband", "step_min", "step_max",
              "swing_speed_max", "follow", "rate_max", "acc_max", "freeze", "filter", "touchdown_lead", "timing", "time_rate_max",
              "time_rate_slew", "swing_height", "swing_com_ratio", "dt")
 REF = ("segment", "step", "swing_leg", "phase_time", "phase_duration", "base_x", "base_xd", "foot_l_x",

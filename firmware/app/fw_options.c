@@ -29,6 +29,8 @@ const char fw_options_help[] =
     "  --dcm-gain K          the DCM law's CoP per DCM error, 1..10 (default 1.5)\n"
     "  --stepping on|off     capture-point stepping: each landing re-planned from the measured DCM\n"
     "                        (default off: the paper's fixed footholds; beyond the paper)\n"
+    "  --step-gain G         with --stepping: a step ahead moves G times the predicted DCM error,\n"
+    "                        0.5..2 (default 1: onto the predicted capture point)\n"
     "  --step-timing on|off  with --stepping: a swing lands sooner where the legs cannot reach the\n"
     "                        capture point at its planned landing (default off)\n";
 
@@ -113,6 +115,7 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         { "--base-omega-x", 0.5, 20.0, 0, "0.5..20 rad/s" },
         { "--base-zeta", 0.1, 5.0, 0, "0.1..5" },
         { "--dcm-gain", 1.0, 10.0, 0, "1..10" },
+        { "--step-gain", 0.5, 2.0, 0, "0.5..2" },
     };
     for (size_t i = 0; i < sizeof(k_numbers) / sizeof(k_numbers[0]); ++i) {
         if (strcmp(name, k_numbers[i].name) != 0) {
@@ -135,7 +138,8 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
             cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * (real_t)v * (real_t)v;
             break;
         case 8: cfg->walk.base_zeta = (real_t)v; break;
-        default: cfg->walk.dcm.gain = (real_t)v; break;
+        case 9: cfg->walk.dcm.gain = (real_t)v; break;
+        default: cfg->step_adjust.step_gain_ahead = (real_t)v; break;
         }
         return 1;
     }

@@ -12,6 +12,13 @@ void sa_params_default(sa_params_t *p)
      * undisturbed walk's own DCM error is a few mm); from 2 cm on the foot
      * lands on the predicted capture point, in between on a ramp. */
     p->deadband_m = R(0.01f);
+    /* Onto the predicted capture point ahead; 1.5 times it behind: a step
+     * back lands on a robot that keeps being carried back by its swing
+     * leg's reaction, and 1.0 left each step short (pulls survived rose
+     * by about half with 1.5; pushes fell with it, the front foot braking
+     * after the landing more than the prediction knows). */
+    p->step_gain_ahead = R(1.0f);
+    p->step_gain_behind = R(1.5f);
     /* From the support ankle. Ahead: at the end of the double support
      * after a landing the base is still about 9 cm behind the front ankle,
      * and the rear leg (0.6 m, 0.53 m of hip height) reaches about 0.25 m
@@ -26,9 +33,10 @@ void sa_params_default(sa_params_t *p)
     p->follow_rad_s = R(30.0f);
     p->rate_max_m_s = R(3.0f);
     p->acc_max_m_s2 = R(60.0f);
-    /* The last 0.1 s: the foot is on its way down, and a landing moved
-     * there would be reached with a jerk the swing cannot follow. */
-    p->freeze_s = R(0.1f);
+    /* The last 50 ms: the foot is touching down (about 60 ms before the
+     * planned end, see touchdown_lead_s). 0.1 s froze the target before a
+     * push late in the swing had shown its size. */
+    p->freeze_s = R(0.05f);
     /* The DCM's velocity part carries the estimator's noise at a hard
      * landing, which the prediction multiplies by exp(w T): 20 ms. */
     p->filter_s = R(0.02f);
@@ -226,7 +234,9 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
     const real_t horizon = real_clamp(remaining - p->touchdown_lead_s, R(0.0f), R(10.0f));
     s->xi_err_land_m += a * (predicted_error(p, s->xi_err_m, horizon) - s->xi_err_land_m);
     const real_t db = real_clamp(p->deadband_m, R(1e-4f), R(0.05f));
-    real_t target = s->xi_err_land_m * real_clamp((real_abs(s->xi_err_land_m) - db) / db, R(0.0f), R(1.0f));
+    real_t target = s->xi_err_land_m * real_clamp((real_abs(s->xi_err_land_m) - db) / db, R(0.0f), R(1.0f)) *
+                    real_clamp(s->xi_err_land_m > R(0.0f) ? p->step_gain_ahead : p->step_gain_behind,
+                               R(0.5f), R(2.0f));
 
     /* Reach: the step from the support foothold. */
     const real_t step_nom = ref->foothold_x_m[swing] - ref->foothold_x_m[sup];

@@ -52,6 +52,8 @@ typedef struct {
     real_t omega_rad_s;        /* w, 1..10 rad/s: the plan's sqrt(g / z0) */
     real_t sole_ahead_m;       /* c towards the toe: the support CoP's reach ahead of the ankle */
     real_t sole_behind_m;      /* ... and behind it (towards the heel) */
+    real_t step_gain_ahead;    /* the foothold moves by this times the predicted error ahead, 0.5..2 */
+    real_t step_gain_behind;   /* ... and behind */
     real_t deadband_m;         /* no adjustment below this predicted error, all of it from twice it, 1e-4..0.05 m */
     real_t step_min_m;         /* a landing foothold from the support ankle, at least ... */
     real_t step_max_m;         /* ... and at most (the legs' reach) */

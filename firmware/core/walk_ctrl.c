@@ -55,7 +55,7 @@ void walk_params_default(walk_params_t *p)
     /* The sole limit below keeps the CoP 5 mm inside; the DCM law aims
      * 1 cm inside, so that the limit catches the model's error rather
      * than the law's plan. */
-    p->dcm_cop_margin_m = R(0.01f);
+    p->dcm_cop_margin_m = R(0.005f);
     p->modulation = 1;
     p->pad_thickness_m = R(0.01f);
     p->contact_z_m = m->ankle_height_m + p->pad_thickness_m;
