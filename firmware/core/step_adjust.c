@@ -8,10 +8,11 @@ void sa_params_default(sa_params_t *p)
      * 5 mm margin (walk_params_t.cop_margin_m). */
     p->sole_ahead_m = R(0.045f);
     p->sole_behind_m = R(0.045f);
-    /* Below 1 cm of predicted error the footholds stay nominal (the
-     * undisturbed walk's own DCM error is a few mm); from 2 cm on the foot
-     * lands on the predicted capture point, in between on a ramp. */
-    p->deadband_m = R(0.01f);
+    /* Below 2 cm of predicted error the footholds stay nominal (under DCM
+     * balance the undisturbed walk's own prediction stays below that); from
+     * 4 cm on the foot lands on the predicted capture point, in between on
+     * a ramp. */
+    p->deadband_m = R(0.02f);
     /* Onto the predicted capture point ahead; 1.5 times it behind: a step
      * back lands on a robot that keeps being carried back by its swing
      * leg's reaction, and 1.0 left each step short (pulls survived rose
@@ -158,9 +159,11 @@ static void advance_swing_clock(const sa_params_t *p, sa_state_t *s, const gait_
 /* The swing is over: on its own clock, or a moved swing already down. The
  * gait then moves on to its double support (the rest of the single
  * support skipped), and the next cycle folds the landing. */
-static void end_swing_early(sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
+static void end_swing_early(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
 {
-    const int moved = s->warped || s->delta_m != R(0.0f);
+    /* Moved: beyond the deadband, where the prediction is what placed it
+     * (an undisturbed walk keeps its timing as well as its footholds). */
+    const int moved = s->warped || real_abs(s->delta_m) > p->deadband_m;
     const int down = in->contact[s->swing_leg] != 0 && s->phase >= R(0.5f);
     if ((s->warped && s->phase >= R(1.0f)) || (moved && down)) {
         s->time_skip_s += real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(10.0f));
@@ -254,7 +257,7 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
     follow_target(p, s);
     update_time_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo), span_nom + s->target_m,
                      ref->phase_duration_s);
-    end_swing_early(s, in, ref);
+    end_swing_early(p, s, in, ref);
 }
 
 /* The swing foot on the plan's quintic from its lift-off point to the new
