@@ -49,6 +49,9 @@ def test_i_fails_outside_the_band_only():
     _only_fails(_with(**{"6_on": {"zmp_true_max_m": 0.0351}}), "i")
     assert _with(**{"6_on": {"zmp_true_max_m": 0.035}})["i"]
     _only_fails(_with(**{"6_on": {"zmp_true_max_m": None}}), "i")
+    # Inside the band but fallen, or standing outside the plant's model: not the paper's (i).
+    _only_fails(_with(**{"6_on": {"fell": True}}), "i")
+    _only_fails(_with(**{"6_on": {"model_valid": False}}), "i")
 
 
 @pytest.mark.parametrize("changes", [

@@ -505,7 +505,15 @@ static void compensate(fw_app_t *app, real_t support_x_m)
      * robot onto it) makes it a double support: the ZMP heads for that foot
      * by right, and a band around the rear ankle would call it a fault. */
     const int swing = app->support_leg == LEG_LEFT ? LEG_RIGHT : LEG_LEFT;
-    const int single = r->phase == GAIT_PHASE_SS && app->support_leg >= 0 && !app->contact[swing].in_contact;
+    /* A landing being moved (capture-point stepping), or about to be,
+     * takes the balance over: the step is placed for the ankle on its
+     * sole's edge and the plan's pendulum, and a base lifted or lowered
+     * under it changes both; the compensator's offset returns along its
+     * cubic. Letting it act until the step moved cost up to 3 N of the
+     * push survived at the late onsets of the mode sweep. */
+    const int stepping = sa_moving(&app->cfg.step_adjust, &app->sa);
+    const int single = r->phase == GAIT_PHASE_SS && app->support_leg >= 0 && !app->contact[swing].in_contact &&
+                       !stepping;
     zc_input_t in;
     in.zmp_valid = app->zmp.valid && single;
     in.zmp_rel_m = app->zmp_rel_m;

@@ -358,3 +358,9 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
         ref->support_x_m = R(0.5f) * (ref->foothold_x_m[LEG_LEFT] + ref->foothold_x_m[LEG_RIGHT]);
     }
 }
+
+int sa_moving(const sa_params_t *p, const sa_state_t *s)
+{
+    return p->enabled &&
+           (s->warped || real_abs(s->delta_m) > p->deadband_m || real_abs(s->xi_err_land_m) > p->deadband_m);
+}

@@ -102,5 +102,8 @@ void sa_reset(sa_state_t *s);
 /* Updates the state from the nominal reference of this cycle and rewrites
  * ref into the adjusted one. Disabled, ref is left as it is. */
 void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref_t *ref);
+/* 1 while this step's landing is moved beyond the deadband, re-timed, or
+ * about to be (its predicted capture point beyond the deadband). */
+int sa_moving(const sa_params_t *p, const sa_state_t *s);
 
 #endif

@@ -153,7 +153,8 @@ def judge(runs: dict[str, dict]) -> dict:
 
     ok, why = {}, {}
     z6 = zt("6_on")
-    ok["i"] = z6 is not None and z6 <= BAND_M
+    # A fall inside the band is no outcome (i): the paper's robot walks on.
+    ok["i"] = z6 is not None and z6 <= BAND_M and _survived(runs["6_on"])
     why["i"] = cm(z6) + ("" if _survived(runs["6_on"]) else f", {_state(runs['6_on'])}")
 
     on, off = runs["15_on"], runs["15_off"]
