@@ -29,12 +29,13 @@ def test_stepping_without_a_push_keeps_the_walk_to_the_byte(tmp_path, built):
 
 
 def test_a_pushed_robot_steps_where_it_planned_and_walks_on(tmp_path, built):
-    """+20 N at the paper's onset, DCM balance, stepping and compensation:
-    the pushed swing lands ahead of its nominal place by the offset the
-    controller planned from the DCM (within 1.5 cm, the landing foot's own
-    settling on its pad), and the robot walks on for at least 5 steps."""
+    """+40 N (twice the paper's 20 N) at the paper's onset, DCM balance,
+    stepping and compensation: the pushed swing lands ahead of its nominal
+    place by the offset the controller planned from the DCM (within 1.5 cm,
+    the landing foot's own settling on its pad), and the robot walks on for
+    at least 5 steps."""
     args = ["--duration", "8", "--balance", "dcm", "--stepping", "on", "--comp", "on"]
-    plant, pushed = _inproc(built, tmp_path / "pushed", *args, "--push", "20", "--trace",
+    plant, pushed = _inproc(built, tmp_path / "pushed", *args, "--push", "40", "--trace",
                             tmp_path / "pushed" / "trace.csv")
     _, nominal = _inproc(built, tmp_path / "nominal", *args)
     assert not plant["fell"] and plant["model_valid"]

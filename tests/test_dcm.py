@@ -88,13 +88,15 @@ def test_the_default_gain_is_the_documented_one():
 
 def test_the_commanded_cop_moves_at_most_its_rate():
     """A foot landing 30 cm ahead widens the range at once; the CoP follows
-    at cop_rate per second (2 mm per 1 ms cycle by default), never outside
+    at cop_rate per second (5 mm per 1 ms cycle by default), never outside
     the range, and the flag says the law was held."""
     st = balance.DcmState()
     rate = balance.dcm_defaults()["cop_rate"]
     first = balance.dcm_step(4.11, 1.5, st, rate, x=0.0, cop_lo=-0.04, cop_hi=0.04)
     assert first["cop_cmd"] == pytest.approx(0.0, abs=1e-7)
-    cops = [balance.dcm_step(4.11, 1.5, st, rate, x=0.2, cop_lo=-0.04, cop_hi=0.34)["cop_cmd"] for _ in range(200)]
+    outs = [balance.dcm_step(4.11, 1.5, st, rate, x=0.2, cop_lo=-0.04, cop_hi=0.34) for _ in range(200)]
+    cops = [o["cop_cmd"] for o in outs]
+    assert outs[0]["saturated"] == 1 and outs[-1]["saturated"] == 0
     steps = np.diff([0.0] + cops)
     assert np.max(steps) == pytest.approx(rate * 0.001, rel=1e-4)
     assert cops[-1] == pytest.approx(0.3, abs=1e-5)          # k xi = 1.5 x 0.2 inside the new range

@@ -9,8 +9,9 @@ void dcm_params_default(dcm_params_t *p)
      * which is smallest, critical, at k = 2: a CoP shift of 2 cm per cm of
      * DCM error, and an equivalent base stiffness of w instead of 8 rad/s. */
     p->gain = R(1.5f);
-    /* 2 m/s: the CoP crosses a 24 cm step onto the landing foot in about
-     * 0.12 s, near the double support's own 0.1 s. */
+    /* 5 m/s: a 24 cm step crossed in about 50 ms, inside the double
+     * support's 0.1 s; 2 m/s held the CoP back from the front foot that
+     * brakes a hard push. */
     p->cop_rate_max_m_s = R(5.0f);
     p->dt_s = R(0.001f);
 }

@@ -5,7 +5,7 @@ void sa_params_default(sa_params_t *p)
     p->enabled = 0;
     p->omega_rad_s = R(4.11f);     /* z0 = 0.58 m; the node sets it from its plan */
     /* The support CoP's reach: the 5 cm sole less the controller's own
-     * 5 mm margin (walk_params_t.cop_margin_m). */
+     * 5 mm margin (walk_params_t.cop_margin_m, dcm_cop_margin_m). */
     p->sole_ahead_m = R(0.045f);
     p->sole_behind_m = R(0.045f);
     /* Below 2 cm of predicted error the footholds stay nominal (under DCM
@@ -47,9 +47,9 @@ void sa_params_default(sa_params_t *p)
      * predicted for that moment; predicted for the planned end, the
      * landing overshot the braked DCM by centimetres. */
     p->touchdown_lead_s = R(0.06f);
-    /* Off by default: landing sooner did not raise the pushes survived in
-     * the mode sweep (docs/firmware.md): what binds is the rear leg's reach
-     * at the next lift-off, not the landing. When on: up to 2.5 times
+    /* Landing sooner, with the gait's clock skipping ahead after it, is
+     * what lets a hard push be caught: a step placed late but in time
+     * leaves the rear leg within reach at its lift-off. Up to 2.5 times
      * sooner (the plan's swing peaks near 0.8 m/s, the swing impedance
      * follows about 2 m/s), the rate moving by at most 10 per second so
      * the swing's reference velocity changes smoothly. */

@@ -1,46 +1,56 @@
-/* Capture-point stepping: the swing foot's landing point re-planned on line
- * from the measured divergent component of motion (DCM), beyond the paper
- * (docs/firmware.md, "Balance modes"). After Pratt 2006 and Englsberger
- * 2015; the timing rule of Khadiv 2016 is not taken (see the docs).
+/* Capture-point stepping: the swing foot's landing point, and its landing
+ * time, re-planned on line from the measured divergent component of motion
+ * (DCM), beyond the paper (docs/firmware.md, "Balance modes"). After Pratt
+ * 2006 and Englsberger 2015 for the place, Khadiv 2016 for the time.
  *
  * The gait plan stays the nominal one (gait.h); this module keeps where the
  * walk stands against it and rewrites each cycle's reference:
  * - every foot carries an offset off[leg], where it stands (or, swinging,
  *   stood) relative to its nominal foothold;
  * - the base's reference is offset by the support foot's offset in single
- *   support and by the newest foothold's from the end of a single support
- *   on: the plan from there is the nominal one translated onto the new
- *   foothold, whose middle steps differ only by their support point;
+ *   support and by the newest foothold's from the landing on: the plan from
+ *   there is the nominal one translated onto the new foothold, whose middle
+ *   steps differ only by their support point;
  * - in single support the landing foothold moves by delta from its nominal
- *   place, and the swing path becomes the plan's quintic from the lift-off
- *   point to the new foothold (the same profile, a new end).
+ *   place, and the swing path becomes the plan's own shape from the
+ *   lift-off point to the new foothold.
  *
- * delta comes from the DCM xi = x + x'/w against its reference: with the
- * support CoP held at the sole's edge c (the most the ankle can do), the
- * DCM error e at the landing, T from now, is
+ * Where: delta comes from the DCM xi = x + x'/w against its reference.
+ * With the support CoP held at the sole's edge c (the most the ankle can
+ * do), the DCM error e at the touchdown, T from now (touchdown_lead_s
+ * before the planned end), is
  *     e_T = c + (e - c) exp(w T)   if |e| > c (the ankle cannot hold it),
  *     e_T = e                      otherwise (it can: the error shrinks),
- * and the new foothold is the predicted capture point: delta = e_T, so the
- * next stance starts with its DCM on its reference. Below a deadband delta
- * is exactly 0, so an undisturbed walk keeps its nominal footholds, and it
- * ramps to e_T over a second deadband. delta is
- * limited to the legs' reach (the step from the support ankle), the swing
- * foot's speed, and a rate, and held over the swing's last freeze_s.
+ * low-passed, and the target is step_gain times e_T: onto the predicted
+ * capture point ahead, beyond it behind. Below a deadband the target is
+ * exactly 0, so an undisturbed walk keeps its nominal footholds; it ramps
+ * to the full value over a second deadband. It is limited to the legs'
+ * reach (the step from the support ankle) and the swing foot's speed, and
+ * held over the swing's last freeze_s. delta follows it as a critically
+ * damped pair with bounded rate and acceleration, so that the swing's
+ * reference stays smooth: a target jumping with the estimator's noise
+ * passed the jump to the swing foot's stiff impedance, whose reaction slid
+ * the support foot.
  *
- * Timing: where the capture point at the planned landing lies beyond what
+ * When: where the capture point at the planned landing lies beyond what
  * the legs reach, the swing runs on its own clock, faster by r (1..
- * time_rate_max), so that it lands when the predicted capture point is
- * where the foot can go: c + (|e| - c) exp(w T') = the reachable offset,
- * solved for T' by bisection. Its path is the plan's shape (gait_swing_shape)
- * at the faster clock. When the swing is over, the gait's clock skips the
- * rest of its single support (time_skip_s, which the node adds to the
- * gait time): the double support, and the rear foot's lift-off after it,
- * come as much sooner, as the landing did. The rate slews, and the swing's
- * average speed stays within swing_speed_max.
+ * time_rate_max, slewing), so that it lands when the predicted capture
+ * point is where the foot can go: c + (|e| - c) exp(w T') = the reachable
+ * offset, solved for T' by bisection. Its path is the plan's shape
+ * (gait_swing_shape) at the faster clock, its average speed within
+ * swing_speed_max.
+ *
+ * Landed: a swing that finishes its own clock, or a moved one that touches
+ * down in its second half, ends its single support: the gait's clock skips
+ * the rest of it (time_skip_s, which the node adds to the gait time), so
+ * the double support and the rear foot's lift-off come as much sooner, and
+ * the plan is translated from the touchdown on. From there the CoP can
+ * brake on the new foot, which the prediction does not know; translating
+ * only at the planned end took the DCM reference past the braked DCM.
  *
  * Pure: parameters, state and the nominal reference in; the rewritten
- * reference and the state out. One exp, by a series, no division by a
- * state-dependent quantity without a floor.
+ * reference and the state out. exp by a series, no logarithm, no division
+ * by a state-dependent quantity without a floor.
  */
 #ifndef STEP_ADJUST_H
 #define STEP_ADJUST_H

@@ -52,9 +52,8 @@ void walk_params_default(walk_params_t *p)
     p->base_zeta = R(1.0f);
     p->balance = WALK_BALANCE_PAPER;
     dcm_params_default(&p->dcm);
-    /* The sole limit below keeps the CoP 5 mm inside; the DCM law aims
-     * 1 cm inside, so that the limit catches the model's error rather
-     * than the law's plan. */
+    /* The same 5 mm as the sole limit below: 1 cm left the stepping's
+     * prediction (the CoP on the edge) short of what the ankle did. */
     p->dcm_cop_margin_m = R(0.005f);
     p->modulation = 1;
     p->pad_thickness_m = R(0.01f);
