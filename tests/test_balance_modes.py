@@ -85,3 +85,18 @@ def test_a_scenario_selects_the_modes(tmp_path, built):
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["balance"] == "dcm" and s["stepping"] is True
+
+
+@pytest.mark.parametrize("option,value", [
+    ("--balance", "dcm"), ("--stepping", "on"), ("--step-timing", "off"), ("--step-gain", "1.2"),
+    ("--dcm-gain", "2"), ("--step-length", "0.1"), ("--base-height", "0.56"), ("--base-omega-x", "6"),
+])
+def test_both_binaries_take_every_controller_option(tmp_path, built, option, value):
+    """The controller's options have one home (fw_options.c): the SocketCAN
+    binary takes each as the in-process one does, and refuses a bad value
+    with the same line."""
+    for binary in (built.FW_BIN, built.INPROC_BIN):
+        ok = run([binary, option, value, "--help"])
+        assert ok.returncode == 0, (binary, ok.stderr)
+        bad = run([binary, option, "x", "--help"])
+        assert bad.returncode == 2 and f"{option} needs" in bad.stderr, (binary, bad.stderr)

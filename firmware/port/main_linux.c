@@ -73,6 +73,30 @@ static int parse_number(const char *text, double *out)
     return errno == 0 && end != text && *end == '\0';
 }
 
+/* Applies every controller option in argv (each takes one value) and
+ * removes it, leaving the port's own options in place. 0, or -1 after a
+ * message naming the bad option. */
+static int take_controller_options(int *argc, char **argv, fw_config_t *cfg)
+{
+    char err[160];
+    int out = 1;
+    for (int i = 1; i < *argc; ++i) {
+        const int r = fw_options_apply(cfg, argv[i], i + 1 < *argc ? argv[i + 1] : NULL, err, sizeof(err));
+        if (r < 0) {
+            fprintf(stderr, "biped-fw: %s\n", err);
+            return -1;
+        }
+        if (r == 1) {
+            ++i;          /* its value */
+            continue;
+        }
+        argv[out++] = argv[i];
+    }
+    *argc = out;
+    argv[out] = NULL;
+    return 0;
+}
+
 static int parse_options(int argc, char **argv, options_t *o)
 {
     static const struct option longopts[] = {
@@ -81,29 +105,21 @@ static int parse_options(int argc, char **argv, options_t *o)
         { "fb-timeout-ms", required_argument, 0, 't' }, { "boot-timeout-s", required_argument, 0, 'b' },
         { "no-autostart", no_argument, 0, 'n' },      { "stats", required_argument, 0, 's' },
         { "quiet", no_argument, 0, 'q' },             { "help", no_argument, 0, 'h' },
-        { "mode", required_argument, 0, 'C' },        { "modulation", required_argument, 0, 'C' },
-        { "steps", required_argument, 0, 'C' },       { "hold-at", required_argument, 0, 'C' },
-        { "touchdown-depth", required_argument, 0, 'C' }, { "comp", required_argument, 0, 'C' },
         { 0, 0, 0, 0 },
     };
     *o = (options_t){ "vcan0", -1, 0, 200, 10.0, 1, NULL, 0, { 0 } };
     fw_config_default(&o->cfg);
     int index = 0;
-    char err[160];
     int c;
     double v;
+    /* The controller's options first, by fw_options (their one home, shared
+     * with biped-inproc); what remains is the port's own, for getopt. */
+    if (take_controller_options(&argc, argv, &o->cfg) != 0) {
+        return -1;
+    }
     opterr = 0;
     while ((c = getopt_long(argc, argv, "", longopts, &index)) != -1) {
         switch (c) {
-        case 'C': {
-            char name[32];
-            snprintf(name, sizeof(name), "--%s", longopts[index].name);
-            if (fw_options_apply(&o->cfg, name, optarg, err, sizeof(err)) != 1) {
-                fprintf(stderr, "biped-fw: %s\n", err);
-                return -1;
-            }
-            break;
-        }
         case 'i': o->iface = optarg; break;
         case 'd':
             if (!parse_number(optarg, &v) || v <= 0.0 || v > 1.0e6) {
