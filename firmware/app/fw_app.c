@@ -360,6 +360,9 @@ static void start_walk(fw_app_t *app)
     app->cfg.step_adjust.swing_com_ratio = app->plan.p.swing_com_ratio;
     app->cfg.step_adjust.swing_height_m = app->plan.swing_height_m;
     app->cfg.step_adjust.dt_s = app->cfg.dt_s;
+    /* Re-planned steps pass low past the support foot: with stepping, a
+     * swing's contact in the first half of its single support is a scuff. */
+    app->cfg.walk.touchdown_min_phase = app->cfg.step_adjust.enabled ? R(0.5f) : R(0.0f);
     sa_reset(&app->sa);
     app->walk_start_cycle = app->cycle;
     for (int leg = 0; leg < 2; ++leg) {

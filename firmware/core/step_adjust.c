@@ -164,7 +164,9 @@ static void end_swing_early(const sa_params_t *p, sa_state_t *s, const sa_input_
     /* Moved: beyond the deadband, where the prediction is what placed it
      * (an undisturbed walk keeps its timing as well as its footholds). */
     const int moved = s->warped || real_abs(s->delta_m) > p->deadband_m;
-    const int down = in->contact[s->swing_leg] != 0 && s->phase >= R(0.5f);
+    /* The last quarter: earlier, a contact is the swing foot scuffing the
+     * pad on its way, not its landing. */
+    const int down = in->contact[s->swing_leg] != 0 && s->phase >= R(0.75f);
     if ((s->warped && s->phase >= R(1.0f)) || (moved && down)) {
         s->time_skip_s += real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(10.0f));
         s->phase = R(1.0f);

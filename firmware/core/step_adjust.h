@@ -41,7 +41,7 @@
  * swing_speed_max.
  *
  * Landed: a swing that finishes its own clock, or a moved one that touches
- * down in its second half, ends its single support: the gait's clock skips
+ * down in its last quarter, ends its single support: the gait's clock skips
  * the rest of it (time_skip_s, which the node adds to the gait time), so
  * the double support and the rear foot's lift-off come as much sooner, and
  * the plan is translated from the touchdown on. From there the CoP can

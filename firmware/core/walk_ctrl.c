@@ -56,6 +56,7 @@ void walk_params_default(walk_params_t *p)
      * prediction (the CoP on the edge) short of what the ankle did. */
     p->dcm_cop_margin_m = R(0.005f);
     p->modulation = 1;
+    p->touchdown_min_phase = R(0.0f);
     p->pad_thickness_m = R(0.01f);
     p->contact_z_m = m->ankle_height_m + p->pad_thickness_m;
     const real_t total_kg = m->base_mass_kg + R(2.0f) * (m->thigh_mass_kg + m->shank_mass_kg + m->foot_mass_kg);
@@ -181,11 +182,15 @@ static int leg_col(int leg, int j)
     return FBD_JOINT0 + leg * ROBOT_LEG_JOINTS + j;
 }
 
-static void update_modulation(walk_state_t *s, const walk_input_t *in, int touched[2])
+static void update_modulation(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, int touched[2])
 {
+    /* A swing's contact early in its single support is its foot scuffing
+     * the pad on the way (a long re-planned step passes low), not its
+     * landing: it must not stop the swing and press. */
+    const int may_land = in->ref->segment != GAIT_SEG_SS || phase_fraction(in->ref) >= p->touchdown_min_phase;
     for (int leg = 0; leg < 2; ++leg) {
         const int role = in->roles.role[leg];
-        const int contact = in->contact[leg] != 0;
+        const int contact = in->contact[leg] != 0 && (role != WALK_ROLE_SWING || may_land);
         if (role == WALK_ROLE_SWING && s->prev_role[leg] != WALK_ROLE_SWING) {
             s->modulated[leg] = 0;   /* a new swing: lift-off, not a touchdown */
         }
@@ -410,7 +415,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     }
 
     int touched[2];
-    update_modulation(s, in, touched);
+    update_modulation(p, s, in, touched);
 
     real_t J[2][3][FBD_NDOF], jdqd[2][3];
     fbd_pose_t foot_pose[2];             /* each ankle, once a cycle: the free feet, the sole limits */

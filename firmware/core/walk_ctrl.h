@@ -136,6 +136,9 @@ typedef struct {
     dcm_params_t dcm;            /* WALK_BALANCE_DCM; omega from the gait plan */
     real_t dcm_cop_margin_m;     /* the DCM law's CoP kept this far inside the feet on the ground */
     int modulation;              /* 1: the paper; 0: the ablation */
+    /* A swing foot's contact before this fraction of its single support is
+     * a scuff, not its touchdown (0..1; 0, the paper: any contact lands). */
+    real_t touchdown_min_phase;
     real_t pad_thickness_m;      /* t_pad */
     real_t contact_z_m;          /* z_c: the ankle of a sole resting on the unloaded pad */
     real_t touchdown_search_m_s; /* an accepting foot not yet down keeps descending at this rate */
