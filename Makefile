@@ -175,7 +175,7 @@ paper: all
 	$(HIL) paper
 
 sweep: all
-	$(HIL) sweep --modes paper,paper+comp,dcm+comp,dcm+stepping+comp --max-force 60
+	$(HIL) sweep --modes paper,paper+comp,dcm,dcm+comp,dcm+stepping,dcm+stepping+comp --max-force 60
 
 tradeoff: all
 	$(HIL) tradeoff --out out/tradeoff
