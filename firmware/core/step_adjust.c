@@ -257,7 +257,10 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
         s->target_m = reached;
     }
     follow_target(p, s);
-    update_time_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo), span_nom + s->target_m,
+    /* The reach in capture-point terms: the foothold moves gain times it. */
+    const real_t gain = real_clamp(s->xi_err_m > R(0.0f) ? p->step_gain_ahead : p->step_gain_behind,
+                                   R(0.5f), R(2.0f));
+    update_time_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo) / gain, span_nom + s->target_m,
                      ref->phase_duration_s);
     end_swing_early(p, s, in, ref);
 }
