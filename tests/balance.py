@@ -9,9 +9,10 @@ from fwapp import lib
 _F = ctypes.POINTER(ctypes.c_float)
 DCM_IN = ("x", "xd", "x_ref", "xd_ref", "xdd_ref", "u", "cop_lo", "cop_hi")
 DCM_OUT = ("xi", "xi_ref", "cop_ref", "cop_cmd", "xdd_cmd", "saturated")
-SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "step_gain_ahead", "step_gain_behind", "deadband", "step_min", "step_max",
-             "swing_speed_max", "follow", "rate_max", "acc_max", "freeze", "filter", "touchdown_lead", "timing", "time_rate_max",
-             "time_rate_slew", "swing_height", "swing_com_ratio", "dt")
+SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "step_gain_ahead", "step_gain_behind", "deadband",
+             "step_min", "step_max", "long_step", "swing_speed_max", "follow", "rate_max", "acc_max", "freeze",
+             "filter", "touchdown_lead", "timing", "time_rate_max", "time_rate_slew", "swing_height",
+             "swing_com_ratio", "dt")
 REF = ("segment", "step", "swing_leg", "phase_time", "phase_duration", "base_x", "base_xd", "foot_l_x",
        "foot_l_xd", "foot_l_xdd", "foot_r_x", "foot_r_xd", "foot_r_xdd", "foothold_l", "foothold_r", "liftoff",
        "support_x", "swing_com_x", "base_xdd", "foot_l_z", "foot_l_zd", "foot_r_z", "foot_r_zd", "foothold_z")

@@ -50,8 +50,9 @@ void sa_shim_plan_default(void *plan)
     (void)gait_plan((gait_plan_t *)plan, &gp);
 }
 
-#define SA_NPARAM 22
+#define SA_NPARAM 23
 /* enabled, omega, sole_ahead, sole_behind, step_gain_ahead, step_gain_behind, deadband, step_min, step_max,
+ * long_step,
  * swing_speed_max, follow, rate_max, acc_max, freeze, filter, touchdown_lead, timing, time_rate_max,
  * time_rate_slew, swing_height, swing_com_ratio, dt */
 void sa_shim_defaults(float out[SA_NPARAM])
@@ -59,7 +60,8 @@ void sa_shim_defaults(float out[SA_NPARAM])
     sa_params_t p;
     sa_params_default(&p);
     const float v[SA_NPARAM] = { (float)p.enabled, p.omega_rad_s, p.sole_ahead_m, p.sole_behind_m,
-                                 p.step_gain_ahead, p.step_gain_behind, p.deadband_m, p.step_min_m, p.step_max_m, p.swing_speed_max_m_s,
+                                 p.step_gain_ahead, p.step_gain_behind, p.deadband_m, p.step_min_m, p.step_max_m,
+                                 p.long_step_m, p.swing_speed_max_m_s,
                                  p.follow_rad_s, p.rate_max_m_s, p.acc_max_m_s2, p.freeze_s, p.filter_s,
                                  p.touchdown_lead_s, (float)p.timing, p.time_rate_max, p.time_rate_slew_per_s, p.swing_height_m,
                                  p.swing_com_ratio, p.dt_s };
@@ -93,7 +95,7 @@ void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, flo
 {
     const sa_params_t p = { (int)prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
                             prm[8], prm[9], prm[10], prm[11], prm[12], prm[13], prm[14], prm[15],
-                            (int)prm[16], prm[17], prm[18], prm[19], prm[20], prm[21] };
+                            prm[16], (int)prm[17], prm[18], prm[19], prm[20], prm[21], prm[22] };
     sa_state_t *s = (sa_state_t *)state;
     gait_ref_t ref;
     gait_eval((const gait_plan_t *)plan, t_s, &ref);

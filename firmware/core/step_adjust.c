@@ -1,5 +1,10 @@
 #include "step_adjust.h"
 
+#ifndef DS_SKIP_FRACTION
+#define DS_SKIP_FRACTION R(1.0f)
+#endif
+#define DS_SKIP_STEP_M R(0.15f)
+
 void sa_params_default(sa_params_t *p)
 {
     p->enabled = 0;
@@ -27,6 +32,11 @@ void sa_params_default(sa_params_t *p)
      * step back (the planar robot's feet pass each other in every step). */
     p->step_min_m = R(-0.30f);
     p->step_max_m = R(0.32f);
+    /* A landing moved by more than 10 cm is followed by no double support:
+     * waiting it out, the base ran on until the rear leg, stretched, slid
+     * back instead of lifting (the pushes survived at the late onsets rose
+     * by a few newtons, at the others by up to 15 N without it). */
+    p->long_step_m = R(0.1f);
     p->swing_speed_max_m_s = R(1.5f);
     /* The offset's own dynamics: 30 rad/s settles within a tenth of the
      * swing; 3 m/s and 60 m/s2 are what the swing foot's impedance follows
@@ -321,7 +331,13 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
     }
     const int ss = ref->segment == GAIT_SEG_SS;
     if (s->step > 0 && (!ss || ref->step != s->step)) {
+        /* After a long step the rear leg is near its reach: its lift-off
+         * cannot wait for the double support, which the gait skips. */
+        const int long_step = real_abs(s->delta_m) > p->long_step_m;
         fold_landing(s);
+        if (long_step && ref->segment == GAIT_SEG_DS) {
+            s->time_skip_s += real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(1.0f));
+        }
     }
     if (ss && s->step != ref->step) {
         s->step = ref->step;

@@ -46,7 +46,9 @@
  * the double support and the rear foot's lift-off come as much sooner, and
  * the plan is translated from the touchdown on. From there the CoP can
  * brake on the new foot, which the prediction does not know; translating
- * only at the planned end took the DCM reference past the braked DCM.
+ * only at the planned end took the DCM reference past the braked DCM. A
+ * landing moved by more than long_step_m skips its double support too:
+ * the rear leg is then near its reach and must lift off at once.
  *
  * Pure: parameters, state and the nominal reference in; the rewritten
  * reference and the state out. exp by a series, no logarithm, no division
@@ -67,6 +69,7 @@ typedef struct {
     real_t deadband_m;         /* no adjustment below this predicted error, all of it from twice it, 1e-4..0.05 m */
     real_t step_min_m;         /* a landing foothold from the support ankle, at least ... */
     real_t step_max_m;         /* ... and at most (the legs' reach) */
+    real_t long_step_m;        /* a landing moved by more than this skips its double support */
     real_t swing_speed_max_m_s;    /* the swing foot's average speed over its swing */
     real_t follow_rad_s;       /* the landing offset follows its target as a critically damped pair, 5..100 */
     real_t rate_max_m_s;       /* ... at most this fast */
