@@ -25,7 +25,8 @@ def test_the_law_matches_the_float64_reference_over_random_states():
     for _ in range(2000):
         omega, gain = rng.uniform(3.0, 6.0), rng.uniform(1.0, 4.0)
         ankle = rng.uniform(-2.0, 2.0)
-        kw = {"x": ankle + rng.uniform(-0.2, 0.2), "xd": rng.uniform(-1.0, 1.0), "x_ref": ankle + rng.uniform(-0.1, 0.1),
+        kw = {"x": ankle + rng.uniform(-0.2, 0.2), "xd": rng.uniform(-1.0, 1.0),
+              "x_ref": ankle + rng.uniform(-0.1, 0.1),
               "xd_ref": rng.uniform(-0.5, 0.5), "xdd_ref": rng.uniform(-3.0, 3.0), "u": rng.uniform(-0.5, 0.5),
               "cop_lo": ankle - 0.04, "cop_hi": ankle + 0.04}
         got = balance.dcm_step(omega, gain, **kw)

@@ -63,7 +63,8 @@ void sa_shim_defaults(float out[SA_NPARAM])
                                  p.step_gain_ahead, p.step_gain_behind, p.deadband_m, p.step_min_m, p.step_max_m,
                                  p.long_step_m, p.swing_speed_max_m_s,
                                  p.follow_rad_s, p.rate_max_m_s, p.acc_max_m_s2, p.freeze_s, p.filter_s,
-                                 p.touchdown_lead_s, (float)p.timing, p.time_rate_max, p.time_rate_slew_per_s, p.swing_height_m,
+                                 p.touchdown_lead_s, (float)p.timing, p.time_rate_max, p.time_rate_slew_per_s,
+                                 p.swing_height_m,
                                  p.swing_com_ratio, p.dt_s };
     for (int i = 0; i < SA_NPARAM; ++i) {
         out[i] = v[i];
