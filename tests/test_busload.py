@@ -10,7 +10,7 @@ from conftest import ROOT, run
 
 
 def test_classic_frame_formula():
-    # DESIGN section 4: an 8-byte classic frame is 111 bits nominal, 135 with worst-case stuffing.
+    # docs/protocol.md: an 8-byte classic frame is 111 bits nominal, 135 with worst-case stuffing.
     assert busload.classic_frame_bits(8) == 135
     assert busload.classic_frame_bits(0) == 47 + 8
 

@@ -1,5 +1,5 @@
 """The firmware's sensed ZMP (firmware/core/zmp.c) and base state estimator
-(firmware/core/estimator.c), issue 4, against the plant's ground truth.
+(firmware/core/estimator.c) against the plant's ground truth.
 
 In-process sessions give truth.csv (body states, foot wrenches, zmp_x_true,
 joint states; docs/truth.md) and bus.log (the sensor frames the firmware
@@ -262,7 +262,7 @@ def test_zmp_bad_inputs_stay_bounded():
 
 
 def test_zmp_band_around_the_support_ankle():
-    band = 0.07   # DESIGN section 6: the 7 cm band, +-3.5 cm around the ankle
+    band = 0.07   # the paper's 7 cm band, +-3.5 cm around the ankle (docs/firmware.md)
     for x, side in ((0.0, est.BAND_INSIDE), (0.0349, est.BAND_INSIDE), (-0.0349, est.BAND_INSIDE),
                     (0.0351, est.BAND_AHEAD), (-0.0351, est.BAND_BEHIND), (0.2, est.BAND_AHEAD)):
         s, rel = est.zmp_band(1.0 + x, True, 1.0, band)

@@ -1,4 +1,4 @@
-"""The firmware's floating-base model (firmware/core/fbd.c, issue 4) against
+"""The firmware's floating-base model (firmware/core/fbd.c) against
 independent references, never against itself:
 
 - a reference model written here in float64 from the geometry of

@@ -1,4 +1,4 @@
-"""The firmware's gait planner (firmware/core/gait.c, issue 4) against
+"""The firmware's gait planner (firmware/core/gait.c) against
 references that do not share its algorithm:
 
 - the LIPM (no swing mass) against the closed form x0 cosh(wt) + v0/w sinh(wt);
@@ -84,7 +84,7 @@ def test_lipm_is_the_cosh_sinh_solution(built, t_ss, z0):
 
 
 def swing_u(plan, r):
-    """u of DESIGN section 7 from the planner's swing-leg mass point."""
+    """The GCIPM forcing u (gait.h) from the planner's swing-leg mass point."""
     p = plan.params
     k = p["swing_mass_kg"] / (p["base_mass_kg"] * p["base_z_m"])
     return k * ((r["scom_zdd"] + p["gravity_m_s2"]) * (r["scom_x"] - r["support_x"]) - r["scom_xdd"] * r["scom_z"])

@@ -36,7 +36,7 @@ def rig(tmp_path, name, *args):
 
 
 def test_analytic_values_of_the_design():
-    # DESIGN section 6: 16 kg on one foot 6.68 mm, half of it 3.68 mm.
+    # docs/plant.md, "Validation": 16 kg on one foot 6.68 mm, half of it 3.68 mm.
     assert static_penetration(16 * G) == pytest.approx(6.68e-3, abs=0.01e-3)
     assert static_penetration(8 * G) == pytest.approx(3.68e-3, abs=0.01e-3)
 

@@ -1,6 +1,6 @@
 """The paper's experiments (Section 5), in-process: the walk without a
 push, +15 N and +20 N at the base CoM from 1.8 s to 2.0 s, with and
-without the on-line ZMP compensator (issue 5).
+without the on-line ZMP compensator (docs/firmware.md).
 
 - No push: the compensator never acts, so the walk with it on is the walk
   without it, to the byte of truth.csv.

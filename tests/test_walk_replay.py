@@ -1,5 +1,5 @@
-"""The walking controller sees nothing but the bus (issue 4: "the firmware
-never reads plant truth", DESIGN section 7), and bad sensor data meets the
+"""The walking controller sees nothing but the bus (the firmware never reads
+plant truth, docs/firmware.md), and bad sensor data meets the
 documented reaction, never a torque spike.
 
 A recorded in-process walk's bus.log holds every frame the node received

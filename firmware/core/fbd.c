@@ -80,7 +80,7 @@ static link_geom_t link_geom(const robot_model_t *m, int body)
         g.joint_in_parent = v2(R(0.0f), R(0.0f));
         g.com_in_body = v2(R(0.0f), R(0.0f));
     } else if (link == JOINT_HIP) {
-        /* Both hips sit on the base CoM (DESIGN section 6). */
+        /* Both hips sit on the base CoM (docs/plant.md, "Model and assumptions"). */
         g.mass_kg = m->thigh_mass_kg;
         g.inertia_kgm2 = m->thigh_inertia_kgm2;
         g.joint_in_parent = v2(R(0.0f), R(0.0f));

@@ -1,5 +1,6 @@
 /* Planar floating-base rigid-body model of the 9-DOF robot: the terms of
- * the paper's Eq. 1-3 for the walking controller (DESIGN section 7).
+ * the paper's Eq. 1-3 for the walking controller (docs/firmware.md, "The
+ * floating-base model").
  *
  * Generalized coordinates q[FBD_NDOF]:
  *   0 base x, 1 base z (the base CoM, which is the hip axis), 2 base pitch,

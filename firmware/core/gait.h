@@ -1,6 +1,5 @@
 /* Gait planner: step schedule, GCIPM base trajectory, swing-foot paths, and
- * a touchdown detector (issue 4, DESIGN section 7; docs/firmware.md "The
- * gait").
+ * a touchdown detector (docs/firmware.md, "The gait").
  *
  * Schedule (gait time t, 0 when the walk starts):
  *   initial double support  [0, t_init)             base lowers to z0, starts moving
@@ -16,7 +15,8 @@
  *
  * Base (x, z, pitch). z lowers from base_z_start to base_z (z0) during the
  * initial double support along a quintic (rest to rest) and stays at z0;
- * pitch is 0. x obeys the GCIPM in single support (DESIGN section 7):
+ * pitch is 0. x obeys the GCIPM in single support (docs/firmware.md, "Base:
+ * the GCIPM as implemented"):
  *     x'' = w^2 (x - p) + u(t),  w^2 = g / z0,
  *     u   = (m_s / (m0 z0)) [(zs'' + g)(xs - p) - xs'' zs],
  * p the support ankle, (xs, zs) the swing leg's mass point on its planned
@@ -54,7 +54,7 @@
  * of a sole resting on the unloaded pad surface (ankle_height + t_pad), so
  * the planned touchdown presses the pad by that depth; the sole clears the
  * pad surface by `clearance` at mid swing (h = clearance + touchdown_depth).
- * The impedance modulation takes over at first contact (DESIGN section 1).
+ * The impedance modulation takes over at first contact (walk_ctrl.h).
  *
  * Swing leg mass point (the lumping): the swing leg's mass sits on the
  * line from the hip to its ankle at swing_com_ratio of the way down
@@ -69,7 +69,8 @@
  * 14-35 mm of the base, 5-12 mm on the mass point). Against the leg's CoM
  * from the inverse kinematics of the planned base and ankle the mass point
  * is within 14 mm in x and 9 mm in z (tests/test_gait.py). m0 sits at the
- * base (DESIGN section 7): the support leg's own offset is not modelled.
+ * base (the paper's Eq. 12 with base and swing-leg masses only): the
+ * support leg's own offset is not modelled.
  *
  * Ranges (plans are clamped to them, and gait_plan says so): times in
  * seconds t_init 0.2..3, t_ss 0.2..1, t_ds 0.02..0.5, t_final 0.2..3;

@@ -1,4 +1,5 @@
-/* Walking controller of the paper (Sections 3-4, Eq. 4-7; DESIGN section 7):
+/* Walking controller of the paper (Sections 3-4, Eq. 4-7; docs/firmware.md,
+ * "The walking controller"):
  * swing-leg impedance at the foot, supporting-leg torques that realise a
  * base-link impedance, and impedance modulation at touchdown.
  *
@@ -68,7 +69,7 @@
  * leg is the supporting one and the other swings; in double support the
  * rear (previous support) leg stays the supporting one while the front
  * leg accepts the weight through w, ramped across the double support
- * (DESIGN section 7). In the initial double support the leg that swings
+ * (docs/firmware.md). In the initial double support the leg that swings
  * first hands its half of the weight over; in the final one and at rest
  * the closing leg takes half of it.
  *

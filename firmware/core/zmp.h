@@ -1,4 +1,5 @@
-/* Sensed ZMP from the foot force/torque sensors (DESIGN sections 6 and 7).
+/* Sensed ZMP from the foot force/torque sensors (docs/firmware.md, "Sensed
+ * ZMP").
  *
  * Each foot sensor reports the ground-on-foot wrench at the ankle in world
  * axes (fx, fz, my about the ankle). With the ankle at (x_a, z_a), z_a its
@@ -8,7 +9,7 @@
  *     cop = x_a - (my + z_a fx) / fz
  * and the robot's ZMP is the fz-weighted mean of the feet's,
  *     x_zmp = sum(fz x_a - my - z_a fx) / sum(fz),
- * the Eq. 8 form with the heights measured from the ground (DESIGN section 7).
+ * the Eq. 8 form with the heights measured from the ground.
  *
  * The ZMP does not exist without vertical load (flight, lift-off), so:
  * - a foot contributes only above foot_min_n: an unloaded sensor's offset
@@ -81,8 +82,8 @@ void zmp_sense(const zmp_params_t *p, const zmp_foot_t feet[2], zmp_result_t *ou
  * ZMP is not valid. */
 real_t zmp_relative(const zmp_result_t *z, real_t support_ankle_x_m);
 
-/* The band is [-band_m/2, +band_m/2] around the support ankle (DESIGN
- * section 6: 7 cm, i.e. +-3.5 cm). band_m is clamped to 0..0.5 m, NaN to 0. */
+/* The band is [-band_m/2, +band_m/2] around the support ankle (the
+ * paper's 7 cm read as +-3.5 cm). band_m is clamped to 0..0.5 m, NaN to 0. */
 zmp_band_t zmp_band(const zmp_result_t *z, real_t support_ankle_x_m, real_t band_m);
 
 /* 1 when the ZMP is valid and inside the band, else 0: an undefined ZMP is

@@ -1,5 +1,5 @@
-/* On-line ZMP compensator (the paper's Section 4, Eq. 8-13; DESIGN
- * section 7): when the sensed ZMP leaves the safety band, a vertical base
+/* On-line ZMP compensator (the paper's Section 4, Eq. 8-13;
+ * docs/firmware.md, "The ZMP compensator"): when the sensed ZMP leaves the safety band, a vertical base
  * acceleration that moves it back; when it is inside again, a cubic that
  * returns the base to its nominal height.
  *
@@ -11,7 +11,7 @@
  * act_on_heel, else it is only watched): dz'' = K_gain e_acc, with e_acc in one of
  * two forms (zc_params_t.form):
  * - ZC_FORM_EQ12, the paper's Eq. 12 with only the base mass m0 and the
- *   swing-leg mass m_s (DESIGN section 7):
+ *   swing-leg mass m_s (the gait's two-mass model, gait.h):
  *       e_acc = (x_b - x_zmp) [m_s (zs'' + g)(x0 - xs) + m_s xs'' zs + m0 x0'' z0]
  *               / (m0 (x_b - x0)(x_zmp - x0));
  * - ZC_FORM_FORCE, the same balance from the measured total vertical force

@@ -1,5 +1,5 @@
 // Bus personalities of the robot's devices, played by the plant: two 3-axis
-// leg drives, two foot F/T sensors and the base IMU (DESIGN section 3).
+// leg drives, two foot F/T sensors and the base IMU (docs/protocol.md).
 //
 // On SYNC(k) the drives apply the torques commanded in cycle k-1, the plant
 // integrates one control period, and every device answers with its

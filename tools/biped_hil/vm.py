@@ -1,8 +1,8 @@
 """Hosts without CAN: run a command inside a throwaway VM that has vcan.
 
 virtme-ng boots the host's own root file system as a snapshot under QEMU
-(DESIGN section 5), so the same binaries and .venv run inside; the repository
-and the output directories are shared read-write. KVM is used where
+(README.md, "Where the bus comes from"), so the same binaries and .venv run
+inside; the repository and the output directories are shared read-write. KVM is used where
 /dev/kvm works, TCG emulation elsewhere (about 30 s to boot here).
 """
 import glob
