@@ -32,7 +32,7 @@ const char fw_options_help[] =
     "  --step-gain G         with --stepping: a step ahead moves G times the predicted DCM error,\n"
     "                        0.5..2 (default 1: onto the predicted capture point)\n"
     "  --step-timing on|off  with --stepping: a swing lands sooner where the legs cannot reach the\n"
-    "                        capture point at its planned landing (default off)\n";
+    "                        capture point at its planned landing (default on)\n";
 
 static int number(const char *text, double lo, double hi, double *out)
 {

@@ -126,6 +126,12 @@ static real_t predicted_error(const sa_params_t *p, real_t e, real_t remaining_s
     return e > R(0.0f) ? grown : -grown;
 }
 
+/* The step's gain towards the error's side (header). */
+static real_t step_gain(const sa_params_t *p, real_t e)
+{
+    return real_clamp(e > R(0.0f) ? p->step_gain_ahead : p->step_gain_behind, R(0.5f), R(2.0f));
+}
+
 /* A single support's end puts its swing foot down at its new foothold; the
  * plan from there is translated onto it. */
 static void fold_landing(sa_state_t *s)
@@ -250,8 +256,7 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
     s->xi_err_land_m += a * (predicted_error(p, s->xi_err_m, horizon) - s->xi_err_land_m);
     const real_t db = real_clamp(p->deadband_m, R(1e-4f), R(0.05f));
     real_t target = s->xi_err_land_m * real_clamp((real_abs(s->xi_err_land_m) - db) / db, R(0.0f), R(1.0f)) *
-                    real_clamp(s->xi_err_land_m > R(0.0f) ? p->step_gain_ahead : p->step_gain_behind,
-                               R(0.5f), R(2.0f));
+                    step_gain(p, s->xi_err_land_m);
 
     /* Reach: the step from the support foothold. */
     const real_t step_nom = ref->foothold_x_m[swing] - ref->foothold_x_m[sup];
@@ -268,15 +273,11 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
     }
     follow_target(p, s);
     /* The reach in capture-point terms: the foothold moves gain times it. */
-    const real_t gain = real_clamp(s->xi_err_m > R(0.0f) ? p->step_gain_ahead : p->step_gain_behind,
-                                   R(0.5f), R(2.0f));
-    update_time_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo) / gain, span_nom + s->target_m,
-                     ref->phase_duration_s);
+    update_time_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo) / step_gain(p, s->xi_err_m),
+                     span_nom + s->target_m, ref->phase_duration_s);
     end_swing_early(p, s, in, ref);
 }
 
-/* The swing foot on the plan's quintic from its lift-off point to the new
- * foothold: the nominal path's progress q = (x - a) / (b - a), stretched. */
 /* A swing on its own clock: the plan's shape at the swing's phase, its
  * rates at the clock's rate; at its foothold, at rest, once it is over. */
 static void retime_swing(const sa_params_t *p, const sa_state_t *s, real_t a_new, real_t b_new,
@@ -295,6 +296,9 @@ static void retime_swing(const sa_params_t *p, const sa_state_t *s, real_t a_new
     f->zdd_m_s2 = p->swing_height_m * g.ddbeta * cd * cd;
 }
 
+/* The swing foot on the plan's path from its lift-off point to the new
+ * foothold: the nominal path's progress q = (x - a) / (b - a), stretched;
+ * on its own clock, the plan's shape re-timed. */
 static void move_swing(const sa_params_t *p, const sa_state_t *s, gait_ref_t *ref)
 {
     const int swing = s->swing_leg, sup = other_leg(swing);

@@ -39,7 +39,7 @@ from pathlib import Path
 
 from . import executor, gait_metrics
 from .paths import INPROC_BIN
-from .sweep import PAPER_ONSET_S, outcome
+from .sweep import PAPER_ONSET_S, _check, _session_cmd, outcome
 
 PUSH_S = 0.2
 DURATION_S = 6.0
@@ -119,13 +119,11 @@ def run_session(binary: Path, omega: float, zeta: float, force_n: float, comp: b
                 duration_s: float = DURATION_S) -> RunFigures:
     with tempfile.TemporaryDirectory(prefix="tradeoff-") as tmp:
         out = Path(tmp)
-        cmd = [str(binary), "--out", str(out), "--mode", "walk", "--duration", repr(duration_s),
-               "--push", repr(force_n), "--push-start", repr(onset_s), "--push-duration", repr(push_s),
-               "--comp", "on" if comp else "off", "--base-omega-x", repr(omega), "--base-zeta", repr(zeta),
-               "--bus-log", str(out / "bus.log"), "--quiet", "--end-on-fall"]
-        r = subprocess.run(cmd, capture_output=True, text=True)
-        if r.returncode != 0:
-            raise RuntimeError(f"{' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()}")
+        # The sweep's own session, with the base impedance and the record the figures need.
+        cmd = _session_cmd(binary, out, onset_s, duration_s, push_s, truth=True)
+        cmd += ["--push", repr(force_n), "--comp", "on" if comp else "off", "--base-omega-x", repr(omega),
+                "--base-zeta", repr(zeta), "--bus-log", str(out / "bus.log")]
+        _check(cmd, subprocess.run(cmd, capture_output=True, text=True))
         return figures(out, force_n, comp, onset_s + push_s)
 
 
