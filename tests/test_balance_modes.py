@@ -45,10 +45,34 @@ def test_a_pushed_robot_steps_where_it_planned_and_walks_on(tmp_path, built):
     k_ds = next(k for k in range(int(1.8 / 0.001), len(trace)) if trace["segment"][k] == 2)
     planned = float(trace["step_delta"][k_ds - 1])
     assert planned > 0.1
-    after = k_ds + 100
+    # The landed (left) foot settled on its pad 0.1 s after the landing,
+    # against the support (right) foot as it stood at the landing (a long
+    # step lifts it at once), both against the unpushed walk's feet at the
+    # end of its own double support (planned 2.2..2.3 s).
+    after, nominal_k = k_ds + 100, int(round(2.3 / 0.001))
+    moved = (pushed["foot_l_x"][after] - nominal["foot_l_x"][nominal_k]) - \
+            (pushed["foot_r_x"][k_ds - 1] - nominal["foot_r_x"][nominal_k])
+    assert moved == pytest.approx(planned, abs=0.015)
     from biped_hil import gait_metrics
     steps_after = [t for t in gait_metrics.step_times(pushed) if t > 2.0]
     assert len(steps_after) >= 5
+
+
+def test_dcm_balance_alone_keeps_the_true_zmp_off_the_toe_at_15n(tmp_path):
+    """The paper's +15 N at its onset (1.8..2.0 s) under the DCM law alone:
+    fixed footholds, no compensator. The robot walks on inside the plant's
+    model, and the plant's true ZMP in single support proper stays off the
+    toe (4.5 cm: the sole's 5 cm less its 5 mm margin), as the sensed one
+    does."""
+    out = tmp_path / "dcm15"
+    r = run([HIL, "run", "--scenario", "push15", "--balance", "dcm", "--comp", "off", "--transport",
+             "inprocess", "--out", out, "--quiet"])
+    assert r.returncode == 0, r.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["balance"] == "dcm" and not s["stepping"] and not s["compensation"]
+    assert not s["fell"] and s["model_valid"] and s["steps_after_push"] >= 5
+    assert s["zmp_true_max_m"] < 0.045 and s["zmp_max_m"] < 0.045
+    assert s["time_outside_boundary_s"] > 0.1        # the push took it past the band: the law acted
 
 
 @pytest.mark.parametrize("args,needle", [

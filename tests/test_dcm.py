@@ -84,7 +84,7 @@ def test_closed_around_a_pendulum_the_dcm_error_decays_at_k_minus_1_times_omega(
 
 def test_the_default_gain_is_the_documented_one():
     d = balance.dcm_defaults()
-    assert d["gain"] == pytest.approx(1.5) and d["omega"] == pytest.approx(math.sqrt(9.81 / 0.58), abs=0.01)
+    assert d["gain"] == pytest.approx(5.0) and d["omega"] == pytest.approx(math.sqrt(9.81 / 0.58), abs=0.01)
 
 
 def test_the_commanded_cop_moves_at_most_its_rate():

@@ -515,8 +515,12 @@ static void compensate(fw_app_t *app, real_t support_x_m)
      * cubic. Letting it act until the step moved cost up to 3 N of the
      * push survived at the late onsets of the mode sweep. */
     const int stepping = sa_moving(&app->cfg.step_adjust, &app->sa);
+    /* The DCM law holds a capture point inside the sole by itself; a lift
+     * there is paid back by a lowering that brakes less through the next
+     * support. Last cycle's verdict: the law runs after this. */
+    const int dcm_holds = app->cfg.walk.balance == WALK_BALANCE_DCM && !app->walk_out.dcm_beyond;
     const int single = r->phase == GAIT_PHASE_SS && app->support_leg >= 0 && !app->contact[swing].in_contact &&
-                       !stepping;
+                       !stepping && !dcm_holds;
     zc_input_t in;
     in.zmp_valid = app->zmp.valid && single;
     in.zmp_rel_m = app->zmp_rel_m;

@@ -26,7 +26,7 @@ const char fw_options_help[] =
     "  --base-zeta Z         the base impedance's damping ratio, every axis, 0.1..5 (default 1)\n"
     "  --balance paper|dcm   how the base's x acceleration is chosen (default paper: the base\n"
     "                        impedance above; dcm: the capture point's CoP law, beyond the paper)\n"
-    "  --dcm-gain K          the DCM law's CoP per DCM error, 1..10 (default 1.5)\n"
+    "  --dcm-gain K          the DCM law's CoP per DCM error, 1..10 (default 5)\n"
     "  --stepping on|off     capture-point stepping: each landing re-planned from the measured DCM\n"
     "                        (default off: the paper's fixed footholds; beyond the paper)\n"
     "  --step-gain G         with --stepping: a step ahead moves G times the predicted DCM error,\n"

@@ -4,11 +4,13 @@ void dcm_params_default(dcm_params_t *p)
 {
     /* z0 = 0.58 m; the node sets it from its gait plan at each walk's start. */
     p->omega_rad_s = R(4.11f);
-    /* The DCM error decays at (k - 1) w. As an impedance on the base the
-     * law is a stiffness w^2 (k - 1) with a damping ratio k / (2 sqrt(k - 1)),
-     * which is smallest, critical, at k = 2: a CoP shift of 2 cm per cm of
-     * DCM error, and an equivalent base stiffness of w instead of 8 rad/s. */
-    p->gain = R(1.5f);
+    /* The DCM error decays at (k - 1) w. With fixed footholds a hard push
+     * is survived only with the CoP on the sole's edge from its first tens
+     * of milliseconds: the error grows at F / (m w) meanwhile, and the next
+     * support cannot take back more than its sole holds. k = 5 puts the CoP
+     * there at about 1 cm of error; lower gains reached it later and lost
+     * the paper's 15 N push a step after it (docs/firmware.md). */
+    p->gain = R(5.0f);
     /* 5 m/s: a 24 cm step crossed in about 50 ms, inside the double
      * support's 0.1 s; 2 m/s held the CoP back from the front foot that
      * brakes a hard push. */

@@ -1,19 +1,23 @@
-/* Divergent component of motion (capture point) balance of the base in x:
- * a modern alternative to the paper's stiff time-indexed base impedance,
- * selected by walk_params_t.balance (docs/firmware.md, "Balance modes").
+/* Divergent component of motion (capture point) balance in x: a modern
+ * alternative to the paper's stiff time-indexed base impedance, selected
+ * by walk_params_t.balance (docs/firmware.md, "Balance modes").
  *
- * The base is taken as the linear inverted pendulum of the gait planner,
+ * The robot is taken as the linear inverted pendulum of the gait planner,
  *     x'' = w^2 (x - p) + u,   w = sqrt(g / z0),
  * u the GCIPM's swing-leg forcing, p the centre of pressure. Its divergent
  * component xi = x + x'/w moves as xi' = w (xi - p) + u / w, so only the
  * CoP steers it. The reference (x_r, x_r', x_r'') defines the reference
  * CoP p_r = x_r - (x_r'' - u) / w^2 and xi_r; the law commands
  *     p = p_r + k (xi - xi_r),   clamped to [cop_lo, cop_hi],
- * and realises it through the base's acceleration x'' = w^2 (x - p) + u.
- * Unsaturated the DCM error decays as exp(-(k - 1) w t) for k > 1, and the
- * CoM follows it at w: the base is as stiff as the pendulum lets it be,
- * not stiffer, so a push moves the CoP in proportion to what it did to the
- * DCM instead of saturating the sole.
+ * and realises it through the acceleration x'' = w^2 (x - p) + u.
+ * Unsaturated the DCM error decays as exp(-(k - 1) w t) for k > 1.
+ *
+ * x is the whole robot's CoM expressed on the base's reference: the
+ * walking controller passes x_r plus the CoM's error, so that a push,
+ * which moves the base and not the swing foot, counts for the mass that
+ * moved. In single support the controller puts p - p_r on top of the CoP
+ * the whole body needs for the plan itself (walk_ctrl.c,
+ * dcm_support_moment).
  *
  * The commanded CoP moves at most cop_rate_max_m_s (dcm_state_t keeps the
  * last one): a foot that touches down widens the CoP's range at once, but

@@ -52,9 +52,11 @@ void walk_params_default(walk_params_t *p)
     p->base_zeta = R(1.0f);
     p->balance = WALK_BALANCE_PAPER;
     dcm_params_default(&p->dcm);
-    /* The same 5 mm as the sole limit below: 1 cm left the stepping's
-     * prediction (the CoP on the edge) short of what the ankle did. */
-    p->dcm_cop_margin_m = R(0.005f);
+    /* A millimetre inside the sole limit below, so that the realised CoP
+     * stays off the toe (the sole less 5 mm); wider margins lost the 15 N
+     * push at the paper's onset, and left the stepping's prediction (the
+     * CoP on the edge) short of what the ankle did. */
+    p->dcm_cop_margin_m = R(0.006f);
     p->modulation = 1;
     p->touchdown_min_phase = R(0.0f);
     p->pad_thickness_m = R(0.01f);
@@ -296,16 +298,12 @@ static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], i
 
 /* Everything in step 4 is linear in the base's x acceleration: one unit of
  * it moves each leg's joints by -J_leg^-1 J_base e_x, the inverse dynamics
- * by H dqdd, the support wrench by J_c,base^-T dgen. Moves the x
- * acceleration so that the supporting foot's moment about its ground point
- * (c_g now) becomes c_target. Returns 0, changing nothing, where the moment
- * hardly depends on it. */
-static int steer_base_x(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
-                        const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3], const real_t At[3][3],
-                        real_t za, real_t c_g, real_t c_target, real_t qdd[FBD_NDOF], real_t gen[FBD_NDOF],
-                        fbd_wrench_t *wc)
+ * by H dqdd, the support wrench by J_c,base^-T dgen. Fills those and
+ * returns the supporting foot's moment about its ground point per unit. */
+static real_t base_x_unit(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
+                          const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3], const real_t At[3][3],
+                          real_t za, real_t dqdd[FBD_NDOF], real_t dgen[FBD_NDOF], real_t dw[3])
 {
-    real_t dqdd[FBD_NDOF];
     for (int i = 0; i < FBD_NDOF; ++i) {
         dqdd[i] = R(0.0f);
     }
@@ -320,7 +318,6 @@ static int steer_base_x(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDO
             dqdd[leg_col(leg, j)] = x[j];
         }
     }
-    real_t dgen[FBD_NDOF], dw[3];
     for (int r = 0; r < FBD_NDOF; ++r) {
         dgen[r] = R(0.0f);
         for (int k = 0; k < FBD_NDOF; ++k) {
@@ -328,7 +325,19 @@ static int steer_base_x(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDO
         }
     }
     (void)solve3(At, dgen, R(0.5f), dw);
-    const real_t dc = dw[2] + za * dw[0];
+    return dw[2] + za * dw[0];
+}
+
+/* Moves the x acceleration so that the supporting foot's moment about its
+ * ground point (c_g now) becomes c_target. Returns 0, changing nothing,
+ * where the moment hardly depends on it. */
+static int steer_base_x(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
+                        const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3], const real_t At[3][3],
+                        real_t za, real_t c_g, real_t c_target, real_t qdd[FBD_NDOF], real_t gen[FBD_NDOF],
+                        fbd_wrench_t *wc)
+{
+    real_t dqdd[FBD_NDOF], dgen[FBD_NDOF], dw[3];
+    const real_t dc = base_x_unit(p, H, J, leg_A, At, za, dqdd, dgen, dw);
     if (!(real_abs(dc) > R(0.05f))) {    /* N.m per m/s2: about m z0 = 9 here */
         return 0;
     }
@@ -343,6 +352,63 @@ static int steer_base_x(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDO
     return 1;
 }
 
+/* The whole robot's CoM against the reference's, to first order about the
+ * measured pose: the base's error, and each leg's joints moved as far as
+ * its foot is from its own reference (q_ref - q = A^-1 (dx_foot - J_base
+ * dx_base)); row x of H is the robot's momentum per joint rate, so it
+ * weighs every body by its mass. A push on the base moves the base and
+ * not the swing foot: the CoM's error is the base's times the share of
+ * the mass that went along. */
+static void com_error(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
+                      const real_t J[2][3][FBD_NDOF], const fbd_pose_t foot_pose[2], const gait_ref_t *ref,
+                      const real_t q[FBD_NDOF], const real_t qd[FBD_NDOF], real_t *e_x_m, real_t *e_xd_m_s)
+{
+    const gait_state_t *b = &ref->base;
+    real_t dq[FBD_NDOF], dqd[FBD_NDOF];
+    dq[FBD_BASE_X] = q[FBD_BASE_X] - b->x_m;
+    dq[FBD_BASE_Z] = q[FBD_BASE_Z] - b->z_m;
+    dq[FBD_BASE_PITCH] = q[FBD_BASE_PITCH] - b->pitch_rad;
+    dqd[FBD_BASE_X] = qd[FBD_BASE_X] - b->xd_m_s;
+    dqd[FBD_BASE_Z] = qd[FBD_BASE_Z] - b->zd_m_s;
+    dqd[FBD_BASE_PITCH] = qd[FBD_BASE_PITCH] - b->pitchd_rad_s;
+    for (int leg = 0; leg < 2; ++leg) {
+        const gait_state_t *f = &ref->foot[leg];
+        const real_t dx[3] = { foot_pose[leg].x_m - f->x_m, foot_pose[leg].z_m - f->z_m,
+                               foot_pose[leg].pitch_rad - f->pitch_rad };
+        const real_t dv_ref[3] = { f->xd_m_s, f->zd_m_s, f->pitchd_rad_s };
+        real_t A[3][3], rx[3], rv[3], jx[3], jv[3];
+        for (int r = 0; r < 3; ++r) {
+            real_t v = R(0.0f);
+            for (int c = 0; c < FBD_NDOF; ++c) {
+                v += J[leg][r][c] * qd[c];
+            }
+            rx[r] = dx[r];
+            rv[r] = v - dv_ref[r];
+            for (int c = 0; c < FBD_NBASE; ++c) {
+                rx[r] -= J[leg][r][c] * dq[c];
+                rv[r] -= J[leg][r][c] * dqd[c];
+            }
+            for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
+                A[r][j] = J[leg][r][leg_col(leg, j)];
+            }
+        }
+        (void)solve3(A, rx, p->leg_det_min_m2, jx);
+        (void)solve3(A, rv, p->leg_det_min_m2, jv);
+        for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
+            dq[leg_col(leg, j)] = jx[j];
+            dqd[leg_col(leg, j)] = jv[j];
+        }
+    }
+    real_t ex = R(0.0f), ev = R(0.0f);
+    for (int c = 0; c < FBD_NDOF; ++c) {
+        ex += H[FBD_BASE_X][c] * dq[c];
+        ev += H[FBD_BASE_X][c] * dqd[c];
+    }
+    const real_t mass = real_clamp(H[FBD_BASE_X][FBD_BASE_X], R(1e-3f), R(1e4f));
+    *e_x_m = ex / mass;
+    *e_xd_m_s = ev / mass;
+}
+
 /* 1. The base's acceleration: the paper's impedance (Eq. 7) on every axis,
  * or on z and pitch only with the x row from the capture point's CoP law,
  * whose CoP may lie under any foot on the ground. Returns 1 where the DCM
@@ -350,6 +416,7 @@ static int steer_base_x(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDO
 static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk_input_t *in,
                               const real_t q[FBD_NDOF],
                               const real_t qd[FBD_NDOF], const fbd_pose_t foot_pose[2], const int touched[2],
+                              const real_t H[FBD_NDOF][FBD_NDOF], const real_t J[2][3][FBD_NDOF],
                               real_t qdd[FBD_NDOF], walk_out_t *out)
 {
     const gait_ref_t *ref = in->ref;
@@ -368,11 +435,14 @@ static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk
         out->base_acc_cmd[a] = qdd[a];
     }
     out->dcm = (dcm_out_t){ R(0.0f), R(0.0f), R(0.0f), R(0.0f), R(0.0f), 0 };
+    out->dcm_beyond = 0;
     if (p->balance != WALK_BALANCE_DCM) {
         return 0;
     }
     const robot_model_t *m = &p->model;
-    dcm_input_t d = { q[FBD_BASE_X], qd[FBD_BASE_X], base_ref[WALK_AX_X][0], base_ref[WALK_AX_X][1],
+    real_t e_x, e_xd;
+    com_error(p, H, J, foot_pose, ref, q, qd, &e_x, &e_xd);
+    dcm_input_t d = { base_ref[WALK_AX_X][0] + e_x, base_ref[WALK_AX_X][1] + e_xd, base_ref[WALK_AX_X][0], base_ref[WALK_AX_X][1],
                       base_ref[WALK_AX_X][2], ref->u_m_s2, R(1e4f), R(-1e4f) };
     for (int leg = 0; leg < 2; ++leg) {
         const int role = in->roles.role[leg];
@@ -391,6 +461,38 @@ static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk
     qdd[FBD_BASE_X] = out->dcm.xdd_cmd_m_s2;
     out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
     return 1;
+}
+
+/* The DCM law's CoP on one foot, as the supporting foot's moment about its
+ * ground point (c_g now, for this cycle's accelerations). The law's
+ * pendulum (the base with the swing leg's planned forcing) is not the
+ * robot: the CoP the whole body needs for the plan's own base
+ * acceleration (p_plan, linear in it) lies up to 2 cm ahead of the
+ * pendulum's in single support, and tracking the plan on the pendulum's
+ * CoP left a standing DCM error that used that much of the sole before any
+ * push. So the law's feedback p - p_r goes on top of p_plan, scaled by
+ * g / (g + z''): a base accelerating up (the compensator's lift) brakes
+ * more per centimetre of CoP. Flags a capture point beyond the sole
+ * (out->dcm_beyond): the ankle alone cannot bring it back. */
+static real_t dcm_support_moment(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
+                                 const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3],
+                                 const real_t At[3][3], fbd_pose_t ankle, real_t load, real_t c_g, real_t c_lo,
+                                 real_t c_hi, real_t xdd_plan_m_s2, const real_t qdd[FBD_NDOF], walk_out_t *out)
+{
+    const robot_model_t *m = &p->model;
+    const real_t za = real_clamp(ankle.z_m, R(0.0f), R(0.5f));
+    real_t dqdd[FBD_NDOF], dgen[FBD_NDOF], dw[3];
+    const real_t dc = base_x_unit(p, H, J, leg_A, At, za, dqdd, dgen, dw);
+    const real_t c_plan = c_g + dc * (xdd_plan_m_s2 - qdd[FBD_BASE_X]);
+    const real_t cop_plan = ankle.x_m - c_plan / (load > R(1.0f) ? load : R(1.0f));
+    const real_t g = m->gravity_m_s2;
+    const real_t lift = real_clamp(g + qdd[FBD_BASE_Z], R(0.5f) * g, R(2.0f) * g);
+    const real_t heel = ankle.x_m - m->sole_heel_m + p->dcm_cop_margin_m;
+    const real_t toe = ankle.x_m + m->sole_toe_m - p->dcm_cop_margin_m;
+    const real_t capture = cop_plan + (out->dcm.xi_m - out->dcm.xi_ref_m);
+    out->dcm_beyond = capture > toe || capture < heel;
+    const real_t cop = real_clamp(cop_plan + (out->dcm.cop_cmd_m - out->dcm.cop_ref_m) * g / lift, heel, toe);
+    return real_clamp((ankle.x_m - cop) * load, c_lo, c_hi);
 }
 
 void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_out_t *out)
@@ -425,12 +527,12 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         fbd_foot_pose(m, q, leg, &foot_pose[leg]);
     }
 
-    real_t qdd[FBD_NDOF];
-    const int dcm_cop = base_acceleration(p, s, in, q, qd, foot_pose, touched, qdd, out);
-
-    /* 2. Foot accelerations, 3. joint accelerations. */
     real_t H[FBD_NDOF][FBD_NDOF];
     fbd_mass_matrix(m, q, H);
+    real_t qdd[FBD_NDOF];
+    const int dcm_cop = base_acceleration(p, s, in, q, qd, foot_pose, touched, H, J, qdd, out);
+
+    /* 2. Foot accelerations, 3. joint accelerations. */
     int support = -1;
     int pressing[2] = { 0, 0 };          /* a free foot on the ground: force mode */
     real_t leg_A[2][3][3];               /* each leg's Jacobian block, for the relaxation below */
@@ -636,11 +738,8 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
          * where the rear foot's limits shrink to nothing with its load.) */
         const int ahead = shifter >= 0 && foot_pose[shifter].x_m > ankle.x_m;
         if (dcm_cop && shifter < 0) {
-            /* The DCM law's CoP on one foot, realised through the whole
-             * body: its pendulum (the base with the swing leg's planned
-             * forcing) put the CoP centimetres from where the torques
-             * did, at the heel most of all. */
-            const real_t c_dcm = real_clamp((ankle.x_m - out->dcm.cop_cmd_m) * load, c_lo, c_hi);
+            const real_t c_dcm = dcm_support_moment(p, H, J, leg_A, At, ankle, load, c_g, c_lo, c_hi,
+                                                    ref->base.xdd_m_s2, qdd, out);
             if (steer_base_x(p, H, J, leg_A, At, za, c_g, c_dcm, qdd, gen, &wc)) {
                 out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
                 c_g = wc.my_nm + za * wc.fx_n;

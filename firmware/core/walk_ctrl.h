@@ -184,6 +184,7 @@ typedef struct {
     real_t foot_mass[2][WALK_NAX];      /* M_u = Lambda_ii of the free legs (0 for the support leg) */
     real_t foot_damping[2][WALK_NAX];   /* B_u as applied */
     dcm_out_t dcm;                      /* WALK_BALANCE_DCM: the law's figures (zero otherwise) */
+    int dcm_beyond;                     /* single support: the capture point beyond the CoP's range */
     fbd_wrench_t support_wrench;        /* w_c, after the sole limit */
     fbd_wrench_t free_wrench[2];        /* the free feet's wrenches the torques assume (measured, or pressed) */
     int support_leg;                    /* -1 when no leg supports */
