@@ -1,3 +1,6 @@
+
+
+
 #include "walk_ctrl.h"
 
 void walk_params_default(walk_params_t *p)
@@ -57,6 +60,11 @@ void walk_params_default(walk_params_t *p)
      * push at the paper's onset, and left the stepping's prediction (the
      * CoP on the edge) short of what the ankle did. */
     p->dcm_cop_margin_m = R(0.006f);
+    /* In double support the law's CoP is the pendulum's alone (no
+     * whole-body step with two feet down), and it lands centimetres off: at
+     * the sole's margin the front foot rolled onto its toe as the rear one
+     * unloaded. */
+    p->dcm_ds_margin_m = R(0.010f);
     p->modulation = 1;
     p->touchdown_min_phase = R(0.0f);
     p->pad_thickness_m = R(0.01f);
@@ -444,11 +452,16 @@ static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk
     com_error(p, H, J, foot_pose, ref, q, qd, &e_x, &e_xd);
     dcm_input_t d = { base_ref[WALK_AX_X][0] + e_x, base_ref[WALK_AX_X][1] + e_xd, base_ref[WALK_AX_X][0], base_ref[WALK_AX_X][1],
                       base_ref[WALK_AX_X][2], ref->u_m_s2, R(1e4f), R(-1e4f) };
+    int on_ground = 0;
+    for (int leg = 0; leg < 2; ++leg) {
+        on_ground += in->roles.role[leg] == WALK_ROLE_SUPPORT || touched[leg];
+    }
+    const real_t margin = on_ground > 1 ? p->dcm_ds_margin_m : p->dcm_cop_margin_m;
     for (int leg = 0; leg < 2; ++leg) {
         const int role = in->roles.role[leg];
         if (role == WALK_ROLE_SUPPORT || touched[leg]) {
-            const real_t heel = foot_pose[leg].x_m - m->sole_heel_m + p->dcm_cop_margin_m;
-            const real_t toe = foot_pose[leg].x_m + m->sole_toe_m - p->dcm_cop_margin_m;
+            const real_t heel = foot_pose[leg].x_m - m->sole_heel_m + margin;
+            const real_t toe = foot_pose[leg].x_m + m->sole_toe_m - margin;
             d.cop_lo_m = heel < d.cop_lo_m ? heel : d.cop_lo_m;
             d.cop_hi_m = toe > d.cop_hi_m ? toe : d.cop_hi_m;
         }

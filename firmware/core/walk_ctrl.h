@@ -136,6 +136,7 @@ typedef struct {
     int balance;                 /* WALK_BALANCE_* */
     dcm_params_t dcm;            /* WALK_BALANCE_DCM; omega from the gait plan */
     real_t dcm_cop_margin_m;     /* the DCM law's CoP kept this far inside the feet on the ground */
+    real_t dcm_ds_margin_m;      /* ... and this far with both feet on the ground */
     int modulation;              /* 1: the paper; 0: the ablation */
     /* A swing foot's contact before this fraction of its single support is
      * a scuff, not its touchdown (0..1; 0, the paper: any contact lands). */

@@ -24,10 +24,15 @@ def test_plant_stop_trips_the_watchdog(vcan, tmp_path):
             deadline = time.monotonic() + 120.0
             while protocol.decode(0x300, wait_for(bus, 0x300).data)["st_cycle"] < 300:
                 assert time.monotonic() < deadline, "the session did not reach cycle 300 in 120 s"
-        s.sim.kill()
-        s.sim.wait()
-        # 10 cycles x 50 ms of waiting, with margin for the emulated CPU.
-        time.sleep(3.0)
+            s.sim.kill()
+            s.sim.wait()
+            # 10 cycles x 50 ms of waiting: until the node says SAFE on the
+            # bus, however loaded the (emulated) machine is, then a second
+            # for candump to write what it received.
+            deadline = time.monotonic() + 60.0
+            while protocol.decode(0x300, wait_for(bus, 0x300).data)["st_state"] != STATE_SAFE:
+                assert time.monotonic() < deadline, "the node did not reach SAFE within 60 s of the plant's death"
+        time.sleep(1.0)
     finally:
         fw, _ = s.stop()
     last_complete = fw["last_complete_cycle"]
