@@ -12,7 +12,7 @@ CC        ?= cc
 CXX       ?= c++
 # No -march=native: the same binaries run on the host and in the VM's
 # baseline x86-64 CPU and must give the same floating-point results.
-OPT       := -O2 -g -fno-fast-math
+OPT       := -O2 -g -fno-fast-math -ffp-contract=off
 # Header dependencies are tracked by the compiler (-MMD), not by hand.
 DEPFLAGS  := -MMD -MP
 CFLAGS_COMMON := -std=c11 $(OPT) $(DEPFLAGS) -Wall -Wextra -Werror
@@ -42,7 +42,7 @@ BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
             $(BUILD)/walk-cost
 
-.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench clean help
+.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware clean help
 all: $(BINARIES)
 
 help:
@@ -54,6 +54,7 @@ help:
 	@echo "make sweep   the push-recovery sweep, in-process over the cores (out/sweep)"
 	@echo "make tradeoff the paper's four push outcomes over a grid of base impedances (out/tradeoff)"
 	@echo "make bench   benchmark report (build/bench/report.md)"
+	@echo "make firmware the node for a Cortex-M4F (QEMU mps2-an386): build/m4/biped-fw.elf, .bin, .map, size.txt"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
 	@echo "make clean   remove build/"
 
@@ -84,7 +85,7 @@ $(BUILD)/obj/gen/codec_table.o: $(GEN)/codec_table.c $(GEN)/biped.h
 
 $(BUILD)/obj/protocol/%.o: protocol/%.c
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_COMMON) -c $< -o $@
+	$(CC) $(CFLAGS_COMMON) -Ifirmware/app -c $< -o $@
 
 $(BUILD)/obj/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)
@@ -142,7 +143,7 @@ $(BUILD)/obj/tools/codec_check.o: tools/codec_check.c $(GEN)/biped.h
 
 # The node logic and core as a shared library for the pytest bindings
 # (tests/fwapp.py): position-independent copies of the same sources.
-PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/balance_shim.c
+PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/slink.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/balance_shim.c
 PIC_OBJ := $(patsubst %.c,$(BUILD)/pic/%.o,$(PIC_SRC)) $(BUILD)/pic/gen/biped.o
 $(BUILD)/pic/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)
@@ -158,14 +159,14 @@ $(BUILD)/libfwapp.so: $(PIC_OBJ)
 
 # Host tests first (fast), then the HIL tests over vcan: directly where
 # vcan0 exists, else all of them inside one VM boot.
-test: all
+test: all firmware
 	$(PY) -m pytest -q tests -m "not hil"
 	$(HIL) hil-tests -- -q
 
-test-host: all
+test-host: all firmware
 	$(PY) -m pytest -q tests -m "not hil"
 
-test-hil: all
+test-hil: all firmware
 	$(HIL) hil-tests -- -q
 
 demo: all
@@ -188,4 +189,42 @@ bench: all
 clean:
 	rm -rf $(BUILD)
 
--include $(shell find $(BUILD)/obj $(BUILD)/pic -name '*.d' 2>/dev/null)
+-include $(shell find $(BUILD)/obj $(BUILD)/pic $(BUILD)/m4/obj -name '*.d' 2>/dev/null)
+
+# The node for a Cortex-M4F with FPU, on QEMU's mps2-an386 (docs/mcu.md):
+# the same core, app and generated codec, the board port beside the Linux
+# one. No FMA contraction, so that a product rounds where the source says.
+ARM_CC    := arm-none-eabi-gcc
+M4        := $(BUILD)/m4
+M4_CPU    := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb
+M4_OPT    := -O2 -g -fno-fast-math -ffp-contract=off -ffunction-sections -fdata-sections -fstack-usage
+M4_BOARD  := firmware/port/mps2_an386
+M4_SRC    := $(CORE_SRC) $(APP_SRC) $(wildcard $(M4_BOARD)/*.c) protocol/e2e.c protocol/slink.c
+M4_OBJ    := $(patsubst %.c,$(M4)/obj/%.o,$(M4_SRC)) $(M4)/obj/gen/biped.o
+M4_INC    := $(INC) -I$(M4_BOARD)
+
+firmware: $(M4)/biped-fw.elf $(M4)/biped-fw.bin $(M4)/size.txt
+
+$(M4)/.toolchain:
+	@command -v $(ARM_CC) >/dev/null || { echo "make firmware: $(ARM_CC) is missing: run 'make setup'" >&2; exit 3; }
+	@mkdir -p $(M4) && touch $@
+
+$(M4)/obj/firmware/core/%.o: firmware/core/%.c | $(M4)/.toolchain
+	@mkdir -p $(dir $@)
+	$(ARM_CC) -std=c11 $(M4_CPU) $(M4_OPT) $(DEPFLAGS) -Wall -Wextra -Werror -Wdouble-promotion -Wconversion \
+	    -Wshadow -Wstrict-prototypes -ffreestanding -fno-builtin-malloc -Ifirmware/core -c $< -o $@
+$(M4)/obj/gen/biped.o: $(GEN)/biped.c | $(M4)/.toolchain
+	@mkdir -p $(dir $@)
+	$(ARM_CC) -std=c11 $(M4_CPU) $(M4_OPT) $(DEPFLAGS) -Wall -I$(GEN) -c $< -o $@
+$(M4)/obj/%.o: %.c $(GEN)/biped.h | $(M4)/.toolchain
+	@mkdir -p $(dir $@)
+	$(ARM_CC) -std=c11 $(M4_CPU) $(M4_OPT) $(DEPFLAGS) -Wall -Wextra -Werror $(M4_INC) -c $< -o $@
+
+$(M4)/biped-fw.elf: $(M4_OBJ) $(M4_BOARD)/mps2_an386.ld
+	$(ARM_CC) $(M4_CPU) -nostartfiles --specs=nano.specs --specs=nosys.specs -T $(M4_BOARD)/mps2_an386.ld \
+	    -Wl,--gc-sections -Wl,-Map=$(M4)/biped-fw.map -o $@ $(M4_OBJ) -lm
+$(M4)/biped-fw.bin: $(M4)/biped-fw.elf
+	arm-none-eabi-objcopy -O binary $< $@
+$(M4)/size.txt: $(M4)/biped-fw.elf
+	arm-none-eabi-size -A -d $< > $@
+	@arm-none-eabi-size -B -d $<

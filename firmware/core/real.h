@@ -12,12 +12,16 @@
 
 #include <math.h>
 
+#include "trig.h"
+
 typedef float real_t;
 
 #define R(x) ((real_t)(x))
 
-static inline real_t real_sin(real_t x) { return sinf(x); }
-static inline real_t real_cos(real_t x) { return cosf(x); }
+/* The core's own sine and cosine (trig.h), not libm's: the same bits on
+ * every CPU. fabsf and sqrtf are exact in IEEE-754 everywhere. */
+static inline real_t real_sin(real_t x) { return trig_sin(x); }
+static inline real_t real_cos(real_t x) { return trig_cos(x); }
 static inline real_t real_abs(real_t x) { return fabsf(x); }
 /* Callers pass x >= 0 (the gait planner: g / z0 once per plan). */
 static inline real_t real_sqrt(real_t x) { return sqrtf(x); }

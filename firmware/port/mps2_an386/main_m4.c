@@ -1,0 +1,177 @@
+/* biped-fw on an emulated Cortex-M4F (QEMU mps2-an386): the node of
+ * main_linux.c, its frames on the board's UART as slink frames (a host
+ * bridge puts them on vcan0), its command line and exit code through
+ * semihosting. The cycle is fw_app's, the same object code as the host's
+ * built for this CPU. */
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "board.h"
+#include "fw_app.h"
+#include "fw_options.h"
+#include "slink.h"
+
+#define EXIT_USAGE 2
+#define EXIT_NO_DEVICES 4
+#define MAX_ARGS 64
+
+typedef struct {
+    long cycles;                /* < 0: run until the host stops the emulation */
+    uint32_t fb_timeout_ms;
+    uint32_t boot_timeout_ms;
+    int autostart;
+    int quiet;
+    fw_config_t cfg;
+} options_t;
+
+static const char k_usage[] =
+    "usage: qemu-system-arm -M mps2-an386 -kernel biped-fw.elf -semihosting-config enable=on,arg=biped-fw,...\n"
+    "The biped controller on an emulated Cortex-M4F: SYNC master of the 1 kHz lockstep cycle, its CAN FD\n"
+    "frames on UART0 as slink frames (build/can-uart-bridge puts them on vcan0).\n\n"
+    "  --cycles N            run N control cycles, then exit (default: until the emulation stops)\n"
+    "  --duration S          run S seconds of control time, then exit\n"
+    "  --fb-timeout-ms N     how long to wait for a cycle's feedback, board time (default 200)\n"
+    "  --boot-timeout-s S    how long to wait for the devices' first answer (default 10)\n"
+    "  --no-autostart        stay in STANDBY until FW_CMD says STAND\n"
+    "  --quiet               no progress on the console\n";
+
+static int parse_long(const char *text, double lo, double hi, double *out)
+{
+    char *end = 0;
+    if (!text) {
+        return 0;
+    }
+    *out = strtod(text, &end);
+    return end != text && *end == '\0' && *out >= lo && *out <= hi;
+}
+
+static void fail_usage(const char *a, const char *b)
+{
+    board_puts("biped-fw (m4): ");
+    board_puts(a);
+    board_puts(b);
+    board_puts(" (see --help)\n");
+}
+
+/* The controller's options through fw_options (their one home, shared
+ * with the host build), then the port's own. 0, or -1 after a message. */
+static int parse_options(int argc, char **argv, options_t *o)
+{
+    *o = (options_t){ -1, 200u, 10000u, 1, 0, { 0 } };
+    fw_config_default(&o->cfg);
+    char err[160];
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : 0;
+        const int r = fw_options_apply(&o->cfg, a, v, err, sizeof(err));
+        double x;
+        if (r < 0) {
+            fail_usage(err, "");
+            return -1;
+        }
+        if (r == 1) {
+            ++i;
+        } else if (strcmp(a, "--help") == 0) {
+            board_puts(k_usage);
+            board_puts(fw_options_help);
+            board_exit(0);
+        } else if (strcmp(a, "--cycles") == 0 && parse_long(v, 1.0, 1.0e9, &x)) {
+            o->cycles = (long)x;
+            ++i;
+        } else if (strcmp(a, "--duration") == 0 && parse_long(v, 0.001, 1.0e6, &x)) {
+            o->cycles = (long)(x * 1000.0 + 0.5);
+            ++i;
+        } else if (strcmp(a, "--fb-timeout-ms") == 0 && parse_long(v, 1.0, 60000.0, &x)) {
+            o->fb_timeout_ms = (uint32_t)x;
+            ++i;
+        } else if (strcmp(a, "--boot-timeout-s") == 0 && parse_long(v, 0.001, 3600.0, &x)) {
+            o->boot_timeout_ms = (uint32_t)(x * 1000.0);
+            ++i;
+        } else if (strcmp(a, "--no-autostart") == 0) {
+            o->autostart = 0;
+        } else if (strcmp(a, "--quiet") == 0) {
+            o->quiet = 1;
+        } else {
+            fail_usage("unknown option or bad value: ", a);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static slink_decoder_t g_link;
+
+static void send_frames(const fw_frame_t *frames, size_t n)
+{
+    uint8_t wire[SLINK_MAX_ENCODED];
+    for (size_t i = 0; i < n; ++i) {
+        const size_t len = slink_encode(&frames[i], wire, sizeof(wire));
+        board_link_write(wire, len);
+    }
+}
+
+/* Receives until every device answered or the board's clock passed the
+ * deadline. */
+static void collect_feedback(fw_app_t *app, uint32_t timeout_ms)
+{
+    const uint32_t t0 = board_ms();
+    fw_frame_t f;
+    while (!fw_app_feedback_complete(app) && board_ms() - t0 < timeout_ms) {
+        const int c = board_link_getc();
+        if (c >= 0 && slink_decode_byte(&g_link, (uint8_t)c, &f)) {
+            fw_app_rx(app, &f);
+        }
+    }
+}
+
+/* Cycle 0 doubles as the boot handshake, as on the host: SYNC(0) repeated
+ * every 100 ms until every device answers. 0, or 1 on the timeout. */
+static int boot(fw_app_t *app, const options_t *o, const fw_frame_t *sync0)
+{
+    const uint32_t t0 = board_ms();
+    while (board_ms() - t0 < o->boot_timeout_ms) {
+        send_frames(sync0, 1);
+        collect_feedback(app, 100u);
+        if (fw_app_feedback_complete(app)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+int main(void)
+{
+    static char cmdline[1024];
+    char *argv[MAX_ARGS];
+    const int argc = board_cmdline(cmdline, sizeof(cmdline), argv, MAX_ARGS);
+    static options_t o;
+    if (parse_options(argc, argv, &o) != 0) {
+        return EXIT_USAGE;
+    }
+    board_init();
+    slink_decoder_init(&g_link);
+    o.cfg.autostart = o.autostart;
+    static fw_app_t app;
+    fw_app_init(&app, &o.cfg);
+    if (!o.quiet) {
+        board_puts("biped-fw (m4): up, SYNC master on UART0\n");
+    }
+    fw_frame_t out[8];
+    fw_frame_t sync;
+    for (long k = 0; o.cycles < 0 || k < o.cycles; ++k) {
+        fw_app_begin_cycle(&app, &sync);
+        if (k == 0) {
+            if (boot(&app, &o, &sync) != 0) {
+                board_puts("biped-fw (m4): no device answered SYNC within the boot timeout; is the bridge "
+                           "up and biped-sim running on its interface?\n");
+                return EXIT_NO_DEVICES;
+            }
+        } else {
+            send_frames(&sync, 1);
+            collect_feedback(&app, o.fb_timeout_ms);
+        }
+        const size_t n = fw_app_end_cycle(&app, out, sizeof(out) / sizeof(out[0]));
+        send_frames(out, n);
+    }
+    return 0;
+}

@@ -1,0 +1,82 @@
+"""The node on the emulated Cortex-M4F (QEMU mps2-an386, make firmware):
+one function of the bus on both CPUs. A session recorded in-process with
+the host build is replayed through the ARM ELF over its UART link, and
+every frame the ARM node sends must equal the host node's, to the byte,
+in every cycle. Also its command line and exit codes (docs/mcu.md)."""
+import subprocess
+
+import pytest
+
+from biped_hil import m4, paths
+
+from conftest import run
+
+
+@pytest.fixture(scope="module")
+def elf():
+    return m4.require()
+
+
+def _record(built, out, *args, duration="10"):
+    out.mkdir(parents=True, exist_ok=True)
+    r = run([built.INPROC_BIN, "--out", out, "--quiet", "--no-truth", "--duration", duration,
+             "--bus-log", out / "bus.log", *args])
+    assert r.returncode == 0, r.stderr
+    return out / "bus.log"
+
+
+def test_a_recorded_10s_walk_replays_to_the_byte_on_the_mcu(built, elf, tmp_path):
+    log = _record(built, tmp_path / "walk", "--mode", "walk")
+    r = m4.replay(log, ["--mode", "walk"])
+    assert r.cycles == 10000
+    assert (r.identical, r.first_mismatch, r.dropped) == (r.cycles, None, 0), r.detail
+
+
+def test_the_paper_20n_push_replays_to_the_byte_on_the_mcu(built, elf, tmp_path):
+    """+20 N at 1.8 s with compensation: the compensator, the sole limits
+    and the touchdown modulation all act."""
+    log = _record(built, tmp_path / "push20", "--mode", "walk", "--push", "20", "--comp", "on", duration="6")
+    r = m4.replay(log, ["--mode", "walk", "--comp", "on"])
+    assert r.cycles == 6000
+    assert (r.identical, r.first_mismatch, r.dropped) == (r.cycles, None, 0), r.detail
+
+
+def _qemu(tmp_path, *node_args, timeout=120):
+    argv = m4.qemu_argv(tmp_path / "link.sock", node_args, icount=True)
+    # No bridge: the link is a socket nobody connects to (QEMU need not wait).
+    argv = [a.replace("wait=on", "wait=off") for a in argv]
+    r = subprocess.run(argv, capture_output=True, text=True, timeout=timeout)
+    # Semihosting's console is QEMU's stderr, beside QEMU's own warnings
+    # (the board's network chip has no peer).
+    out = "".join(line for line in (r.stdout + r.stderr).splitlines(keepends=True)
+                  if not line.startswith("qemu-system-arm: warning:"))
+    return r.returncode, out
+
+
+def test_help_names_the_link_and_every_controller_option(elf, tmp_path):
+    rc, out = _qemu(tmp_path, "--help")
+    assert rc == 0
+    assert "slink" in out and "--balance paper|dcm" in out and "--cycles N" in out
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--balance", "zmp"], "--balance needs paper or dcm, got 'zmp'"),
+    (["--cycles", "0"], "unknown option or bad value: --cycles"),
+    (["--frobnicate"], "unknown option or bad value: --frobnicate"),
+])
+def test_bad_arguments_exit_2_with_one_line(elf, tmp_path, args, needle):
+    rc, out = _qemu(tmp_path, *args)
+    assert rc == 2
+    assert needle in out and out.count("\n") == 1
+
+
+def test_no_device_on_the_link_exits_4_naming_the_bridge(elf, tmp_path):
+    rc, out = _qemu(tmp_path, "--boot-timeout-s", "0.3")
+    assert rc == 4
+    assert "no device answered SYNC" in out and "bridge" in out
+
+
+def test_a_missing_elf_names_make_firmware(monkeypatch, tmp_path):
+    monkeypatch.setattr(paths, "M4_ELF", tmp_path / "none.elf")
+    with pytest.raises(m4.NotInstalled, match="make firmware"):
+        m4.require()
