@@ -40,7 +40,7 @@ DEV_OBJ  := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(DEV_SRC))
 
 BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/codec-check $(BUILD)/format-check \
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
-            $(BUILD)/walk-cost
+            $(BUILD)/walk-cost $(BUILD)/can-uart-bridge
 
 .PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware clean help
 all: $(BINARIES)
@@ -128,6 +128,13 @@ $(BUILD)/walk-cost: $(BUILD)/obj/tools/walk_cost.o $(CORE_OBJ) $(APP_OBJ) $(PROT
 	$(CC) -o $@ $^ -lm
 
 $(BUILD)/obj/tools/walk_cost.o: tools/walk_cost.c $(GEN)/biped.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
+
+$(BUILD)/can-uart-bridge: $(BUILD)/obj/tools/can_uart_bridge.o $(BUILD)/obj/firmware/port/can_link.o \
+                          $(BUILD)/obj/protocol/slink.o
+	$(CC) -o $@ $^
+$(BUILD)/obj/tools/can_uart_bridge.o: tools/can_uart_bridge.c $(GEN)/biped.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
 

@@ -80,3 +80,29 @@ def test_a_missing_elf_names_make_firmware(monkeypatch, tmp_path):
     monkeypatch.setattr(paths, "M4_ELF", tmp_path / "none.elf")
     with pytest.raises(m4.NotInstalled, match="make firmware"):
         m4.require()
+
+
+def test_node_m4_without_qemu_exits_3_naming_make_setup(monkeypatch, tmp_path, capsys):
+    from biped_hil import cli
+    monkeypatch.setattr(m4, "QEMU", "qemu-system-arm-not-installed")
+    assert cli.main(["run", "--scenario", "walk", "--node", "m4", "--out", str(tmp_path / "o")]) == 3
+    assert "make setup" in capsys.readouterr().err
+
+
+def test_node_m4_in_process_is_a_usage_error(tmp_path, capsys):
+    from biped_hil import cli
+    assert cli.main(["run", "--scenario", "walk", "--node", "m4", "--transport", "inprocess",
+                     "--out", str(tmp_path / "o")]) == 2
+    assert "--node m4 runs over SocketCAN" in capsys.readouterr().err
+
+
+def test_the_bridge_refuses_bad_arguments(built, tmp_path):
+    bridge = str(paths.BRIDGE_BIN)
+    r = run([bridge])
+    assert r.returncode == 2 and "--socket PATH is required" in r.stderr
+    r = run([bridge, "--socket", tmp_path / "s", "--frobnicate"])
+    assert r.returncode == 2 and "unknown or incomplete option '--frobnicate'" in r.stderr
+    r = run([bridge, "--socket", tmp_path / "s", "--connect-timeout-s", "-1"])
+    assert r.returncode == 2 and "--connect-timeout-s needs" in r.stderr
+    r = run([bridge, "--help"])
+    assert r.returncode == 0 and "exit codes" in r.stdout

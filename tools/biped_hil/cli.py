@@ -20,7 +20,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from . import busload, campaign, scenario, session, vm
+from . import busload, campaign, m4, scenario, session, vm
 from .paths import ROOT, VENV_BIN
 
 EXIT_FELL, EXIT_USAGE, EXIT_ENV, EXIT_SESSION = 1, 2, 3, 4
@@ -101,6 +101,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="session length, s of simulated time")
     run.add_argument("--transport", choices=("socketcan", "inprocess"), default="socketcan")
     run.add_argument("--iface", default="vcan0", help="CAN FD interface (default vcan0)")
+    run.add_argument("--node", choices=("host", "m4"), default="host",
+                     help="SocketCAN: the controller as build/biped-fw (host, default) or as the Cortex-M4F ELF "
+                     "on QEMU's mps2-an386 behind build/can-uart-bridge (m4; make firmware, docs/mcu.md)")
     run.add_argument("--realtime", action="store_true", help="1 kHz timer instead of lockstep")
     run.add_argument("--candump", action="store_true",
                      help="SocketCAN: candump watches too, into candump.log (bus.log is the plant's own record)")
@@ -203,6 +206,16 @@ def cmd_run(args, argv) -> int:
     if args.duration is not None and not (0 < args.duration <= 1e5):
         print("biped-hil: --duration needs 0 < S <= 100000", file=sys.stderr)
         return EXIT_USAGE
+    if args.node == "m4":
+        if args.transport != "socketcan":
+            print("biped-hil: --node m4 runs over SocketCAN (--transport socketcan); the in-process runner "
+                  "links the host node", file=sys.stderr)
+            return EXIT_USAGE
+        try:
+            m4.require()
+        except m4.NotInstalled as e:
+            print(f"biped-hil: {e}", file=sys.stderr)
+            return EXIT_ENV
     out = args.out.resolve()
     if out.exists() and not out.is_dir():
         print(f"biped-hil: --out {args.out} is a file, not a directory; name a directory", file=sys.stderr)
@@ -220,12 +233,14 @@ def cmd_run(args, argv) -> int:
     req = session.Request(scenario=sc, out=out, transport=args.transport, iface=args.iface,
                           realtime=args.realtime, duration_s=args.duration, push_n=args.push,
                           push_start_s=args.push_start, push_duration_s=args.push_duration,
-                          comp=args.comp, quiet=args.quiet, candump=args.candump)
+                          comp=args.comp, quiet=args.quiet, candump=args.candump, node=args.node)
     try:
         s = session.run(req)
     except session.SessionError as e:
         print(f"biped-hil: session failed: {e}", file=sys.stderr)
         # A binary that refused an argument: a bad argument, not a failed session.
+        if e.child_rc == session.EXIT_NOT_INSTALLED:
+            return EXIT_ENV
         return EXIT_USAGE if e.child_rc == 2 else EXIT_SESSION
     _print_outcome(s, out)
     return EXIT_FELL if s["fell"] else 0

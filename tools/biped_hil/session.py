@@ -9,13 +9,14 @@ import math
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import busload, gait_metrics
-from .paths import FW_BIN, INPROC_BIN, SIM_BIN
+from . import busload, gait_metrics, m4
+from .paths import BRIDGE_BIN, FW_BIN, INPROC_BIN, SIM_BIN
 from .scenario import Scenario
 
 
@@ -27,6 +28,9 @@ CANDUMP_RCVBUF = 8 << 20
 # plant.json's model-validity members, carried into summary.json as they are.
 VALIDITY_KEYS = ("model_valid", "model_invalid_reasons", "pad_max_penetration_m", "pad_bottomed_s",
                  "joint_stop_max_torque_nm")
+
+
+EXIT_NOT_INSTALLED = 3        # a tool or build the session needs is missing (the message names the fix)
 
 
 class SessionError(RuntimeError):
@@ -52,6 +56,7 @@ class Request:
     comp: bool | None = None
     quiet: bool = False
     candump: bool = False      # SocketCAN: also record candump.log with candump
+    node: str = "host"         # SocketCAN: host (build/biped-fw) or m4 (the ELF on QEMU, docs/mcu.md)
 
     # The effective values: command line over scenario file.
     @property
@@ -93,12 +98,14 @@ def _progress(prefix: str, duration: float, stream, quiet: bool) -> str:
     last = ""
     for line in stream:
         line = line.rstrip()
+        if line.startswith(("qemu-system-arm: warning:", "qemu-system-arm: -chardev")):
+            continue        # the emulator's own notes (the board's unused network chip, the link's socket)
         if line and "t=" not in line:
             last = line
         if quiet:
             continue
-        if "t=" in line:
-            t = line.split("t=", 1)[1].split()[0]
+        t = line.split("t=", 1)[1].split()[0] if "t=" in line else ""
+        if t.replace(".", "", 1).isdigit():
             print(f"\r{prefix} {t}/{duration:g} s", end="", file=sys.stderr, flush=True)
         elif line:
             print(f"\n{line}", file=sys.stderr, flush=True)
@@ -109,6 +116,10 @@ def _run_with_progress(cmd: list[str], label: str, req: Request) -> subprocess.P
     """Runs the binary that paces the session, its progress on stderr."""
     if not req.scenario.autostart:
         cmd = [*cmd, "--no-autostart"]
+    return _pace(cmd, label, req)
+
+
+def _pace(cmd: list[str], label: str, req: Request) -> subprocess.Popen:
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     reason = _progress(f"[{label}]", req.duration, proc.stderr, req.quiet)
     if proc.wait() != 0:
@@ -174,11 +185,14 @@ def run_socketcan(req: Request) -> None:
         _wait_ready(sim, 60)
         if recorder is not None and recorder.poll() is not None:
             raise SessionError("candump failed: " + recorder.stderr.read().decode().strip())
-        fw_cmd = [str(FW_BIN), "--iface", req.iface, "--duration", repr(req.duration),
-                  "--stats", str(req.out / "fw.json"), *_controller_args(req)]
-        if req.realtime:
-            fw_cmd.append("--realtime")
-        fw = _run_with_progress(fw_cmd, "socketcan", req)
+        if req.node == "m4":
+            fw = _run_m4_node(req)
+        else:
+            fw_cmd = [str(FW_BIN), "--iface", req.iface, "--duration", repr(req.duration),
+                      "--stats", str(req.out / "fw.json"), *_controller_args(req)]
+            if req.realtime:
+                fw_cmd.append("--realtime")
+            fw = _run_with_progress(fw_cmd, "socketcan", req)
         try:
             sim.wait(timeout=30)
         except subprocess.TimeoutExpired as e:
@@ -191,6 +205,37 @@ def run_socketcan(req: Request) -> None:
                 p.kill()
                 p.wait()
         _stop_candump(recorder, log)
+
+
+def _run_m4_node(req: Request) -> subprocess.Popen:
+    """The node on the emulated MCU: QEMU with the ELF, its UART link on a
+    unix socket, and the bridge between that socket and the bus. QEMU's
+    exit code is the node's."""
+    try:
+        m4.require()
+    except m4.NotInstalled as e:
+        raise SessionError(str(e), EXIT_NOT_INSTALLED) from e
+    _require(BRIDGE_BIN)
+    if req.realtime:
+        raise SessionError("--node m4 runs in lockstep only (board time is instructions under -icount)", 2)
+    node_args = ["--duration", repr(req.duration), "--quiet", *_controller_args(req)]
+    if not req.scenario.autostart:
+        node_args.append("--no-autostart")
+    # A short path of its own: a unix socket's path has at most 107 bytes.
+    with tempfile.TemporaryDirectory(prefix="biped-m4-") as tmp:
+        link = Path(tmp) / "link.sock"
+        bridge = subprocess.Popen([str(BRIDGE_BIN), "--socket", str(link), "--iface", req.iface, "--quiet"],
+                                  stderr=subprocess.PIPE, text=True)
+        try:
+            node = _pace(m4.qemu_argv(link, node_args), "socketcan, m4", req)
+            bridge.wait(timeout=30)
+        finally:
+            if bridge.poll() is None:
+                bridge.kill()
+                bridge.wait()
+        if bridge.returncode != 0:
+            raise SessionError(f"can-uart-bridge exited with {bridge.returncode}: {bridge.stderr.read().strip()}")
+    return node
 
 
 def summarize(req: Request) -> dict:
