@@ -1,6 +1,3 @@
-
-
-
 #include "walk_ctrl.h"
 
 void walk_params_default(walk_params_t *p)
@@ -306,16 +303,26 @@ static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], i
 
 /* Everything in step 4 is linear in the base's x acceleration: one unit of
  * it moves each leg's joints by -J_leg^-1 J_base e_x, the inverse dynamics
- * by H dqdd, the support wrench by J_c,base^-T dgen. Fills those and
- * returns the supporting foot's moment about its ground point per unit. */
-static real_t base_x_unit(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
-                          const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3], const real_t At[3][3],
-                          real_t za, real_t dqdd[FBD_NDOF], real_t dgen[FBD_NDOF], real_t dw[3])
+ * by H dqdd, the support wrench by J_c,base^-T dgen, and the supporting
+ * foot's moment about its ground point by dc. It depends on the cycle's
+ * pose alone, so the DCM law's CoP and both steps below share one. */
+typedef struct {
+    real_t dqdd[FBD_NDOF], dgen[FBD_NDOF], dw[3];
+    real_t dc;
+    int ready;
+} base_x_unit_t;
+
+static const base_x_unit_t *base_x_unit(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
+                                        const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3],
+                                        const real_t At[3][3], real_t za, base_x_unit_t *u)
 {
-    for (int i = 0; i < FBD_NDOF; ++i) {
-        dqdd[i] = R(0.0f);
+    if (u->ready) {
+        return u;
     }
-    dqdd[FBD_BASE_X] = R(1.0f);
+    for (int i = 0; i < FBD_NDOF; ++i) {
+        u->dqdd[i] = R(0.0f);
+    }
+    u->dqdd[FBD_BASE_X] = R(1.0f);
     for (int leg = 0; leg < 2; ++leg) {
         real_t b[3], x[3];
         for (int r = 0; r < 3; ++r) {
@@ -323,40 +330,38 @@ static real_t base_x_unit(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_N
         }
         (void)solve3(leg_A[leg], b, p->leg_det_min_m2, x);
         for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
-            dqdd[leg_col(leg, j)] = x[j];
+            u->dqdd[leg_col(leg, j)] = x[j];
         }
     }
     for (int r = 0; r < FBD_NDOF; ++r) {
-        dgen[r] = R(0.0f);
+        u->dgen[r] = R(0.0f);
         for (int k = 0; k < FBD_NDOF; ++k) {
-            dgen[r] += H[r][k] * dqdd[k];
+            u->dgen[r] += H[r][k] * u->dqdd[k];
         }
     }
-    (void)solve3(At, dgen, R(0.5f), dw);
-    return dw[2] + za * dw[0];
+    (void)solve3(At, u->dgen, R(0.5f), u->dw);
+    u->dc = u->dw[2] + za * u->dw[0];
+    u->ready = 1;
+    return u;
 }
 
 /* Moves the x acceleration so that the supporting foot's moment about its
  * ground point (c_g now) becomes c_target. Returns 0, changing nothing,
  * where the moment hardly depends on it. */
-static int steer_base_x(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
-                        const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3], const real_t At[3][3],
-                        real_t za, real_t c_g, real_t c_target, real_t qdd[FBD_NDOF], real_t gen[FBD_NDOF],
-                        fbd_wrench_t *wc)
+static int steer_base_x(const base_x_unit_t *u, real_t c_g, real_t c_target, real_t qdd[FBD_NDOF],
+                        real_t gen[FBD_NDOF], fbd_wrench_t *wc)
 {
-    real_t dqdd[FBD_NDOF], dgen[FBD_NDOF], dw[3];
-    const real_t dc = base_x_unit(p, H, J, leg_A, At, za, dqdd, dgen, dw);
-    if (!(real_abs(dc) > R(0.05f))) {    /* N.m per m/s2: about m z0 = 9 here */
+    if (!(real_abs(u->dc) > R(0.05f))) {    /* N.m per m/s2: about m z0 = 9 here */
         return 0;
     }
-    const real_t t = real_clamp((c_target - c_g) / dc, R(-20.0f), R(20.0f));
+    const real_t t = real_clamp((c_target - c_g) / u->dc, R(-20.0f), R(20.0f));
     for (int i = 0; i < FBD_NDOF; ++i) {
-        qdd[i] += t * dqdd[i];
-        gen[i] += t * dgen[i];
+        qdd[i] += t * u->dqdd[i];
+        gen[i] += t * u->dgen[i];
     }
-    wc->fx_n += t * dw[0];
-    wc->fz_n += t * dw[1];
-    wc->my_nm += t * dw[2];
+    wc->fx_n += t * u->dw[0];
+    wc->fz_n += t * u->dw[1];
+    wc->my_nm += t * u->dw[2];
     return 1;
 }
 
@@ -417,6 +422,13 @@ static void com_error(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF]
     *e_xd_m_s = ev / mass;
 }
 
+/* Where the DCM law's CoP may lie under one foot: its sole, margin_m in. */
+static void dcm_sole(const robot_model_t *m, real_t ankle_x_m, real_t margin_m, real_t *heel_m, real_t *toe_m)
+{
+    *heel_m = ankle_x_m - m->sole_heel_m + margin_m;
+    *toe_m = ankle_x_m + m->sole_toe_m - margin_m;
+}
+
 /* 1. The base's acceleration: the paper's impedance (Eq. 7) on every axis,
  * or on z and pitch only with the x row from the capture point's CoP law,
  * whose CoP may lie under any foot on the ground. Returns 1 where the DCM
@@ -460,8 +472,8 @@ static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk
     for (int leg = 0; leg < 2; ++leg) {
         const int role = in->roles.role[leg];
         if (role == WALK_ROLE_SUPPORT || touched[leg]) {
-            const real_t heel = foot_pose[leg].x_m - m->sole_heel_m + margin;
-            const real_t toe = foot_pose[leg].x_m + m->sole_toe_m - margin;
+            real_t heel, toe;
+            dcm_sole(m, foot_pose[leg].x_m, margin, &heel, &toe);
             d.cop_lo_m = heel < d.cop_lo_m ? heel : d.cop_lo_m;
             d.cop_hi_m = toe > d.cop_hi_m ? toe : d.cop_hi_m;
         }
@@ -487,21 +499,17 @@ static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk
  * g / (g + z''): a base accelerating up (the compensator's lift) brakes
  * more per centimetre of CoP. Flags a capture point beyond the sole
  * (out->dcm_beyond): the ankle alone cannot bring it back. */
-static real_t dcm_support_moment(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
-                                 const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3],
-                                 const real_t At[3][3], fbd_pose_t ankle, real_t load, real_t c_g, real_t c_lo,
-                                 real_t c_hi, real_t xdd_plan_m_s2, const real_t qdd[FBD_NDOF], walk_out_t *out)
+static real_t dcm_support_moment(const walk_params_t *p, const base_x_unit_t *u, fbd_pose_t ankle, real_t load,
+                                 real_t c_g, real_t c_lo, real_t c_hi, real_t xdd_plan_m_s2,
+                                 const real_t qdd[FBD_NDOF], walk_out_t *out)
 {
     const robot_model_t *m = &p->model;
-    const real_t za = real_clamp(ankle.z_m, R(0.0f), R(0.5f));
-    real_t dqdd[FBD_NDOF], dgen[FBD_NDOF], dw[3];
-    const real_t dc = base_x_unit(p, H, J, leg_A, At, za, dqdd, dgen, dw);
-    const real_t c_plan = c_g + dc * (xdd_plan_m_s2 - qdd[FBD_BASE_X]);
+    const real_t c_plan = c_g + u->dc * (xdd_plan_m_s2 - qdd[FBD_BASE_X]);
     const real_t cop_plan = ankle.x_m - c_plan / (load > R(1.0f) ? load : R(1.0f));
     const real_t g = m->gravity_m_s2;
     const real_t lift = real_clamp(g + qdd[FBD_BASE_Z], R(0.5f) * g, R(2.0f) * g);
-    const real_t heel = ankle.x_m - m->sole_heel_m + p->dcm_cop_margin_m;
-    const real_t toe = ankle.x_m + m->sole_toe_m - p->dcm_cop_margin_m;
+    real_t heel, toe;
+    dcm_sole(m, ankle.x_m, p->dcm_cop_margin_m, &heel, &toe);
     const real_t capture = cop_plan + (out->dcm.xi_m - out->dcm.xi_ref_m);
     out->dcm_beyond = capture > toe || capture < heel;
     const real_t cop = real_clamp(cop_plan + (out->dcm.cop_cmd_m - out->dcm.cop_ref_m) * g / lift, heel, toe);
@@ -750,10 +758,11 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
          * nominal walk's weight transfer was rescheduled at every lift-off,
          * where the rear foot's limits shrink to nothing with its load.) */
         const int ahead = shifter >= 0 && foot_pose[shifter].x_m > ankle.x_m;
+        base_x_unit_t unit = { .ready = 0 };   /* filled on first use */
         if (dcm_cop && shifter < 0) {
-            const real_t c_dcm = dcm_support_moment(p, H, J, leg_A, At, ankle, load, c_g, c_lo, c_hi,
-                                                    ref->base.xdd_m_s2, qdd, out);
-            if (steer_base_x(p, H, J, leg_A, At, za, c_g, c_dcm, qdd, gen, &wc)) {
+            const base_x_unit_t *u = base_x_unit(p, H, J, leg_A, At, za, &unit);
+            const real_t c_dcm = dcm_support_moment(p, u, ankle, load, c_g, c_lo, c_hi, ref->base.xdd_m_s2, qdd, out);
+            if (steer_base_x(u, c_g, c_dcm, qdd, gen, &wc)) {
                 out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
                 c_g = wc.my_nm + za * wc.fx_n;
             }
@@ -802,7 +811,8 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
              * pendulum it is, while the trunk keeps its pitch; clamping the
              * moment instead took it out of the pitch, and a push of 15 N
              * threw the trunk past 30 deg. */
-            if (steer_base_x(p, H, J, leg_A, At, za, c_g, c_g < c_lo ? c_lo : c_hi, qdd, gen, &wc)) {
+            if (steer_base_x(base_x_unit(p, H, J, leg_A, At, za, &unit), c_g, c_g < c_lo ? c_lo : c_hi, qdd, gen,
+                             &wc)) {
                 out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
                 flags |= WALK_FLAG_BASE_X_RELAXED;
             }

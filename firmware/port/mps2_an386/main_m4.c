@@ -36,7 +36,7 @@ static const char k_usage[] =
     "  --no-autostart        stay in STANDBY until FW_CMD says STAND\n"
     "  --quiet               no progress on the console\n";
 
-static int parse_long(const char *text, double lo, double hi, double *out)
+static int parse_in_range(const char *text, double lo, double hi, double *out)
 {
     char *end = 0;
     if (!text) {
@@ -75,16 +75,16 @@ static int parse_options(int argc, char **argv, options_t *o)
             board_puts(k_usage);
             board_puts(fw_options_help);
             board_exit(0);
-        } else if (strcmp(a, "--cycles") == 0 && parse_long(v, 1.0, 1.0e9, &x)) {
+        } else if (strcmp(a, "--cycles") == 0 && parse_in_range(v, 1.0, 1.0e9, &x)) {
             o->cycles = (long)x;
             ++i;
-        } else if (strcmp(a, "--duration") == 0 && parse_long(v, 0.001, 1.0e6, &x)) {
+        } else if (strcmp(a, "--duration") == 0 && parse_in_range(v, 0.001, 1.0e6, &x)) {
             o->cycles = (long)(x * 1000.0 + 0.5);
             ++i;
-        } else if (strcmp(a, "--fb-timeout-ms") == 0 && parse_long(v, 1.0, 60000.0, &x)) {
+        } else if (strcmp(a, "--fb-timeout-ms") == 0 && parse_in_range(v, 1.0, 60000.0, &x)) {
             o->fb_timeout_ms = (uint32_t)x;
             ++i;
-        } else if (strcmp(a, "--boot-timeout-s") == 0 && parse_long(v, 0.001, 3600.0, &x)) {
+        } else if (strcmp(a, "--boot-timeout-s") == 0 && parse_in_range(v, 0.001, 3600.0, &x)) {
             o->boot_timeout_ms = (uint32_t)(x * 1000.0);
             ++i;
         } else if (strcmp(a, "--no-autostart") == 0) {
