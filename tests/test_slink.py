@@ -1,7 +1,8 @@
 """slink, the CAN FD frame link over a UART between the emulated MCU and
-the host bridge (protocol/slink.h), through build/libfwapp.so, against a
-reference encoder written here from the format: 0x7E-delimited, 0x7D
-escapes, CRC-16/CCITT-FALSE (binascii.crc_hqx with 0xFFFF). Torn,
+the host bridge (protocol/slink.h), through build/libfwapp.so, against the
+harness's Python slink (biped_hil.m4) written from the format:
+0x7E-delimited, 0x7D escapes, CRC-16/CCITT-FALSE (binascii.crc_hqx with
+0xFFFF), each side decoding the other's frames. Torn,
 corrupt, overlong and malformed frames are dropped and counted, never
 delivered."""
 import binascii
@@ -10,6 +11,7 @@ import random
 
 import pytest
 
+from biped_hil import m4
 from fwapp import lib
 
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
@@ -33,14 +35,10 @@ def _lib():
     return lib_
 
 
-def reference_encode(can_id: int, data: bytes) -> bytes:
-    body = bytes([can_id & 0xFF, can_id >> 8, len(data)]) + data
-    crc = binascii.crc_hqx(body, 0xFFFF)
-    body += bytes([crc & 0xFF, crc >> 8])
-    out = bytearray([0x7E])
-    for b in body:
-        out += bytes([0x7D, b ^ 0x20]) if b in (0x7D, 0x7E) else bytes([b])
-    return bytes(out + b"\x7e")
+# The reference encoder is the harness's own (biped_hil.m4, which drives
+# the emulated MCU's link), written from the format: one Python slink,
+# checked here against the C one both ways.
+reference_encode = m4.encode
 
 
 def encode(can_id: int, data: bytes) -> bytes:
@@ -130,3 +128,16 @@ def test_back_to_back_flags_are_one_boundary():
     rx = Rx()
     assert rx.feed(b"\x7e\x7e\x7e" + a + a) == [(0x080, b"\x00")] * 2
     assert rx.d.bad_length == 0
+
+
+def test_the_harness_decoder_reads_the_c_encoder_and_drops_what_it_drops():
+    rng = random.Random(3)
+    frames = [(rng.randrange(0x800), bytes(rng.choice((0x7E, 0x7D, rng.randrange(256))) for _ in range(n)))
+              for n in FD_LENGTHS]
+    stream = b"".join(encode(i, d) for i, d in frames)
+    bad = bytearray(encode(0x124, bytes(range(8))))
+    bad[5] ^= 0x01
+    rx = m4.Decoder()
+    # Byte by byte and in one piece, a corrupt frame in the middle.
+    got = [f for b in stream[:40] for f in rx.feed(bytes([b]))] + rx.feed(stream[40:] + bytes(bad))
+    assert got == frames and rx.dropped == 1

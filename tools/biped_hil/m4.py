@@ -25,7 +25,6 @@ QEMU = "qemu-system-arm"
 NODE_IDS = frozenset((0x080, 0x101, 0x102, 0x300))
 SYNC_ID = 0x080
 FD_LENGTHS = frozenset((0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64))
-EXIT_NO_TOOLS = 3
 
 
 class NotInstalled(RuntimeError):
