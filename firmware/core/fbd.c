@@ -1,5 +1,5 @@
-/* Planar floating-base dynamics: one forward kinematic recursion shared by
- * everything, a Newton-Euler backward pass for the inverse dynamics, and
+/* Planar floating-base dynamics: one forward pass of positions (fbd_kin)
+ * shared by everything, a motion pass for each (qd, qdd), a Newton-Euler backward pass for the inverse dynamics, and
  * the mass matrix from the bodies' CoM Jacobians.
  *
  * The two dynamic terms are built by different algorithms on purpose:
@@ -48,21 +48,14 @@ typedef struct {
     v2_t com_in_body;       /* own CoM from the proximal joint, own frame (fwd, up) */
 } link_geom_t;
 
-/* The state of one body after the forward pass: world axes, positions
- * relative to the base CoM. The dynamics do not depend on where the robot
- * is, and relative positions keep the moment arms exact to float however
- * far it has walked (and inside a fixed-point range). For the base, the
- * "proximal joint" is its CoM, about which the pitch coordinate turns. */
+/* Where a body's motion is: its angular rate and acceleration, and the
+ * accelerations of its CoM and proximal joint (world axes). Positions
+ * need no velocities; these are the second pass, over fbd_kin_t, for one
+ * (qd, qdd). */
 typedef struct {
-    real_t sin_th, cos_th;
-    real_t th, w, alpha;    /* pitch, rate, angular acceleration */
-    v2_t c, a;              /* CoM position and acceleration */
-    v2_t p, pa;             /* proximal joint */
-} body_kin_t;
-
-typedef struct {
-    body_kin_t b[FBD_NBODIES];
-} kin_t;
+    real_t w, alpha;
+    v2_t a, pa;
+} body_motion_t;
 
 static int parent_of(int body) { return (body - 1) % 3 == 0 ? FBD_BODY_BASE : body - 1; }
 /* The coordinate that turns `body` relative to its parent. */
@@ -99,57 +92,83 @@ static link_geom_t link_geom(const robot_model_t *m, int body)
     return g;
 }
 
-static v2_t to_world(const body_kin_t *b, v2_t local)
+static v2_t to_world(const fbd_body_kin_t *b, v2_t local)
 {
     /* fwd = (cos, -sin), up = (sin, cos) */
     return v2(local.x * b->cos_th + local.z * b->sin_th, -local.x * b->sin_th + local.z * b->cos_th);
 }
 
-/* Forward pass from the base out to the feet. qd or qdd may be NULL for
- * zero, which is how the bias, gravity and Jdot qd terms are obtained. */
-static void kinematics(const robot_model_t *m, const real_t q[FBD_NDOF], const real_t *qd,
-                       const real_t *qdd, kin_t *k)
+static v2_t joint_at(const fbd_body_kin_t *b) { return v2(b->p_x, b->p_z); }
+static v2_t com_at(const fbd_body_kin_t *b) { return v2(b->c_x, b->c_z); }
+
+/* The forward pass of positions, from the base out to the feet: every
+ * sine and cosine of the configuration, once. */
+void fbd_kin(const robot_model_t *m, const real_t q[FBD_NDOF], fbd_kin_t *k)
 {
+    k->model = m;
+    k->base_x_m = q[FBD_BASE_X];
+    k->base_z_m = q[FBD_BASE_Z];
     for (int i = 0; i < FBD_NBODIES; ++i) {
-        body_kin_t *b = &k->b[i];
+        fbd_body_kin_t *b = &k->b[i];
         const int j = coord_of(i);
-        const real_t qd_j = qd ? qd[j] : R(0.0f);
-        const real_t qdd_j = qdd ? qdd[j] : R(0.0f);
         if (i == FBD_BODY_BASE) {
             b->th = q[j];
-            b->w = qd_j;
-            b->alpha = qdd_j;
-            b->c = v2(R(0.0f), R(0.0f));
-            b->a = qdd ? v2(qdd[FBD_BASE_X], qdd[FBD_BASE_Z]) : v2(R(0.0f), R(0.0f));
-            b->p = b->c;
-            b->pa = b->a;
+            b->c_x = b->c_z = b->p_x = b->p_z = R(0.0f);
+            b->r_x = b->r_z = b->s_x = b->s_z = R(0.0f);
             b->sin_th = real_sin(b->th);
             b->cos_th = real_cos(b->th);
             continue;
         }
         /* Parents precede their children in the body order. */
-        const body_kin_t *par = &k->b[parent_of(i)];
+        const fbd_body_kin_t *par = &k->b[parent_of(i)];
         const link_geom_t g = link_geom(m, i);
         const v2_t r = to_world(par, g.joint_in_parent);
-        b->p = add(par->c, r);
-        b->pa = carry_acc(par->a, par->w, par->alpha, r);
-
+        const v2_t p = add(com_at(par), r);
         b->th = par->th + q[j];
-        b->w = par->w + qd_j;
-        b->alpha = par->alpha + qdd_j;
         b->sin_th = real_sin(b->th);
         b->cos_th = real_cos(b->th);
-
         const v2_t s = to_world(b, g.com_in_body);
-        b->c = add(b->p, s);
-        b->a = carry_acc(b->pa, b->w, b->alpha, s);
+        const v2_t c = add(p, s);
+        b->r_x = r.x;
+        b->r_z = r.z;
+        b->s_x = s.x;
+        b->s_z = s.z;
+        b->p_x = p.x;
+        b->p_z = p.z;
+        b->c_x = c.x;
+        b->c_z = c.z;
+    }
+}
+
+/* The motion pass over the positions. qd or qdd may be NULL for zero,
+ * which is how the bias, gravity and Jdot qd terms are obtained. */
+static void motion(const fbd_kin_t *k, const real_t *qd, const real_t *qdd, body_motion_t mo[FBD_NBODIES])
+{
+    for (int i = 0; i < FBD_NBODIES; ++i) {
+        body_motion_t *b = &mo[i];
+        const int j = coord_of(i);
+        const real_t qd_j = qd ? qd[j] : R(0.0f);
+        const real_t qdd_j = qdd ? qdd[j] : R(0.0f);
+        if (i == FBD_BODY_BASE) {
+            b->w = qd_j;
+            b->alpha = qdd_j;
+            b->a = qdd ? v2(qdd[FBD_BASE_X], qdd[FBD_BASE_Z]) : v2(R(0.0f), R(0.0f));
+            b->pa = b->a;
+            continue;
+        }
+        const body_motion_t *par = &mo[parent_of(i)];
+        const fbd_body_kin_t *bk = &k->b[i];
+        b->pa = carry_acc(par->a, par->w, par->alpha, v2(bk->r_x, bk->r_z));
+        b->w = par->w + qd_j;
+        b->alpha = par->alpha + qdd_j;
+        b->a = carry_acc(b->pa, b->w, b->alpha, v2(bk->s_x, bk->s_z));
     }
 }
 
 /* d(point x, point z, body pitch)/dqd for a point fixed on `body`: the base
  * translation moves it as is, and every pitch coordinate on the path from
  * the base out to the body turns it about that coordinate's axis. */
-static void point_jacobian(const kin_t *k, int body, v2_t pt, real_t J[3][FBD_NDOF])
+static void point_jacobian(const fbd_kin_t *k, int body, v2_t pt, real_t J[3][FBD_NDOF])
 {
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < FBD_NDOF; ++c) {
@@ -160,7 +179,7 @@ static void point_jacobian(const kin_t *k, int body, v2_t pt, real_t J[3][FBD_ND
     J[1][FBD_BASE_Z] = R(1.0f);
     for (int b = body;; b = parent_of(b)) {
         const int c = coord_of(b);
-        const v2_t r = sub(pt, k->b[b].p);
+        const v2_t r = sub(pt, joint_at(&k->b[b]));
         J[0][c] = r.z;
         J[1][c] = -r.x;
         J[2][c] = R(1.0f);
@@ -172,34 +191,30 @@ static void point_jacobian(const kin_t *k, int body, v2_t pt, real_t J[3][FBD_ND
 
 void fbd_body_poses(const robot_model_t *m, const real_t q[FBD_NDOF], fbd_pose_t out[FBD_NBODIES])
 {
-    kin_t k;
-    kinematics(m, q, NULL, NULL, &k);
+    fbd_kin_t k;
+    fbd_kin(m, q, &k);
     for (int i = 0; i < FBD_NBODIES; ++i) {
-        out[i].x_m = q[FBD_BASE_X] + k.b[i].c.x;
-        out[i].z_m = q[FBD_BASE_Z] + k.b[i].c.z;
+        out[i].x_m = q[FBD_BASE_X] + k.b[i].c_x;
+        out[i].z_m = q[FBD_BASE_Z] + k.b[i].c_z;
         out[i].pitch_rad = k.b[i].th;
     }
 }
 
-void fbd_foot_pose(const robot_model_t *m, const real_t q[FBD_NDOF], int leg, fbd_pose_t *out)
+void fbd_kin_foot_pose(const fbd_kin_t *k, int leg, fbd_pose_t *out)
 {
-    kin_t k;
     if (!valid_leg(leg)) {
         out->x_m = out->z_m = out->pitch_rad = R(0.0f);
         return;
     }
-    kinematics(m, q, NULL, NULL, &k);
-    const body_kin_t *f = &k.b[foot_of(leg)];
-    out->x_m = q[FBD_BASE_X] + f->p.x;
-    out->z_m = q[FBD_BASE_Z] + f->p.z;
+    const fbd_body_kin_t *f = &k->b[foot_of(leg)];
+    out->x_m = k->base_x_m + f->p_x;
+    out->z_m = k->base_z_m + f->p_z;
     out->pitch_rad = f->th;
 }
 
-void fbd_mass_matrix(const robot_model_t *m, const real_t q[FBD_NDOF], real_t H[FBD_NDOF][FBD_NDOF])
+void fbd_kin_mass_matrix(const fbd_kin_t *k, real_t H[FBD_NDOF][FBD_NDOF])
 {
-    kin_t k;
     real_t J[3][FBD_NDOF];
-    kinematics(m, q, NULL, NULL, &k);
     for (int r = 0; r < FBD_NDOF; ++r) {
         for (int c = 0; c < FBD_NDOF; ++c) {
             H[r][c] = R(0.0f);
@@ -207,8 +222,8 @@ void fbd_mass_matrix(const robot_model_t *m, const real_t q[FBD_NDOF], real_t H[
     }
     /* Kinetic energy sum_i 1/2 (m v_i^2 + I w_i^2) with (v_i, w_i) = J_i qd. */
     for (int i = 0; i < FBD_NBODIES; ++i) {
-        const link_geom_t g = link_geom(m, i);
-        point_jacobian(&k, i, k.b[i].c, J);
+        const link_geom_t g = link_geom(k->model, i);
+        point_jacobian(k, i, com_at(&k->b[i]), J);
         for (int r = 0; r < FBD_NDOF; ++r) {
             for (int c = r; c < FBD_NDOF; ++c) {
                 H[r][c] += g.mass_kg * (J[0][r] * J[0][c] + J[1][r] * J[1][c]) +
@@ -224,15 +239,15 @@ void fbd_mass_matrix(const robot_model_t *m, const real_t q[FBD_NDOF], real_t H[
     }
 }
 
-void fbd_inverse_dynamics(const robot_model_t *m, const real_t q[FBD_NDOF], const real_t qd[FBD_NDOF],
-                          const real_t qdd[FBD_NDOF], const fbd_wrench_t *foot_wrench,
-                          real_t out[FBD_NDOF])
+void fbd_kin_inverse_dynamics(const fbd_kin_t *k, const real_t qd[FBD_NDOF], const real_t qdd[FBD_NDOF],
+                              const fbd_wrench_t *foot_wrench, real_t out[FBD_NDOF])
 {
-    kin_t k;
-    kinematics(m, q, qd, qdd, &k);
+    const robot_model_t *m = k->model;
+    body_motion_t mo[FBD_NBODIES];
+    motion(k, qd, qdd, mo);
     const v2_t gravity = v2(R(0.0f), -m->gravity_m_s2);
 
-    const body_kin_t *base = &k.b[FBD_BODY_BASE];
+    const body_motion_t *base = &mo[FBD_BODY_BASE];
     const link_geom_t gb = link_geom(m, FBD_BODY_BASE);
     v2_t f_base = scale(gb.mass_kg, sub(base->a, gravity));
     real_t n_base = gb.inertia_kgm2 * base->alpha;
@@ -243,33 +258,84 @@ void fbd_inverse_dynamics(const robot_model_t *m, const real_t q[FBD_NDOF], cons
          * the ankle: the foot exerts -w on it when the ground exerts w. */
         v2_t f_child = v2(R(0.0f), R(0.0f));
         real_t tau_child = R(0.0f);
-        v2_t p_child = k.b[foot_of(leg)].p;
+        v2_t p_child = joint_at(&k->b[foot_of(leg)]);
         if (foot_wrench) {
             f_child = v2(-foot_wrench[leg].fx_n, -foot_wrench[leg].fz_n);
             tau_child = -foot_wrench[leg].my_nm;
         }
         for (int link = JOINT_ANKLE; link >= JOINT_HIP; --link) {
             const int i = 1 + 3 * leg + link;
-            const body_kin_t *b = &k.b[i];
+            const body_motion_t *b = &mo[i];
+            const v2_t p = joint_at(&k->b[i]), c = com_at(&k->b[i]);
             const link_geom_t g = link_geom(m, i);
             /* Newton and Euler about the CoM, solved for the parent's force
              * f and torque tau on this body at its proximal joint:
              *   m (a - g) = f - f_child
              *   I alpha   = tau - tau_child + (p - c) x f - (p_child - c) x f_child */
             const v2_t f = add(scale(g.mass_kg, sub(b->a, gravity)), f_child);
-            const real_t tau = g.inertia_kgm2 * b->alpha + tau_child - moment(sub(b->p, b->c), f) +
-                               moment(sub(p_child, b->c), f_child);
+            const real_t tau = g.inertia_kgm2 * b->alpha + tau_child - moment(sub(p, c), f) +
+                               moment(sub(p_child, c), f_child);
             out[coord_of(i)] = tau;
             f_child = f;
             tau_child = tau;
-            p_child = b->p;
+            p_child = p;
         }
         f_base = add(f_base, f_child);
-        n_base += tau_child + moment(sub(p_child, base->c), f_child);
+        n_base += tau_child + moment(sub(p_child, com_at(&k->b[FBD_BODY_BASE])), f_child);
     }
     out[FBD_BASE_X] = f_base.x;
     out[FBD_BASE_Z] = f_base.z;
     out[FBD_BASE_PITCH] = n_base;
+}
+
+void fbd_kin_foot_jacobian(const fbd_kin_t *k, int leg, real_t J[3][FBD_NDOF])
+{
+    if (!valid_leg(leg)) {
+        for (int r = 0; r < 3; ++r) {
+            for (int c = 0; c < FBD_NDOF; ++c) {
+                J[r][c] = R(0.0f);
+            }
+        }
+        return;
+    }
+    point_jacobian(k, foot_of(leg), joint_at(&k->b[foot_of(leg)]), J);
+}
+
+void fbd_kin_foot_jdot_qd(const fbd_kin_t *k, const real_t qd[FBD_NDOF], int leg, real_t out[3])
+{
+    out[0] = out[1] = out[2] = R(0.0f);
+    if (!valid_leg(leg)) {
+        return;
+    }
+    body_motion_t mo[FBD_NBODIES];
+    motion(k, qd, NULL, mo);
+    /* The foot pitch is a sum of coordinates, so its row of J is constant. */
+    out[0] = mo[foot_of(leg)].pa.x;
+    out[1] = mo[foot_of(leg)].pa.z;
+}
+
+/* The one-configuration forms: a forward pass each. */
+void fbd_foot_pose(const robot_model_t *m, const real_t q[FBD_NDOF], int leg, fbd_pose_t *out)
+{
+    fbd_kin_t k;
+    fbd_kin(m, q, &k);
+    fbd_kin_foot_pose(&k, leg, out);
+}
+
+void fbd_mass_matrix(const robot_model_t *m, const real_t q[FBD_NDOF], real_t H[FBD_NDOF][FBD_NDOF])
+{
+    fbd_kin_t k;
+    fbd_kin(m, q, &k);
+    fbd_kin_mass_matrix(&k, H);
+}
+
+void fbd_inverse_dynamics(const robot_model_t *m, const real_t q[FBD_NDOF], const real_t qd[FBD_NDOF],
+                          const real_t qdd[FBD_NDOF], const fbd_wrench_t *foot_wrench,
+                          real_t out[FBD_NDOF])
+{
+    fbd_kin_t k;
+    fbd_kin(m, q, &k);
+    fbd_kin_inverse_dynamics(&k, qd, qdd, foot_wrench, out);
 }
 
 void fbd_bias(const robot_model_t *m, const real_t q[FBD_NDOF], const real_t qd[FBD_NDOF],
@@ -286,29 +352,15 @@ void fbd_gravity(const robot_model_t *m, const real_t q[FBD_NDOF], real_t g[FBD_
 void fbd_foot_jacobian(const robot_model_t *m, const real_t q[FBD_NDOF], int leg,
                        real_t J[3][FBD_NDOF])
 {
-    kin_t k;
-    if (!valid_leg(leg)) {
-        for (int r = 0; r < 3; ++r) {
-            for (int c = 0; c < FBD_NDOF; ++c) {
-                J[r][c] = R(0.0f);
-            }
-        }
-        return;
-    }
-    kinematics(m, q, NULL, NULL, &k);
-    point_jacobian(&k, foot_of(leg), k.b[foot_of(leg)].p, J);
+    fbd_kin_t k;
+    fbd_kin(m, q, &k);
+    fbd_kin_foot_jacobian(&k, leg, J);
 }
 
 void fbd_foot_jdot_qd(const robot_model_t *m, const real_t q[FBD_NDOF], const real_t qd[FBD_NDOF],
                       int leg, real_t out[3])
 {
-    kin_t k;
-    out[0] = out[1] = out[2] = R(0.0f);
-    if (!valid_leg(leg)) {
-        return;
-    }
-    kinematics(m, q, qd, NULL, &k);
-    /* The foot pitch is a sum of coordinates, so its row of J is constant. */
-    out[0] = k.b[foot_of(leg)].pa.x;
-    out[1] = k.b[foot_of(leg)].pa.z;
+    fbd_kin_t k;
+    fbd_kin(m, q, &k);
+    fbd_kin_foot_jdot_qd(&k, qd, leg, out);
 }

@@ -55,6 +55,39 @@ typedef struct {
     real_t fx_n, fz_n, my_nm;
 } fbd_wrench_t;
 
+/* One body after the forward pass of positions, relative to the base CoM
+ * (world axes): the dynamics do not depend on where the robot is, and
+ * relative positions keep the moment arms exact to float however far it
+ * has walked. For the base the proximal joint is its CoM. */
+typedef struct {
+    real_t th, sin_th, cos_th;   /* pitch */
+    real_t r_x, r_z;             /* proximal joint from the parent's CoM */
+    real_t s_x, s_z;             /* own CoM from the proximal joint */
+    real_t p_x, p_z;             /* proximal joint */
+    real_t c_x, c_z;             /* CoM */
+} fbd_body_kin_t;
+
+/* One configuration's forward pass: every sine and cosine of q, once.
+ * The fbd_kin_* terms below share it, so a control cycle that needs the
+ * feet, H and the inverse dynamics of one q pays the trigonometry once.
+ * The model must outlive it. */
+typedef struct {
+    const robot_model_t *model;
+    real_t base_x_m, base_z_m;
+    fbd_body_kin_t b[FBD_NBODIES];
+} fbd_kin_t;
+
+void fbd_kin(const robot_model_t *m, const real_t q[FBD_NDOF], fbd_kin_t *k);
+void fbd_kin_foot_pose(const fbd_kin_t *k, int leg, fbd_pose_t *out);
+void fbd_kin_mass_matrix(const fbd_kin_t *k, real_t H[FBD_NDOF][FBD_NDOF]);
+void fbd_kin_inverse_dynamics(const fbd_kin_t *k, const real_t qd[FBD_NDOF], const real_t qdd[FBD_NDOF],
+                              const fbd_wrench_t *foot_wrench /* [2] or NULL */, real_t out[FBD_NDOF]);
+void fbd_kin_foot_jacobian(const fbd_kin_t *k, int leg, real_t J[3][FBD_NDOF]);
+void fbd_kin_foot_jdot_qd(const fbd_kin_t *k, const real_t qd[FBD_NDOF], int leg, real_t out[3]);
+
+/* The same terms for a configuration of their own (a forward pass each);
+ * the contracts below hold for both forms. */
+
 /* CoM position and pitch of the 7 bodies. */
 void fbd_body_poses(const robot_model_t *m, const real_t q[FBD_NDOF], fbd_pose_t out[FBD_NBODIES]);
 

@@ -542,14 +542,16 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
 
     real_t J[2][3][FBD_NDOF], jdqd[2][3];
     fbd_pose_t foot_pose[2];             /* each ankle, once a cycle: the free feet, the sole limits */
+    fbd_kin_t kin;                       /* the cycle's one forward pass */
+    fbd_kin(m, q, &kin);
     for (int leg = 0; leg < 2; ++leg) {
-        fbd_foot_jacobian(m, q, leg, J[leg]);
-        fbd_foot_jdot_qd(m, q, qd, leg, jdqd[leg]);
-        fbd_foot_pose(m, q, leg, &foot_pose[leg]);
+        fbd_kin_foot_jacobian(&kin, leg, J[leg]);
+        fbd_kin_foot_jdot_qd(&kin, qd, leg, jdqd[leg]);
+        fbd_kin_foot_pose(&kin, leg, &foot_pose[leg]);
     }
 
     real_t H[FBD_NDOF][FBD_NDOF];
-    fbd_mass_matrix(m, q, H);
+    fbd_kin_mass_matrix(&kin, H);
     real_t qdd[FBD_NDOF];
     const int dcm_cop = base_acceleration(p, s, in, q, qd, foot_pose, touched, H, J, qdd, out);
 
@@ -692,7 +694,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         }
     }
     for (int pass = 0; pass < 2; ++pass) {
-        fbd_inverse_dynamics(m, q, qd, qdd, known, gen);
+        fbd_kin_inverse_dynamics(&kin, qd, qdd, known, gen);
         if (support < 0) {
             break;
         }

@@ -25,6 +25,10 @@ QEMU = "qemu-system-arm"
 NODE_IDS = frozenset((0x080, 0x101, 0x102, 0x300))
 SYNC_ID = 0x080
 FD_LENGTHS = frozenset((0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64))
+# Under -icount shift=0 an instruction takes one virtual nanosecond, and
+# the board's SysTick counts its 25 MHz system clock: 40 ns a tick.
+BOARD_TICK_HZ = 25_000_000
+INSTRUCTIONS_PER_TICK = 1_000_000_000 // BOARD_TICK_HZ
 
 
 class NotInstalled(RuntimeError):
@@ -115,6 +119,17 @@ class Replay:
     detail: str = ""
     dropped: int = 0              # link frames that failed their checks
     wall_s: float = 0.0
+    cost: dict = field(default_factory=dict)   # cycle -> instructions (node option --profile)
+
+
+def costs(console: str) -> dict[int, int]:
+    """The node's --profile lines ('cost K TICKS'), as instructions per cycle."""
+    out = {}
+    for line in console.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0] == "cost" and parts[1].isdigit() and parts[2].isdigit():
+            out[int(parts[1])] = int(parts[2]) * INSTRUCTIONS_PER_TICK
+    return out
 
 
 class Board:
@@ -219,6 +234,7 @@ def replay(bus_log: Path, node_args=(), progress=None) -> Replay:
         close_cycle()
     finally:
         dropped = board.rx.dropped
+        console = board.console_text()
         board.close()
     return Replay(cycles=cycle + 1, identical=identical, first_mismatch=first_bad, detail=detail,
-                  dropped=dropped, wall_s=round(time.monotonic() - t0, 1))
+                  dropped=dropped, wall_s=round(time.monotonic() - t0, 1), cost=costs(console))

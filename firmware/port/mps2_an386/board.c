@@ -15,7 +15,14 @@
 #define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
 #define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
 #define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
-#define SYSCLK_HZ 25000000u
+
+/* CMSDK APB TIMER0, clocked by the 25 MHz system clock as well. */
+#define TIMER0_BASE 0x40000000u
+#define TIMER0_CTRL (*(volatile uint32_t *)(TIMER0_BASE + 0x00u))
+#define TIMER0_VALUE (*(volatile uint32_t *)(TIMER0_BASE + 0x04u))
+#define TIMER0_RELOAD (*(volatile uint32_t *)(TIMER0_BASE + 0x08u))
+#define TIMER_CTRL_EN 0x1u
+#define TICKS_PER_MS (BOARD_TICK_HZ / 1000u)
 
 /* Arm semihosting operations. */
 #define SYS_WRITE0 0x04u
@@ -36,9 +43,12 @@ void board_init(void)
      * line has no baud rate beyond that. */
     UART_BAUDDIV = 16u;
     UART_CTRL = UART_CTRL_TX_EN | UART_CTRL_RX_EN;
-    SYST_RVR = SYSCLK_HZ / 1000u - 1u;
+    SYST_RVR = TICKS_PER_MS - 1u;
     SYST_CVR = 0u;
     SYST_CSR = 0x7u;      /* processor clock, interrupt, enable */
+    TIMER0_RELOAD = 0xFFFFFFFFu;
+    TIMER0_VALUE = 0xFFFFFFFFu;
+    TIMER0_CTRL = TIMER_CTRL_EN;
 }
 
 void board_link_write(const uint8_t *bytes, size_t n)
@@ -61,6 +71,13 @@ int board_link_getc(void)
 uint32_t board_ms(void)
 {
     return g_ms;
+}
+
+/* A free-running down-counter, read in one access: no interrupt to race,
+ * unlike SysTick's millisecond count and its counter. */
+uint32_t board_ticks(void)
+{
+    return 0xFFFFFFFFu - TIMER0_VALUE;
 }
 
 static uint32_t semihost(uint32_t op, const void *arg)

@@ -19,6 +19,12 @@ int board_link_getc(void);
 /* Milliseconds since board_init (SysTick). */
 uint32_t board_ms(void);
 
+/* The system clock's ticks since board_init, from TIMER0 (25 MHz; wraps
+ * after about 171 s, so take differences). Under QEMU's -icount shift=0
+ * one tick is 40 instructions: the node's cost meter. */
+#define BOARD_TICK_HZ 25000000u
+uint32_t board_ticks(void);
+
 /* The command line QEMU was given (-semihosting-config arg=...), split at
  * spaces into argv (argv[0] the program). Returns argc, 0 if the host
  * gave none. */

@@ -22,6 +22,7 @@ typedef struct {
     uint32_t boot_timeout_ms;
     int autostart;
     int quiet;
+    int profile;
     fw_config_t cfg;
 } options_t;
 
@@ -34,7 +35,9 @@ static const char k_usage[] =
     "  --fb-timeout-ms N     how long to wait for a cycle's feedback, board time (default 200)\n"
     "  --boot-timeout-s S    how long to wait for the devices' first answer (default 10)\n"
     "  --no-autostart        stay in STANDBY until FW_CMD says STAND\n"
-    "  --quiet               no progress on the console\n";
+    "  --quiet               no progress on the console\n"
+    "  --profile             one line per cycle on the console, 'cost K TICKS': the system clock's ticks\n"
+    "                        the node spent in cycle K (fw_app's work, not the link's framing)\n";
 
 static int parse_in_range(const char *text, double lo, double hi, double *out)
 {
@@ -58,7 +61,7 @@ static void fail_usage(const char *a, const char *b)
  * with the host build), then the port's own. 0, or -1 after a message. */
 static int parse_options(int argc, char **argv, options_t *o)
 {
-    *o = (options_t){ -1, 200u, 10000u, 1, 0, { 0 } };
+    *o = (options_t){ -1, 200u, 10000u, 1, 0, 0, { 0 } };
     fw_config_default(&o->cfg);
     char err[160];
     for (int i = 1; i < argc; ++i) {
@@ -91,6 +94,8 @@ static int parse_options(int argc, char **argv, options_t *o)
             o->autostart = 0;
         } else if (strcmp(a, "--quiet") == 0) {
             o->quiet = 1;
+        } else if (strcmp(a, "--profile") == 0) {
+            o->profile = 1;
         } else {
             fail_usage("unknown option or bad value: ", a);
             return -1;
@@ -100,6 +105,34 @@ static int parse_options(int argc, char **argv, options_t *o)
 }
 
 static slink_decoder_t g_link;
+
+/* The cycle's cost meter: the board's ticks inside fw_app, summed over
+ * the cycle's begin, every received frame and its end. Waiting for bytes
+ * and the link's framing are the port's, and a CAN FD controller would
+ * not spend them. */
+static uint32_t g_cost_ticks;
+
+static void report_cost(long cycle, uint32_t ticks)
+{
+    char line[40] = "cost ";
+    char digits[12];
+    size_t n = 5u;
+    const uint32_t fields[2] = { (uint32_t)cycle, ticks };
+    for (int f = 0; f < 2; ++f) {
+        size_t d = 0;
+        uint32_t v = fields[f];
+        do {
+            digits[d++] = (char)('0' + v % 10u);
+            v /= 10u;
+        } while (v != 0u);
+        while (d > 0u) {
+            line[n++] = digits[--d];
+        }
+        line[n++] = f == 0 ? ' ' : '\n';
+    }
+    line[n] = '\0';
+    board_puts(line);
+}
 
 static void send_frames(const fw_frame_t *frames, size_t n)
 {
@@ -119,7 +152,9 @@ static void collect_feedback(fw_app_t *app, uint32_t timeout_ms)
     while (!fw_app_feedback_complete(app) && board_ms() - t0 < timeout_ms) {
         const int c = board_link_getc();
         if (c >= 0 && slink_decode_byte(&g_link, (uint8_t)c, &f)) {
+            const uint32_t t = board_ticks();
             fw_app_rx(app, &f);
+            g_cost_ticks += board_ticks() - t;
         }
     }
 }
@@ -159,7 +194,10 @@ int main(void)
     fw_frame_t out[8];
     fw_frame_t sync;
     for (long k = 0; o.cycles < 0 || k < o.cycles; ++k) {
+        g_cost_ticks = 0u;
+        uint32_t t = board_ticks();
         fw_app_begin_cycle(&app, &sync);
+        g_cost_ticks += board_ticks() - t;
         if (k == 0) {
             if (boot(&app, &o, &sync) != 0) {
                 board_puts("biped-fw (m4): no device answered SYNC within the boot timeout; is the bridge "
@@ -170,8 +208,13 @@ int main(void)
             send_frames(&sync, 1);
             collect_feedback(&app, o.fb_timeout_ms);
         }
+        t = board_ticks();
         const size_t n = fw_app_end_cycle(&app, out, sizeof(out) / sizeof(out[0]));
+        g_cost_ticks += board_ticks() - t;
         send_frames(out, n);
+        if (o.profile) {
+            report_cost(k, g_cost_ticks);
+        }
     }
     return 0;
 }
