@@ -54,7 +54,7 @@ help:
 	@echo "make sweep   the push-recovery sweep, in-process over the cores (out/sweep)"
 	@echo "make tradeoff the paper's four push outcomes over a grid of base impedances (out/tradeoff)"
 	@echo "make bench   benchmark report (build/bench/report.md)"
-	@echo "make firmware the node for a Cortex-M4F (QEMU mps2-an386): build/m4/biped-fw.elf, .bin, .map, size.txt"
+	@echo "make firmware the node for a Cortex-M4F (QEMU mps2-an386): build/m4/biped-fw.elf, .bin, .map, size.txt, budget.txt (flash, RAM, stack)"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
 	@echo "make clean   remove build/"
 
@@ -204,13 +204,13 @@ clean:
 ARM_CC    := arm-none-eabi-gcc
 M4        := $(BUILD)/m4
 M4_CPU    := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb
-M4_OPT    := -O2 -g -fno-fast-math -ffp-contract=off -ffunction-sections -fdata-sections -fstack-usage
+M4_OPT    := -O2 -g -fno-fast-math -ffp-contract=off -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su
 M4_BOARD  := firmware/port/mps2_an386
 M4_SRC    := $(CORE_SRC) $(APP_SRC) $(wildcard $(M4_BOARD)/*.c) protocol/e2e.c protocol/slink.c
 M4_OBJ    := $(patsubst %.c,$(M4)/obj/%.o,$(M4_SRC)) $(M4)/obj/gen/biped.o
 M4_INC    := $(INC) -I$(M4_BOARD)
 
-firmware: $(M4)/biped-fw.elf $(M4)/biped-fw.bin $(M4)/size.txt
+firmware: $(M4)/biped-fw.elf $(M4)/biped-fw.bin $(M4)/size.txt $(M4)/budget.txt
 
 $(M4)/.toolchain:
 	@command -v $(ARM_CC) >/dev/null || { echo "make firmware: $(ARM_CC) is missing: run 'make setup'" >&2; exit 3; }
@@ -235,3 +235,8 @@ $(M4)/biped-fw.bin: $(M4)/biped-fw.elf
 $(M4)/size.txt: $(M4)/biped-fw.elf
 	arm-none-eabi-size -A -d $< > $@
 	@arm-none-eabi-size -B -d $<
+# Flash, static RAM and the worst-case stack against their budgets, from
+# the sections and the compiler's frame and call-graph files; over budget
+# fails the build.
+$(M4)/budget.txt: $(M4)/size.txt | $(PY)
+	@$(PY) -m biped_hil.stack $(M4) > $@.tmp; rc=$$?; cat $@.tmp; [ $$rc -eq 0 ] && mv $@.tmp $@

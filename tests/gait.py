@@ -41,7 +41,7 @@ def _lib():
     L = lib()
     L.gait_shim_plan_size.restype = ctypes.c_size_t
     L.gait_shim_plan.restype = ctypes.c_uint
-    L.gait_shim_plan.argtypes = [ctypes.c_void_p, _F, _F]
+    L.gait_shim_plan.argtypes = [ctypes.c_void_p, _F, _F, ctypes.c_int]
     L.gait_shim_eval.argtypes = [ctypes.c_void_p, _F, ctypes.c_int, _F]
     L.gait_shim_info.argtypes = [ctypes.c_void_p, _F]
     L.gait_shim_ss_start.restype = ctypes.c_float
@@ -66,9 +66,10 @@ def defaults() -> dict:
 
 
 class Plan:
-    """A solved plan. Parameters: the firmware's defaults, overridden by keyword."""
+    """A solved plan. Parameters: the firmware's defaults, overridden by keyword.
+    split: solved in gait_plan_prepare and gait_plan_place, as the node does."""
 
-    def __init__(self, **overrides):
+    def __init__(self, split: bool = False, **overrides):
         unknown = set(overrides) - set(PARAM_FIELDS)
         if unknown:
             raise KeyError(f"unknown gait parameters: {sorted(unknown)}")
@@ -77,7 +78,7 @@ class Plan:
         v = np.array([p[f] for f in PARAM_FIELDS], dtype=np.float32)
         clamped = np.zeros_like(v)
         self.buf = ctypes.create_string_buffer(_lib().gait_shim_plan_size())
-        self.flags = _lib().gait_shim_plan(self.buf, _ptr(v), _ptr(clamped))
+        self.flags = _lib().gait_shim_plan(self.buf, _ptr(v), _ptr(clamped), int(split))
         self.params = dict(zip(PARAM_FIELDS, clamped.astype(float)))
         self.params["n_steps"] = int(self.params["n_steps"])
         info = np.zeros(len(INFO_FIELDS) + 18, dtype=np.float32)

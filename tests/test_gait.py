@@ -442,3 +442,18 @@ def test_touchdown_detector_hysteresis(built):
     # debounced lift-off
     state, event = gait.contact_run([50, 2, 2, 50, 2, 2, 2], in_contact=True, off_cycles=3)
     assert list(state) == [1, 1, 1, 1, 1, 1, 0] and event[6] == gait.CONTACT_LIFTOFF
+
+
+@pytest.mark.parametrize("n_steps", [0, 1, 2, 3, 12])
+def test_the_plan_in_two_parts_is_the_plan_to_the_bit(built, n_steps):
+    """The node prepares the plan a cycle before the walk and places it
+    where the robot stands when the walk starts (gait_plan_prepare,
+    gait_plan_place): the same reference as one gait_plan, in every bit,
+    from a start off the defaults."""
+    start = dict(base_x_start_m=0.0123, base_z_start_m=0.571, foot_x_start_m=-0.0087, n_steps=n_steps)
+    whole, split = gait.Plan(**start), gait.Plan(split=True, **start)
+    assert split.flags == whole.flags and split.params == whole.params
+    t = np.linspace(0.0, whole.info["t_end"] + 0.5, 4001)
+    a, b = whole.eval(t), split.eval(t)
+    for f in gait.EVAL_FIELDS:
+        assert np.array_equal(a[f], b[f]), f

@@ -35,8 +35,9 @@ void gait_shim_defaults(float *params)
 }
 
 /* Returns gait_plan's flags; clamped holds the parameters as the plan
- * uses them (may be NULL). */
-unsigned gait_shim_plan(void *plan, const float *v, float *clamped)
+ * uses them (may be NULL). split: the plan in its two parts
+ * (gait_plan_prepare with the start fields poisoned, then gait_plan_place). */
+unsigned gait_shim_plan(void *plan, const float *v, float *clamped, int split)
 {
     gait_params_t p;
     unsigned flags;
@@ -60,7 +61,14 @@ unsigned gait_shim_plan(void *plan, const float *v, float *clamped)
     p.swing_com_dz_m = v[17];
     p.gravity_m_s2 = v[18];
     p.n_steps = (int)v[19];
-    flags = gait_plan((gait_plan_t *)plan, &p);
+    if (split) {
+        gait_params_t q = p;
+        q.base_z_start_m = q.base_x_start_m = q.foot_x_start_m = 1.0e30f;
+        flags = gait_plan_prepare((gait_plan_t *)plan, &q);
+        flags |= gait_plan_place((gait_plan_t *)plan, p.base_x_start_m, p.base_z_start_m, p.foot_x_start_m);
+    } else {
+        flags = gait_plan((gait_plan_t *)plan, &p);
+    }
     if (clamped) {
         params_to_array(&((gait_plan_t *)plan)->p, clamped);
     }

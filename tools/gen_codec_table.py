@@ -1,7 +1,9 @@
 """Emit what cantools' C generator leaves out, from the same DBC:
 codec_table.c, the dispatch table that lets build/codec-check reach every
 message of the generated codec by frame ID, and biped_limits.h, the
-[min|max] of every signal, which the emulated devices saturate to.
+[min|max] of every signal, which the emulated devices saturate to, and
+each signal's range, factor and offset as float constants, for the node's
+single-precision scaling (firmware/app/fw_scale.h).
 
 Build-time only, like the codec itself: the output lands in build/gen/.
 """
@@ -63,6 +65,10 @@ def main() -> int:
             key = "BIPED_%s_%s" % (msg.name.upper(), sig.name.upper())
             limits.append("#define %s_MIN (%r)" % (key, float(sig.minimum)))
             limits.append("#define %s_MAX (%r)" % (key, float(sig.maximum)))
+            # The node's single-precision side of the same signal (fw_scale.h).
+            for what, value in (("MIN", sig.minimum), ("MAX", sig.maximum), ("SCALE", sig.scale),
+                                ("OFFSET", sig.offset)):
+                limits.append("#define %s_%s_F (%rf)" % (key, what, float(value)))
     limits.append("#endif")
     with open(out_dir + "/biped_limits.h", "w") as f:
         f.write("\n".join(limits) + "\n")

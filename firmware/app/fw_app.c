@@ -6,6 +6,7 @@
 #include "biped.h"          /* generated from protocol/biped.dbc at build time */
 #include "biped_limits.h"   /* ... and its [min|max] of every signal */
 #include "e2e.h"
+#include "fw_scale.h"       /* the signals' scaling in float: no double on the node's path */
 
 void fw_config_default(fw_config_t *cfg)
 {
@@ -129,12 +130,12 @@ static int accept_counter(fw_app_t *app, fw_device_t dev, uint8_t counter)
         }                                                                                      \
         real_t *q = &app->sensors.q_rad[LEG_##leg == LEG_LEFT ? 0 : ROBOT_LEG_JOINTS];         \
         real_t *qd = &app->sensors.qd_rad_s[LEG_##leg == LEG_LEFT ? 0 : ROBOT_LEG_JOINTS];     \
-        q[JOINT_HIP] = (real_t)biped_leg_fb_##side##_q_hip_##side##_decode(m.q_hip_##side);    \
-        q[JOINT_KNEE] = (real_t)biped_leg_fb_##side##_q_knee_##side##_decode(m.q_knee_##side); \
-        q[JOINT_ANKLE] = (real_t)biped_leg_fb_##side##_q_ankle_##side##_decode(m.q_ankle_##side); \
-        qd[JOINT_HIP] = (real_t)biped_leg_fb_##side##_qd_hip_##side##_decode(m.qd_hip_##side); \
-        qd[JOINT_KNEE] = (real_t)biped_leg_fb_##side##_qd_knee_##side##_decode(m.qd_knee_##side); \
-        qd[JOINT_ANKLE] = (real_t)biped_leg_fb_##side##_qd_ankle_##side##_decode(m.qd_ankle_##side); \
+        q[JOINT_HIP] = FW_DECODE(LEG_FB_##SIDE##_Q_HIP_##SIDE, m.q_hip_##side);    \
+        q[JOINT_KNEE] = FW_DECODE(LEG_FB_##SIDE##_Q_KNEE_##SIDE, m.q_knee_##side); \
+        q[JOINT_ANKLE] = FW_DECODE(LEG_FB_##SIDE##_Q_ANKLE_##SIDE, m.q_ankle_##side); \
+        qd[JOINT_HIP] = FW_DECODE(LEG_FB_##SIDE##_QD_HIP_##SIDE, m.qd_hip_##side); \
+        qd[JOINT_KNEE] = FW_DECODE(LEG_FB_##SIDE##_QD_KNEE_##SIDE, m.qd_knee_##side); \
+        qd[JOINT_ANKLE] = FW_DECODE(LEG_FB_##SIDE##_QD_ANKLE_##SIDE, m.qd_ankle_##side); \
     }
 
 #define DEFINE_FOOT_FT_HANDLER(side, SIDE, leg)                                                      \
@@ -151,9 +152,9 @@ static int accept_counter(fw_app_t *app, fw_device_t dev, uint8_t counter)
         if (!accept_counter(app, FW_DEV_FT_##SIDE, m.ft_##side##_counter)) {                    \
             return;                                                                            \
         }                                                                                      \
-        app->sensors.foot_fx_n[LEG_##leg] = (real_t)biped_foot_ft_##side##_fx_##side##_decode(m.fx_##side); \
-        app->sensors.foot_fz_n[LEG_##leg] = (real_t)biped_foot_ft_##side##_fz_##side##_decode(m.fz_##side); \
-        app->sensors.foot_my_nm[LEG_##leg] = (real_t)biped_foot_ft_##side##_my_##side##_decode(m.my_##side); \
+        app->sensors.foot_fx_n[LEG_##leg] = FW_DECODE(FOOT_FT_##SIDE##_FX_##SIDE, m.fx_##side); \
+        app->sensors.foot_fz_n[LEG_##leg] = FW_DECODE(FOOT_FT_##SIDE##_FZ_##SIDE, m.fz_##side); \
+        app->sensors.foot_my_nm[LEG_##leg] = FW_DECODE(FOOT_FT_##SIDE##_MY_##SIDE, m.my_##side); \
     }
 
 DEFINE_LEG_FB_HANDLER(l, L, LEFT)
@@ -175,10 +176,10 @@ static void rx_imu(fw_app_t *app, const fw_frame_t *f)
     if (!accept_counter(app, FW_DEV_IMU, m.imu_counter)) {
         return;
     }
-    app->sensors.base_pitch_rad = (real_t)biped_imu_data_imu_pitch_decode(m.imu_pitch);
-    app->sensors.base_pitch_rate_rad_s = (real_t)biped_imu_data_imu_pitch_rate_decode(m.imu_pitch_rate);
-    app->imu_ax_m_s2 = (real_t)biped_imu_data_imu_ax_decode(m.imu_ax);
-    app->imu_az_m_s2 = (real_t)biped_imu_data_imu_az_decode(m.imu_az);
+    app->sensors.base_pitch_rad = FW_DECODE(IMU_DATA_IMU_PITCH, m.imu_pitch);
+    app->sensors.base_pitch_rate_rad_s = FW_DECODE(IMU_DATA_IMU_PITCH_RATE, m.imu_pitch_rate);
+    app->imu_ax_m_s2 = FW_DECODE(IMU_DATA_IMU_AX, m.imu_ax);
+    app->imu_az_m_s2 = FW_DECODE(IMU_DATA_IMU_AZ, m.imu_az);
 }
 
 static void enter_safe(fw_app_t *app, uint16_t fault)
@@ -215,8 +216,8 @@ static void rx_fw_cmd(fw_app_t *app, const fw_frame_t *f)
         app->cfg.comp.enabled = 1;
     }
     if (m.fc_params_valid) {
-        app->cfg.comp.k_gain = (real_t)biped_fw_cmd_fc_k_gain_decode(m.fc_k_gain);
-        app->cfg.comp.band_m = (real_t)biped_fw_cmd_fc_boundary_decode(m.fc_boundary);
+        app->cfg.comp.k_gain = FW_DECODE(FW_CMD_FC_K_GAIN, m.fc_k_gain);
+        app->cfg.comp.band_m = FW_DECODE(FW_CMD_FC_BOUNDARY, m.fc_boundary);
     }
 
     switch (m.fc_command) {
@@ -235,6 +236,7 @@ static void rx_fw_cmd(fw_app_t *app, const fw_frame_t *f)
         if (app->state == FW_STATE_STANDBY || app->state == FW_STATE_STAND) {
             app->state = FW_STATE_STAND;
             app->walk_pending = 1;
+            app->walk_planned = 0;   /* a plan from an earlier request is stale */
         }
         break;
     case BIPED_FW_CMD_FC_COMMAND_SAFE_CHOICE:
@@ -344,15 +346,22 @@ static int all_devices_seen(const fw_app_t *app)
     return 1;
 }
 
+/* The gait plan solves the whole walk, which costs most of a walking
+ * cycle again. All but its start runs in the last standing cycle before
+ * the walk (the posture controller's, the cheapest kind), so that no
+ * cycle pays for both. */
+static void plan_walk(fw_app_t *app)
+{
+    (void)gait_plan_prepare(&app->plan, &app->cfg.gait);   /* out-of-range values are clamped, never rejected */
+    app->walk_planned = 1;
+}
+
 /* The plan starts where the estimate says the robot stands. */
 static void start_walk(fw_app_t *app)
 {
     const est_output_t *e = est_output(&app->est);
-    gait_params_t gp = app->cfg.gait;
-    gp.base_x_start_m = e->base_x_m;
-    gp.base_z_start_m = e->base_z_m;
-    gp.foot_x_start_m = R(0.5f) * (e->ankle_x_m[LEG_LEFT] + e->ankle_x_m[LEG_RIGHT]);
-    (void)gait_plan(&app->plan, &gp);   /* out-of-range values are clamped, never rejected */
+    (void)gait_plan_place(&app->plan, e->base_x_m, e->base_z_m,
+                          R(0.5f) * (e->ankle_x_m[LEG_LEFT] + e->ankle_x_m[LEG_RIGHT]));
     /* The DCM law's and the stepping's pendulum is the plan's. */
     app->cfg.walk.dcm.omega_rad_s = app->plan.omega_rad_s;
     app->cfg.walk.dcm.dt_s = app->cfg.dt_s;
@@ -371,6 +380,7 @@ static void start_walk(fw_app_t *app)
     walk_state_reset(&app->walk_state);
     app->state = FW_STATE_WALK;
     app->walk_pending = 0;
+    app->walk_planned = 0;
 }
 
 static void freeze(gait_state_t *s)
@@ -436,8 +446,14 @@ static void estimate(fw_app_t *app)
     for (int leg = 0; leg < 2; ++leg) {
         (void)gait_contact_update(&app->cfg.contact, &app->contact[leg], sn->foot_fz_n[leg]);
     }
-    if (app->walk_pending && app->state == FW_STATE_STAND && app->cycle >= app->cfg.walk_settle_cycles) {
-        start_walk(app);
+    /* Planned one cycle, walking the next: the walk still starts at
+     * walk_settle_cycles (planned in the cycle before). */
+    if (app->walk_pending && app->state == FW_STATE_STAND && app->cycle + 1u >= app->cfg.walk_settle_cycles) {
+        if (app->walk_planned && app->cycle >= app->cfg.walk_settle_cycles) {
+            start_walk(app);
+        } else if (!app->walk_planned) {
+            plan_walk(app);
+        }
     }
 
     unsigned support = EST_SUPPORT_BOTH;
@@ -603,17 +619,17 @@ static size_t pack_commands(const fw_app_t *app, fw_frame_t *out)
 
     biped_leg_cmd_l_init(&l);
     l.cmd_l_counter = counter;
-    l.tau_cmd_hip_l = biped_leg_cmd_l_tau_cmd_hip_l_encode((double)t[0]);
-    l.tau_cmd_knee_l = biped_leg_cmd_l_tau_cmd_knee_l_encode((double)t[1]);
-    l.tau_cmd_ankle_l = biped_leg_cmd_l_tau_cmd_ankle_l_encode((double)t[2]);
+    l.tau_cmd_hip_l = (int16_t)FW_ENCODE(LEG_CMD_L_TAU_CMD_HIP_L, t[0]);
+    l.tau_cmd_knee_l = (int16_t)FW_ENCODE(LEG_CMD_L_TAU_CMD_KNEE_L, t[1]);
+    l.tau_cmd_ankle_l = (int16_t)FW_ENCODE(LEG_CMD_L_TAU_CMD_ANKLE_L, t[2]);
     memset(&out[0], 0, sizeof(out[0]));
     seal(&out[0], BIPED_LEG_CMD_L_FRAME_ID, biped_leg_cmd_l_pack(out[0].data, &l, FW_FRAME_MAX_LEN));
 
     biped_leg_cmd_r_init(&r);
     r.cmd_r_counter = counter;
-    r.tau_cmd_hip_r = biped_leg_cmd_r_tau_cmd_hip_r_encode((double)t[3]);
-    r.tau_cmd_knee_r = biped_leg_cmd_r_tau_cmd_knee_r_encode((double)t[4]);
-    r.tau_cmd_ankle_r = biped_leg_cmd_r_tau_cmd_ankle_r_encode((double)t[5]);
+    r.tau_cmd_hip_r = (int16_t)FW_ENCODE(LEG_CMD_R_TAU_CMD_HIP_R, t[3]);
+    r.tau_cmd_knee_r = (int16_t)FW_ENCODE(LEG_CMD_R_TAU_CMD_KNEE_R, t[4]);
+    r.tau_cmd_ankle_r = (int16_t)FW_ENCODE(LEG_CMD_R_TAU_CMD_ANKLE_R, t[5]);
     memset(&out[1], 0, sizeof(out[1]));
     seal(&out[1], BIPED_LEG_CMD_R_FRAME_ID, biped_leg_cmd_r_pack(out[1].data, &r, FW_FRAME_MAX_LEN));
     return 2;
@@ -665,26 +681,23 @@ static void pack_status(const fw_app_t *app, fw_frame_t *out)
     }
     s.st_zmp_valid = (uint8_t)(app->zmp.valid != 0);
     if (app->zmp.valid) {
-        s.st_zmp_rel_x = biped_fw_status_st_zmp_rel_x_encode((double)real_clamp(app->zmp_rel_m, R(-3.0f), R(3.0f)));
+        s.st_zmp_rel_x = (int16_t)FW_ENCODE(FW_STATUS_ST_ZMP_REL_X, app->zmp_rel_m);
     }
     if (app->est_ready) {
         const est_output_t *e = est_output(&app->est);
-        s.st_est_x = biped_fw_status_st_est_x_encode((double)real_clamp(e->base_x_m, R(-32.0f), R(32.0f)));
-        s.st_est_z = biped_fw_status_st_est_z_encode((double)real_clamp(e->base_z_m, R(-3.0f), R(3.0f)));
-        s.st_est_pitch = biped_fw_status_st_est_pitch_encode((double)real_clamp(e->pitch_rad, R(-3.1416f), R(3.1416f)));
-        s.st_est_vx = biped_fw_status_st_est_vx_encode((double)real_clamp(e->vx_m_s, R(-30.0f), R(30.0f)));
+        s.st_est_x = (int16_t)FW_ENCODE(FW_STATUS_ST_EST_X, e->base_x_m);
+        s.st_est_z = (int16_t)FW_ENCODE(FW_STATUS_ST_EST_Z, e->base_z_m);
+        s.st_est_pitch = (int16_t)FW_ENCODE(FW_STATUS_ST_EST_PITCH, e->pitch_rad);
+        s.st_est_vx = (int16_t)FW_ENCODE(FW_STATUS_ST_EST_VX, e->vx_m_s);
     }
     s.st_comp_active = (uint8_t)(app->zc_out.mode == ZC_ACTIVE);
-    s.st_base_zdd_des = biped_fw_status_st_base_zdd_des_encode((double)real_clamp(app->zc_out.dzdd_m_s2, R(-30.0f), R(30.0f)));
-    s.st_e_acc = biped_fw_status_st_e_acc_encode((double)real_clamp(app->zc_out.e_acc_m_s2, R(-30.0f), R(30.0f)));
-    s.st_comp_dz = biped_fw_status_st_comp_dz_encode((double)real_clamp(app->zc_out.dz_m, R(-3.0f), R(3.0f)));
+    s.st_base_zdd_des = (int16_t)FW_ENCODE(FW_STATUS_ST_BASE_ZDD_DES, app->zc_out.dzdd_m_s2);
+    s.st_e_acc = (int16_t)FW_ENCODE(FW_STATUS_ST_E_ACC, app->zc_out.e_acc_m_s2);
+    s.st_comp_dz = (int16_t)FW_ENCODE(FW_STATUS_ST_COMP_DZ, app->zc_out.dz_m);
     /* The gain and band the node applies, within the frame's generated range
      * (which is FW_CMD's: a value the node accepts is a value it can report). */
-    s.st_k_gain = biped_fw_status_st_k_gain_encode((double)real_clamp(
-        app->cfg.comp.enabled ? app->cfg.comp.k_gain : R(0.0f), (real_t)BIPED_FW_STATUS_ST_K_GAIN_MIN,
-        (real_t)BIPED_FW_STATUS_ST_K_GAIN_MAX));
-    s.st_band = biped_fw_status_st_band_encode((double)real_clamp(
-        app->cfg.comp.band_m, (real_t)BIPED_FW_STATUS_ST_BAND_MIN, (real_t)BIPED_FW_STATUS_ST_BAND_MAX));
+    s.st_k_gain = (uint16_t)FW_ENCODE(FW_STATUS_ST_K_GAIN, app->cfg.comp.enabled ? app->cfg.comp.k_gain : R(0.0f));
+    s.st_band = (uint16_t)FW_ENCODE(FW_STATUS_ST_BAND, app->cfg.comp.band_m);
     set_diag_slot(app, &s);
     memset(out, 0, sizeof(*out));
     seal(out, BIPED_FW_STATUS_FRAME_ID, biped_fw_status_pack(out->data, &s, FW_FRAME_MAX_LEN));

@@ -101,6 +101,7 @@ typedef struct {
     /* Walking */
     int est_ready;                 /* the estimator has its first complete feedback */
     int walk_pending;              /* WALK asked for before the estimator was ready */
+    int walk_planned;              /* the pending walk's plan is made: it starts next cycle */
     est_t est;
     gait_plan_t plan;
     uint32_t walk_start_cycle;

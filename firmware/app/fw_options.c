@@ -1,8 +1,6 @@
 #include "fw_options.h"
 
-#include <errno.h>
-#include <stdio.h>
-#include <stdlib.h>
+#include <stdint.h>
 #include <string.h>
 
 const char fw_options_help[] =
@@ -34,12 +32,93 @@ const char fw_options_help[] =
     "  --step-timing on|off  with --stepping: a swing lands sooner where the legs cannot reach the\n"
     "                        capture point at its planned landing (default on)\n";
 
-static int number(const char *text, double lo, double hi, double *out)
+/* A decimal number without the C library's strtod, whose double
+ * arithmetic a Cortex-M4F would do in software: up to nine significant
+ * digits scaled by one power of ten, which is exact for the options'
+ * values (a few digits, a small exponent) and within an ulp beyond. */
+static int parse_decimal(const char *text, real_t *out)
 {
-    char *end = NULL;
-    errno = 0;
-    *out = strtod(text, &end);
-    return errno == 0 && end != text && *end == '\0' && *out >= lo && *out <= hi;
+    const char *c = text;
+    const int negative = *c == '-';
+    if (*c == '-' || *c == '+') {
+        ++c;
+    }
+    uint32_t mant = 0u;
+    int digits = 0, significant = 0, exp10 = 0;
+    for (int frac = 0;; ++c) {
+        if (*c == '.' && !frac) {
+            frac = 1;
+            continue;
+        }
+        if (*c < '0' || *c > '9') {
+            break;
+        }
+        ++digits;
+        if (significant < 9) {
+            mant = mant * 10u + (uint32_t)(*c - '0');
+            significant += mant != 0u;
+            exp10 -= frac;
+        } else {
+            exp10 += !frac;
+        }
+    }
+    if (digits == 0) {
+        return 0;
+    }
+    if (*c == 'e' || *c == 'E') {
+        ++c;
+        const int eneg = *c == '-';
+        if (*c == '-' || *c == '+') {
+            ++c;
+        }
+        int e = 0, edigits = 0;
+        for (; *c >= '0' && *c <= '9'; ++c, ++edigits) {
+            e = e < 1000 ? e * 10 + (*c - '0') : e;
+        }
+        if (edigits == 0) {
+            return 0;
+        }
+        exp10 += eneg ? -e : e;
+    }
+    if (*c != '\0' || exp10 > 38 || exp10 < -45) {
+        return 0;
+    }
+    real_t p10 = R(1.0f);
+    for (int k = exp10 < 0 ? -exp10 : exp10; k > 0; --k) {
+        p10 *= R(10.0f);
+    }
+    const real_t m = (real_t)mant;
+    *out = exp10 < 0 ? m / p10 : m * p10;
+    if (negative) {
+        *out = -*out;
+    }
+    return 1;
+}
+
+int fw_options_number(const char *text, real_t lo, real_t hi, real_t *out)
+{
+    return text != NULL && parse_decimal(text, out) && *out >= lo && *out <= hi;
+}
+
+/* err = the pieces, in order, cut to err_len (no printf on the node). */
+static void compose(char *err, size_t err_len, const char *const *pieces, size_t n)
+{
+    size_t at = 0;
+    if (err_len == 0) {
+        return;
+    }
+    for (size_t i = 0; i < n; ++i) {
+        for (const char *c = pieces[i]; *c && at + 1 < err_len; ++c) {
+            err[at++] = *c;
+        }
+    }
+    err[at] = '\0';
+}
+
+static void bad_value(char *err, size_t err_len, const char *name, const char *needs, const char *value)
+{
+    const char *const pieces[] = { name, " needs ", needs, ", got '", value ? value : "", "'" };
+    compose(err, err_len, pieces, sizeof(pieces) / sizeof(pieces[0]));
 }
 
 static int on_off(const char *text, int *out)
@@ -57,7 +136,7 @@ static int on_off(const char *text, int *out)
 
 int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
 {
-    double v;
+    real_t v;
     int b;
     if (strcmp(name, "--mode") == 0) {
         if (value && strcmp(value, "stand") == 0) {
@@ -65,7 +144,7 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         } else if (value && strcmp(value, "walk") == 0) {
             cfg->start_state = FW_STATE_WALK;
         } else {
-            snprintf(err, err_len, "--mode needs stand or walk, got '%s'", value ? value : "");
+            bad_value(err, err_len, name, "stand or walk", value);
             return -1;
         }
         return 1;
@@ -76,7 +155,7 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         } else if (value && strcmp(value, "dcm") == 0) {
             cfg->walk.balance = WALK_BALANCE_DCM;
         } else {
-            snprintf(err, err_len, "--balance needs paper or dcm, got '%s'", value ? value : "");
+            bad_value(err, err_len, name, "paper or dcm", value);
             return -1;
         }
         return 1;
@@ -90,7 +169,7 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
             continue;
         }
         if (!value || !on_off(value, &b)) {
-            snprintf(err, err_len, "%s needs on or off, got '%s'", name, value ? value : "");
+            bad_value(err, err_len, name, "on or off", value);
             return -1;
         }
         *switches[i] = b;
@@ -99,47 +178,45 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
     /* The numeric options: a range, a message, and where the value goes. */
     static const struct {
         const char *name;
-        double lo, hi;
+        real_t lo, hi;
         int integer;
         const char *needs;
     } k_numbers[] = {
-        { "--steps", 0.0, 1000.0, 1, "an integer 0..1000" },
-        { "--hold-at", 0.0, 1.0e5, 0, "seconds >= 0" },
-        { "--touchdown-depth", 0.0, 0.009, 0, "0..0.009 m" },
+        { "--steps", R(0.0f), R(1000.0f), 1, "an integer 0..1000" },
+        { "--hold-at", R(0.0f), R(1.0e5f), 0, "seconds >= 0" },
+        { "--touchdown-depth", R(0.0f), R(0.009f), 0, "0..0.009 m" },
         /* The gait planner's own ranges (gait.h), the base height narrowed
          * to what the legs reach with the knee bent. */
-        { "--step-length", 0.0, 0.3, 0, "0..0.3 m" },
-        { "--single-support", 0.2, 1.0, 0, "0.2..1 s" },
-        { "--double-support", 0.02, 0.5, 0, "0.02..0.5 s" },
-        { "--base-height", 0.45, 0.62, 0, "0.45..0.62 m" },
-        { "--base-omega-x", 0.5, 20.0, 0, "0.5..20 rad/s" },
-        { "--base-zeta", 0.1, 5.0, 0, "0.1..5" },
-        { "--dcm-gain", 1.0, 10.0, 0, "1..10" },
-        { "--step-gain", 0.5, 2.0, 0, "0.5..2" },
+        { "--step-length", R(0.0f), R(0.3f), 0, "0..0.3 m" },
+        { "--single-support", R(0.2f), R(1.0f), 0, "0.2..1 s" },
+        { "--double-support", R(0.02f), R(0.5f), 0, "0.02..0.5 s" },
+        { "--base-height", R(0.45f), R(0.62f), 0, "0.45..0.62 m" },
+        { "--base-omega-x", R(0.5f), R(20.0f), 0, "0.5..20 rad/s" },
+        { "--base-zeta", R(0.1f), R(5.0f), 0, "0.1..5" },
+        { "--dcm-gain", R(1.0f), R(10.0f), 0, "1..10" },
+        { "--step-gain", R(0.5f), R(2.0f), 0, "0.5..2" },
     };
     for (size_t i = 0; i < sizeof(k_numbers) / sizeof(k_numbers[0]); ++i) {
         if (strcmp(name, k_numbers[i].name) != 0) {
             continue;
         }
-        if (!value || !number(value, k_numbers[i].lo, k_numbers[i].hi, &v) ||
-            (k_numbers[i].integer && v != (double)(int)v)) {
-            snprintf(err, err_len, "%s needs %s, got '%s'", name, k_numbers[i].needs, value ? value : "");
+        if (!fw_options_number(value, k_numbers[i].lo, k_numbers[i].hi, &v) ||
+            (k_numbers[i].integer && v != (real_t)(int)v)) {
+            bad_value(err, err_len, name, k_numbers[i].needs, value);
             return -1;
         }
         switch (i) {
         case 0: cfg->gait.n_steps = (int)v; break;
-        case 1: cfg->hold_at_s = (real_t)v; break;
-        case 2: cfg->gait.touchdown_depth_m = (real_t)v; break;
-        case 3: cfg->gait.step_len_m = (real_t)v; break;
-        case 4: cfg->gait.t_ss_s = (real_t)v; break;
-        case 5: cfg->gait.t_ds_s = (real_t)v; break;
-        case 6: cfg->gait.base_z_m = (real_t)v; break;
-        case 7:
-            cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * (real_t)v * (real_t)v;
-            break;
-        case 8: cfg->walk.base_zeta = (real_t)v; break;
-        case 9: cfg->walk.dcm.gain = (real_t)v; break;
-        default: cfg->step_adjust.step_gain_ahead = (real_t)v; break;
+        case 1: cfg->hold_at_s = v; break;
+        case 2: cfg->gait.touchdown_depth_m = v; break;
+        case 3: cfg->gait.step_len_m = v; break;
+        case 4: cfg->gait.t_ss_s = v; break;
+        case 5: cfg->gait.t_ds_s = v; break;
+        case 6: cfg->gait.base_z_m = v; break;
+        case 7: cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * v * v; break;
+        case 8: cfg->walk.base_zeta = v; break;
+        case 9: cfg->walk.dcm.gain = v; break;
+        default: cfg->step_adjust.step_gain_ahead = v; break;
         }
         return 1;
     }

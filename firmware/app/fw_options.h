@@ -16,4 +16,9 @@ extern const char fw_options_help[];
  * message naming the option and its accepted values in err. */
 int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len);
 
+/* 1 and *out: text is a whole decimal number (sign, digits, point,
+ * exponent) within [lo, hi]; 0 otherwise. The options' one parser, for
+ * the ports' own options too. */
+int fw_options_number(const char *text, real_t lo, real_t hi, real_t *out);
+
 #endif

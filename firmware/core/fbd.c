@@ -189,6 +189,24 @@ static void point_jacobian(const fbd_kin_t *k, int body, v2_t pt, real_t J[3][FB
     }
 }
 
+/* The columns where a body's Jacobian can be nonzero, ascending: the
+ * base's three coordinates, then the joints from the hip out to the body.
+ * Returns how many. */
+static int chain_columns(int body, int cols[FBD_NDOF])
+{
+    int n = 0;
+    cols[n++] = FBD_BASE_X;
+    cols[n++] = FBD_BASE_Z;
+    cols[n++] = FBD_BASE_PITCH;
+    if (body != FBD_BODY_BASE) {
+        const int hip = body - (body - 1) % 3;
+        for (int b = hip; b <= body; ++b) {
+            cols[n++] = coord_of(b);
+        }
+    }
+    return n;
+}
+
 void fbd_body_poses(const robot_model_t *m, const real_t q[FBD_NDOF], fbd_pose_t out[FBD_NBODIES])
 {
     fbd_kin_t k;
@@ -220,12 +238,19 @@ void fbd_kin_mass_matrix(const fbd_kin_t *k, real_t H[FBD_NDOF][FBD_NDOF])
             H[r][c] = R(0.0f);
         }
     }
-    /* Kinetic energy sum_i 1/2 (m v_i^2 + I w_i^2) with (v_i, w_i) = J_i qd. */
+    /* Kinetic energy sum_i 1/2 (m v_i^2 + I w_i^2) with (v_i, w_i) = J_i qd.
+     * J_i is zero outside the base's coordinates and the joints between
+     * the base and body i, so only those columns are summed: the terms
+     * left out are zeros, and adding a zero changes no sum. */
     for (int i = 0; i < FBD_NBODIES; ++i) {
         const link_geom_t g = link_geom(k->model, i);
         point_jacobian(k, i, com_at(&k->b[i]), J);
-        for (int r = 0; r < FBD_NDOF; ++r) {
-            for (int c = r; c < FBD_NDOF; ++c) {
+        int cols[FBD_NDOF];
+        const int n = chain_columns(i, cols);
+        for (int a = 0; a < n; ++a) {
+            const int r = cols[a];
+            for (int b = a; b < n; ++b) {
+                const int c = cols[b];
                 H[r][c] += g.mass_kg * (J[0][r] * J[0][c] + J[1][r] * J[1][c]) +
                            g.inertia_kgm2 * J[2][r] * J[2][c];
             }

@@ -252,46 +252,57 @@ static void cond_one(cond_t *cd, real_t c, const real_t k[3], real_t rhs)
     cd->rhs = rhs;
 }
 
-/* Solve one kind of single support: the swing from `from` to `to`
- * (relative to p) and two boundary conditions. */
-static unsigned solve_ss(const gait_plan_t *pl, real_t from, real_t to, const cond_t cd[2], gait_ss_plan_t *ss)
+/* One kind of single support up to its boundary values: the swing from
+ * `from` to `to` (relative to p) and two boundary conditions, whose
+ * right-hand sides solve_ss_finish takes. */
+static void solve_ss_prepare(const gait_plan_t *pl, real_t from, real_t to, const cond_t cd[2],
+                             gait_ss_prep_t *pr)
 {
     swing_poly_t sp;
     real_t U[GAIT_UCOEF];
-    real_t ch[GAIT_NCOEF], sh[GAIT_NCOEF], pz[GAIT_NCOEF];
     const real_t kappa = R(0.5f) * pl->omega_rad_s * pl->p.t_ss_s;
-    unsigned flags = 0;
 
     swing_poly(pl, from, to, &sp);
     forcing(pl, &sp, U);
-    series(kappa * kappa, R(1.0f), R(0.0f), NULL, ch);   /* cosh(kappa c) */
-    series(kappa * kappa, R(0.0f), R(1.0f), NULL, sh);   /* sinh(kappa c) / kappa */
-    series(kappa * kappa, R(0.0f), R(0.0f), U, pz);      /* the forced part, at rest at mid step */
+    series(kappa * kappa, R(1.0f), R(0.0f), NULL, pr->ch);   /* cosh(kappa c) */
+    series(kappa * kappa, R(0.0f), R(1.0f), NULL, pr->sh);   /* sinh(kappa c) / kappa */
+    series(kappa * kappa, R(0.0f), R(0.0f), U, pr->pz);      /* the forced part, at rest at mid step */
+    pr->a00 = cond_apply(pl, &cd[0], pr->ch);
+    pr->a01 = cond_apply(pl, &cd[0], pr->sh);
+    pr->a10 = cond_apply(pl, &cd[1], pr->ch);
+    pr->a11 = cond_apply(pl, &cd[1], pr->sh);
+    pr->pz0 = cond_apply(pl, &cd[0], pr->pz);
+    pr->pz1 = cond_apply(pl, &cd[1], pr->pz);
+    pr->swing_from_m = from;
+    pr->swing_to_m = to;
+}
 
-    {
-        const real_t a00 = cond_apply(pl, &cd[0], ch), a01 = cond_apply(pl, &cd[0], sh);
-        const real_t a10 = cond_apply(pl, &cd[1], ch), a11 = cond_apply(pl, &cd[1], sh);
-        const real_t b0 = cd[0].rhs - cond_apply(pl, &cd[0], pz);
-        const real_t b1 = cd[1].rhs - cond_apply(pl, &cd[1], pz);
-        const real_t det = a00 * a11 - a01 * a10;
-        const real_t scale = real_abs(a00 * a11) + real_abs(a01 * a10);
-        real_t x0 = R(0.0f), x1 = R(0.0f);
-        /* Relative guard: the conditions in use are far from parallel
-         * (|det| / scale is near 1); a degenerate pair keeps y = pz. */
-        if (real_abs(det) > R(1e-4f) * scale && scale > R(0.0f)) {
-            x0 = (b0 * a11 - b1 * a01) / det;
-            x1 = (a00 * b1 - a10 * b0) / det;
-        } else {
-            flags |= GAIT_PLAN_SINGULAR;
-        }
-        for (int n = 0; n < GAIT_NCOEF; ++n) {
-            ss->y[n] = x0 * ch[n] + x1 * sh[n] + pz[n];
-        }
+/* The boundary solve for right-hand sides rhs0 and rhs1. */
+static unsigned solve_ss_finish(const gait_plan_t *pl, const gait_ss_prep_t *pr, real_t rhs0, real_t rhs1,
+                                gait_ss_plan_t *ss)
+{
+    unsigned flags = 0;
+    const real_t a00 = pr->a00, a01 = pr->a01, a10 = pr->a10, a11 = pr->a11;
+    const real_t b0 = rhs0 - pr->pz0;
+    const real_t b1 = rhs1 - pr->pz1;
+    const real_t det = a00 * a11 - a01 * a10;
+    const real_t scale = real_abs(a00 * a11) + real_abs(a01 * a10);
+    real_t x0 = R(0.0f), x1 = R(0.0f);
+    /* Relative guard: the conditions in use are far from parallel
+     * (|det| / scale is near 1); a degenerate pair keeps y = pz. */
+    if (real_abs(det) > R(1e-4f) * scale && scale > R(0.0f)) {
+        x0 = (b0 * a11 - b1 * a01) / det;
+        x1 = (a00 * b1 - a10 * b0) / det;
+    } else {
+        flags |= GAIT_PLAN_SINGULAR;
+    }
+    for (int n = 0; n < GAIT_NCOEF; ++n) {
+        ss->y[n] = x0 * pr->ch[n] + x1 * pr->sh[n] + pr->pz[n];
     }
     series_state(pl, ss->y, R(-1.0f), ss->start);
     series_state(pl, ss->y, R(1.0f), ss->end);
-    ss->swing_from_m = from;
-    ss->swing_to_m = to;
+    ss->swing_from_m = pr->swing_from_m;
+    ss->swing_to_m = pr->swing_to_m;
     return flags;
 }
 
@@ -312,7 +323,7 @@ real_t gait_ss_start_s(const gait_plan_t *plan, int k)
     return plan->p.t_init_s + (real_t)(k - 1) * plan->period_s;
 }
 
-unsigned gait_plan(gait_plan_t *plan, const gait_params_t *in)
+unsigned gait_plan_prepare(gait_plan_t *plan, const gait_params_t *in)
 {
     unsigned flags = 0;
     gait_params_t *p = &plan->p;
@@ -324,9 +335,6 @@ unsigned gait_plan(gait_plan_t *plan, const gait_params_t *in)
     p->n_steps = clampi(p->n_steps, 0, GAIT_MAX_STEPS, &flags);
     p->step_len_m = clampf(p->step_len_m, R(0.0f), R(0.3f), &flags);
     p->base_z_m = clampf(p->base_z_m, R(0.4f), R(0.7f), &flags);
-    p->base_z_start_m = clampf(p->base_z_start_m, R(0.3f), R(0.8f), &flags);
-    p->base_x_start_m = clampf(p->base_x_start_m, R(-100.0f), R(100.0f), &flags);
-    p->foot_x_start_m = clampf(p->foot_x_start_m, p->base_x_start_m - R(0.2f), p->base_x_start_m + R(0.2f), &flags);
     p->clearance_m = clampf(p->clearance_m, R(0.0f), R(0.2f), &flags);
     p->pad_thickness_m = clampf(p->pad_thickness_m, R(0.0f), R(0.05f), &flags);
     p->touchdown_depth_m = clampf(p->touchdown_depth_m, R(0.0f), p->pad_thickness_m, &flags);
@@ -353,14 +361,11 @@ unsigned gait_plan(gait_plan_t *plan, const gait_params_t *in)
         const int n = p->n_steps;
         plan->t_final_start_s = n > 0 ? gait_ss_start_s(plan, n) + p->t_ss_s : p->t_init_s;
         plan->t_end_s = plan->t_final_start_s + (n > 0 ? p->t_final_s : R(0.0f));
-        plan->x_rest_m = gait_foothold_x(plan, n) + (p->base_x_start_m - p->foot_x_start_m);
     }
 
     {
         const int n = p->n_steps;
         const real_t L = p->step_len_m;
-        /* The base's offset from the feet at the start, kept at the end. */
-        const real_t off = p->base_x_start_m - p->foot_x_start_m;
         real_t k0[3], k1[3], ki0[3], ki1[3], kf0[3], kf1[3];
         cond_t cd[2];
         ds_rule(p->t_ds_s, k0, k1);
@@ -381,6 +386,7 @@ unsigned gait_plan(gait_plan_t *plan, const gait_params_t *in)
         {
             const real_t pos[3] = { R(1.0f), R(0.0f), R(0.0f) };
             swing_poly_t sp;
+            gait_ss_prep_t pr;
             swing_poly(plan, -L, L, &sp);
             cond_one(&cd[0], R(0.0f), pos, -p->swing_mass_kg / p->base_mass_kg * sp.xs[0]);
             cd[1].n = 2;
@@ -391,35 +397,60 @@ unsigned gait_plan(gait_plan_t *plan, const gait_params_t *in)
                 cd[1].k[1][i] = k1[i];
             }
             cd[1].rhs = -L;
-            flags |= solve_ss(plan, -L, L, cd, &plan->ss[GAIT_SS_MIDDLE]);
+            solve_ss_prepare(plan, -L, L, cd, &pr);
+            flags |= solve_ss_finish(plan, &pr, cd[0].rhs, cd[1].rhs, &plan->ss[GAIT_SS_MIDDLE]);
         }
 
         /* First step: from rest at the start offset through the initial
          * double support, k1 . s(-1) = off; then either the final rest
          * (a single step, in place) or the rule towards a middle step's
-         * start L further on: k0 . s(+1) = -L - k1 . start_middle. */
-        {
-            cond_one(&cd[0], R(-1.0f), ki1, off);
-            if (n <= 1) {
-                cond_one(&cd[1], R(1.0f), kf0, -off);
-                flags |= solve_ss(plan, R(0.0f), R(0.0f), cd, &plan->ss[GAIT_SS_FIRST]);
-            } else {
-                cond_one(&cd[1], R(1.0f), k0, -L - dot3(k1, plan->ss[GAIT_SS_MIDDLE].start));
-                flags |= solve_ss(plan, R(0.0f), L, cd, &plan->ss[GAIT_SS_FIRST]);
-            }
+         * start L further on: k0 . s(+1) = -L - k1 . start_middle. The
+         * right-hand sides are gait_plan_place's. */
+        cond_one(&cd[0], R(-1.0f), ki1, R(0.0f));
+        if (n <= 1) {
+            cond_one(&cd[1], R(1.0f), kf0, R(0.0f));
+            solve_ss_prepare(plan, R(0.0f), R(0.0f), cd, &plan->prep_first);
+        } else {
+            cond_one(&cd[1], R(1.0f), k0, R(0.0f));
+            solve_ss_prepare(plan, R(0.0f), L, cd, &plan->prep_first);
         }
 
         /* Last step (closing: lands beside the support foot): from the
          * previous step's end L behind, k1 . s(-1) = -L - k0 . end_prev,
          * to the final rest, k0f . s(+1) = -off. */
-        {
-            const gait_ss_plan_t *prev = &plan->ss[n == 2 ? GAIT_SS_FIRST : GAIT_SS_MIDDLE];
-            cond_one(&cd[0], R(-1.0f), k1, -L - dot3(k0, prev->end));
-            cond_one(&cd[1], R(1.0f), kf0, -off);
-            flags |= solve_ss(plan, -L, R(0.0f), cd, &plan->ss[GAIT_SS_LAST]);
-        }
+        cond_one(&cd[0], R(-1.0f), k1, R(0.0f));
+        cond_one(&cd[1], R(1.0f), kf0, R(0.0f));
+        solve_ss_prepare(plan, -L, R(0.0f), cd, &plan->prep_last);
     }
     return flags;
+}
+
+unsigned gait_plan_place(gait_plan_t *plan, real_t base_x_start_m, real_t base_z_start_m, real_t foot_x_start_m)
+{
+    unsigned flags = 0;
+    gait_params_t *p = &plan->p;
+    p->base_z_start_m = clampf(base_z_start_m, R(0.3f), R(0.8f), &flags);
+    p->base_x_start_m = clampf(base_x_start_m, R(-100.0f), R(100.0f), &flags);
+    p->foot_x_start_m = clampf(foot_x_start_m, p->base_x_start_m - R(0.2f), p->base_x_start_m + R(0.2f), &flags);
+    const int n = p->n_steps;
+    const real_t L = p->step_len_m;
+    /* The base's offset from the feet at the start, kept at the end. */
+    const real_t off = p->base_x_start_m - p->foot_x_start_m;
+    plan->x_rest_m = gait_foothold_x(plan, n) + off;
+    real_t k0[3], k1[3];
+    ds_rule(p->t_ds_s, k0, k1);
+    flags |= solve_ss_finish(plan, &plan->prep_first, off,
+                             n <= 1 ? -off : -L - dot3(k1, plan->ss[GAIT_SS_MIDDLE].start),
+                             &plan->ss[GAIT_SS_FIRST]);
+    const gait_ss_plan_t *prev = &plan->ss[n == 2 ? GAIT_SS_FIRST : GAIT_SS_MIDDLE];
+    flags |= solve_ss_finish(plan, &plan->prep_last, -L - dot3(k0, prev->end), -off, &plan->ss[GAIT_SS_LAST]);
+    return flags;
+}
+
+unsigned gait_plan(gait_plan_t *plan, const gait_params_t *in)
+{
+    const unsigned flags = gait_plan_prepare(plan, in);
+    return flags | gait_plan_place(plan, in->base_x_start_m, in->base_z_start_m, in->foot_x_start_m);
 }
 
 /* ------------------------------------------------------------ evaluation */

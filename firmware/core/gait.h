@@ -139,6 +139,17 @@ typedef struct {
 
 enum { GAIT_SS_FIRST = 0, GAIT_SS_MIDDLE = 1, GAIT_SS_LAST = 2 };
 
+/* A single support's solve short of its two boundary values (the
+ * right-hand sides), which for the first and last steps depend on where
+ * the robot stands: the homogeneous series, the forced part, and the
+ * conditions applied to each. */
+typedef struct {
+    real_t ch[GAIT_NCOEF], sh[GAIT_NCOEF], pz[GAIT_NCOEF];
+    real_t a00, a01, a10, a11;       /* the conditions on ch and sh */
+    real_t pz0, pz1;                 /* ... and on pz */
+    real_t swing_from_m, swing_to_m;
+} gait_ss_prep_t;
+
 typedef struct {
     gait_params_t p;            /* as clamped */
     real_t omega_rad_s;         /* w = sqrt(g / z0) */
@@ -150,6 +161,7 @@ typedef struct {
     real_t t_end_s;             /* at rest from here on */
     real_t x_rest_m;            /* where the base comes to rest */
     gait_ss_plan_t ss[3];       /* GAIT_SS_*; a single step uses FIRST */
+    gait_ss_prep_t prep_first, prep_last;   /* between gait_plan_prepare and gait_plan_place */
 } gait_plan_t;
 
 /* Desired state of a point in the plane: x, z, pitch and their rates. */
@@ -186,6 +198,15 @@ void gait_params_default(gait_params_t *p);
  * (never met in range) leaves that step on the plain pendulum through
  * its support ankle. */
 unsigned gait_plan(gait_plan_t *plan, const gait_params_t *p);
+/* The same plan in two parts, the same numbers to the bit: prepare does
+ * all that does not depend on where the robot stands (the clamps, the
+ * middle step, the first and last steps short of their boundary values;
+ * p's start fields are ignored), place the rest from the start pose. A
+ * controller runs prepare a cycle ahead, so that no control cycle pays
+ * for the whole solve. The plan's bits are the OR of the two results;
+ * gait_eval needs both parts done. */
+unsigned gait_plan_prepare(gait_plan_t *plan, const gait_params_t *p);
+unsigned gait_plan_place(gait_plan_t *plan, real_t base_x_start_m, real_t base_z_start_m, real_t foot_x_start_m);
 void gait_eval(const gait_plan_t *plan, real_t t_s, gait_ref_t *out);
 /* Start of single support k (1-based); the schedule's arithmetic. */
 real_t gait_ss_start_s(const gait_plan_t *plan, int k);

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from . import scenario, session, vm
 from .bench_ctrl import controller_section
+from .bench_mcu import mcu_section
 from .bench_plant import plant_section
 from .bench_speed import speed_section
 from .paths import BUILD, VENV_BIN
@@ -112,6 +113,9 @@ def main(args) -> int:
     speed_md, speed_figs = speed_section(out / "speed")
     md += speed_md
     report["speed"] = speed_figs
+    mcu_md, mcu_figs = mcu_section(out / "mcu")
+    md += mcu_md
+    report["mcu"] = mcu_figs
     (out / "report.md").write_text("\n".join(md))
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     print("\n".join(md))

@@ -4,7 +4,6 @@
  * semihosting. The cycle is fw_app's, the same object code as the host's
  * built for this CPU. */
 #include <stdint.h>
-#include <stdlib.h>
 #include <string.h>
 
 #include "board.h"
@@ -30,23 +29,20 @@ static const char k_usage[] =
     "usage: qemu-system-arm -M mps2-an386 -kernel biped-fw.elf -semihosting-config enable=on,arg=biped-fw,...\n"
     "The biped controller on an emulated Cortex-M4F: SYNC master of the 1 kHz lockstep cycle, its CAN FD\n"
     "frames on UART0 as slink frames (build/can-uart-bridge puts them on vcan0).\n\n"
-    "  --cycles N            run N control cycles, then exit (default: until the emulation stops)\n"
-    "  --duration S          run S seconds of control time, then exit\n"
-    "  --fb-timeout-ms N     how long to wait for a cycle's feedback, board time (default 200)\n"
+    "  --cycles N            run N control cycles, 1..16000000, then exit (default: until the\n"
+    "                        emulation stops)\n"
+    "  --duration S          run S seconds of control time, 0.001..16000, then exit\n"
+    "  --fb-timeout-ms N     how long to wait for a cycle's feedback, board time, 1..60000 (default 200)\n"
     "  --boot-timeout-s S    how long to wait for the devices' first answer (default 10)\n"
     "  --no-autostart        stay in STANDBY until FW_CMD says STAND\n"
     "  --quiet               no progress on the console\n"
     "  --profile             one line per cycle on the console, 'cost K TICKS': the system clock's ticks\n"
     "                        the node spent in cycle K (fw_app's work, not the link's framing)\n";
 
-static int parse_in_range(const char *text, double lo, double hi, double *out)
+/* Whole numbers: within float's exact integers (2^24). */
+static int parse_count(const char *text, real_t lo, real_t hi, real_t *out)
 {
-    char *end = 0;
-    if (!text) {
-        return 0;
-    }
-    *out = strtod(text, &end);
-    return end != text && *end == '\0' && *out >= lo && *out <= hi;
+    return fw_options_number(text, lo, hi, out) && *out == (real_t)(int32_t)*out;
 }
 
 static void fail_usage(const char *a, const char *b)
@@ -67,7 +63,7 @@ static int parse_options(int argc, char **argv, options_t *o)
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : 0;
         const int r = fw_options_apply(&o->cfg, a, v, err, sizeof(err));
-        double x;
+        real_t x;
         if (r < 0) {
             fail_usage(err, "");
             return -1;
@@ -78,17 +74,17 @@ static int parse_options(int argc, char **argv, options_t *o)
             board_puts(k_usage);
             board_puts(fw_options_help);
             board_exit(0);
-        } else if (strcmp(a, "--cycles") == 0 && parse_in_range(v, 1.0, 1.0e9, &x)) {
+        } else if (strcmp(a, "--cycles") == 0 && parse_count(v, R(1.0f), R(16000000.0f), &x)) {
             o->cycles = (long)x;
             ++i;
-        } else if (strcmp(a, "--duration") == 0 && parse_in_range(v, 0.001, 1.0e6, &x)) {
-            o->cycles = (long)(x * 1000.0 + 0.5);
+        } else if (strcmp(a, "--duration") == 0 && fw_options_number(v, R(0.001f), R(16000.0f), &x)) {
+            o->cycles = (long)(x * R(1000.0f) + R(0.5f));
             ++i;
-        } else if (strcmp(a, "--fb-timeout-ms") == 0 && parse_in_range(v, 1.0, 60000.0, &x)) {
+        } else if (strcmp(a, "--fb-timeout-ms") == 0 && parse_count(v, R(1.0f), R(60000.0f), &x)) {
             o->fb_timeout_ms = (uint32_t)x;
             ++i;
-        } else if (strcmp(a, "--boot-timeout-s") == 0 && parse_in_range(v, 0.001, 3600.0, &x)) {
-            o->boot_timeout_ms = (uint32_t)(x * 1000.0);
+        } else if (strcmp(a, "--boot-timeout-s") == 0 && fw_options_number(v, R(0.001f), R(3600.0f), &x)) {
+            o->boot_timeout_ms = (uint32_t)(x * R(1000.0f));
             ++i;
         } else if (strcmp(a, "--no-autostart") == 0) {
             o->autostart = 0;
