@@ -2,6 +2,15 @@
 # See README.md. Everything builds into build/; nothing generated is committed.
 
 BUILD     := build
+# REAL=q16: the ZMP compensator and the touchdown impedance law in Q16.16
+# (firmware/core/qreal.h), the whole build beside the float one.
+REAL      ?= float
+ifeq ($(REAL),q16)
+BUILD     := build/q16
+REAL_DEF  := -DREAL_Q16
+else ifneq ($(REAL),float)
+$(error REAL must be float or q16, got '$(REAL)')
+endif
 GEN       := $(BUILD)/gen
 VENV      := .venv
 PY        := $(VENV)/bin/python
@@ -12,7 +21,7 @@ CC        ?= cc
 CXX       ?= c++
 # No -march=native: the same binaries run on the host and in the VM's
 # baseline x86-64 CPU and must give the same floating-point results.
-OPT       := -O2 -g -fno-fast-math -ffp-contract=off
+OPT       := -O2 -g -fno-fast-math -ffp-contract=off $(REAL_DEF)
 # Header dependencies are tracked by the compiler (-MMD), not by hand.
 DEPFLAGS  := -MMD -MP
 CFLAGS_COMMON := -std=c11 $(OPT) $(DEPFLAGS) -Wall -Wextra -Werror
@@ -42,7 +51,7 @@ BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
             $(BUILD)/walk-cost $(BUILD)/can-uart-bridge
 
-.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware clean help
+.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 clean help
 all: $(BINARIES)
 
 help:
@@ -55,6 +64,8 @@ help:
 	@echo "make tradeoff the paper's four push outcomes over a grid of base impedances (out/tradeoff)"
 	@echo "make bench   benchmark report (build/bench/report.md)"
 	@echo "make firmware the node for a Cortex-M4F (QEMU mps2-an386): build/m4/biped-fw.elf, .bin, .map, size.txt, budget.txt (flash, RAM, stack)"
+	@echo "make q16     the Q16.16 build of the compensator and touchdown law, beside the float one (build/q16/;"
+	@echo "             make firmware REAL=q16 for its ELF, build/q16/m4/)"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
 	@echo "make clean   remove build/"
 
@@ -150,7 +161,7 @@ $(BUILD)/obj/tools/codec_check.o: tools/codec_check.c $(GEN)/biped.h
 
 # The node logic and core as a shared library for the pytest bindings
 # (tests/fwapp.py): position-independent copies of the same sources.
-PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/slink.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/balance_shim.c
+PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/slink.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/foot_imp_shim.c tools/balance_shim.c
 PIC_OBJ := $(patsubst %.c,$(BUILD)/pic/%.o,$(PIC_SRC)) $(BUILD)/pic/gen/biped.o
 $(BUILD)/pic/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)
@@ -166,12 +177,17 @@ $(BUILD)/libfwapp.so: $(PIC_OBJ)
 
 # Host tests first (fast), then the HIL tests over vcan: directly where
 # vcan0 exists, else all of them inside one VM boot.
-test: all firmware
+test: all firmware q16
 	$(PY) -m pytest -q tests -m "not hil"
 	$(HIL) hil-tests -- -q
 
-test-host: all firmware
+test-host: all firmware q16
 	$(PY) -m pytest -q tests -m "not hil"
+
+# The Q16.16 build's in-process runner, bindings and ELF, for the tests
+# that hold it against the float build.
+q16:
+	$(MAKE) --no-print-directory REAL=q16 build/q16/biped-inproc build/q16/libfwapp.so firmware
 
 test-hil: all firmware
 	$(HIL) hil-tests -- -q
@@ -204,7 +220,7 @@ clean:
 ARM_CC    := arm-none-eabi-gcc
 M4        := $(BUILD)/m4
 M4_CPU    := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb
-M4_OPT    := -O2 -g -fno-fast-math -ffp-contract=off -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su
+M4_OPT    := -O2 -g -fno-fast-math -ffp-contract=off $(REAL_DEF) -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su
 M4_BOARD  := firmware/port/mps2_an386
 M4_SRC    := $(CORE_SRC) $(APP_SRC) $(wildcard $(M4_BOARD)/*.c) protocol/e2e.c protocol/slink.c
 M4_OBJ    := $(patsubst %.c,$(M4)/obj/%.o,$(M4_SRC)) $(M4)/obj/gen/biped.o

@@ -41,6 +41,20 @@ def test_the_paper_20n_push_replays_to_the_byte_on_the_mcu(built, elf, tmp_path)
     assert (r.identical, r.first_mismatch, r.dropped) == (r.cycles, None, 0), r.detail
 
 
+def test_the_q16_build_replays_to_the_byte_on_the_mcu(built, elf, tmp_path):
+    """make q16: the compensator and the touchdown law in Q16.16, on both
+    CPUs from the same source; the +20 N case, where both act."""
+    q16 = paths.BUILD / "q16"
+    out = tmp_path / "q16"
+    out.mkdir()
+    r = run([q16 / "biped-inproc", "--out", out, "--quiet", "--no-truth", "--duration", "4", "--bus-log",
+             out / "bus.log", "--mode", "walk", "--push", "20", "--comp", "on"])
+    assert r.returncode == 0, r.stderr
+    rep = m4.replay(out / "bus.log", ["--mode", "walk", "--comp", "on"], elf=q16 / "m4" / "biped-fw.elf")
+    assert rep.cycles == 4000
+    assert (rep.identical, rep.first_mismatch, rep.dropped) == (rep.cycles, None, 0), rep.detail
+
+
 def _qemu(tmp_path, *node_args, timeout=120):
     argv = m4.qemu_argv(tmp_path / "link.sock", node_args, icount=True)
     # No bridge: the link is a socket nobody connects to (QEMU need not wait).

@@ -9,7 +9,8 @@ import pytest
 
 from biped_hil import m4, paths, stack
 
-M4_DIR = paths.M4_ELF.parent
+# The float build (make firmware) and the Q16.16 one (make q16).
+BUILDS = [paths.M4_ELF.parent, paths.BUILD / "q16" / "m4"]
 
 
 @pytest.fixture(scope="module")
@@ -17,18 +18,21 @@ def elf():
     return m4.require()
 
 
-def test_flash_is_within_64_kib(elf):
-    s = stack.sizes(M4_DIR / "size.txt")
+@pytest.mark.parametrize("m4_dir", BUILDS, ids=["float", "q16"])
+def test_flash_is_within_64_kib(elf, m4_dir):
+    s = stack.sizes(m4_dir / "size.txt")
     assert 0 < s["flash_bytes"] <= stack.FLASH_BUDGET, s
 
 
-def test_static_ram_is_within_16_kib(elf):
-    s = stack.sizes(M4_DIR / "size.txt")
+@pytest.mark.parametrize("m4_dir", BUILDS, ids=["float", "q16"])
+def test_static_ram_is_within_16_kib(elf, m4_dir):
+    s = stack.sizes(m4_dir / "size.txt")
     assert 0 < s["ram_bytes"] <= stack.RAM_BUDGET, s
 
 
-def test_the_control_paths_worst_stack_is_within_the_4_kib_stack(elf):
-    st = stack.stack_figure(M4_DIR / "obj")
+@pytest.mark.parametrize("m4_dir", BUILDS, ids=["float", "q16"])
+def test_the_control_paths_worst_stack_is_within_the_4_kib_stack(elf, m4_dir):
+    st = stack.stack_figure(m4_dir / "obj")
     chain = [t.split(":")[-1] for t in st["thread_chain"]]
     # The chain is the node's: from reset through the control cycle.
     assert chain[:2] == ["Reset_Handler", "main"] and "walk_ctrl_step" in chain, chain

@@ -1,10 +1,24 @@
 """ctypes bindings of the ZMP compensator (firmware/core/zmp_comp.h through
-tools/zmp_comp_shim.c in build/libfwapp.so)."""
+tools/zmp_comp_shim.c in build/libfwapp.so) and of the touchdown impedance
+law (foot_imp.h, tools/foot_imp_shim.c). q16=True: the same sources built
+in Q16.16 (make q16, build/q16/libfwapp.so)."""
 import ctypes
 
 import numpy as np
 
-from fwapp import lib
+from biped_hil import paths
+from fwapp import lib as _float_lib
+
+_Q16 = None
+
+
+def lib(q16: bool = False):
+    global _Q16
+    if not q16:
+        return _float_lib()
+    if _Q16 is None:
+        _Q16 = ctypes.CDLL(str(paths.BUILD / "q16" / "libfwapp.so"))
+    return _Q16
 
 FORCE, EQ12 = 1, 0
 IDLE, ACTIVE, RETURN = 0, 1, 2
@@ -27,25 +41,43 @@ def _inputs(**kw):
     return np.array([float(v.get(k, 0.0)) for k in INPUTS], dtype=np.float32)
 
 
-def e_acc(form=FORCE, boundary=0.035, **kw):
+def e_acc(form=FORCE, boundary=0.035, q16=False, **kw):
     flags = ctypes.c_uint(0)
     x = _inputs(**kw)
-    lib().zc_shim_e_acc.restype = ctypes.c_float
-    e = lib().zc_shim_e_acc(ctypes.c_int(form), x.ctypes.data_as(_F), ctypes.c_float(boundary),
+    lib(q16).zc_shim_e_acc.restype = ctypes.c_float
+    e = lib(q16).zc_shim_e_acc(ctypes.c_int(form), x.ctypes.data_as(_F), ctypes.c_float(boundary),
                             ctypes.byref(flags))
     return float(e), flags.value
 
 
 class Compensator:
-    def __init__(self, enabled=True, form=FORCE, k_gain=3.0, heel=False):
+    def __init__(self, enabled=True, form=FORCE, k_gain=3.0, heel=False, q16=False):
         self.enabled, self.form, self.k_gain = int(enabled) | (2 if heel else 0), form, k_gain
-        self.state = ctypes.create_string_buffer(lib().zc_shim_state_size())
-        lib().zc_shim_reset(self.state)
+        self.lib = lib(q16)
+        self.state = ctypes.create_string_buffer(self.lib.zc_shim_state_size())
+        self.lib.zc_shim_reset(self.state)
 
     def step(self, **kw) -> dict:
         x = _inputs(**kw)
         out = np.zeros(6, dtype=np.float32)
-        lib().zc_shim_step(ctypes.c_int(self.enabled), ctypes.c_int(self.form), ctypes.c_float(self.k_gain),
+        self.lib.zc_shim_step(ctypes.c_int(self.enabled), ctypes.c_int(self.form), ctypes.c_float(self.k_gain),
                            x.ctypes.data_as(_F), self.state, out.ctypes.data_as(_F))
         o = out.astype(float)
         return {"dz": o[0], "dzd": o[1], "dzdd": o[2], "e_acc": o[3], "mode": int(o[4]), "flags": int(o[5])}
+
+
+FI_INPUTS = ("stiffness", "zeta", "mobility", "damping_cap", "dt", "pressing", "x", "x_ref", "v", "v_ref",
+             "a_ref", "f0")
+
+
+def foot_axis(q16=False, **kw) -> dict:
+    """One axis of the touchdown impedance law (foot_imp.h)."""
+    v = np.array([float(kw.get(k, 0.0)) for k in FI_INPUTS], dtype=np.float32)
+    out = np.zeros(5, dtype=np.float32)
+    lib(q16).fi_shim_axis(v.ctypes.data_as(_F), out.ctypes.data_as(_F))
+    o = out.astype(float)
+    return {"mass": o[0], "damping": o[1], "acc": o[2], "force": o[3], "capped": bool(o[4])}
+
+
+def is_q16(q16: bool) -> bool:
+    return bool(lib(q16).zc_shim_q16())

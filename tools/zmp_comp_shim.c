@@ -1,7 +1,19 @@
 /* A flat C API over the ZMP compensator (firmware/core/zmp_comp.h) for the
  * Python bindings (tests/zmp_comp.py): default parameters but for the
- * switches a test sets; the state lives in a caller's buffer. */
+ * switches a test sets; the state lives in a caller's buffer. Floats in
+ * and out, in either build of the compensator (float, or Q16.16 with
+ * REAL_Q16: build/q16/libfwapp.so). */
 #include "zmp_comp.h"
+
+/* 1 in the Q16.16 build. */
+int zc_shim_q16(void)
+{
+#ifdef REAL_Q16
+    return 1;
+#else
+    return 0;
+#endif
+}
 
 int zc_shim_state_size(void)
 {
@@ -19,14 +31,14 @@ void zc_shim_defaults(float *out)
 {
     zc_params_t p;
     zc_params_default(&p);
-    out[0] = p.zdd_max_m_s2;
-    out[1] = p.fz_min_n;
-    out[2] = p.m_total_kg;
-    out[3] = p.dz_min_m;
-    out[4] = p.dz_max_m;
-    out[5] = p.return_s;
-    out[6] = p.band_m;
-    out[7] = p.dt_s;
+    out[0] = qr_to_real(p.zdd_max_m_s2);
+    out[1] = qr_to_real(p.fz_min_n);
+    out[2] = qr_to_real(p.m_total_kg);
+    out[3] = qr_to_real(p.dz_min_m);
+    out[4] = qr_to_real(p.dz_max_m);
+    out[5] = qr_to_real(p.return_s);
+    out[6] = qr_to_real(p.band_m);
+    out[7] = qr_dt_to_real(p.dt_s);
 }
 
 static void load(zc_params_t *p, int enabled, int form, float k_gain)
@@ -37,7 +49,7 @@ static void load(zc_params_t *p, int enabled, int form, float k_gain)
     enabled &= 1;
     p->enabled = enabled;
     p->form = form;
-    p->k_gain = k_gain;
+    p->k_gain = qr_from_real(k_gain);
 }
 
 /* in: zmp_valid, zmp_rel, base_rel, base_xdd, base_z, swing_rel, swing_z,
@@ -46,15 +58,15 @@ static void load(zc_params_t *p, int enabled, int form, float k_gain)
 static void unpack(const float *v, zc_input_t *in)
 {
     in->zmp_valid = v[0] != 0.0f;
-    in->zmp_rel_m = v[1];
-    in->base_rel_m = v[2];
-    in->base_xdd_m_s2 = v[3];
-    in->base_z_m = v[4];
-    in->swing_rel_m = v[5];
-    in->swing_z_m = v[6];
-    in->swing_xdd_m_s2 = v[7];
-    in->swing_zdd_m_s2 = v[8];
-    in->fz_total_n = v[9];
+    in->zmp_rel_m = qr_from_real(v[1]);
+    in->base_rel_m = qr_from_real(v[2]);
+    in->base_xdd_m_s2 = qr_from_real(v[3]);
+    in->base_z_m = qr_from_real(v[4]);
+    in->swing_rel_m = qr_from_real(v[5]);
+    in->swing_z_m = qr_from_real(v[6]);
+    in->swing_xdd_m_s2 = qr_from_real(v[7]);
+    in->swing_zdd_m_s2 = qr_from_real(v[8]);
+    in->fz_total_n = qr_from_real(v[9]);
     in->single_support = v[10] != 0.0f;
 }
 
@@ -66,10 +78,10 @@ void zc_shim_step(int enabled, int form, float k_gain, const float *inv, void *s
     load(&p, enabled, form, k_gain);
     unpack(inv, &in);
     zc_step(&p, (zc_state_t *)state, &in, &o);
-    out[0] = o.dz_m;
-    out[1] = o.dzd_m_s;
-    out[2] = o.dzdd_m_s2;
-    out[3] = o.e_acc_m_s2;
+    out[0] = qr_to_real(o.dz_m);
+    out[1] = qr_to_real(o.dzd_m_s);
+    out[2] = qr_to_real(o.dzdd_m_s2);
+    out[3] = qr_to_real(o.e_acc_m_s2);
     out[4] = (float)o.mode;
     out[5] = (float)o.flags;
 }
@@ -80,5 +92,5 @@ float zc_shim_e_acc(int form, const float *inv, float boundary, unsigned *flags)
     zc_input_t in;
     load(&p, 1, form, 1.0f);
     unpack(inv, &in);
-    return zc_e_acc(&p, &in, boundary, flags);
+    return qr_to_real(zc_e_acc(&p, &in, qr_from_real(boundary), flags));
 }

@@ -50,8 +50,8 @@ void fw_config_default(fw_config_t *cfg)
     cfg->est.dt_s = cfg->dt_s;
     zmp_params_default(&cfg->zmp, &cfg->walk.model);
     zc_params_default(&cfg->comp);
-    cfg->comp.band_m = cfg->zmp_band_m;
-    cfg->comp.dt_s = cfg->dt_s;
+    cfg->comp.band_m = qr_from_real(cfg->zmp_band_m);
+    cfg->comp.dt_s = qr_dt_from_real(cfg->dt_s);
 }
 
 void fw_app_init(fw_app_t *app, const fw_config_t *cfg)
@@ -216,8 +216,8 @@ static void rx_fw_cmd(fw_app_t *app, const fw_frame_t *f)
         app->cfg.comp.enabled = 1;
     }
     if (m.fc_params_valid) {
-        app->cfg.comp.k_gain = FW_DECODE(FW_CMD_FC_K_GAIN, m.fc_k_gain);
-        app->cfg.comp.band_m = FW_DECODE(FW_CMD_FC_BOUNDARY, m.fc_boundary);
+        app->cfg.comp.k_gain = qr_from_real(FW_DECODE(FW_CMD_FC_K_GAIN, m.fc_k_gain));
+        app->cfg.comp.band_m = qr_from_real(FW_DECODE(FW_CMD_FC_BOUNDARY, m.fc_boundary));
     }
 
     switch (m.fc_command) {
@@ -539,15 +539,15 @@ static void compensate(fw_app_t *app, real_t support_x_m)
                        !stepping && !dcm_holds;
     zc_input_t in;
     in.zmp_valid = app->zmp.valid && single;
-    in.zmp_rel_m = app->zmp_rel_m;
-    in.base_rel_m = e->base_x_m - support_x_m;
-    in.base_xdd_m_s2 = r->base.xdd_m_s2;
-    in.base_z_m = e->base_z_m;
-    in.swing_rel_m = r->swing_com_x_m - support_x_m;
-    in.swing_z_m = r->swing_com_z_m;
-    in.swing_xdd_m_s2 = r->swing_com_xdd_m_s2;
-    in.swing_zdd_m_s2 = r->swing_com_zdd_m_s2;
-    in.fz_total_n = app->sensors.foot_fz_n[LEG_LEFT] + app->sensors.foot_fz_n[LEG_RIGHT];
+    in.zmp_rel_m = qr_from_real(app->zmp_rel_m);
+    in.base_rel_m = qr_from_real(e->base_x_m - support_x_m);
+    in.base_xdd_m_s2 = qr_from_real(r->base.xdd_m_s2);
+    in.base_z_m = qr_from_real(e->base_z_m);
+    in.swing_rel_m = qr_from_real(r->swing_com_x_m - support_x_m);
+    in.swing_z_m = qr_from_real(r->swing_com_z_m);
+    in.swing_xdd_m_s2 = qr_from_real(r->swing_com_xdd_m_s2);
+    in.swing_zdd_m_s2 = qr_from_real(r->swing_com_zdd_m_s2);
+    in.fz_total_n = qr_from_real(app->sensors.foot_fz_n[LEG_LEFT] + app->sensors.foot_fz_n[LEG_RIGHT]);
     in.single_support = single;
     zc_step(&app->cfg.comp, &app->zc, &in, &app->zc_out);
 }
@@ -575,9 +575,9 @@ static void walk_torques(fw_app_t *app)
     }
     in.ref = &app->ref;
     in.roles = app->roles;
-    in.base_dz_m = app->zc_out.dz_m;
-    in.base_dzd_m_s = app->zc_out.dzd_m_s;
-    in.base_dzdd_m_s2 = app->zc_out.dzdd_m_s2;
+    in.base_dz_m = qr_to_real(app->zc_out.dz_m);
+    in.base_dzd_m_s = qr_to_real(app->zc_out.dzd_m_s);
+    in.base_dzdd_m_s2 = qr_to_real(app->zc_out.dzdd_m_s2);
     walk_ctrl_step(&app->cfg.walk, &app->walk_state, &in, &app->walk_out);
     for (int k = 0; k < ROBOT_NUM_JOINTS; ++k) {
         app->tau_cmd.tau_nm[k] = app->walk_out.tau_nm[k];
@@ -691,13 +691,13 @@ static void pack_status(const fw_app_t *app, fw_frame_t *out)
         s.st_est_vx = (int16_t)FW_ENCODE(FW_STATUS_ST_EST_VX, e->vx_m_s);
     }
     s.st_comp_active = (uint8_t)(app->zc_out.mode == ZC_ACTIVE);
-    s.st_base_zdd_des = (int16_t)FW_ENCODE(FW_STATUS_ST_BASE_ZDD_DES, app->zc_out.dzdd_m_s2);
-    s.st_e_acc = (int16_t)FW_ENCODE(FW_STATUS_ST_E_ACC, app->zc_out.e_acc_m_s2);
-    s.st_comp_dz = (int16_t)FW_ENCODE(FW_STATUS_ST_COMP_DZ, app->zc_out.dz_m);
+    s.st_base_zdd_des = (int16_t)FW_ENCODE(FW_STATUS_ST_BASE_ZDD_DES, qr_to_real(app->zc_out.dzdd_m_s2));
+    s.st_e_acc = (int16_t)FW_ENCODE(FW_STATUS_ST_E_ACC, qr_to_real(app->zc_out.e_acc_m_s2));
+    s.st_comp_dz = (int16_t)FW_ENCODE(FW_STATUS_ST_COMP_DZ, qr_to_real(app->zc_out.dz_m));
     /* The gain and band the node applies, within the frame's generated range
      * (which is FW_CMD's: a value the node accepts is a value it can report). */
-    s.st_k_gain = (uint16_t)FW_ENCODE(FW_STATUS_ST_K_GAIN, app->cfg.comp.enabled ? app->cfg.comp.k_gain : R(0.0f));
-    s.st_band = (uint16_t)FW_ENCODE(FW_STATUS_ST_BAND, app->cfg.comp.band_m);
+    s.st_k_gain = (uint16_t)FW_ENCODE(FW_STATUS_ST_K_GAIN, app->cfg.comp.enabled ? qr_to_real(app->cfg.comp.k_gain) : R(0.0f));
+    s.st_band = (uint16_t)FW_ENCODE(FW_STATUS_ST_BAND, qr_to_real(app->cfg.comp.band_m));
     set_diag_slot(app, &s);
     memset(out, 0, sizeof(*out));
     seal(out, BIPED_FW_STATUS_FRAME_ID, biped_fw_status_pack(out->data, &s, FW_FRAME_MAX_LEN));

@@ -1,5 +1,7 @@
 #include "walk_ctrl.h"
 
+#include "foot_imp.h"
+
 void walk_params_default(walk_params_t *p)
 {
     robot_model_default(&p->model);
@@ -597,7 +599,10 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
             /* f0 while the pad is squeezed: (0, K_u t_pad - w, 0). */
             const real_t f0[WALK_NAX] = {
                 R(0.0f),
-                touched[leg] ? p->foot_stiffness[WALK_AX_Z] * p->pad_thickness_m - in->roles.load_n[leg] : R(0.0f),
+                touched[leg] ? qr_to_real(fi_press_force(qr_from_real(p->foot_stiffness[WALK_AX_Z]),
+                                                         qr_from_real(p->pad_thickness_m),
+                                                         qr_from_real(in->roles.load_n[leg])))
+                             : R(0.0f),
                 R(0.0f)
             };
             for (int a = 0; a < WALK_NAX; ++a) {
@@ -605,31 +610,30 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                 for (int c = 0; c < FBD_NDOF; ++c) {
                     v += J[leg][a][c] * qd[c];
                 }
-                /* Lambda_ii = 1 / (J H^-1 J^T)_ii, floored: the diagonal
-                 * of a positive definite matrix is positive. */
-                const real_t mob = real_clamp(minv[a][a], R(1e-3f), R(1e4f));
-                const real_t lam = R(1.0f) / mob;
-                const real_t zeta = modulated ? p->foot_zeta_contact : p->foot_zeta;
-                /* D_ii = 2 zeta sqrt(K_ii / Lambda_ii) = B_ii / Lambda_ii */
-                real_t d = R(2.0f) * zeta * real_sqrt(real_abs(p->foot_stiffness[a] * mob));
-                const real_t d_max = p->foot_damping_cap / real_clamp(p->dt_s, R(1e-4f), R(0.1f));
-                if (d > d_max) {
-                    d = d_max;
+                const fi_axis_in_t ax = {
+                    qr_from_real(p->foot_stiffness[a]),
+                    qr_from_real(modulated ? p->foot_zeta_contact : p->foot_zeta),
+                    qr_from_real(minv[a][a]), qr_from_real(p->foot_damping_cap),
+                    qr_dt_from_real(real_clamp(p->dt_s, R(1e-4f), R(0.1f))), pressing[leg],
+                    qr_from_real(x[a]), qr_from_real(xr[a]), qr_from_real(v), qr_from_real(vr[a]),
+                    qr_from_real(ar[a]), qr_from_real(f0[a]),
+                };
+                fi_axis_out_t imp;
+                fi_axis(&ax, &imp);
+                if (imp.capped) {
                     flags |= WALK_FLAG_DAMPING_CAPPED;
                 }
-                out->foot_mass[leg][a] = lam;
-                out->foot_damping[leg][a] = d * lam;
-                /* The impedance's force on the foot, f0 - B (v - v_d) - K (x - x_d), without f. */
-                const real_t fimp = f0[a] - d * lam * (v - vr[a]) - p->foot_stiffness[a] * (x[a] - xr[a]);
+                out->foot_mass[leg][a] = qr_to_real(imp.mass);
+                out->foot_damping[leg][a] = qr_to_real(imp.damping);
                 if (pressing[leg]) {
                     /* On the ground the foot cannot take the impedance's
                      * acceleration; the leg presses with the force that
-                     * balances it instead (ground on foot = -fimp), and the
-                     * foot stays where it is. That is Eq. 4 at rest, and
-                     * it does not feed the measured force back: through
-                     * the stiff pad that loop fails at 1 kHz. */
+                     * balances it instead (ground on foot = -force), and
+                     * the foot stays where it is. That is Eq. 4 at rest,
+                     * and it does not feed the measured force back:
+                     * through the stiff pad that loop fails at 1 kHz. */
                     acc[a] = R(0.0f);
-                    (&known[leg].fx_n)[a] = -fimp;
+                    (&known[leg].fx_n)[a] = -qr_to_real(imp.force);
                     if (a == WALK_AX_Z && known[leg].fz_n < R(0.0f)) {
                         /* A foot on the ground presses or lets go; the
                          * damping of its landing must not pull it off. */
@@ -642,7 +646,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                      * in acceleration, only the forces f0 - f go through
                      * Lambda^-1, so that each axis answers a force along it
                      * as the second-order system (Lambda_ii, B_ii, K_ii). */
-                    acc[a] = ar[a] - d * (v - vr[a]) - p->foot_stiffness[a] * mob * (x[a] - xr[a]);
+                    acc[a] = qr_to_real(imp.acc);
                 }
             }
             if (!pressing[leg]) {

@@ -4,8 +4,8 @@ void zc_params_default(zc_params_t *p)
 {
     p->enabled = 1;
     p->form = ZC_FORM_FORCE;
-    p->k_gain = R(3.0f);
-    p->band_m = R(0.07f);
+    p->k_gain = QR(3.0f);
+    p->band_m = QR(0.07f);
     /* The heel side is watched, not acted on. Measured with the sweep
      * (docs/firmware.md): behind the heel the base of a pulled robot
      * lingers on the same side of the ZMP for the whole single support,
@@ -13,97 +13,151 @@ void zc_params_default(zc_params_t *p)
      * pay about the same, and the braking came last: acting on both
      * sides cost 1-2 N of pull at 4 of 8 onsets and bought 1 N at 2. */
     p->act_on_heel = 0;
-    p->m0_kg = R(13.0f);
-    p->ms_kg = R(3.0f);
-    p->m_total_kg = R(16.0f);
-    p->gravity_m_s2 = R(9.81f);
+    p->m0_kg = QR(13.0f);
+    p->ms_kg = QR(3.0f);
+    p->m_total_kg = QR(16.0f);
+    p->gravity_m_s2 = QR(9.81f);
     /* 1 cm: the ZMP band's boundary is 3.5 cm from the ankle, the base is
      * rarely within 1 cm of it while the ZMP is outside. */
-    p->den_min_m = R(0.01f);
+    p->den_min_m = QR(0.01f);
     /* 0.6 g: the feet keep 40 % of the weight at the most negative command. */
-    p->zdd_max_m_s2 = R(6.0f);
-    p->fz_min_n = R(40.0f);
+    p->zdd_max_m_s2 = QR(6.0f);
+    p->fz_min_n = QR(40.0f);
     /* The base may rise 3 cm (the knee stays bent: hip-ankle 0.57 of 0.6 m
      * reach at z0 + 3 cm) and sink 6 cm. */
-    p->dz_min_m = R(-0.06f);
-    p->dz_max_m = R(0.03f);
-    p->return_s = R(0.3f);
-    p->dt_s = R(0.001f);
+    p->dz_min_m = QR(-0.06f);
+    p->dz_max_m = QR(0.03f);
+    p->return_s = QR(0.3f);
+    p->dt_s = QR_DT(0.001f);
 }
 
 void zc_reset(zc_state_t *s)
 {
     s->mode = ZC_IDLE;
-    s->dz_m = s->dzd_m_s = R(0.0f);
-    s->ret_t_s = s->ret_c2 = s->ret_c3 = s->ret_dz0 = s->ret_v0 = R(0.0f);
+    s->dz_m = s->dzd_m_s = QR(0.0f);
+    s->ret_t_s = QR_DT(0.0f);
+    s->ret_c2 = s->ret_c3 = s->ret_dz0 = s->ret_v0 = QR(0.0f);
 }
 
 /* x with its magnitude floored at lo, keeping its sign (+lo for 0 and NaN). */
-static real_t floor_abs(real_t x, real_t lo, unsigned *flags)
+static qr_t floor_abs(qr_t x, qr_t lo, unsigned *flags)
 {
-    if (x >= lo || x <= -lo) {
+    if (x >= lo || x <= qr_neg(lo)) {
         return x;
     }
     *flags |= ZC_FLAG_SINGULAR;
-    return x < R(0.0f) ? -lo : lo;
+    return x < QR(0.0f) ? qr_neg(lo) : lo;
 }
 
-real_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, real_t boundary_rel_m, unsigned *flags)
+static qr_t feet_load(const zc_input_t *in)
 {
-    const real_t den_min = p->den_min_m > R(1e-4f) ? p->den_min_m : R(1e-4f);
-    const real_t m0 = p->m0_kg > R(0.1f) ? p->m0_kg : R(0.1f);
-    const real_t xb = boundary_rel_m, xz = in->zmp_rel_m, x0 = in->base_rel_m;
-    const real_t d_b = floor_abs(xb - x0, den_min, flags);
+    return qr_clamp(qr_sanitize(in->fz_total_n), QR(0.0f), QR(1e4f));
+}
+
+qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags)
+{
+    const qr_t den_min = p->den_min_m > QR(1e-4f) ? p->den_min_m : QR(1e-4f);
+    const qr_t m0 = p->m0_kg > QR(0.1f) ? p->m0_kg : QR(0.1f);
+    const qr_t xb = boundary_rel_m, xz = in->zmp_rel_m, x0 = in->base_rel_m;
+    const qr_t d_b = floor_abs(qr_sub(xb, x0), den_min, flags);
     if (p->form == ZC_FORM_FORCE) {
-        const real_t fz = real_clamp(real_sanitize(in->fz_total_n), R(0.0f), R(1e4f));
-        return fz * (xz - xb) / (m0 * d_b);
+        return qr_div(qr_mul(feet_load(in), qr_sub(xz, xb)), qr_mul(m0, d_b));
     }
-    const real_t d_z = floor_abs(xz - x0, den_min, flags);
-    real_t num = m0 * in->base_xdd_m_s2 * in->base_z_m;
+    const qr_t d_z = floor_abs(qr_sub(xz, x0), den_min, flags);
+    qr_t num = qr_mul(qr_mul(m0, in->base_xdd_m_s2), in->base_z_m);
     if (in->single_support) {
-        num += p->ms_kg * ((in->swing_zdd_m_s2 + p->gravity_m_s2) * (x0 - in->swing_rel_m) +
-                           in->swing_xdd_m_s2 * in->swing_z_m);
+        num = qr_add(num, qr_mul(p->ms_kg, qr_add(qr_mul(qr_add(in->swing_zdd_m_s2, p->gravity_m_s2),
+                                                          qr_sub(x0, in->swing_rel_m)),
+                                                  qr_mul(in->swing_xdd_m_s2, in->swing_z_m))));
     }
-    return (xb - xz) * num / (m0 * d_b * d_z);
+    return qr_div(qr_mul(qr_sub(xb, xz), num), qr_mul(qr_mul(m0, d_b), d_z));
 }
 
 static void start_return(const zc_params_t *p, zc_state_t *s)
 {
-    const real_t T = p->return_s > R(0.01f) ? p->return_s : R(0.01f);
+    const qr_t T = p->return_s > QR(0.01f) ? p->return_s : QR(0.01f);
+    const qr_t T2 = qr_mul(T, T);
     s->mode = ZC_RETURN;
-    s->ret_t_s = R(0.0f);
+    s->ret_t_s = QR_DT(0.0f);
     s->ret_dz0 = s->dz_m;
     s->ret_v0 = s->dzd_m_s;
     /* dz(T) = 0, dz'(T) = 0 */
-    s->ret_c2 = (R(-3.0f) * s->dz_m - R(2.0f) * s->dzd_m_s * T) / (T * T);
-    s->ret_c3 = (R(2.0f) * s->dz_m + s->dzd_m_s * T) / (T * T * T);
+    s->ret_c2 = qr_div(qr_sub(qr_mul(QR(-3.0f), s->dz_m), qr_mul(qr_mul(QR(2.0f), s->dzd_m_s), T)), T2);
+    s->ret_c3 = qr_div(qr_add(qr_mul(QR(2.0f), s->dz_m), qr_mul(s->dzd_m_s, T)), qr_mul(T2, T));
 }
 
 /* The acceleration limits that keep dz in range: moving towards a bound,
  * the velocity may not exceed what zdd_max can stop before it. */
-static real_t limit_reach(const zc_params_t *p, const zc_state_t *s, real_t a, unsigned *flags)
+static qr_t limit_reach(const zc_params_t *p, const zc_state_t *s, qr_t a, unsigned *flags)
 {
-    const real_t dt = p->dt_s > R(1e-5f) ? p->dt_s : R(1e-5f);
-    const real_t amax = p->zdd_max_m_s2;
-    const real_t up = p->dz_max_m - s->dz_m, down = s->dz_m - p->dz_min_m;
-    const real_t v_up = real_sqrt(R(2.0f) * amax * (up > R(0.0f) ? up : R(0.0f)));
-    const real_t v_down = real_sqrt(R(2.0f) * amax * (down > R(0.0f) ? down : R(0.0f)));
-    const real_t a_hi = (v_up - s->dzd_m_s) / dt, a_lo = (-v_down - s->dzd_m_s) / dt;
-    const real_t limited = real_clamp(a, a_lo, a_hi > a_lo ? a_hi : a_lo);
+    const qr_dt_t dt = p->dt_s > QR_DT(1e-5f) ? p->dt_s : QR_DT(1e-5f);
+    const qr_t two_amax = qr_mul(QR(2.0f), p->zdd_max_m_s2);
+    const qr_t up = qr_sub(p->dz_max_m, s->dz_m), down = qr_sub(s->dz_m, p->dz_min_m);
+    const qr_t v_up = qr_sqrt(qr_mul(two_amax, up > QR(0.0f) ? up : QR(0.0f)));
+    const qr_t v_down = qr_sqrt(qr_mul(two_amax, down > QR(0.0f) ? down : QR(0.0f)));
+    const qr_t a_hi = qr_div_dt(qr_sub(v_up, s->dzd_m_s), dt);
+    const qr_t a_lo = qr_div_dt(qr_sub(qr_neg(v_down), s->dzd_m_s), dt);
+    const qr_t limited = qr_clamp(a, a_lo, a_hi > a_lo ? a_hi : a_lo);
     if (limited != a) {
         *flags |= ZC_FLAG_REACH;
     }
     return limited;
 }
 
+/* ACTIVE: this cycle's offset acceleration, limited in the header's order,
+ * and the offset integrated. */
+static qr_t act(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_t e, qr_dt_t dt, unsigned *flags)
+{
+    const qr_t amax = p->zdd_max_m_s2;
+    qr_t a = qr_sanitize(qr_mul(p->k_gain, e));
+    if (a > amax || a < qr_neg(amax)) {
+        a = qr_clamp(a, qr_neg(amax), amax);
+        *flags |= ZC_FLAG_SATURATED;
+    }
+    a = limit_reach(p, s, a, flags);
+    /* Never unload the feet, F_z + m dz'' >= fz_min: this one is
+     * physics, so it comes after the reach limit (the range is then
+     * held hard below). */
+    const qr_t m = p->m_total_kg > QR(0.1f) ? p->m_total_kg : QR(0.1f);
+    const qr_t a_unload = qr_div(qr_sub(p->fz_min_n, feet_load(in)), m);
+    if (a < a_unload) {
+        a = a_unload;
+        *flags |= ZC_FLAG_UNLOAD;
+    }
+    a = qr_clamp(a, qr_neg(amax), amax);
+    s->dzd_m_s = qr_add(s->dzd_m_s, qr_mul_dt(a, dt));
+    s->dz_m = qr_add(s->dz_m, qr_mul_dt(s->dzd_m_s, dt));
+    if (s->dz_m > p->dz_max_m || s->dz_m < p->dz_min_m) {
+        s->dz_m = qr_clamp(s->dz_m, p->dz_min_m, p->dz_max_m);
+        s->dzd_m_s = QR(0.0f);
+        *flags |= ZC_FLAG_REACH;
+    }
+    return a;
+}
+
+/* RETURN: the cubic at this cycle's time, or the end of it. */
+static qr_t ret(const zc_params_t *p, zc_state_t *s, qr_dt_t dt)
+{
+    s->ret_t_s = qr_dt_add(s->ret_t_s, dt);
+    const qr_t t = qr_from_dt(s->ret_t_s);
+    if (t >= p->return_s) {
+        zc_reset(s);
+        return QR(0.0f);
+    }
+    s->dz_m = qr_add(s->ret_dz0, qr_mul(t, qr_add(s->ret_v0, qr_mul(t, qr_add(s->ret_c2, qr_mul(t, s->ret_c3))))));
+    s->dzd_m_s = qr_add(s->ret_v0, qr_mul(t, qr_add(qr_mul(QR(2.0f), s->ret_c2),
+                                                    qr_mul(qr_mul(QR(3.0f), s->ret_c3), t))));
+    return qr_add(qr_mul(QR(2.0f), s->ret_c2), qr_mul(qr_mul(QR(6.0f), s->ret_c3), t));
+}
+
 void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t *out)
 {
-    const real_t dt = p->dt_s > R(1e-5f) ? p->dt_s : R(1e-5f);
-    const real_t half = R(0.5f) * real_clamp(p->band_m, R(0.0f), R(0.5f));
-    const real_t zmp = real_sanitize(in->zmp_rel_m);
-    const int outside = in->zmp_valid && (zmp > half || (p->act_on_heel && zmp < -half));
+    const qr_dt_t dt = p->dt_s > QR_DT(1e-5f) ? p->dt_s : QR_DT(1e-5f);
+    const qr_t half = qr_mul(QR(0.5f), qr_clamp(p->band_m, QR(0.0f), QR(0.5f)));
+    const qr_t zmp = qr_sanitize(in->zmp_rel_m);
+    const int outside = in->zmp_valid && (zmp > half || (p->act_on_heel && zmp < qr_neg(half)));
     unsigned flags = 0;
-    real_t a = R(0.0f), e = R(0.0f);
+    qr_t a = QR(0.0f), e = QR(0.0f);
 
     if (p->enabled && outside) {
         s->mode = ZC_ACTIVE;
@@ -112,41 +166,10 @@ void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t
     }
 
     if (s->mode == ZC_ACTIVE) {
-        e = zc_e_acc(p, in, zmp > R(0.0f) ? half : -half, &flags);
-        a = real_sanitize(p->k_gain * e);
-        if (a > p->zdd_max_m_s2 || a < -p->zdd_max_m_s2) {
-            a = real_clamp(a, -p->zdd_max_m_s2, p->zdd_max_m_s2);
-            flags |= ZC_FLAG_SATURATED;
-        }
-        a = limit_reach(p, s, a, &flags);
-        /* Never unload the feet, F_z + m dz'' >= fz_min: this one is
-         * physics, so it comes after the reach limit (the range is then
-         * held hard below). */
-        const real_t fz = real_clamp(real_sanitize(in->fz_total_n), R(0.0f), R(1e4f));
-        const real_t m = p->m_total_kg > R(0.1f) ? p->m_total_kg : R(0.1f);
-        const real_t a_unload = (p->fz_min_n - fz) / m;
-        if (a < a_unload) {
-            a = a_unload;
-            flags |= ZC_FLAG_UNLOAD;
-        }
-        a = real_clamp(a, -p->zdd_max_m_s2, p->zdd_max_m_s2);
-        s->dzd_m_s += a * dt;
-        s->dz_m += s->dzd_m_s * dt;
-        if (s->dz_m > p->dz_max_m || s->dz_m < p->dz_min_m) {
-            s->dz_m = real_clamp(s->dz_m, p->dz_min_m, p->dz_max_m);
-            s->dzd_m_s = R(0.0f);
-            flags |= ZC_FLAG_REACH;
-        }
+        e = zc_e_acc(p, in, zmp > QR(0.0f) ? half : qr_neg(half), &flags);
+        a = act(p, s, in, e, dt, &flags);
     } else if (s->mode == ZC_RETURN) {
-        s->ret_t_s += dt;
-        const real_t t = s->ret_t_s;
-        if (t >= p->return_s) {
-            zc_reset(s);
-        } else {
-            s->dz_m = s->ret_dz0 + t * (s->ret_v0 + t * (s->ret_c2 + t * s->ret_c3));
-            s->dzd_m_s = s->ret_v0 + t * (R(2.0f) * s->ret_c2 + R(3.0f) * s->ret_c3 * t);
-            a = R(2.0f) * s->ret_c2 + R(6.0f) * s->ret_c3 * t;
-        }
+        a = ret(p, s, dt);
     }
     out->dz_m = s->dz_m;
     out->dzd_m_s = s->dzd_m_s;

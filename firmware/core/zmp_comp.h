@@ -41,7 +41,7 @@
 #ifndef ZMP_COMP_H
 #define ZMP_COMP_H
 
-#include "real.h"
+#include "qreal.h"   /* float, or Q16.16 with REAL_Q16 */
 
 enum { ZC_FORM_EQ12 = 0, ZC_FORM_FORCE = 1 };
 enum { ZC_IDLE = 0, ZC_ACTIVE = 1, ZC_RETURN = 2 };
@@ -57,42 +57,42 @@ enum {
 typedef struct {
     int enabled;
     int form;                 /* ZC_FORM_* */
-    real_t k_gain;            /* K_gain, 0..6 */
-    real_t band_m;            /* the safety band's width around the ankle (7 cm: +-3.5 cm) */
+    qr_t k_gain;              /* K_gain, 0..6 */
+    qr_t band_m;              /* the safety band's width around the ankle (7 cm: +-3.5 cm) */
     int act_on_heel;          /* 1: a ZMP past the band's heel side is acted on too; 0: watched only */
-    real_t m0_kg, ms_kg;      /* base (with the support leg) and swing leg, for Eq. 12 */
-    real_t m_total_kg;        /* the robot, for the unloading guard */
-    real_t gravity_m_s2;
-    real_t den_min_m;         /* floor of |x_b - x0| and |x_zmp - x0| */
-    real_t zdd_max_m_s2;
-    real_t fz_min_n;          /* the feet keep at least this much load */
-    real_t dz_min_m, dz_max_m;   /* the base's height offset range */
-    real_t return_s;          /* the cubic's duration */
-    real_t dt_s;
+    qr_t m0_kg, ms_kg;        /* base (with the support leg) and swing leg, for Eq. 12 */
+    qr_t m_total_kg;          /* the robot, for the unloading guard */
+    qr_t gravity_m_s2;
+    qr_t den_min_m;           /* floor of |x_b - x0| and |x_zmp - x0| */
+    qr_t zdd_max_m_s2;
+    qr_t fz_min_n;            /* the feet keep at least this much load */
+    qr_t dz_min_m, dz_max_m;  /* the base's height offset range */
+    qr_t return_s;            /* the cubic's duration */
+    qr_dt_t dt_s;             /* the control period */
 } zc_params_t;
 
 typedef struct {
     int zmp_valid;
-    real_t zmp_rel_m;         /* sensed ZMP - supporting ankle */
-    real_t base_rel_m;        /* base x - supporting ankle */
-    real_t base_xdd_m_s2;     /* nominal base x acceleration (Eq. 12) */
-    real_t base_z_m;          /* base height above the ground (z0 of Eq. 12) */
-    real_t swing_rel_m, swing_z_m, swing_xdd_m_s2, swing_zdd_m_s2;   /* swing mass point; single support */
-    real_t fz_total_n;        /* measured vertical load of both feet */
+    qr_t zmp_rel_m;           /* sensed ZMP - supporting ankle */
+    qr_t base_rel_m;          /* base x - supporting ankle */
+    qr_t base_xdd_m_s2;       /* nominal base x acceleration (Eq. 12) */
+    qr_t base_z_m;            /* base height above the ground (z0 of Eq. 12) */
+    qr_t swing_rel_m, swing_z_m, swing_xdd_m_s2, swing_zdd_m_s2;   /* swing mass point; single support */
+    qr_t fz_total_n;          /* measured vertical load of both feet */
     int single_support;       /* 0: Eq. 12's swing terms are left out */
 } zc_input_t;
 
 typedef struct {
     int mode;                 /* ZC_* */
-    real_t dz_m, dzd_m_s;     /* the offset, integrated */
-    real_t ret_t_s;           /* time into the cubic */
-    real_t ret_c2, ret_c3;    /* the cubic dz(t) = dz0 + v0 t + c2 t^2 + c3 t^3 */
-    real_t ret_dz0, ret_v0;
+    qr_t dz_m, dzd_m_s;       /* the offset, integrated */
+    qr_dt_t ret_t_s;          /* time into the cubic */
+    qr_t ret_c2, ret_c3;      /* the cubic dz(t) = dz0 + v0 t + c2 t^2 + c3 t^3 */
+    qr_t ret_dz0, ret_v0;
 } zc_state_t;
 
 typedef struct {
-    real_t dz_m, dzd_m_s, dzdd_m_s2;   /* the offset to add to the nominal base z trajectory */
-    real_t e_acc_m_s2;                 /* this cycle's e_acc (0 unless active) */
+    qr_t dz_m, dzd_m_s, dzdd_m_s2;   /* the offset to add to the nominal base z trajectory */
+    qr_t e_acc_m_s2;                 /* this cycle's e_acc (0 unless active) */
     int mode;
     unsigned flags;                    /* ZC_FLAG_* */
 } zc_out_t;
@@ -101,7 +101,7 @@ void zc_params_default(zc_params_t *p);
 void zc_reset(zc_state_t *s);
 /* e_acc of the chosen form for a ZMP at zmp_rel outside the band on the
  * side of boundary x_b; flags get ZC_FLAG_SINGULAR if a floor was used. */
-real_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, real_t boundary_rel_m, unsigned *flags);
+qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags);
 void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t *out);
 
 #endif

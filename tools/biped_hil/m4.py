@@ -44,7 +44,7 @@ def require() -> Path:
     return paths.M4_ELF
 
 
-def qemu_argv(link_socket: Path, node_args=(), icount: bool = True) -> list[str]:
+def qemu_argv(link_socket: Path, node_args=(), icount: bool = True, elf: Path | None = None) -> list[str]:
     """QEMU for the node: UART0 on link_socket (QEMU listens, waits for the
     bridge), the node's arguments through semihosting. -icount shift=0:
     one instruction per virtual nanosecond, so the board's clock (SysTick)
@@ -52,7 +52,7 @@ def qemu_argv(link_socket: Path, node_args=(), icount: bool = True) -> list[str]
     args = ",".join(f"arg={a}" for a in ("biped-fw", *node_args))
     argv = [QEMU, "-M", "mps2-an386", "-nographic", "-monitor", "none", "-nodefaults",
             "-chardev", f"socket,id=link,path={link_socket},server=on,wait=on", "-serial", "chardev:link",
-            "-semihosting-config", f"enable=on,target=native,{args}", "-kernel", str(paths.M4_ELF)]
+            "-semihosting-config", f"enable=on,target=native,{args}", "-kernel", str(elf or paths.M4_ELF)]
     if icount:
         argv[1:1] = ["-icount", "shift=0"]
     return argv
@@ -135,13 +135,13 @@ def costs(console: str) -> dict[int, int]:
 class Board:
     """QEMU running the node, and the link socket to it."""
 
-    def __init__(self, node_args=(), workdir: Path | None = None):
+    def __init__(self, node_args=(), workdir: Path | None = None, elf: Path | None = None):
         require()
         self._tmp = tempfile.TemporaryDirectory(prefix="biped-m4-") if workdir is None else None
         base = Path(self._tmp.name) if self._tmp else workdir
         self.sock_path = base / "link.sock"
         self.console = open(base / "console.log", "w+b")
-        self.proc = subprocess.Popen(qemu_argv(self.sock_path, node_args), stdin=subprocess.DEVNULL,
+        self.proc = subprocess.Popen(qemu_argv(self.sock_path, node_args, elf=elf), stdin=subprocess.DEVNULL,
                                      stdout=self.console, stderr=subprocess.STDOUT)
         self.sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
         deadline = time.monotonic() + 30.0
@@ -194,13 +194,13 @@ class Board:
         return self.proc.returncode
 
 
-def replay(bus_log: Path, node_args=(), progress=None) -> Replay:
+def replay(bus_log: Path, node_args=(), progress=None, elf: Path | None = None) -> Replay:
     """Feeds the record's inputs to the node on the MCU and compares its
     frames with the record's node frames, in order. A cycle is identical
     when every node frame from its SYNC to the next matched to the byte."""
     record = read_record(bus_log)
     t0 = time.monotonic()
-    board = Board(["--quiet", "--fb-timeout-ms", "60000", *node_args])
+    board = Board(["--quiet", "--fb-timeout-ms", "60000", *node_args], elf=elf)
     cycle, identical, first_bad, detail = -1, 0, None, ""
     cycle_ok, first_sync = True, None
 

@@ -304,7 +304,7 @@ int main(int argc, char** argv) {
             // The last cycle whose sub-steps all precede the push window.
             const long long fork_k = static_cast<long long>(std::floor(opt.plant.push_start_s / 1e-3 + 1e-9));
             const long long k = run_cycles(session, app, trace, opt.quiet, 0, fork_k);
-            if (app.zc.mode != ZC_IDLE || app.zc.dz_m != R(0.0f) || app.zc.dzd_m_s != R(0.0f)) {
+            if (app.zc.mode != ZC_IDLE || app.zc.dz_m != QR(0.0f) || app.zc.dzd_m_s != QR(0.0f)) {
                 std::fprintf(stderr, "%s: the compensator acted before the push: the runs share no prefix\n", kProg);
                 return kExitNotShareable;
             }
