@@ -51,7 +51,7 @@ BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
             $(BUILD)/walk-cost $(BUILD)/can-uart-bridge
 
-.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 clean help
+.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit clean help
 all: $(BINARIES)
 
 help:
@@ -66,6 +66,7 @@ help:
 	@echo "make firmware the node for a Cortex-M4F (QEMU mps2-an386): build/m4/biped-fw.elf, .bin, .map, size.txt, budget.txt (flash, RAM, stack)"
 	@echo "make q16     the Q16.16 build of the compensator and touchdown law, beside the float one (build/q16/;"
 	@echo "             make firmware REAL=q16 for its ELF, build/q16/m4/)"
+	@echo "make audit   the range audit of the core's state and outputs, for fixed point (out/audit)"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
 	@echo "make clean   remove build/"
 
@@ -132,7 +133,7 @@ $(BUILD)/dyn-probe: $(BUILD)/obj/tools/dyn_probe.o $(PLANT_OBJ)
 $(BUILD)/biped-sim: $(SIM_MAIN_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
 
-$(BUILD)/biped-inproc: $(BUILD)/obj/tools/inproc/biped_inproc.o $(CORE_OBJ) $(APP_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
+$(BUILD)/biped-inproc: $(BUILD)/obj/tools/inproc/biped_inproc.o $(BUILD)/obj/tools/inproc/range_audit.o $(CORE_OBJ) $(APP_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
 
 $(BUILD)/walk-cost: $(BUILD)/obj/tools/walk_cost.o $(CORE_OBJ) $(APP_OBJ) $(PROTO_OBJ)
@@ -203,6 +204,9 @@ sweep: all
 
 tradeoff: all
 	$(HIL) tradeoff --out out/tradeoff
+
+audit: all
+	$(HIL) audit --out out/audit
 
 # MuJoCo is the benchmark's reference only: installed here, not by setup.
 bench: all

@@ -9,6 +9,7 @@
   paper      the paper's cases, Figures 4-9 and a report
   demo       the headline HIL session
   bench      the benchmark report
+  audit      the range audit of the core's state and outputs (fixed point)
 
 Exit codes: 0 done (for run: the robot did not fall), 1 the robot fell,
 2 bad arguments, 3 no CAN and no VM to run in, 4 a session failed.
@@ -147,6 +148,13 @@ def _parser() -> argparse.ArgumentParser:
     bn = sub.add_parser("bench", help="benchmark report")
     bn.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
     bn.add_argument("--duration", type=float, default=10.0)
+
+    au = sub.add_parser("audit", help="the range audit of the core's state and outputs: what a fixed-point "
+                        "build must hold (out/audit)")
+    au.add_argument("--out", type=Path, default=ROOT / "out" / "audit", help="output folder (default out/audit)")
+    au.add_argument("--binary", help="the in-process runner to audit (default build/biped-inproc; "
+                    "build/q16/biped-inproc for the Q16.16 build)")
+    au.add_argument("--quiet", action="store_true", help="no progress output")
 
     # Internal: the part of the bench that runs inside the VM.
     bh = sub.add_parser("bench-here")
@@ -346,6 +354,9 @@ def main(argv=None) -> int:
     if args.cmd == "tradeoff":
         from . import tradeoff
         return tradeoff.main(args)
+    if args.cmd == "audit":
+        from . import range_audit
+        return range_audit.main(args)
     if args.cmd in ("bench", "bench-here"):
         from . import bench
         if args.cmd == "bench-here":

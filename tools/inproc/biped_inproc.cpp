@@ -19,6 +19,7 @@
 
 #include "cli_numbers.hpp"
 #include "devices/plant_session.hpp"
+#include "range_audit.hpp"
 
 extern "C" {
 #include "fw_app.h"
@@ -98,6 +99,8 @@ void usage(std::FILE* out) {
                  "%s"
                  "  --trace FILE          the walking controller's internals per cycle as CSV (in-process only:\n"
                  "                        estimate, commanded accelerations, support wrench, flags, torques)\n"
+                 "  --range-audit FILE    min, max and mean magnitude of the core's state and outputs over the\n"
+                 "                        walking cycles, as CSV (docs/fixed_point.md)\n"
                  "  --no-autostart        the controller stays in STANDBY (zero torque)\n"
                  "  --scan LIST           pushes of 1, 2, ... N (--scan-max) newtons per item of LIST (on+, on-,\n"
                  "                        off+, off-: compensation, push or pull), each forked from one prefix run\n"
@@ -115,8 +118,8 @@ void usage(std::FILE* out) {
 
 // One lockstep cycle per iteration, from cycle k until the session is done
 // or cycle `stop` is next; returns the next cycle.
-long long run_cycles(devices::PlantSession& session, fw_app_t& app, Trace& trace, bool quiet,
-                     long long k, long long stop) {
+long long run_cycles(devices::PlantSession& session, fw_app_t& app, Trace& trace, audit::RangeAudit& ranges,
+                     bool quiet, long long k, long long stop) {
     std::vector<devices::Frame> from_plant;
     fw_frame_t sync;
     fw_frame_t out[8];
@@ -134,6 +137,7 @@ long long run_cycles(devices::PlantSession& session, fw_app_t& app, Trace& trace
             session.on_frame(to_device(out[i]), from_plant);
         }
         trace.row(k, app);
+        ranges.observe(app, !session.plant().fall().fell && session.plant().validity().valid());
         if (!quiet && k % 1000 == 999) std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (k + 1) * 1e-3);
     }
     return k;
@@ -170,8 +174,9 @@ int run_scan_child(devices::PlantSession& session, fw_app_t& app, const Scan& sc
     session.set_push_force(scan.sign * force_n);
     app.cfg.comp.enabled = scan.comp ? 1 : 0;
     Trace no_trace("");
+    audit::RangeAudit no_audit("");
     const auto t0 = std::chrono::steady_clock::now();
-    run_cycles(session, app, no_trace, true, k, std::numeric_limits<long long>::max());
+    run_cycles(session, app, no_trace, no_audit, true, k, std::numeric_limits<long long>::max());
     write_reports(session, app, dir, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     session.flush();
     // A fall ends the scan whatever the model said before it (a collapsing
@@ -238,7 +243,7 @@ bool parse_scans(const std::string& text, std::vector<Scan>& scans) {
 
 int main(int argc, char** argv) {
     devices::SessionOptions opt;
-    std::string trace_path;
+    std::string trace_path, audit_path;
     bool autostart = true;
     std::vector<Scan> scans;
     int scan_max_n = 0;
@@ -280,20 +285,22 @@ int main(int argc, char** argv) {
                 if (a == "--scan-max") scan_max_n = static_cast<int>(m);
                 return 1;
             }
-            if (a != "--trace" || i + 1 >= n) return 0;
-            trace_path = v[++i];
+            if ((a != "--trace" && a != "--range-audit") || i + 1 >= n) return 0;
+            (a == "--trace" ? trace_path : audit_path) = v[++i];
             return 1;
         },
         usage);
     if (rc >= 0) return rc;
-    if (!scans.empty() && (scan_max_n == 0 || !opt.bus_log.empty() || !trace_path.empty())) {
-        std::fprintf(stderr, "%s: --scan needs --scan-max N and takes no --bus-log or --trace (see --help)\n",
+    if (!scans.empty() && (scan_max_n == 0 || !opt.bus_log.empty() || !trace_path.empty() || !audit_path.empty())) {
+        std::fprintf(stderr, "%s: --scan needs --scan-max N and takes no --bus-log, --trace or --range-audit "
+                             "(see --help)\n",
                      kProg);
         return 2;
     }
     try {
         devices::PlantSession session(opt);
         Trace trace(trace_path);
+        audit::RangeAudit ranges(audit_path);
         cfg.autostart = autostart;
         static fw_app_t app;
         if (!scans.empty()) cfg.comp.enabled = 1;   // the prefix must show whether the compensator acts
@@ -303,7 +310,7 @@ int main(int argc, char** argv) {
         if (!scans.empty()) {
             // The last cycle whose sub-steps all precede the push window.
             const long long fork_k = static_cast<long long>(std::floor(opt.plant.push_start_s / 1e-3 + 1e-9));
-            const long long k = run_cycles(session, app, trace, opt.quiet, 0, fork_k);
+            const long long k = run_cycles(session, app, trace, ranges, opt.quiet, 0, fork_k);
             if (app.zc.mode != ZC_IDLE || app.zc.dz_m != QR(0.0f) || app.zc.dzd_m_s != QR(0.0f)) {
                 std::fprintf(stderr, "%s: the compensator acted before the push: the runs share no prefix\n", kProg);
                 return kExitNotShareable;
@@ -311,7 +318,8 @@ int main(int argc, char** argv) {
             for (const Scan& s : scans) run_scan(session, app, s, scan_max_n, opt.out_dir, k);
             return 0;
         }
-        run_cycles(session, app, trace, opt.quiet, 0, std::numeric_limits<long long>::max());
+        run_cycles(session, app, trace, ranges, opt.quiet, 0, std::numeric_limits<long long>::max());
+        ranges.write();
         write_reports(session, app, opt.out_dir,
                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         return 0;
