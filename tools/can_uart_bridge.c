@@ -166,7 +166,9 @@ static int bridge(int board_fd, can_link_t *can, slink_decoder_t *dec, counts_t 
                 if (errno == EINTR) {
                     continue;
                 }
-                return -1;
+                /* A killed emulator resets the stream instead of closing
+                 * it: the board's side went away all the same. */
+                return errno == ECONNRESET ? 0 : -1;
             }
             fw_frame_t f;
             for (ssize_t i = 0; i < n; ++i) {

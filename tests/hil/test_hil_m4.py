@@ -29,7 +29,9 @@ def test_push20_on_the_mcu_gives_the_host_nodes_truth(vcan, tmp_path):
 def test_with_the_mcu_gone_the_plant_sees_no_sync_and_exits_4(vcan, tmp_path):
     """QEMU killed mid-session: the bridge ends when the board's side
     closes, and the plant, which steps only on SYNC, gives up after its
-    idle timeout with exit 4 and a message naming the controller."""
+    idle timeout with exit 4 and a message naming the controller. The
+    plant starts first and its idle timeout covers the board's boot under
+    emulation (a boot SYNC every 100 ms of board time, seconds here)."""
     import signal
     import subprocess
     import tempfile
@@ -41,28 +43,27 @@ def test_with_the_mcu_gone_the_plant_sees_no_sync_and_exits_4(vcan, tmp_path):
     from hilutil import open_bus
 
     m4.require()
+    idle_s = 20
     with tempfile.TemporaryDirectory(prefix="biped-m4-") as tmp, open_bus([0x080]) as bus:
         link = Path(tmp) / "link.sock"
+        sim = subprocess.Popen([str(paths.SIM_BIN), "--out", str(tmp_path), "--duration", "600", "--quiet",
+                                "--idle-timeout-s", str(idle_s)], stderr=subprocess.PIPE, text=True)
         qemu = subprocess.Popen(m4.qemu_argv(link, ["--mode", "stand", "--quiet"]), stdin=subprocess.DEVNULL,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         bridge = subprocess.Popen([str(paths.BRIDGE_BIN), "--socket", str(link), "--quiet"],
                                   stderr=subprocess.PIPE, text=True)
-        sim = None
         try:
-            assert bus.recv(timeout=120) is not None        # the node boots: SYNC(0), repeated
-            sim = subprocess.Popen([str(paths.SIM_BIN), "--out", str(tmp_path), "--duration", "600", "--quiet",
-                                    "--idle-timeout-s", "2"], stderr=subprocess.PIPE, text=True)
-            syncs, deadline = 0, time.monotonic() + 120
-            while syncs < 300 and time.monotonic() < deadline:   # lockstep: the plant answers
-                syncs += bus.recv(timeout=5) is not None
-            assert syncs >= 300 and sim.poll() is None
+            syncs, deadline = 0, time.monotonic() + 300
+            while syncs < 300 and time.monotonic() < deadline and sim.poll() is None:
+                syncs += bus.recv(timeout=5) is not None      # lockstep: the plant answers each
+            assert syncs >= 300 and sim.poll() is None, (syncs, sim.poll())
             qemu.send_signal(signal.SIGKILL)
             qemu.wait(timeout=10)
-            assert sim.wait(timeout=30) == 4
-            assert "no SYNC for 2 s" in sim.stderr.read()
-            assert bridge.wait(timeout=10) == 0              # the board's side closed
+            assert sim.wait(timeout=idle_s + 30) == 4
+            assert f"no SYNC for {idle_s} s" in sim.stderr.read()
+            assert bridge.wait(timeout=10) == 0, bridge.stderr.read()   # the board's side went away
         finally:
             for p in (qemu, bridge, sim):
-                if p and p.poll() is None:
+                if p.poll() is None:
                     p.kill()
                     p.wait()
