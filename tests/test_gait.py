@@ -446,10 +446,12 @@ def test_touchdown_detector_hysteresis(built):
 
 @pytest.mark.parametrize("n_steps", [0, 1, 2, 3, 12])
 def test_the_plan_in_two_parts_is_the_plan_to_the_bit(built, n_steps):
-    """The node prepares the plan a cycle before the walk and places it
-    where the robot stands when the walk starts (gait_plan_prepare,
-    gait_plan_place): the same reference as one gait_plan, in every bit,
-    from a start off the defaults."""
+    """The node prepares the plan a cycle before the walk, with the
+    configuration's start fields (which prepare must ignore: poisoned
+    here), and places it where the robot stands when the walk starts: the
+    same reference as one gait_plan from that start, in every bit. (That
+    the split kept the solver's numbers is the byte-identical node output
+    before and after it, not this test.)"""
     start = dict(base_x_start_m=0.0123, base_z_start_m=0.571, foot_x_start_m=-0.0087, n_steps=n_steps)
     whole, split = gait.Plan(**start), gait.Plan(split=True, **start)
     assert split.flags == whole.flags and split.params == whole.params

@@ -19,6 +19,19 @@ from conftest import run
 
 LSB = 2.0 ** -16
 M0, DEN_MIN = 13.0, 0.01          # zc_params_default: m0 and the denominators' floor
+CAP, DT = 0.1, 0.001              # walk_params_default: the damping cap and the period
+D_MAX = CAP / DT                  # the capped damping rate D
+
+
+def _q16_rel_error(x: float) -> float:
+    """The relative error of a parameter rounded to Q16.16."""
+    return abs(round(x / LSB) * LSB - x) / x
+
+
+# A floored denominator is the floor as Q16.16 rounds it, and e_acc scales
+# with its inverse; the damping cap likewise scales a capped damping.
+REL_DEN = 2 * _q16_rel_error(DEN_MIN)
+REL_CAP = 2 * _q16_rel_error(CAP)
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +71,7 @@ def test_e_acc_of_the_force_form_is_the_float_one_within_its_quantization(q16, s
         d = max(abs(b - kw["base_rel"]), DEN_MIN)
         # e = F (x_z - x_b) / (m0 d): two rounded positions in the numerator,
         # two in d, the rounded product (over m0 d) and quotient.
-        tol = 3 * LSB * ((kw["fz_total"] + 1) / (M0 * d) + abs(ef) / d) + 2e-3 * abs(ef) + 4 * LSB
+        tol = 3 * LSB * ((kw["fz_total"] + 1) / (M0 * d) + abs(ef) / d) + REL_DEN * abs(ef) + 4 * LSB
         if abs(b - kw["base_rel"]) < 2 * LSB:
             # At the singularity to within Q16.16's resolution the floor's
             # sign is the sign of a rounding: the magnitude is defined.
@@ -85,7 +98,8 @@ def test_e_acc_of_eq12_is_the_float_one_within_its_quantization(q16, singular):
                            3.0 * (abs(kw["swing_zdd"] + 9.81) + abs(kw["base_rel"] - kw["swing_rel"]) +
                                   abs(kw["swing_xdd"]) + kw["swing_z"]) + 8)
         d_n = 2 * LSB * abs(num) + abs(b - kw["zmp_rel"]) * d_num + LSB
-        tol = d_n / den + abs(ef) * (2 * LSB / d_b + 2 * LSB / d_z + 2 * LSB / den) + 2e-3 * abs(ef) + 4 * LSB
+        tol = d_n / den + abs(ef) * (2 * LSB / d_b + 2 * LSB / d_z + 2 * LSB / den) + 2 * REL_DEN * abs(ef) \
+            + 4 * LSB
         if min(abs(b - kw["base_rel"]), abs(kw["zmp_rel"] - kw["base_rel"])) < 2 * LSB:
             ef, eq = abs(ef), abs(eq)          # a floored sign, as above
         assert abs(eq - ef) <= tol, (kw, ef, eq)
@@ -115,6 +129,8 @@ def test_the_compensators_offset_in_q16_follows_the_float_one(q16):
 
 
 def test_the_touchdown_impedance_law_in_q16_is_the_float_one(q16):
+    """The x and z axes' mobilities (0.05..5 per kg). The pitch axis's
+    K x mobility passes Q16.16's range (docs/fixed_point.md)."""
     rng = np.random.default_rng(4)
     for _ in range(2000):
         kw = dict(stiffness=rng.choice([2000.0, 20.0]), zeta=rng.choice([0.7, 50.0]), mobility=rng.uniform(0.05, 5),
@@ -124,10 +140,12 @@ def test_the_touchdown_impedance_law_in_q16_is_the_float_one(q16):
         f, q = zc.foot_axis(**kw), zc.foot_axis(q16=True, **kw)
         mob = kw["mobility"]
         assert q["capped"] == f["capped"] or abs(2 * kw["zeta"] * np.sqrt(kw["stiffness"] * mob) - 100) < 0.5
-        assert q["mass"] == pytest.approx(f["mass"], rel=LSB / mob + 1e-4, abs=2 * LSB)
-        assert q["damping"] == pytest.approx(f["damping"], rel=2 * LSB / mob + 2e-4, abs=4 * LSB)
-        # Positions to 2^-16 m times K, velocities times B.
-        tol = 3 * LSB * (kw["stiffness"] * (1 + mob) + f["damping"] + 100) + 1e-4 * abs(f["acc"] + f["force"])
+        # Lambda = 1 / mobility: the rounded mobility (LSB / 2), and the quotient's rounding.
+        assert q["mass"] == pytest.approx(f["mass"], rel=LSB / mob, abs=2 * LSB)
+        assert q["damping"] == pytest.approx(f["damping"], rel=2 * LSB / mob + REL_CAP, abs=4 * LSB)
+        # Positions to LSB / 2 times K (and K mobility), velocities times D
+        # (at most D_MAX) and B, the products' and sums' roundings.
+        tol = 3 * LSB * (kw["stiffness"] * (1 + mob) + f["damping"] + D_MAX) + REL_CAP * abs(f["acc"] + f["force"])
         assert abs(q["acc"] - f["acc"]) <= tol and abs(q["force"] - f["force"]) <= tol, (kw, f, q)
 
 

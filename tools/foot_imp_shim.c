@@ -8,10 +8,10 @@
 void fi_shim_axis(const float *in, float *out)
 {
     const fi_axis_in_t ax = {
-        qr_from_real(in[0]), qr_from_real(in[1]), qr_from_real(in[2]), qr_from_real(in[3]),
-        qr_dt_from_real(in[4]), in[5] != 0.0f,
-        qr_from_real(in[6]), qr_from_real(in[7]), qr_from_real(in[8]), qr_from_real(in[9]),
-        qr_from_real(in[10]), qr_from_real(in[11]),
+        .stiffness = qr_from_real(in[0]), .zeta = qr_from_real(in[1]), .mobility = qr_from_real(in[2]),
+        .damping_cap = qr_from_real(in[3]), .dt_s = qr_dt_from_real(in[4]), .pressing = in[5] != 0.0f,
+        .x = qr_from_real(in[6]), .x_ref = qr_from_real(in[7]), .v = qr_from_real(in[8]),
+        .v_ref = qr_from_real(in[9]), .a_ref = qr_from_real(in[10]), .f0 = qr_from_real(in[11]),
     };
     fi_axis_out_t o;
     fi_axis(&ax, &o);

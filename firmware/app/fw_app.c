@@ -346,10 +346,10 @@ static int all_devices_seen(const fw_app_t *app)
     return 1;
 }
 
-/* The gait plan solves the whole walk, which costs most of a walking
- * cycle again. All but its start runs in the last standing cycle before
- * the walk (the posture controller's, the cheapest kind), so that no
- * cycle pays for both. */
+/* The gait plan solves the whole walk in one call. All but its start runs
+ * in the last standing cycle before the walk (the posture controller's,
+ * the cheapest kind), so that no cycle pays for the plan and a walking
+ * cycle both. */
 static void plan_walk(fw_app_t *app)
 {
     (void)gait_plan_prepare(&app->plan, &app->cfg.gait);   /* out-of-range values are clamped, never rejected */
@@ -446,8 +446,9 @@ static void estimate(fw_app_t *app)
     for (int leg = 0; leg < 2; ++leg) {
         (void)gait_contact_update(&app->cfg.contact, &app->contact[leg], sn->foot_fz_n[leg]);
     }
-    /* Planned one cycle, walking the next: the walk still starts at
-     * walk_settle_cycles (planned in the cycle before). */
+    /* Planned one cycle, walking the next: a walk pending from the start
+     * is planned in the cycle before walk_settle_cycles and starts at it;
+     * one asked for later (FW_CMD WALK) starts a cycle after the request. */
     if (app->walk_pending && app->state == FW_STATE_STAND && app->cycle + 1u >= app->cfg.walk_settle_cycles) {
         if (app->walk_planned && app->cycle >= app->cfg.walk_settle_cycles) {
             start_walk(app);

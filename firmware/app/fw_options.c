@@ -34,8 +34,10 @@ const char fw_options_help[] =
 
 /* A decimal number without the C library's strtod, whose double
  * arithmetic a Cortex-M4F would do in software: up to nine significant
- * digits scaled by one power of ten, which is exact for the options'
- * values (a few digits, a small exponent) and within an ulp beyond. */
+ * digits scaled by one power of ten. For the options' values (up to seven
+ * digits, a power of ten up to 10^10, exact in float) that is one
+ * correctly rounded division or product; beyond, the power itself rounds
+ * and the result can be a few ulps off. */
 static int parse_decimal(const char *text, real_t *out)
 {
     const char *c = text;

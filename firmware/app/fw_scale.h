@@ -4,7 +4,7 @@
  *
  * Why not the generated codec's _encode/_decode: they take and return
  * double, and a Cortex-M4F does double in software (round() included),
- * which cost more per cycle than the walking controller's kinematics. The
+ * a large share of the cycle (make bench counts it). The
  * node keeps the generated pack/unpack and range checks (integers only)
  * and scales here; the scaling is the DBC's, so a factor changed there
  * changes the node at the next build. The two CPUs round float the same,

@@ -15,7 +15,7 @@
  *
  * The rest of the core stays float; the stages' callers convert at their
  * boundary (qr_from_real, qr_to_real), which in the float build is the
- * identity. docs/firmware.md, "Fixed point", has the range audit.
+ * identity. docs/fixed_point.md has the range audit.
  */
 #ifndef QREAL_H
 #define QREAL_H
@@ -53,16 +53,20 @@ static inline qr_t qr_sub(qr_t a, qr_t b) { return qr_sat((int64_t)a - b); }
 static inline qr_t qr_neg(qr_t a) { return -a; }
 static inline qr_t qr_mul(qr_t a, qr_t b) { return qr_sat(qr_round_shift((int64_t)a * b, QR_FRAC)); }
 
+/* n / d rounded to nearest, halves away from zero (d != 0). */
+static inline int64_t qr_div_round(int64_t n, int64_t d)
+{
+    const int64_t q = n / d, r = n % d;
+    const int64_t ar = r < 0 ? -r : r, ad = d < 0 ? -d : d;
+    return 2 * ar >= ad ? q + ((n < 0) != (d < 0) ? -1 : 1) : q;
+}
+
 static inline qr_t qr_div(qr_t a, qr_t b)
 {
     if (b == 0) {
         return a >= 0 ? QR_MAX : QR_MIN;
     }
-    const int64_t n = (int64_t)a * ((int64_t)1 << QR_FRAC);
-    const int64_t q = n / b, r = n % b;
-    /* Round half away from zero: |2r| >= |b|. */
-    const int64_t ar = r < 0 ? -r : r, ab = b < 0 ? -(int64_t)b : b;
-    return qr_sat(2 * ar >= ab ? q + ((n < 0) != (b < 0) ? -1 : 1) : q);
+    return qr_sat(qr_div_round((int64_t)a * ((int64_t)1 << QR_FRAC), b));
 }
 
 /* sqrt(a) for a >= 0 (0 otherwise): the integer root of a * 2^16. */
@@ -91,7 +95,7 @@ static inline qr_t qr_sqrt(qr_t a)
 static inline qr_t qr_mul_dt(qr_t x, qr_dt_t dt) { return qr_sat(qr_round_shift((int64_t)x * dt, 31)); }
 static inline qr_t qr_div_dt(qr_t x, qr_dt_t dt)
 {
-    return dt <= 0 ? (x >= 0 ? QR_MAX : QR_MIN) : qr_sat(((int64_t)x << 31) / dt);
+    return dt <= 0 ? (x >= 0 ? QR_MAX : QR_MIN) : qr_sat(qr_div_round((int64_t)x * ((int64_t)1 << 31), dt));
 }
 static inline qr_dt_t qr_dt_add(qr_dt_t t, qr_dt_t dt)
 {
@@ -106,14 +110,23 @@ static inline qr_t qr_from_real(real_t x)
         return 0;                      /* NaN: the safe zero, as real_sanitize */
     }
     const real_t s = x * R(65536.0f);
-    return s >= R(2147483520.0f) ? QR_MAX
-                                 : (s <= R(-2147483520.0f) ? QR_MIN : (qr_t)(s < R(0.0f) ? s - R(0.5f) : s + R(0.5f)));
+    if (s >= R(2147483520.0f) || s <= R(-2147483520.0f)) {
+        return s > R(0.0f) ? QR_MAX : QR_MIN;
+    }
+    /* From 2^23 on a float is an integer already, and adding a half
+     * would round a second time. */
+    if (real_abs(s) >= R(8388608.0f)) {
+        return (qr_t)s;
+    }
+    return (qr_t)(s < R(0.0f) ? s - R(0.5f) : s + R(0.5f));
 }
 static inline real_t qr_to_real(qr_t x) { return (real_t)x * R(1.0f / 65536.0f); }
 static inline qr_dt_t qr_dt_from_real(real_t x)
 {
-    const real_t s = real_clamp(x, R(0.0f), R(0.999f)) * R(2147483648.0f);
-    return (qr_dt_t)(s + R(0.5f));
+    /* [0, 0.999] s (NaN: 0), rounded to nearest; from 2^23 on the
+     * product is an integer already. */
+    const real_t s = real_clamp(real_sanitize(x), R(0.0f), R(0.999f)) * R(2147483648.0f);
+    return (qr_dt_t)(s < R(8388608.0f) ? s + R(0.5f) : s);
 }
 static inline real_t qr_dt_to_real(qr_dt_t t) { return (real_t)t * R(1.0f / 2147483648.0f); }
 static inline qr_t qr_abs(qr_t x) { return x < 0 ? -x : x; }

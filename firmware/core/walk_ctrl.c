@@ -611,12 +611,15 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                     v += J[leg][a][c] * qd[c];
                 }
                 const fi_axis_in_t ax = {
-                    qr_from_real(p->foot_stiffness[a]),
-                    qr_from_real(modulated ? p->foot_zeta_contact : p->foot_zeta),
-                    qr_from_real(minv[a][a]), qr_from_real(p->foot_damping_cap),
-                    qr_dt_from_real(real_clamp(p->dt_s, R(1e-4f), R(0.1f))), pressing[leg],
-                    qr_from_real(x[a]), qr_from_real(xr[a]), qr_from_real(v), qr_from_real(vr[a]),
-                    qr_from_real(ar[a]), qr_from_real(f0[a]),
+                    .stiffness = qr_from_real(p->foot_stiffness[a]),
+                    .zeta = qr_from_real(modulated ? p->foot_zeta_contact : p->foot_zeta),
+                    .mobility = qr_from_real(minv[a][a]),
+                    .damping_cap = qr_from_real(p->foot_damping_cap),
+                    .dt_s = qr_dt_from_real(real_clamp(p->dt_s, R(1e-4f), R(0.1f))),
+                    .pressing = pressing[leg],
+                    .x = qr_from_real(x[a]), .x_ref = qr_from_real(xr[a]),
+                    .v = qr_from_real(v), .v_ref = qr_from_real(vr[a]),
+                    .a_ref = qr_from_real(ar[a]), .f0 = qr_from_real(f0[a]),
                 };
                 fi_axis_out_t imp;
                 fi_axis(&ax, &imp);

@@ -73,9 +73,17 @@ qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, u
     return qr_div(qr_mul(qr_sub(xb, xz), num), qr_mul(qr_mul(m0, d_b), d_z));
 }
 
+/* The cubic's duration within 0.05..0.99 s: below, its T^3 is a few LSB
+ * of Q16.16; above, the return's clock (qr_dt_t, under 1 s) would end
+ * before it. */
+static qr_t return_time(const zc_params_t *p)
+{
+    return qr_clamp(p->return_s, QR(0.05f), QR(0.99f));
+}
+
 static void start_return(const zc_params_t *p, zc_state_t *s)
 {
-    const qr_t T = p->return_s > QR(0.01f) ? p->return_s : QR(0.01f);
+    const qr_t T = return_time(p);
     const qr_t T2 = qr_mul(T, T);
     s->mode = ZC_RETURN;
     s->ret_t_s = QR_DT(0.0f);
@@ -140,7 +148,7 @@ static qr_t ret(const zc_params_t *p, zc_state_t *s, qr_dt_t dt)
 {
     s->ret_t_s = qr_dt_add(s->ret_t_s, dt);
     const qr_t t = qr_from_dt(s->ret_t_s);
-    if (t >= p->return_s) {
+    if (t >= return_time(p)) {
         zc_reset(s);
         return QR(0.0f);
     }

@@ -67,7 +67,7 @@ typedef struct {
     qr_t zdd_max_m_s2;
     qr_t fz_min_n;            /* the feet keep at least this much load */
     qr_t dz_min_m, dz_max_m;  /* the base's height offset range */
-    qr_t return_s;            /* the cubic's duration */
+    qr_t return_s;            /* the cubic's duration, 0.05..0.99 s */
     qr_dt_t dt_s;             /* the control period */
 } zc_params_t;
 

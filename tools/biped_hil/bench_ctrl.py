@@ -7,7 +7,7 @@ the gait, the walking controller, the sensed ZMP and the frame packing of
 one cycle. The counts are x86-64 instructions of the float build: a proxy
 for a Cortex-M4F, whose single-precision FPU makes the float build the one
 that would run there; the budget assumes about 1.25 cycles per instruction
-at 168 MHz and 1 kHz (168,000 cycles per control period).
+at 170 MHz and 1 kHz (170,000 cycles per control period).
 """
 from __future__ import annotations
 
@@ -19,14 +19,16 @@ from pathlib import Path
 from . import gait_metrics, scenario, session
 from .paths import BUILD
 
-M4_HZ = 168e6
+M4_HZ = 170e6
 CPI = 1.25
 PERIOD_S = 1e-3
+FW_STATE_WALK = 3          # FW_STATUS st_state (protocol/biped.dbc)
 SEGMENTS = {0: "initial double support", 1: "single support", 2: "double support", 3: "final double support",
             4: "at rest", 15: "not walking"}
 
 
-def _touchdown_cycles(truth: Path) -> set[int]:
+def touchdown_cycles(truth: Path) -> set[int]:
+    """The cycles from 2 before to 20 after each touchdown in the plant's truth."""
     import numpy as np
     d = gait_metrics.load_truth(truth)
     cycles = set()
@@ -60,7 +62,7 @@ def _profile(valgrind: str, out: Path, name: str, duration_s: float) -> dict:
             counts[int(part.group(1)) - 1] = int(summ.group(1))   # part 1 is cycle 0
     shutil.rmtree(dumps)
     statuses = gait_metrics.statuses(rec / "bus.log")
-    walking = [k for k in sorted(counts) if k < len(statuses) and statuses[k]["st_state"] == 3]
+    walking = [k for k in sorted(counts) if k < len(statuses) and statuses[k]["st_state"] == FW_STATE_WALK]
     return {"counts": counts, "walking": walking, "statuses": statuses, "rec": rec, "fell": s["fell"]}
 
 
@@ -82,10 +84,10 @@ def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], 
     counts, walking, statuses = prof["counts"], prof["walking"], prof["statuses"]
     ir = sorted(counts[k] for k in walking)
     median = ir[len(ir) // 2]
-    start_k = walking[0]                       # gait_plan solves the whole walk here, once
+    start_k = walking[0]                       # gait_plan_place: the plan's start
     steady = walking[1:]
     worst_k = max(steady, key=lambda k: counts[k])
-    touch = _touchdown_cycles(prof["rec"] / "truth.csv")
+    touch = touchdown_cycles(prof["rec"] / "truth.csv")
     td = [counts[k] for k in walking if k in touch]
     td_worst = max(td) if td else None
     share = _share
@@ -103,7 +105,7 @@ def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], 
         "through the node (`build/walk-cost`). x86-64 instructions of the float build; the Cortex-M4F "
         f"share assumes {CPI} cycles per instruction at {M4_HZ / 1e6:g} MHz, 1 kHz.",
         "",
-        "| cycle | instructions | share of a 168 MHz M4F at 1 kHz |",
+        "| cycle | instructions | share of a 170 MHz M4F at 1 kHz |",
         "|---|---|---|",
         f"| median | {median:,} | {share(median):.1f} % |",
         f"| 99th percentile | {figs['p99_ir']:,} | {share(figs['p99_ir']):.1f} % |",
@@ -111,10 +113,10 @@ def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], 
     ]
     if td_worst:
         md.append(f"| worst within 20 ms of a touchdown | {td_worst:,} | {share(td_worst):.1f} % |")
-    md.append(f"| the walk's first cycle (cycle {start_k}: `gait_plan` solves the whole walk) | "
+    md.append(f"| the walk's first cycle (cycle {start_k}: `gait_plan_place`, the plan's start) | "
               f"{counts[start_k]:,} | {share(counts[start_k]):.1f} % |")
     md += ["", "### By balance mode", "",
-           "The same count for each mode, where it works hardest; the walk's first cycle (the plan) left "
+           "The same count for each mode, where it works hardest; the walk's first cycle (the plan's start) left "
            "out of the worst.", "",
            "| mode | cycles | median | 99th percentile | worst | worst share of the M4F |",
            "|---|---|---|---|---|---|"]

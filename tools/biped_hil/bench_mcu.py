@@ -6,23 +6,23 @@ board's TIMER0 ticks inside fw_app in each cycle (its begin, every
 received frame, its end; not the UART link's framing, which a CAN FD
 controller would not spend). Under -icount shift=0 an instruction is one
 virtual nanosecond and a tick 40, so the counts are Thumb-2 instructions
-of the node's own code, to the tick. The replay also checks that the ARM
-node sent the host node's bytes in every cycle, so a count is never of a
-run that went elsewhere.
+of the node's own code, to the tick. A replay whose ARM node did not send
+the host node's bytes in every cycle stops the section: a count is never
+of a run that went elsewhere.
 """
 from __future__ import annotations
 
 from pathlib import Path
 
 from . import gait_metrics, m4, scenario, session
-from .bench_ctrl import _touchdown_cycles
+from .bench_ctrl import FW_STATE_WALK, touchdown_cycles
 
 # The budget's reference part: an STM32G4-class M4F at 170 MHz, about
 # 1.25 cycles per instruction, 1 kHz.
 MCU_HZ = 170e6
 CPI = 1.25
 PERIOD_S = 1e-3
-GOAL_MEDIAN = 20_000
+GOAL_MEDIAN = 20_000         # instructions per cycle
 GOAL_WORST = 30_000
 CASES = (("paper (the walk)", "walk"), ("paper + comp, +20 N", "push20"),
          ("dcm + stepping + comp, +20 N", "push20_step"))
@@ -42,13 +42,16 @@ def _measure(out: Path, name: str, duration_s: float) -> dict:
     s = session.run(session.Request(scenario=sc, out=rec, transport="inprocess", duration_s=duration_s,
                                     quiet=True))
     r = m4.replay(rec / "bus.log", [*sc.controller_args(), "--profile"])
+    if r.identical != r.cycles:
+        # A count of a run that went elsewhere than the host node's is no count.
+        raise RuntimeError(f"bench: the {name} replay left the host node's bytes: {r.detail}")
     statuses = gait_metrics.statuses(rec / "bus.log")
-    walking = [k for k in sorted(r.cost) if k < len(statuses) and statuses[k]["st_state"] == 3]
+    walking = [k for k in sorted(r.cost) if k < len(statuses) and statuses[k]["st_state"] == FW_STATE_WALK]
     vals = sorted(r.cost[k] for k in walking)
     if not vals:
         raise RuntimeError(f"bench: the {name} replay has no walking cycle")
     worst_k = max(r.cost, key=lambda k: r.cost[k])
-    touch = _touchdown_cycles(rec / "truth.csv")
+    touch = touchdown_cycles(rec / "truth.csv")
     td = [r.cost[k] for k in walking if k in touch]
     first = walking[0] if walking else None
     return {"cycles": r.cycles, "identical": r.identical, "walking_cycles": len(walking),
@@ -56,7 +59,7 @@ def _measure(out: Path, name: str, duration_s: float) -> dict:
             "worst": r.cost[worst_k], "worst_cycle": worst_k,
             "touchdown_worst": max(td) if td else None,
             "first_walking_cycle": first, "first_walking": r.cost[first] if first is not None else None,
-            "planning": r.cost.get(first - 1) if first else None,
+            "planning": r.cost.get(first - 1, 0) if first else 0,
             "standing_median": _median([r.cost[k] for k in r.cost if k not in set(walking)]),
             "replay_wall_s": r.wall_s, "fell": s["fell"]}
 
@@ -89,7 +92,7 @@ def mcu_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], dict]:
     md += [
         f"| the first walking cycle (cycle {walk['first_walking_cycle']}) | {walk['first_walking']:,} | "
         f"{_share(walk['first_walking']):.1f} % |",
-        f"| the planning cycle before it (posture controller + `gait_plan`) | {walk['planning']:,} | "
+        f"| the planning cycle before it (posture controller + `gait_plan_prepare`) | {walk['planning']:,} | "
         f"{_share(walk['planning']):.1f} % |",
         f"| median standing cycle | {walk['standing_median']:,} | {_share(walk['standing_median']):.1f} % |",
         "",

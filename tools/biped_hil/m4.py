@@ -26,7 +26,7 @@ NODE_IDS = frozenset((0x080, 0x101, 0x102, 0x300))
 SYNC_ID = 0x080
 FD_LENGTHS = frozenset((0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64))
 # Under -icount shift=0 an instruction takes one virtual nanosecond, and
-# the board's SysTick counts its 25 MHz system clock: 40 ns a tick.
+# the board's cost meter (TIMER0) counts its 25 MHz clock: 40 ns a tick.
 BOARD_TICK_HZ = 25_000_000
 INSTRUCTIONS_PER_TICK = 1_000_000_000 // BOARD_TICK_HZ
 

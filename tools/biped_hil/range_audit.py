@@ -77,7 +77,8 @@ def q_format(q: dict) -> tuple[int, int]:
     if math.isnan(lo) or math.isnan(hi):
         lo, hi = 2 * q["min"], 2 * q["max"]
     mag = max(abs(lo), abs(hi), 1e-12)
-    ibits = max(1, math.ceil(math.log2(mag)) + 1) if mag >= 1 else 1
+    # n integer bits with the sign hold [-2^(n-1), 2^(n-1)): +2^k needs k + 2.
+    ibits = math.floor(math.log2(mag)) + 2 if mag >= 1 else 1
     return ibits, 32 - ibits
 
 

@@ -20,17 +20,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 STACK_BUDGET = 4096          # bytes: the linker script's stack region
-FLASH_BUDGET = 64 * 1024
-RAM_BUDGET = 16 * 1024
+FLASH_BUDGET = 64 * 1024     # bytes
+RAM_BUDGET = 16 * 1024       # bytes
 # The hardware's exception frame with the FP context (ARMv7-M: 26 words,
-# aligned to 8 bytes).
+# aligned to 8 bytes), bytes.
 EXCEPTION_FRAME = 26 * 4 + 4
 # Calls through a pointer, and what they can reach: fw_app_rx dispatches
 # through its route table to the rx_* handlers of fw_app.c.
 INDIRECT = {"fw_app_rx": re.compile(r"^firmware/app/fw_app\.c:rx_")}
-# C library leaves (newlib's memset, memcpy, strcmp; sqrtf and fabsf are
-# single FPU instructions) have no compiler figure; each is allowed this.
-LIBRARY_LEAF = 32
+# The C library's functions on the path (newlib's memset, memcpy, strcmp,
+# sqrtf, fabsf; in the Q16.16 build libgcc's 64-bit division) have no
+# compiler figure; each is allowed this many bytes, which covers the
+# deepest of them (the division into __udivmoddi4, sqrtf's wrapper) as
+# their disassembly shows.
+LIBRARY_LEAF = 64
 ROOT = "Reset_Handler"
 HANDLER = re.compile(r"_Handler$")
 
@@ -122,7 +125,7 @@ def sizes(size_txt: Path) -> dict:
         parts = line.split()
         if len(parts) == 3 and parts[1].isdigit():
             sec[parts[0]] = int(parts[1])
-    flash = sec.get(".isr_vector", 0) + sec.get(".text", 0) + sec.get(".rodata", 0) + sec.get(".data", 0)
+    flash = sum(sec.get(k, 0) for k in (".isr_vector", ".text", ".rodata", ".ARM.exidx", ".data"))
     ram = sec.get(".data", 0) + sec.get(".bss", 0)
     return {"flash_bytes": flash, "ram_bytes": ram}
 
@@ -134,7 +137,7 @@ def report(m4_dir: Path) -> tuple[str, bool]:
     st = stack_figure(m4_dir / "obj")
     ok = s["flash_bytes"] <= FLASH_BUDGET and s["ram_bytes"] <= RAM_BUDGET and st["total_bytes"] <= STACK_BUDGET
     lines = [
-        f"flash       {s['flash_bytes']:6d} B of {FLASH_BUDGET} (.isr_vector + .text + .data)",
+        f"flash       {s['flash_bytes']:6d} B of {FLASH_BUDGET} (.isr_vector, .text with .rodata, .ARM.exidx, .data)",
         f"static RAM  {s['ram_bytes']:6d} B of {RAM_BUDGET} (.data + .bss)",
         f"stack       {st['total_bytes']:6d} B of {STACK_BUDGET}: thread {st['thread_bytes']} + exception "
         f"{st['exception_bytes']} (frame {EXCEPTION_FRAME} + handler)",
