@@ -167,16 +167,22 @@ static void motion(const fbd_kin_t *k, const real_t *qd, const real_t *qdd, body
 
 /* d(point x, point z, body pitch)/dqd for a point fixed on `body`: the base
  * translation moves it as is, and every pitch coordinate on the path from
- * the base out to the body turns it about that coordinate's axis. */
-static void point_jacobian(const fbd_kin_t *k, int body, v2_t pt, real_t J[3][FBD_NDOF])
+ * the base out to the body turns it about that coordinate's axis. Only the
+ * columns of that path and the base are written when `zero_rest` is 0
+ * (the mass matrix reads no other). */
+static void point_jacobian_cols(const fbd_kin_t *k, int body, v2_t pt, int zero_rest, real_t J[3][FBD_NDOF])
 {
-    for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < FBD_NDOF; ++c) {
-            J[r][c] = R(0.0f);
+    if (zero_rest) {
+        for (int r = 0; r < 3; ++r) {
+            for (int c = 0; c < FBD_NDOF; ++c) {
+                J[r][c] = R(0.0f);
+            }
         }
     }
     J[0][FBD_BASE_X] = R(1.0f);
+    J[1][FBD_BASE_X] = J[2][FBD_BASE_X] = R(0.0f);
     J[1][FBD_BASE_Z] = R(1.0f);
+    J[0][FBD_BASE_Z] = J[2][FBD_BASE_Z] = R(0.0f);
     for (int b = body;; b = parent_of(b)) {
         const int c = coord_of(b);
         const v2_t r = sub(pt, joint_at(&k->b[b]));
@@ -187,6 +193,11 @@ static void point_jacobian(const fbd_kin_t *k, int body, v2_t pt, real_t J[3][FB
             break;
         }
     }
+}
+
+static void point_jacobian(const fbd_kin_t *k, int body, v2_t pt, real_t J[3][FBD_NDOF])
+{
+    point_jacobian_cols(k, body, pt, 1, J);
 }
 
 /* The columns where a body's Jacobian can be nonzero, ascending: the
@@ -244,7 +255,7 @@ void fbd_kin_mass_matrix(const fbd_kin_t *k, real_t H[FBD_NDOF][FBD_NDOF])
      * left out are zeros, and adding a zero changes no sum. */
     for (int i = 0; i < FBD_NBODIES; ++i) {
         const link_geom_t g = link_geom(k->model, i);
-        point_jacobian(k, i, com_at(&k->b[i]), J);
+        point_jacobian_cols(k, i, com_at(&k->b[i]), 0, J);
         int cols[FBD_NDOF];
         const int n = chain_columns(i, cols);
         for (int a = 0; a < n; ++a) {
@@ -337,6 +348,17 @@ void fbd_kin_foot_jdot_qd(const fbd_kin_t *k, const real_t qd[FBD_NDOF], int leg
     /* The foot pitch is a sum of coordinates, so its row of J is constant. */
     out[0] = mo[foot_of(leg)].pa.x;
     out[1] = mo[foot_of(leg)].pa.z;
+}
+
+void fbd_kin_feet_jdot_qd(const fbd_kin_t *k, const real_t qd[FBD_NDOF], real_t out[2][3])
+{
+    body_motion_t mo[FBD_NBODIES];
+    motion(k, qd, NULL, mo);
+    for (int leg = 0; leg < 2; ++leg) {
+        out[leg][0] = mo[foot_of(leg)].pa.x;
+        out[leg][1] = mo[foot_of(leg)].pa.z;
+        out[leg][2] = R(0.0f);
+    }
 }
 
 /* The one-configuration forms: a forward pass each. */

@@ -84,6 +84,8 @@ void fbd_kin_inverse_dynamics(const fbd_kin_t *k, const real_t qd[FBD_NDOF], con
                               const fbd_wrench_t *foot_wrench /* [2] or NULL */, real_t out[FBD_NDOF]);
 void fbd_kin_foot_jacobian(const fbd_kin_t *k, int leg, real_t J[3][FBD_NDOF]);
 void fbd_kin_foot_jdot_qd(const fbd_kin_t *k, const real_t qd[FBD_NDOF], int leg, real_t out[3]);
+/* Both feet's from one motion pass: out[leg]. */
+void fbd_kin_feet_jdot_qd(const fbd_kin_t *k, const real_t qd[FBD_NDOF], real_t out[2][3]);
 
 /* The same terms for a configuration of their own (a forward pass each);
  * the contracts below hold for both forms. */

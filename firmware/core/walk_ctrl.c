@@ -162,33 +162,71 @@ void walk_roles(const walk_params_t *p, const gait_ref_t *ref, walk_roles_t *out
     out->load_n[accept == LEG_LEFT ? LEG_RIGHT : LEG_LEFT] = R(0.0f);
 }
 
-/* Solves A x = b by Cramer's rule; |det A| is floored at det_min (keeping
- * its sign) so the solve never divides by zero. Returns 1 if it was. */
-static int solve3(const real_t A[3][3], const real_t b[3], real_t det_min, real_t x[3])
+/* A 3 x 3 inverse as adj(A) / det A, by Cramer's rule; |det A| is floored
+ * at det_min (keeping its sign) so that it never divides by zero. Kept
+ * apart from its use so that one matrix serves several right-hand sides:
+ * each leg's Jacobian block is inverted once a cycle. */
+typedef struct {
+    real_t adj[3][3];     /* the transposed cofactor matrix */
+    real_t inv_det;
+    int floored;          /* det was floored */
+} inv3_t;
+
+static void inv3(const real_t A[3][3], real_t det_min, inv3_t *o)
 {
     const real_t c00 = A[1][1] * A[2][2] - A[1][2] * A[2][1];
     const real_t c01 = A[1][2] * A[2][0] - A[1][0] * A[2][2];
     const real_t c02 = A[1][0] * A[2][1] - A[1][1] * A[2][0];
     real_t det = A[0][0] * c00 + A[0][1] * c01 + A[0][2] * c02;
-    int floored = 0;
+    o->floored = 0;
     if (!(real_abs(det) >= det_min)) {   /* also catches NaN */
         det = (det < R(0.0f)) ? -det_min : det_min;
-        floored = 1;
+        o->floored = 1;
     }
-    const real_t inv = R(1.0f) / det;
-    /* x = adj(A) b / det, adj(A) the transposed cofactor matrix. */
-    x[0] = inv * (c00 * b[0] + (A[0][2] * A[2][1] - A[0][1] * A[2][2]) * b[1] +
-                  (A[0][1] * A[1][2] - A[0][2] * A[1][1]) * b[2]);
-    x[1] = inv * (c01 * b[0] + (A[0][0] * A[2][2] - A[0][2] * A[2][0]) * b[1] +
-                  (A[0][2] * A[1][0] - A[0][0] * A[1][2]) * b[2]);
-    x[2] = inv * (c02 * b[0] + (A[0][1] * A[2][0] - A[0][0] * A[2][1]) * b[1] +
-                  (A[0][0] * A[1][1] - A[0][1] * A[1][0]) * b[2]);
-    return floored;
+    o->inv_det = R(1.0f) / det;
+    o->adj[0][0] = c00;
+    o->adj[0][1] = A[0][2] * A[2][1] - A[0][1] * A[2][2];
+    o->adj[0][2] = A[0][1] * A[1][2] - A[0][2] * A[1][1];
+    o->adj[1][0] = c01;
+    o->adj[1][1] = A[0][0] * A[2][2] - A[0][2] * A[2][0];
+    o->adj[1][2] = A[0][2] * A[1][0] - A[0][0] * A[1][2];
+    o->adj[2][0] = c02;
+    o->adj[2][1] = A[0][1] * A[2][0] - A[0][0] * A[2][1];
+    o->adj[2][2] = A[0][0] * A[1][1] - A[0][1] * A[1][0];
+}
+
+/* x = adj(A) b / det. */
+static void inv3_apply(const inv3_t *o, const real_t b[3], real_t x[3])
+{
+    for (int r = 0; r < 3; ++r) {
+        x[r] = o->inv_det * (o->adj[r][0] * b[0] + o->adj[r][1] * b[1] + o->adj[r][2] * b[2]);
+    }
+}
+
+/* Solves A x = b; returns 1 if det A was floored. */
+static int solve3(const real_t A[3][3], const real_t b[3], real_t det_min, real_t x[3])
+{
+    inv3_t o;
+    inv3(A, det_min, &o);
+    inv3_apply(&o, b, x);
+    return o.floored;
 }
 
 static int leg_col(int leg, int j)
 {
     return FBD_JOINT0 + leg * ROBOT_LEG_JOINTS + j;
+}
+
+/* A leg's own block of its foot Jacobian: the foot's motion per joint rate. */
+static void leg_inverse(const walk_params_t *p, const real_t J[3][FBD_NDOF], int leg, inv3_t *o)
+{
+    real_t A[3][3];
+    for (int r = 0; r < 3; ++r) {
+        for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
+            A[r][j] = J[r][leg_col(leg, j)];
+        }
+    }
+    inv3(A, p->leg_det_min_m2, o);
 }
 
 static void update_modulation(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, int touched[2])
@@ -314,8 +352,8 @@ typedef struct {
     int ready;
 } base_x_unit_t;
 
-static const base_x_unit_t *base_x_unit(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
-                                        const real_t J[2][3][FBD_NDOF], const real_t leg_A[2][3][3],
+static const base_x_unit_t *base_x_unit(const real_t H[FBD_NDOF][FBD_NDOF],
+                                        const real_t J[2][3][FBD_NDOF], const inv3_t leg_inv[2],
                                         const real_t At[3][3], real_t za, base_x_unit_t *u)
 {
     if (u->ready) {
@@ -330,7 +368,7 @@ static const base_x_unit_t *base_x_unit(const walk_params_t *p, const real_t H[F
         for (int r = 0; r < 3; ++r) {
             b[r] = -J[leg][r][FBD_BASE_X];
         }
-        (void)solve3(leg_A[leg], b, p->leg_det_min_m2, x);
+        inv3_apply(&leg_inv[leg], b, x);
         for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
             u->dqdd[leg_col(leg, j)] = x[j];
         }
@@ -374,8 +412,8 @@ static int steer_base_x(const base_x_unit_t *u, real_t c_g, real_t c_target, rea
  * weighs every body by its mass. A push on the base moves the base and
  * not the swing foot: the CoM's error is the base's times the share of
  * the mass that went along. */
-static void com_error(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF],
-                      const real_t J[2][3][FBD_NDOF], const fbd_pose_t foot_pose[2], const gait_ref_t *ref,
+static void com_error(const real_t H[FBD_NDOF][FBD_NDOF], const real_t J[2][3][FBD_NDOF],
+                      const inv3_t leg_inv[2], const fbd_pose_t foot_pose[2], const gait_ref_t *ref,
                       const real_t q[FBD_NDOF], const real_t qd[FBD_NDOF], real_t *e_x_m, real_t *e_xd_m_s)
 {
     const gait_state_t *b = &ref->base;
@@ -391,7 +429,7 @@ static void com_error(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF]
         const real_t dx[3] = { foot_pose[leg].x_m - f->x_m, foot_pose[leg].z_m - f->z_m,
                                foot_pose[leg].pitch_rad - f->pitch_rad };
         const real_t dv_ref[3] = { f->xd_m_s, f->zd_m_s, f->pitchd_rad_s };
-        real_t A[3][3], rx[3], rv[3], jx[3], jv[3];
+        real_t rx[3], rv[3], jx[3], jv[3];
         for (int r = 0; r < 3; ++r) {
             real_t v = R(0.0f);
             for (int c = 0; c < FBD_NDOF; ++c) {
@@ -403,12 +441,9 @@ static void com_error(const walk_params_t *p, const real_t H[FBD_NDOF][FBD_NDOF]
                 rx[r] -= J[leg][r][c] * dq[c];
                 rv[r] -= J[leg][r][c] * dqd[c];
             }
-            for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
-                A[r][j] = J[leg][r][leg_col(leg, j)];
-            }
         }
-        (void)solve3(A, rx, p->leg_det_min_m2, jx);
-        (void)solve3(A, rv, p->leg_det_min_m2, jv);
+        inv3_apply(&leg_inv[leg], rx, jx);
+        inv3_apply(&leg_inv[leg], rv, jv);
         for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
             dq[leg_col(leg, j)] = jx[j];
             dqd[leg_col(leg, j)] = jv[j];
@@ -439,7 +474,7 @@ static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk
                               const real_t q[FBD_NDOF],
                               const real_t qd[FBD_NDOF], const fbd_pose_t foot_pose[2], const int touched[2],
                               const real_t H[FBD_NDOF][FBD_NDOF], const real_t J[2][3][FBD_NDOF],
-                              real_t qdd[FBD_NDOF], walk_out_t *out)
+                              const inv3_t leg_inv[2], real_t qdd[FBD_NDOF], walk_out_t *out)
 {
     const gait_ref_t *ref = in->ref;
     const real_t base_ref[WALK_NAX][3] = {
@@ -463,7 +498,7 @@ static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk
     }
     const robot_model_t *m = &p->model;
     real_t e_x, e_xd;
-    com_error(p, H, J, foot_pose, ref, q, qd, &e_x, &e_xd);
+    com_error(H, J, leg_inv, foot_pose, ref, q, qd, &e_x, &e_xd);
     dcm_input_t d = { base_ref[WALK_AX_X][0] + e_x, base_ref[WALK_AX_X][1] + e_xd, base_ref[WALK_AX_X][0], base_ref[WALK_AX_X][1],
                       base_ref[WALK_AX_X][2], ref->u_m_s2, R(1e4f), R(-1e4f) };
     int on_ground = 0;
@@ -546,21 +581,24 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
     fbd_pose_t foot_pose[2];             /* each ankle, once a cycle: the free feet, the sole limits */
     fbd_kin_t kin;                       /* the cycle's one forward pass */
     fbd_kin(m, q, &kin);
+    fbd_kin_feet_jdot_qd(&kin, qd, jdqd);
     for (int leg = 0; leg < 2; ++leg) {
         fbd_kin_foot_jacobian(&kin, leg, J[leg]);
-        fbd_kin_foot_jdot_qd(&kin, qd, leg, jdqd[leg]);
         fbd_kin_foot_pose(&kin, leg, &foot_pose[leg]);
     }
 
     real_t H[FBD_NDOF][FBD_NDOF];
     fbd_kin_mass_matrix(&kin, H);
     real_t qdd[FBD_NDOF];
-    const int dcm_cop = base_acceleration(p, s, in, q, qd, foot_pose, touched, H, J, qdd, out);
+    inv3_t leg_inv[2];                   /* each leg's Jacobian block, inverted once a cycle */
+    for (int leg = 0; leg < 2; ++leg) {
+        leg_inverse(p, J[leg], leg, &leg_inv[leg]);
+    }
+    const int dcm_cop = base_acceleration(p, s, in, q, qd, foot_pose, touched, H, J, leg_inv, qdd, out);
 
     /* 2. Foot accelerations, 3. joint accelerations. */
     int support = -1;
     int pressing[2] = { 0, 0 };          /* a free foot on the ground: force mode */
-    real_t leg_A[2][3][3];               /* each leg's Jacobian block, for the relaxation below */
     fbd_wrench_t known[2] = { meas[0], meas[1] };   /* the free feet's wrenches in the ID */
     for (int leg = 0; leg < 2; ++leg) {
         real_t acc[WALK_NAX] = { R(0.0f), R(0.0f), R(0.0f) };
@@ -660,24 +698,17 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
                 }
             }
         }
-        real_t A[3][3], rhs[3], qdd_leg[3];
+        real_t rhs[3], qdd_leg[3];
         for (int r = 0; r < 3; ++r) {
             out->foot_acc_cmd[leg][r] = acc[r];
             rhs[r] = acc[r] - jdqd[leg][r];
             for (int c = 0; c < FBD_NBASE; ++c) {
                 rhs[r] -= J[leg][r][c] * qdd[c];
             }
-            for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
-                A[r][j] = J[leg][r][leg_col(leg, j)];
-            }
         }
-        if (solve3(A, rhs, p->leg_det_min_m2, qdd_leg)) {
+        inv3_apply(&leg_inv[leg], rhs, qdd_leg);
+        if (leg_inv[leg].floored) {
             flags |= WALK_FLAG_LEG_SINGULAR;
-        }
-        for (int r = 0; r < 3; ++r) {
-            for (int j = 0; j < 3; ++j) {
-                leg_A[leg][r][j] = A[r][j];
-            }
         }
         for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
             qdd[leg_col(leg, j)] = qdd_leg[j];
@@ -769,7 +800,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
         const int ahead = shifter >= 0 && foot_pose[shifter].x_m > ankle.x_m;
         base_x_unit_t unit = { .ready = 0 };   /* filled on first use */
         if (dcm_cop && shifter < 0) {
-            const base_x_unit_t *u = base_x_unit(p, H, J, leg_A, At, za, &unit);
+            const base_x_unit_t *u = base_x_unit(H, J, leg_inv, At, za, &unit);
             const real_t c_dcm = dcm_support_moment(p, u, ankle, load, c_g, c_lo, c_hi, ref->base.xdd_m_s2, qdd, out);
             if (steer_base_x(u, c_g, c_dcm, qdd, gen, &wc)) {
                 out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
@@ -820,7 +851,7 @@ void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t 
              * pendulum it is, while the trunk keeps its pitch; clamping the
              * moment instead took it out of the pitch, and a push of 15 N
              * threw the trunk past 30 deg. */
-            if (steer_base_x(base_x_unit(p, H, J, leg_A, At, za, &unit), c_g, c_g < c_lo ? c_lo : c_hi, qdd, gen,
+            if (steer_base_x(base_x_unit(H, J, leg_inv, At, za, &unit), c_g, c_g < c_lo ? c_lo : c_hi, qdd, gen,
                              &wc)) {
                 out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
                 flags |= WALK_FLAG_BASE_X_RELAXED;
