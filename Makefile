@@ -51,7 +51,7 @@ BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
             $(BUILD)/walk-cost $(BUILD)/can-uart-bridge
 
-.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit clean help
+.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit fuzz clean help
 all: $(BINARIES)
 
 help:
@@ -66,6 +66,7 @@ help:
 	@echo "make firmware the node for a Cortex-M4F (QEMU mps2-an386): build/m4/biped-fw.elf, .bin, .map, size.txt, budget.txt (flash, RAM, stack)"
 	@echo "make q16     the Q16.16 build of the compensator and touchdown law, beside the float one (build/q16/;"
 	@echo "             make firmware REAL=q16 for its ELF, build/q16/m4/)"
+	@echo "make fuzz    the receive path under libFuzzer + ASan/UBSan for SECONDS (default 60): build/fuzz/report.md"
 	@echo "make audit   the range audit of the core's state and outputs, for fixed point (out/audit)"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
 	@echo "make clean   remove build/"
@@ -178,11 +179,11 @@ $(BUILD)/libfwapp.so: $(PIC_OBJ)
 
 # Host tests first (fast), then the HIL tests over vcan: directly where
 # vcan0 exists, else all of them inside one VM boot.
-test: all firmware q16
+test: all firmware q16 fuzz-build
 	$(PY) -m pytest -q tests -m "not hil"
 	$(HIL) hil-tests -- -q
 
-test-host: all firmware q16
+test-host: all firmware q16 fuzz-build
 	$(PY) -m pytest -q tests -m "not hil"
 
 # The Q16.16 build's in-process runner, bindings and ELF, for the tests
@@ -207,6 +208,31 @@ tradeoff: all
 
 audit: all
 	$(HIL) audit --out out/audit
+
+# The receive path under libFuzzer with ASan and UBSan (clang), seeded from
+# a recorded walk. make fuzz SECONDS=N runs it for N seconds and writes
+# build/fuzz/report.md; make test runs a bounded number of executions
+# (tests/test_fuzz.py).
+FUZZ      := $(BUILD)/fuzz
+SECONDS   ?= 60
+FUZZ_SRC  := tools/fuzz/fuzz_rx.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c $(GEN)/biped.c
+.PHONY: fuzz-build
+fuzz-build: $(FUZZ)/fuzz-rx $(FUZZ)/corpus/.seeded
+$(FUZZ)/fuzz-rx: $(FUZZ_SRC) $(GEN)/biped.h
+	@command -v clang >/dev/null || { echo "make: clang is missing: run 'make setup'" >&2; exit 3; }
+	@mkdir -p $(dir $@)
+	clang -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+	    $(INC) -o $@ $(FUZZ_SRC) -lm
+$(FUZZ)/corpus/.seeded: $(BUILD)/biped-inproc tools/fuzz/seed_corpus.py
+	@mkdir -p $(FUZZ)/walk
+	$(BUILD)/biped-inproc --out $(FUZZ)/walk --quiet --no-truth --duration 3 --mode walk --bus-log $(FUZZ)/walk/bus.log
+	rm -rf $(FUZZ)/corpus && $(PY) tools/fuzz/seed_corpus.py $(FUZZ)/walk/bus.log $(FUZZ)/corpus --walk
+	@touch $@
+fuzz: fuzz-build
+	@mkdir -p $(FUZZ)/found
+	$(FUZZ)/fuzz-rx -max_total_time=$(SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/ \
+	    $(FUZZ)/found $(FUZZ)/corpus 2>&1 | tee $(FUZZ)/fuzz.log | grep -E "^(#[0-9]+.*(pulse|DONE)|Done|stat::)"
+	$(PY) -m biped_hil.fuzz_report $(FUZZ)/fuzz.log $(FUZZ)/report.md
 
 # MuJoCo is the benchmark's reference only: installed here, not by setup.
 bench: all

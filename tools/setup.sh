@@ -7,7 +7,8 @@ cd "$(dirname "$0")/.."
 
 pkgs=(build-essential pkg-config libode-dev libeigen3-dev can-utils iproute2 kmod
       qemu-system-x86 python3-venv valgrind
-      gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)   # make firmware, the emulated MCU
+      gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm   # make firmware, the emulated MCU
+      clang)                                                      # make fuzz: libFuzzer, ASan, UBSan
 
 # The VM kernel is only needed where this kernel cannot do vcan.
 host_has_vcan() {

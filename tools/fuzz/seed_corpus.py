@@ -1,0 +1,48 @@
+"""The receive-path fuzzer's seed corpus from a recorded session (bus.log,
+candump -L): the frames the plant and the harness sent the node, in the
+harness's input format (tools/fuzz/fuzz_rx.c), a few cycles per seed.
+
+    python tools/fuzz/seed_corpus.py BUS_LOG OUT_DIR [--walk]
+"""
+import sys
+from pathlib import Path
+
+from biped_hil.m4 import NODE_IDS, SYNC_ID, read_record
+
+CYCLES_PER_SEED = 4
+MAX_SEEDS = 400
+
+
+def main(argv) -> int:
+    if len(argv) < 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    log, out = Path(argv[0]), Path(argv[1])
+    walk = "--walk" in argv[2:]
+    if not log.exists():
+        print(f"seed_corpus: {log} is missing", file=sys.stderr)
+        return 3
+    out.mkdir(parents=True, exist_ok=True)
+    seed, cycles, n = bytearray([1 if walk else 0]), 0, 0
+    new_cycle = False
+    for can_id, data in read_record(log):
+        if can_id == SYNC_ID:                 # the node's next cycle
+            new_cycle = True
+            cycles += 1
+            if cycles > CYCLES_PER_SEED:
+                (out / f"seed{n:04d}").write_bytes(bytes(seed))
+                n += 1
+                if n >= MAX_SEEDS:
+                    break
+                seed, cycles = bytearray([1 if walk else 0]), 0
+            continue
+        if can_id in NODE_IDS:
+            continue
+        seed += bytes((1 if new_cycle else 0, can_id & 0xFF, can_id >> 8, len(data))) + data
+        new_cycle = False
+    print(f"seed_corpus: {n} seeds in {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
