@@ -32,7 +32,7 @@ CFLAGS_GEN    := -std=c11 $(OPT) $(DEPFLAGS) -Wall
 CXXFLAGS      := -std=c++17 $(OPT) $(DEPFLAGS) -Wall -Wextra -Werror $(shell pkg-config --cflags ode eigen3 2>/dev/null)
 LDLIBS_SIM    := $(shell pkg-config --libs ode 2>/dev/null) -lm
 
-INC := -Iprotocol -I$(GEN) -Ifirmware/core -Ifirmware/app -Ifirmware/port
+INC := -Iprotocol -I$(GEN) -Ifirmware/core -Ifirmware/app -Ifirmware/port -Itools/faults
 
 CORE_SRC := $(wildcard firmware/core/*.c)
 APP_SRC  := $(wildcard firmware/app/*.c)
@@ -43,13 +43,13 @@ DEV_SRC  := $(wildcard sim/devices/*.cpp)
 CORE_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(CORE_SRC))
 APP_OBJ  := $(patsubst %.c,$(BUILD)/obj/%.o,$(APP_SRC))
 PORT_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(PORT_SRC))
-PROTO_OBJ := $(BUILD)/obj/gen/biped.o $(BUILD)/obj/protocol/e2e.o
+PROTO_OBJ := $(BUILD)/obj/gen/biped.o $(BUILD)/obj/protocol/e2e.o $(BUILD)/obj/protocol/cmac.o
 PLANT_OBJ := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(PLANT_SRC))
 DEV_OBJ  := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(DEV_SRC))
 
 BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/codec-check $(BUILD)/format-check \
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
-            $(BUILD)/walk-cost $(BUILD)/can-uart-bridge
+            $(BUILD)/walk-cost $(BUILD)/can-uart-bridge $(BUILD)/biped-gateway
 
 .PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit fuzz clean help
 all: $(BINARIES)
@@ -134,7 +134,17 @@ $(BUILD)/dyn-probe: $(BUILD)/obj/tools/dyn_probe.o $(PLANT_OBJ)
 $(BUILD)/biped-sim: $(SIM_MAIN_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
 
-$(BUILD)/biped-inproc: $(BUILD)/obj/tools/inproc/biped_inproc.o $(BUILD)/obj/tools/inproc/range_audit.o $(CORE_OBJ) $(APP_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
+# The fault layer (docs/faults.md): one C module behind the gateway on the
+# live bus and the in-process runner's --fault.
+FAULT_OBJ := $(BUILD)/obj/tools/faults/fault_layer.o
+$(BUILD)/obj/tools/faults/%.o: tools/faults/%.c $(GEN)/biped.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_COMMON) -Wconversion -Wshadow $(INC) -c $< -o $@
+$(BUILD)/biped-gateway: $(BUILD)/obj/tools/faults/can_gateway.o $(FAULT_OBJ) $(BUILD)/obj/firmware/port/can_link.o \
+                        $(BUILD)/obj/firmware/port/host_main.o
+	$(CC) -o $@ $^
+
+$(BUILD)/biped-inproc: $(BUILD)/obj/tools/inproc/biped_inproc.o $(BUILD)/obj/tools/inproc/range_audit.o $(FAULT_OBJ) $(CORE_OBJ) $(APP_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
 
 $(BUILD)/walk-cost: $(BUILD)/obj/tools/walk_cost.o $(CORE_OBJ) $(APP_OBJ) $(PROTO_OBJ)
@@ -145,7 +155,7 @@ $(BUILD)/obj/tools/walk_cost.o: tools/walk_cost.c $(GEN)/biped.h
 	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
 
 $(BUILD)/can-uart-bridge: $(BUILD)/obj/tools/can_uart_bridge.o $(BUILD)/obj/firmware/port/can_link.o \
-                          $(BUILD)/obj/protocol/slink.o
+                          $(BUILD)/obj/firmware/port/host_main.o $(BUILD)/obj/protocol/slink.o
 	$(CC) -o $@ $^
 $(BUILD)/obj/tools/can_uart_bridge.o: tools/can_uart_bridge.c $(GEN)/biped.h
 	@mkdir -p $(dir $@)
@@ -163,7 +173,7 @@ $(BUILD)/obj/tools/codec_check.o: tools/codec_check.c $(GEN)/biped.h
 
 # The node logic and core as a shared library for the pytest bindings
 # (tests/fwapp.py): position-independent copies of the same sources.
-PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/slink.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/foot_imp_shim.c tools/balance_shim.c
+PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c protocol/slink.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/foot_imp_shim.c tools/balance_shim.c
 PIC_OBJ := $(patsubst %.c,$(BUILD)/pic/%.o,$(PIC_SRC)) $(BUILD)/pic/gen/biped.o
 $(BUILD)/pic/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)
@@ -215,7 +225,7 @@ audit: all
 # (tests/test_fuzz.py).
 FUZZ      := $(BUILD)/fuzz
 SECONDS   ?= 60
-FUZZ_SRC  := tools/fuzz/fuzz_rx.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c $(GEN)/biped.c
+FUZZ_SRC  := tools/fuzz/fuzz_rx.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c $(GEN)/biped.c
 .PHONY: fuzz-build
 fuzz-build: $(FUZZ)/fuzz-rx $(FUZZ)/corpus/.seeded
 $(FUZZ)/fuzz-rx: $(FUZZ_SRC) $(GEN)/biped.h
@@ -252,7 +262,7 @@ M4        := $(BUILD)/m4
 M4_CPU    := -mcpu=cortex-m4 -mfpu=fpv4-sp-d16 -mfloat-abi=hard -mthumb
 M4_OPT    := -O2 -g -fno-fast-math -ffp-contract=off $(REAL_DEF) -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su
 M4_BOARD  := firmware/port/mps2_an386
-M4_SRC    := $(CORE_SRC) $(APP_SRC) $(wildcard $(M4_BOARD)/*.c) protocol/e2e.c protocol/slink.c
+M4_SRC    := $(CORE_SRC) $(APP_SRC) $(wildcard $(M4_BOARD)/*.c) protocol/e2e.c protocol/cmac.c protocol/slink.c
 M4_OBJ    := $(patsubst %.c,$(M4)/obj/%.o,$(M4_SRC)) $(M4)/obj/gen/biped.o
 M4_INC    := $(INC) -I$(M4_BOARD)
 

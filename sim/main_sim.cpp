@@ -119,6 +119,8 @@ void usage(std::FILE* out) {
                  "The biped plant (ODE) playing the robot's drives, foot F/T sensors and IMU on SocketCAN.\n"
                  "It steps one 1 ms control period per SYNC from biped-fw (lockstep).\n\n"
                  "  --iface NAME          CAN FD interface (default vcan0)\n"
+                 "  --record-iface NAME   the interface bus.log names (default --iface): the node's bus when\n"
+                 "                        the plant sits behind the fault gateway (biped-gateway)\n"
                  "%s"
                  "  --idle-timeout-s S    give up when no SYNC arrives for S s of wall time (default 30)\n"
                  "  --quiet               no progress on stderr\n"
@@ -132,15 +134,15 @@ void usage(std::FILE* out) {
 
 int main(int argc, char** argv) {
     devices::SessionOptions opt;
-    std::string iface = "vcan0";
+    std::string iface = "vcan0", record_iface;
     double idle_timeout_s = 30.0;
     const int rc = devices::parse_session_args(
         "biped-sim", argc, argv, opt,
         [&](int n, char** v, int& i, std::string& err) {
             const std::string a = v[i];
-            if ((a != "--iface" && a != "--idle-timeout-s") || i + 1 >= n) return 0;
-            if (a == "--iface") {
-                iface = v[++i];
+            if ((a != "--iface" && a != "--record-iface" && a != "--idle-timeout-s") || i + 1 >= n) return 0;
+            if (a == "--iface" || a == "--record-iface") {
+                (a == "--iface" ? iface : record_iface) = v[++i];
                 return 1;
             }
             char* end = nullptr;
@@ -153,7 +155,7 @@ int main(int argc, char** argv) {
         },
         usage);
     if (rc >= 0) return rc;
-    opt.bus_iface = iface;
+    opt.bus_iface = record_iface.empty() ? iface : record_iface;
 
     // Refuse impossible parameters before touching the bus or any file.
     try {
@@ -199,8 +201,9 @@ int main(int argc, char** argv) {
                 break;
             if (r == 0) {
                 if (std::chrono::duration<double>(now - last_rx).count() > idle_timeout_s) {
-                    std::fprintf(stderr, "biped-sim: no SYNC for %.0f s; is biped-fw running on %s?\n",
-                                 idle_timeout_s, iface.c_str());
+                    std::fprintf(stderr, "biped-sim: no SYNC for %.0f s; the drives cut their torque; is biped-fw "
+                                         "running on %s?\n", idle_timeout_s, iface.c_str());
+                    session.on_bus_silent();
                     rc = kExitIdle;
                     break;
                 }
@@ -226,6 +229,7 @@ int main(int argc, char** argv) {
             }
         }
         const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        if (g_stop) session.set_exit_reason("signal");
         session.write_report(wall_s, "socketcan");
         return rc;
     } catch (const std::invalid_argument& e) {

@@ -2,12 +2,14 @@
 fw_app driven from pytest with frames encoded by cantools, as on the bus."""
 import ctypes
 
-from biped_hil import paths, protocol
+from biped_hil import paths, protocol, secoc
 
 LIB = None
 
 COUNTERS = ("rx_unknown", "rx_bad_len", "rx_bad_crc", "rx_out_of_range", "rx_stale", "fb_missed",
-            "cmd_accepted")
+            "cmd_accepted", "cmd_forged", "cmd_replayed", "cmd_stale", "cmd_mac_short")
+# The bindings' FW_CMD key: a test's own, never a deployment's.
+TEST_KEY = bytes(range(0x10, 0x20))
 FEEDBACK = ("LEG_FB_L", "LEG_FB_R", "FOOT_FT_L", "FOOT_FT_R", "IMU_DATA")
 COUNTER_SIGNAL = {"LEG_FB_L": "fb_l_counter", "LEG_FB_R": "fb_r_counter", "FOOT_FT_L": "ft_l_counter",
                   "FOOT_FT_R": "ft_r_counter", "IMU_DATA": "imu_counter"}
@@ -24,8 +26,9 @@ def lib():
 
 
 class App:
-    def __init__(self, autostart=True, options=None):
-        """options: the ports' controller options, e.g. {"--mode": "walk"}."""
+    def __init__(self, autostart=True, options=None, key=TEST_KEY):
+        """options: the ports' controller options, e.g. {"--mode": "walk"};
+        key: FW_CMD's key, provisioned as --key does (None: none)."""
         self.buf = ctypes.create_string_buffer(lib().shim_app_size())
         if options:
             names = (ctypes.c_char_p * len(options))(*[k.encode() for k in options])
@@ -34,7 +37,14 @@ class App:
                 raise ValueError(f"bad controller options {options}")
         else:
             lib().shim_init(self.buf, int(autostart))
+        if key is not None:
+            lib().shim_set_key(self.buf, (ctypes.c_uint8 * 16)(*key))
+        self.sender = secoc.Sender(key or bytes(16))
         self.cycle = 0
+
+    def command(self, **values):
+        """An authenticated FW_CMD (fc_command=..., ...), stamped with this cycle."""
+        self.rx(*self.sender.command(self.cycle, **values))
 
     def begin(self) -> dict:
         cid = ctypes.c_uint32()
@@ -87,7 +97,7 @@ class App:
 
     @property
     def counters(self) -> dict:
-        out = (ctypes.c_uint16 * 7)()
+        out = (ctypes.c_uint16 * len(COUNTERS))()
         lib().shim_counters(self.buf, out)
         return dict(zip(COUNTERS, out))
 
@@ -101,3 +111,10 @@ def stand_torques(q, qd, pitch=0.0, pitch_rate=0.0):
 
 def watchdog_cycles() -> int:
     return lib().shim_watchdog_cycles()
+
+
+def node_cmac(key: bytes, msg: bytes) -> bytes:
+    """The node's AES-128-CMAC (protocol/cmac.c) of msg."""
+    tag = (ctypes.c_uint8 * 16)()
+    lib().shim_cmac((ctypes.c_uint8 * 16)(*key), (ctypes.c_uint8 * max(len(msg), 1))(*msg), len(msg), tag)
+    return bytes(tag)

@@ -5,8 +5,9 @@ import math
 
 import pytest
 
-from biped_hil import protocol
+from biped_hil import protocol, secoc
 
+import fwapp
 from fwapp import App, stand_torques, watchdog_cycles
 
 STAND, SAFE, STANDBY = 1, 2, 0
@@ -58,7 +59,10 @@ def test_out_of_range_values_are_rejected_whole(app, name, values):
     app.begin()
     msg = protocol.database().get_message_by_name(name)
     counter = [s.name for s in msg.signals if s.name.endswith("_counter")][0]
-    app.rx(*protocol.encode(name, {counter: app.cycle & 0xFF, **values}, strict=False))
+    if name == "FW_CMD":     # authentic, so that the range check is what rejects it
+        app.rx(*secoc.sign(fwapp.TEST_KEY, {counter: 1, **values}, app.cycle, strict=False))
+    else:
+        app.rx(*protocol.encode(name, {counter: app.cycle & 0xFF, **values}, strict=False))
     assert app.counters["rx_out_of_range"] == 1
     assert not app.complete
 
@@ -71,10 +75,10 @@ def test_stale_and_repeated_counters(app):
     assert app.complete
     app.feedback()                                          # a second copy in the same cycle
     assert app.counters["rx_stale"] == 10
-    cmd = protocol.encode("FW_CMD", {"fc_counter": 1, "fc_command": 0})
+    cmd = app.sender.command(app.cycle, fc_command=0)
     app.rx(*cmd)
     app.rx(*cmd)                                            # a replayed command
-    assert app.counters["rx_stale"] == 11 and app.counters["cmd_accepted"] == 1
+    assert app.counters["cmd_replayed"] == 1 and app.counters["cmd_accepted"] == 1
     app.end()
 
 
@@ -93,13 +97,13 @@ def test_watchdog_trips_after_the_documented_cycles(app):
     assert out[STATUS]["st_state"] == SAFE
     app.begin()
     app.feedback()
-    app.rx(*protocol.encode("FW_CMD", {"fc_counter": 2, "fc_command": 4}))
+    app.command(fc_command=4)
     assert app.end()[STATUS]["st_state"] == STANDBY and app.faults == 0
 
 
 def test_safe_law_damps_fresh_joints_and_zeroes_stale_ones(app):
     app.begin()
-    app.rx(*protocol.encode("FW_CMD", {"fc_counter": 3, "fc_command": 3}))    # SAFE on command
+    app.command(fc_command=3)                                                 # SAFE on command
     app.feedback(skip=("LEG_FB_R",), qd_hip_l=2.0, qd_knee_l=-1.0)
     out = app.end()
     assert out[STATUS]["st_state"] == SAFE and out[STATUS]["st_faults"] & (1 << 5)
@@ -114,7 +118,7 @@ def test_standby_commands_zero_torque(built):
     assert out[STATUS]["st_state"] == STANDBY
     assert all(v == 0 for k, v in out[CMD_L].items() if k.startswith("tau_cmd"))
     a.begin()
-    a.rx(*protocol.encode("FW_CMD", {"fc_counter": 1, "fc_command": 1}))
+    a.command(fc_command=1)
     a.feedback()
     assert a.end()[STATUS]["st_state"] == STAND
 
@@ -125,14 +129,14 @@ def test_status_multiplexes_every_counter(app):
     app.rx(0x7FF, bytes(8))
     app.feedback()
     seen = {}
-    for _ in range(8):
+    for _ in range(12):     # FW_DIAG_SLOTS
         st = app.end()[STATUS]
         seen.update({k: v for k, v in st.items() if k.startswith("dg_")})
         app.begin()
         app.feedback()
     app.end()
     assert seen["dg_rx_unknown"] == 2 and seen["dg_last_fb_cycle_lo"] >= 3
-    assert len(seen) == 8
+    assert len(seen) == 12
 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1e30])

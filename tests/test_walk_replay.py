@@ -176,10 +176,9 @@ def test_compensator_switch_over_the_bus_takes_effect_in_the_same_cycle(pushed):
         for cid, payload in feedback:
             app.rx(cid, payload)
         if k == k_on:
-            app.rx(*protocol.encode("FW_CMD", {"fc_counter": 1, "fc_comp_mode": 1}))
+            app.command(fc_comp_mode=1)
         if k == k_on + 2:
-            app.rx(*protocol.encode("FW_CMD", {"fc_counter": 2, "fc_comp_mode": 2, "fc_params_valid": 1,
-                                                "fc_k_gain": 2.5, "fc_boundary": 0.06}))
+            app.command(fc_comp_mode=2, fc_params_valid=1, fc_k_gain=2.5, fc_boundary=0.06)
         st = protocol.decode(0x300, app.end_raw()[0x300])
         if k == k_on - 1:
             assert st["st_k_gain"] == pytest.approx(3.0)       # on (the default K_gain), about to act
@@ -198,7 +197,6 @@ def test_the_status_reports_the_gain_the_node_applies(pushed):
         for cid, payload in feedback:
             app.rx(cid, payload)
         if k == 1:
-            app.rx(*protocol.encode("FW_CMD", {"fc_counter": 1, "fc_comp_mode": 2, "fc_params_valid": 1,
-                                                "fc_k_gain": 50.0, "fc_boundary": 0.07}))
+            app.command(fc_comp_mode=2, fc_params_valid=1, fc_k_gain=50.0, fc_boundary=0.07)
         st = protocol.decode(0x300, app.end_raw()[0x300])
     assert st["st_k_gain"] == pytest.approx(50.0) and st["st_band"] == pytest.approx(0.07)

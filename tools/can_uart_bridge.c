@@ -10,7 +10,6 @@
 #define _GNU_SOURCE
 #include <errno.h>
 #include <poll.h>
-#include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,20 +20,10 @@
 #include <unistd.h>
 
 #include "can_link.h"
+#include "host_main.h"
 #include "slink.h"
 
-#define EXIT_IO 1
-#define EXIT_USAGE 2
-#define EXIT_NO_CAN 3
 #define EXIT_NO_BOARD 4
-
-static volatile sig_atomic_t g_stop;
-
-static void on_signal(int sig)
-{
-    (void)sig;
-    g_stop = 1;
-}
 
 static void usage(FILE *out)
 {
@@ -116,7 +105,7 @@ static int connect_board(const options_t *o)
             return fd;
         }
         close(fd);
-        if (g_stop || can_link_now_ns() > give_up) {
+        if (host_stop_requested() || can_link_now_ns() > give_up) {
             return -1;
         }
         const struct timespec ts = { 0, 20 * 1000000L };
@@ -150,7 +139,7 @@ static int bridge(int board_fd, can_link_t *can, slink_decoder_t *dec, counts_t 
 {
     struct pollfd fds[2] = { { board_fd, POLLIN, 0 }, { can->fd, POLLIN, 0 } };
     uint8_t buf[4096];
-    while (!g_stop) {
+    while (!host_stop_requested()) {
         if (poll(fds, 2, 200) < 0) {
             if (errno == EINTR) {
                 continue;
@@ -205,18 +194,16 @@ int main(int argc, char **argv)
 {
     options_t o;
     if (parse_options(argc, argv, &o) != 0) {
-        return EXIT_USAGE;
+        return HOST_EXIT_USAGE;
     }
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
-    signal(SIGPIPE, SIG_IGN);
+    host_stop_install();
     char err[256];
     can_link_t can;
     const can_link_status_t st = can_link_open(&can, o.iface, err, sizeof(err));
     if (st != CAN_LINK_OK) {
         fprintf(stderr, "can-uart-bridge: %s; fix: 'make vcan', or run it in the VM "
                         "('.venv/bin/biped-hil run --transport socketcan --node m4')\n", err);
-        return EXIT_NO_CAN;
+        return HOST_EXIT_NO_CAN;
     }
     const int board_fd = connect_board(&o);
     if (board_fd < 0) {
@@ -241,5 +228,5 @@ int main(int argc, char **argv)
     }
     close(board_fd);
     can_link_close(&can);
-    return r != 0 ? EXIT_IO : 0;
+    return r != 0 ? HOST_EXIT_IO : 0;
 }

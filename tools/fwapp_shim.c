@@ -78,13 +78,25 @@ int shim_complete(const void *app) { return fw_app_feedback_complete((const fw_a
 int shim_state(const void *app) { return (int)((const fw_app_t *)app)->state; }
 unsigned shim_faults(const void *app) { return ((const fw_app_t *)app)->faults; }
 
-/* rx_unknown, rx_bad_len, rx_bad_crc, rx_out_of_range, rx_stale, fb_missed, cmd_accepted */
-void shim_counters(const void *app, uint16_t out[7])
+/* rx_unknown, rx_bad_len, rx_bad_crc, rx_out_of_range, rx_stale, fb_missed, cmd_accepted,
+ * cmd_forged, cmd_replayed, cmd_stale, cmd_mac_short */
+void shim_counters(const void *app, uint16_t out[11])
 {
     const fw_counters_t *c = &((const fw_app_t *)app)->counters;
-    const uint16_t v[7] = { c->rx_unknown, c->rx_bad_len, c->rx_bad_crc, c->rx_out_of_range,
-                            c->rx_stale, c->fb_missed, c->cmd_accepted };
+    const uint16_t v[11] = { c->rx_unknown, c->rx_bad_len, c->rx_bad_crc, c->rx_out_of_range,
+                             c->rx_stale, c->fb_missed, c->cmd_accepted, c->cmd_forged,
+                             c->cmd_replayed, c->cmd_stale, c->cmd_mac_short };
     memcpy(out, v, sizeof(v));
+}
+
+void shim_set_key(void *app, const uint8_t key[FW_KEY_LEN]) { fw_app_set_key((fw_app_t *)app, key); }
+
+/* The node's CMAC (protocol/cmac.c), for the known-answer and cross checks. */
+void shim_cmac(const uint8_t key[CMAC_KEY_LEN], const uint8_t *msg, size_t len, uint8_t tag[CMAC_TAG_LEN])
+{
+    cmac_key_t k;
+    cmac_init(&k, key);
+    cmac_compute(&k, msg, len, tag);
 }
 
 /* The standing controller alone: q, qd [6], base pitch and rate, tau out [6]. */

@@ -188,10 +188,46 @@ static void enter_safe(fw_app_t *app, uint16_t fault)
     app->faults = (uint16_t)(app->faults | fault);
 }
 
+void fw_app_set_key(fw_app_t *app, const uint8_t key[FW_KEY_LEN])
+{
+    cmac_init(&app->cmd_key, key);
+    app->cmd_key_set = 1;
+}
+
+/* SecOC-style: the MAC first (a forgery learns nothing from the checks
+ * behind it), then the freshness: later than the last accepted command
+ * (else a replay) and within the window around this cycle (else stale: a
+ * frame kept back, or recorded before the node restarted). */
+static int authentic_and_fresh(fw_app_t *app, const fw_frame_t *f, uint32_t freshness)
+{
+    uint8_t msg[2u + FW_CMD_AUTH_LEN];
+    msg[0] = (uint8_t)(f->id & 0xFFu);
+    msg[1] = (uint8_t)(f->id >> 8);
+    memcpy(&msg[2], &f->data[1], FW_CMD_AUTH_LEN);
+    if (!app->cmd_key_set ||
+        !cmac_verify(&app->cmd_key, msg, sizeof(msg), &f->data[FW_CMD_MAC_OFFSET], FW_CMD_MAC_LEN)) {
+        count(&app->counters.cmd_forged);
+        return 0;
+    }
+    if (app->cmd_has_last && freshness <= app->cmd_last_freshness) {
+        count(&app->counters.cmd_replayed);
+        return 0;
+    }
+    const uint64_t cycle = app->cycle;
+    if ((uint64_t)freshness + FW_FRESH_PAST_CYCLES < cycle || freshness > cycle + FW_FRESH_AHEAD_CYCLES) {
+        count(&app->counters.cmd_stale);
+        return 0;
+    }
+    return 1;
+}
+
 static void rx_fw_cmd(fw_app_t *app, const fw_frame_t *f)
 {
     struct biped_fw_cmd_t m;
     biped_fw_cmd_unpack(&m, f->data, f->len);
+    if (!authentic_and_fresh(app, f, m.fc_freshness)) {
+        return;
+    }
     if (!biped_fw_cmd_fc_command_is_in_range(m.fc_command) ||
         !biped_fw_cmd_fc_comp_mode_is_in_range(m.fc_comp_mode) ||
         !biped_fw_cmd_fc_k_gain_is_in_range(m.fc_k_gain) ||
@@ -206,6 +242,7 @@ static void rx_fw_cmd(fw_app_t *app, const fw_frame_t *f)
     }
     app->cmd_has_last = 1;
     app->cmd_last_counter = m.fc_counter;
+    app->cmd_last_freshness = m.fc_freshness;
     count(&app->counters.cmd_accepted);
 
     /* The compensator's switch and parameters take effect in this cycle's
@@ -276,7 +313,11 @@ void fw_app_rx(fw_app_t *app, const fw_frame_t *frame)
         if (route->id != frame->id) {
             continue;
         }
-        if (frame->len != route->len) {
+        if (frame->len < route->len && frame->id == BIPED_FW_CMD_FRAME_ID) {
+            /* A command without room for its whole MAC: an attack on the
+             * authentication as much as a length error. */
+            count(&app->counters.cmd_mac_short);
+        } else if (frame->len != route->len) {
             count(&app->counters.rx_bad_len);
         } else if (!e2e_check(frame->id, frame->data, frame->len)) {
             count(&app->counters.rx_bad_crc);
@@ -296,6 +337,16 @@ int fw_app_feedback_complete(const fw_app_t *app)
         }
     }
     return 1;
+}
+
+int fw_app_devices_silent(const fw_app_t *app)
+{
+    for (int d = 0; d < FW_DEV_COUNT; ++d) {
+        if (app->dev[d].missed_in_row < 2u * app->cfg.watchdog_cycles) {
+            return 0;
+        }
+    }
+    return app->state == FW_STATE_SAFE;
 }
 
 static void run_watchdog(fw_app_t *app)
@@ -637,12 +688,13 @@ static size_t pack_commands(const fw_app_t *app, fw_frame_t *out)
 }
 
 /* One diagnostic counter rides in each status frame (st_diag_sel =
- * cycle mod 8): every counter refreshes each 8 ms and the bus carries no
- * frame of its own for them (docs/protocol.md, bus budget). */
+ * cycle mod FW_DIAG_SLOTS): every counter refreshes each 12 ms and the bus
+ * carries no frame of its own for them (docs/protocol.md, bus budget). */
+#define FW_DIAG_SLOTS 12u
 static void set_diag_slot(const fw_app_t *app, struct biped_fw_status_t *s)
 {
     const fw_counters_t *c = &app->counters;
-    s->st_diag_sel = (uint8_t)(app->cycle % 8u);
+    s->st_diag_sel = (uint8_t)(app->cycle % FW_DIAG_SLOTS);
     switch (s->st_diag_sel) {
     case 0: s->dg_rx_unknown = c->rx_unknown; break;
     case 1: s->dg_rx_bad_len = c->rx_bad_len; break;
@@ -651,7 +703,11 @@ static void set_diag_slot(const fw_app_t *app, struct biped_fw_status_t *s)
     case 4: s->dg_rx_stale = c->rx_stale; break;
     case 5: s->dg_fb_missed = c->fb_missed; break;
     case 6: s->dg_last_fb_cycle_lo = (uint16_t)(app->last_complete_cycle & 0xFFFFu); break;
-    default: s->dg_cmd_accepted = c->cmd_accepted; break;
+    case 7: s->dg_cmd_accepted = c->cmd_accepted; break;
+    case 8: s->dg_cmd_forged = c->cmd_forged; break;
+    case 9: s->dg_cmd_replayed = c->cmd_replayed; break;
+    case 10: s->dg_cmd_stale = c->cmd_stale; break;
+    default: s->dg_cmd_mac_short = c->cmd_mac_short; break;
     }
 }
 
@@ -725,8 +781,10 @@ int fw_app_format_stats(const fw_app_t *app, char *buf, size_t len)
                     "\"cycles\": %u, \"state\": %d, \"faults\": %u, \"rx_unknown\": %u, "
                     "\"rx_bad_len\": %u, \"rx_bad_crc\": %u, \"rx_out_of_range\": %u, "
                     "\"rx_stale\": %u, \"fb_missed\": %u, \"cmd_accepted\": %u, "
+                    "\"cmd_forged\": %u, \"cmd_replayed\": %u, \"cmd_stale\": %u, \"cmd_mac_short\": %u, "
                     "\"last_complete_cycle\": %u",
                     (unsigned)app->cycle, (int)app->state, (unsigned)app->faults, c->rx_unknown,
                     c->rx_bad_len, c->rx_bad_crc, c->rx_out_of_range, c->rx_stale, c->fb_missed,
-                    c->cmd_accepted, (unsigned)app->last_complete_cycle);
+                    c->cmd_accepted, c->cmd_forged, c->cmd_replayed, c->cmd_stale, c->cmd_mac_short,
+                    (unsigned)app->last_complete_cycle);
 }

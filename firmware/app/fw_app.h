@@ -14,6 +14,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "cmac.h"
 #include "estimator.h"
 #include "fw_frame.h"
 #include "gait.h"
@@ -38,6 +39,16 @@ typedef enum {
     FW_DEV_DRIVE_L = 0, FW_DEV_DRIVE_R, FW_DEV_FT_L, FW_DEV_FT_R, FW_DEV_IMU, FW_DEV_COUNT
 } fw_device_t;
 
+/* FW_CMD's authentication: the MAC's bytes on the wire, and the freshness
+ * window around the node's cycle (the sender stamps the cycle it last saw
+ * in FW_STATUS, later than its previous command's). */
+#define FW_KEY_LEN CMAC_KEY_LEN
+#define FW_CMD_MAC_OFFSET 11u
+#define FW_CMD_MAC_LEN 4u
+#define FW_CMD_AUTH_LEN 10u          /* bytes 1..10, which the MAC covers after the 2-byte ID */
+#define FW_FRESH_PAST_CYCLES 1000u   /* a command may reach the node this late: a busy harness */
+#define FW_FRESH_AHEAD_CYCLES 100u   /* stamps ahead of the cycle: several commands in one cycle */
+
 /* Fault bits of FW_STATUS.st_faults: bits 0..4 are the device watchdogs in
  * fw_device_t order. */
 #define FW_FAULT_WD(dev)         (1u << (dev))
@@ -51,6 +62,11 @@ typedef struct {
     uint16_t rx_stale;          /* repeated or out-of-sequence counter */
     uint16_t fb_missed;         /* device feedback absent at the end of a cycle */
     uint16_t cmd_accepted;      /* FW_CMD frames taken */
+    /* FW_CMD's authentication (docs/protocol.md, "Authenticated commands"). */
+    uint16_t cmd_forged;        /* MAC wrong, or no key provisioned */
+    uint16_t cmd_replayed;      /* authentic, freshness not after the last accepted */
+    uint16_t cmd_stale;         /* authentic, freshness outside the window around the cycle */
+    uint16_t cmd_mac_short;     /* shorter than the frame with its MAC */
 } fw_counters_t;
 
 typedef struct {
@@ -95,6 +111,9 @@ typedef struct {
     uint32_t last_complete_cycle;  /* last cycle with every device fresh */
     uint8_t cmd_has_last;
     uint8_t cmd_last_counter;
+    uint8_t cmd_key_set;           /* without a key, no FW_CMD is taken */
+    uint32_t cmd_last_freshness;   /* of the last accepted FW_CMD */
+    cmac_key_t cmd_key;            /* never reported anywhere */
     stand_input_t sensors;         /* latest accepted values */
     real_t imu_ax_m_s2, imu_az_m_s2;
     joint_cmd_t tau_cmd;
@@ -120,9 +139,17 @@ typedef struct {
 
 void fw_config_default(fw_config_t *cfg);
 void fw_app_init(fw_app_t *app, const fw_config_t *cfg);
+/* Provisions FW_CMD's AES-128 key (the ports read it from --key FILE). */
+void fw_app_set_key(fw_app_t *app, const uint8_t key[FW_KEY_LEN]);
 void fw_app_begin_cycle(fw_app_t *app, fw_frame_t *sync_out);
 void fw_app_rx(fw_app_t *app, const fw_frame_t *frame);
 int fw_app_feedback_complete(const fw_app_t *app);
+/* 1 when every device has been silent for twice the watchdog's cycles:
+ * SAFE latched at the first watchdog period and has commanded zero torque
+ * for a second one, and nobody is left on the bus to answer (the plant is
+ * gone). The ports end the run on it with FW_EXIT_DEVICES_LOST. */
+int fw_app_devices_silent(const fw_app_t *app);
+#define FW_EXIT_DEVICES_LOST 5
 /* Frames fw_app_end_cycle writes: LEG_CMD_L, LEG_CMD_R, FW_STATUS. */
 #define FW_APP_MAX_TX 3u
 /* Returns the number of frames written to out (0 if max_frames is too small). */

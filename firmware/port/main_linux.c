@@ -6,7 +6,6 @@
 #define _GNU_SOURCE
 #include <errno.h>
 #include <getopt.h>
-#include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,21 +14,13 @@
 #include <unistd.h>
 
 #include "can_link.h"
+#include "host_main.h"
+#include "key_file.h"
 #include "fw_app.h"
 #include "fw_options.h"
 
 #define CYCLE_NS 1000000LL
-#define EXIT_USAGE 2
-#define EXIT_NO_CAN 3
 #define EXIT_NO_DEVICES 4
-
-static volatile sig_atomic_t g_stop;
-
-static void on_signal(int sig)
-{
-    (void)sig;
-    g_stop = 1;
-}
 
 typedef struct {
     const char *iface;
@@ -41,6 +32,8 @@ typedef struct {
     const char *stats_path;
     int quiet;
     fw_config_t cfg;            /* the controller options (fw_options.h) applied */
+    int key_set;
+    uint8_t key[FW_KEY_LEN];    /* --key FILE: FW_CMD's AES-128 key */
 } options_t;
 
 static void usage(FILE *out)
@@ -57,11 +50,14 @@ static void usage(FILE *out)
             "  --boot-timeout-s S    how long to wait for the devices' first answer (default 10)\n"
             "  --no-autostart        stay in STANDBY until FW_CMD says STAND\n"
             "  --stats FILE          write final counters and state as JSON at exit\n"
+            "  --key FILE            FW_CMD's AES-128 key, 32 hex digits, in a file of mode 0600\n"
+            "                        (biped-hil keygen FILE); without it no FW_CMD is taken\n"
             "  --quiet               no progress on stderr\n"
             "%s"
             "  --help                this text\n\n"
             "exit codes: 0 ran to the end, 1 bus I/O error, 2 bad arguments,\n"
-            "            3 no usable CAN interface, 4 no device answered the first SYNC\n",
+            "            3 no usable CAN interface, 4 no device answered the first SYNC,\n"
+            "            5 every device went silent mid-run (SAFE latched: the plant is gone)\n",
             fw_options_help);
 }
 
@@ -105,9 +101,10 @@ static int parse_options(int argc, char **argv, options_t *o)
         { "fb-timeout-ms", required_argument, 0, 't' }, { "boot-timeout-s", required_argument, 0, 'b' },
         { "no-autostart", no_argument, 0, 'n' },      { "stats", required_argument, 0, 's' },
         { "quiet", no_argument, 0, 'q' },             { "help", no_argument, 0, 'h' },
+        { "key", required_argument, 0, 'k' },
         { 0, 0, 0, 0 },
     };
-    *o = (options_t){ "vcan0", -1, 0, 200, 10.0, 1, NULL, 0, { 0 } };
+    *o = (options_t){ "vcan0", -1, 0, 200, 10.0, 1, NULL, 0, { 0 }, 0, { 0 } };
     fw_config_default(&o->cfg);
     int index = 0;
     int c;
@@ -153,6 +150,15 @@ static int parse_options(int argc, char **argv, options_t *o)
         case 'n': o->autostart = 0; break;
         case 's': o->stats_path = optarg; break;
         case 'q': o->quiet = 1; break;
+        case 'k': {
+            char err[320];
+            if (key_file_read(optarg, o->key, err, sizeof(err)) != 0) {
+                fprintf(stderr, "biped-fw: %s\n", err);
+                return -1;
+            }
+            o->key_set = 1;
+            break;
+        }
         case 'h': usage(stdout); exit(0);
         default:
             fprintf(stderr, "biped-fw: unknown or incomplete option '%s' (see --help)\n", argv[optind - 1]);
@@ -180,7 +186,7 @@ static int send_all(can_link_t *link, const fw_frame_t *frames, size_t n)
 static int collect_feedback(can_link_t *link, fw_app_t *app, long long deadline_ns)
 {
     fw_frame_t f;
-    while (!fw_app_feedback_complete(app) && !g_stop) {
+    while (!fw_app_feedback_complete(app) && !host_stop_requested()) {
         const int r = can_link_recv(link, &f, deadline_ns);
         if (r < 0) {
             return -1;
@@ -199,7 +205,7 @@ static int collect_feedback(can_link_t *link, fw_app_t *app, long long deadline_
 static int boot(can_link_t *link, fw_app_t *app, const options_t *o, const fw_frame_t *sync0)
 {
     const long long give_up = can_link_now_ns() + (long long)(o->boot_timeout_s * 1e9);
-    while (!g_stop) {
+    while (!host_stop_requested()) {
         if (send_all(link, sync0, 1) != 0) {
             return -1;
         }
@@ -236,10 +242,9 @@ int main(int argc, char **argv)
 {
     options_t o;
     if (parse_options(argc, argv, &o) != 0) {
-        return EXIT_USAGE;
+        return HOST_EXIT_USAGE;
     }
-    signal(SIGINT, on_signal);
-    signal(SIGTERM, on_signal);
+    host_stop_install();
 
     char err[256];
     can_link_t link;
@@ -247,22 +252,26 @@ int main(int argc, char **argv)
     if (st == CAN_LINK_NO_KERNEL_CAN) {
         fprintf(stderr, "biped-fw: %s; fix: run it in the VM, '.venv/bin/biped-hil run --transport socketcan' "
                         "boots one on hosts without CAN\n", err);
-        return EXIT_NO_CAN;
+        return HOST_EXIT_NO_CAN;
     }
     if (st == CAN_LINK_NO_IFACE || st == CAN_LINK_NOT_FD) {
         fprintf(stderr, "biped-fw: %s; fix: 'make vcan' (creates vcan0 as CAN FD where the vcan module "
                         "exists), or the VM runner '.venv/bin/biped-hil run --transport socketcan'\n", err);
-        return EXIT_NO_CAN;
+        return HOST_EXIT_NO_CAN;
     }
     if (st != CAN_LINK_OK) {
         fprintf(stderr, "biped-fw: %s\n", err);
-        return EXIT_NO_CAN;
+        return HOST_EXIT_NO_CAN;
     }
 
     fw_config_t cfg = o.cfg;
     cfg.autostart = o.autostart;
     static fw_app_t app;
     fw_app_init(&app, &cfg);
+    if (o.key_set) {
+        fw_app_set_key(&app, o.key);
+        memset(o.key, 0, sizeof(o.key));
+    }
 
     int timer_fd = -1;
     if (o.realtime) {
@@ -279,7 +288,7 @@ int main(int argc, char **argv)
     fw_frame_t out[8];
     fw_frame_t sync;
     long long k = 0;
-    for (; !g_stop && (o.cycles < 0 || k < o.cycles); ++k) {
+    for (; !host_stop_requested() && (o.cycles < 0 || k < o.cycles); ++k) {
         fw_app_begin_cycle(&app, &sync);
         long long deadline_ns;
         if (k == 0) {
@@ -308,6 +317,13 @@ int main(int argc, char **argv)
         const size_t n = fw_app_end_cycle(&app, out, sizeof(out) / sizeof(out[0]));
         if (send_all(&link, out, n) != 0) {
             rc = 1;
+            break;
+        }
+        if (fw_app_devices_silent(&app)) {
+            fprintf(stderr, "biped-fw: every device silent for %u cycles (cycle %lld): SAFE latched after %u, "
+                            "exiting; is biped-sim still running on '%s'?\n", 2u * (unsigned)app.cfg.watchdog_cycles,
+                    k, (unsigned)app.cfg.watchdog_cycles, o.iface);
+            rc = FW_EXIT_DEVICES_LOST;
             break;
         }
         if (!o.quiet && k % 1000 == 0) {

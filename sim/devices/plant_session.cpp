@@ -232,6 +232,7 @@ void PlantSession::write_report(double wall_s, const std::string& transport) con
     const plant::FallStatus& fall = plant_.fall();
     const Counters& c = devices_.counters();
     const plant::BodyState base = plant_.body(0);
+    const std::array<double, 6> tau = devices_.applied_torques_nm();
     std::fprintf(f,
                  "{\"transport\": \"%s\", \"cycles\": %lld, \"sim_time_s\": %.6f, \"wall_s\": %.6f,\n"
                  " \"fell\": %s, \"fall_reason\": \"%s\", \"fall_time_s\": %.4f,\n"
@@ -241,14 +242,15 @@ void PlantSession::write_report(double wall_s, const std::string& transport) con
                  " %s,\n"
                  " \"devices\": {\"rx_ignored\": %u, \"rx_bad_len\": %u, \"rx_bad_crc\": %u,"
                  " \"rx_out_of_range\": %u, \"rx_stale\": %u, \"cmd_missing\": %u,"
-                 " \"drive_timeouts\": %u, \"sync_repeats\": %u}}\n",
+                 " \"drive_timeouts\": %u, \"sync_repeats\": %u},\n"
+                 " \"exit_reason\": \"%s\", \"drive_tau_at_exit_nm\": [%.3f, %.3f, %.3f, %.3f, %.3f, %.3f]}\n",
                  transport.c_str(), stepped_, plant_.time_s(), wall_s, fall.fell ? "true" : "false",
                  fall.reason.c_str(), fall.time_s, plant_.nominal_base_height_m(), opt_.plant.base_x0_m, base.x_m,
                  base.z_m,
                  plant_.max_out_of_plane_m(), opt_.plant.substeps, validity_json(plant_.validity()).c_str(),
                  c.rx_ignored, c.rx_bad_len,
                  c.rx_bad_crc, c.rx_out_of_range, c.rx_stale, c.cmd_missing, c.drive_timeouts,
-                 c.sync_repeats);
+                 c.sync_repeats, exit_reason_.c_str(), tau[0], tau[1], tau[2], tau[3], tau[4], tau[5]);
     std::fclose(f);
 }
 

@@ -65,6 +65,13 @@ public:
     // Everything buffered on disk, so that a fork() duplicates nothing.
     void flush() const;
     void set_push_force(double force_n) { plant_.set_push_force(force_n); }
+    // The controller went silent (biped-sim's idle timeout): the drives cut
+    // their torque, and plant.json says why the session ended.
+    void on_bus_silent() {
+        devices_.on_bus_silent();
+        exit_reason_ = "no_sync";
+    }
+    void set_exit_reason(const std::string& why) { exit_reason_ = why; }
     // plant.json: cycles, fall, device counters, speed.
     void write_report(double wall_s, const std::string& transport) const;
 
@@ -78,6 +85,7 @@ private:
     std::FILE* truth_ = nullptr;
     BusLog bus_log_;
     bool record_complete_ = false;
+    std::string exit_reason_ = "complete";   // plant.json: complete, no_sync, signal
     long long stepped_ = 0;
 };
 

@@ -121,6 +121,22 @@ void RobotDevices::apply_drive(Drive& d, bool first_cycle) {
     d.fresh = false;
 }
 
+void RobotDevices::on_bus_silent() {
+    for (Drive& d : drives_) {
+        if (d.tau_applied_nm != std::array<double, 3>{0.0, 0.0, 0.0}) ++counters_.drive_timeouts;
+        d.tau_applied_nm = {0.0, 0.0, 0.0};
+        d.fresh = false;
+    }
+    plant_.set_joint_torques({});
+}
+
+std::array<double, 6> RobotDevices::applied_torques_nm() const {
+    std::array<double, 6> tau{};
+    for (int leg = 0; leg < 2; ++leg)
+        for (int j = 0; j < 3; ++j) tau[leg * 3 + j] = drives_[leg].tau_applied_nm[j];
+    return tau;
+}
+
 void RobotDevices::on_sync(uint32_t cycle, std::vector<Frame>& out) {
     const bool first = !has_cycle_;
     std::array<double, plant::kNumJoints> tau{};

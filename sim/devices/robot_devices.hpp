@@ -41,6 +41,14 @@ public:
     // Returns true when the frame made the plant step one period.
     bool on_frame(const Frame& frame, std::vector<Frame>& out);
 
+    // No SYNC for the plant's idle timeout: the controller is gone. Time
+    // stops with the SYNC in lockstep, so no cycle runs; the drives' own
+    // watchdog (kDriveHoldCycles without a command) has long expired in
+    // the wall time that passed, and each drive cuts its torque.
+    void on_bus_silent();
+    // The torque each joint's drive applies now, hip/knee/ankle left then right.
+    std::array<double, 6> applied_torques_nm() const;
+
     const Counters& counters() const { return counters_; }
     bool has_cycle() const { return has_cycle_; }
     uint32_t last_cycle() const { return last_cycle_; }

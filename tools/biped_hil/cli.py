@@ -21,10 +21,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-from . import busload, campaign, m4, scenario, session, vm
+from . import busload, campaign, faults, m4, scenario, session, vm
 from .paths import ROOT, VENV_BIN
 
 EXIT_FELL, EXIT_USAGE, EXIT_ENV, EXIT_SESSION = 1, 2, 3, 4
+EXIT_INTERRUPTED = 130     # SIGINT, as a shell reports it
 
 def _on_off(text: str) -> bool:
     if text not in ("on", "off"):
@@ -111,6 +112,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                      help="override a plant parameter (repeatable; build/biped-sim --list-params)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--faults", type=Path, metavar="FILE.toml",
+                     help="inject the faults of FILE's [faults] section between node and plant (docs/faults.md; "
+                          "over SocketCAN through biped-gateway, the plant on vcan1); replaces the scenario's")
     run.add_argument("--mode", help="the controller's start: stand or walk (default: the scenario's)")
     run.add_argument("--modulation", type=_on_off, help="impedance modulation at touchdown on|off "
                      "(default: the scenario's, on)")
@@ -156,6 +160,25 @@ def _parser() -> argparse.ArgumentParser:
                     "build/q16/biped-inproc for the Q16.16 build)")
     au.add_argument("--quiet", action="store_true", help="no progress output")
 
+    kg = sub.add_parser("keygen", help="a new random FW_CMD key in a new file of mode 0600 (biped-fw --key FILE)")
+    kg.add_argument("file", type=Path)
+
+    ls = sub.add_parser("loss", help="the largest random feedback loss the 10 s walk survives, in-process "
+                        "through the fault layer (out/loss/report.md)")
+    ls.add_argument("--out", type=Path, default=ROOT / "out" / "loss", help="output folder (default out/loss)")
+    ls.add_argument("--rates", help="comma-separated loss rates 0..1 (default 0.01 .. 0.5)")
+    ls.add_argument("--seeds", type=int, default=5, help="runs per rate, 1..100 (default 5)")
+    ls.add_argument("--jobs", type=int, default=0, help="parallel runs (default: one per core)")
+    ls.add_argument("--quiet", action="store_true", help="no progress output")
+
+    sk = sub.add_parser("soak", help="in-process sessions with random faults, seeds and pushes, each checked "
+                        "for complete and consistent files (build/soak/report.md)")
+    sk.add_argument("-n", "--sessions", type=int, default=200, help="sessions, 1..100000 (default 200)")
+    sk.add_argument("--seed", type=int, default=1, help="the soak's own seed (default 1)")
+    sk.add_argument("--out", type=Path, default=ROOT / "build" / "soak", help="output folder (default build/soak)")
+    sk.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: one per core)")
+    sk.add_argument("--quiet", action="store_true", help="no progress output")
+
     # Internal: the part of the bench that runs inside the VM.
     bh = sub.add_parser("bench-here")
     bh.add_argument("--out", type=Path, required=True)
@@ -180,9 +203,9 @@ def _print_outcome(s: dict, out: Path):
     print(f"files: {out}/summary.json, truth.csv" + (", bus.log" if (out / "bus.log").exists() else ""))
 
 
-def _reexec_in_vm(argv: list[str], rw_dirs: list[Path]) -> int:
+def _reexec_in_vm(argv: list[str], rw_dirs: list[Path], stop_file: Path | None = None) -> int:
     try:
-        return vm.run_in_vm([str(VENV_BIN / "biped-hil"), *argv], rw_dirs)
+        return vm.run_in_vm([str(VENV_BIN / "biped-hil"), *argv], rw_dirs, stop_file=stop_file)
     except vm.VmError as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return EXIT_ENV
@@ -208,7 +231,8 @@ def cmd_run(args, argv) -> int:
             sc.override(assignment)
         sc.override_controller(mode=args.mode, modulation=args.modulation, steps=args.steps,
                                balance=args.balance, stepping=args.stepping)
-    except scenario.ScenarioError as e:
+        plan = faults.load(args.faults) if args.faults is not None else None
+    except (scenario.ScenarioError, faults.FaultError) as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return EXIT_USAGE
     if args.duration is not None and not (0 < args.duration <= 1e5):
@@ -236,12 +260,14 @@ def cmd_run(args, argv) -> int:
             print(f"biped-hil: interface '{args.iface}' is missing or not CAN FD; fix: 'make vcan'",
                   file=sys.stderr)
             return EXIT_ENV
-        # The output directory is shared back read-write, by its absolute path.
-        return _reexec_in_vm(_with_option(argv, "--out", str(out)), [out])
+        # The output directory is shared back read-write, by its absolute
+        # path; a SIGINT here reaches the session in the VM through a file there.
+        return _reexec_in_vm(_with_option(argv, "--out", str(out)), [out], stop_file=out / vm.STOP_FILE)
+    vm.watch_stop_file()
     req = session.Request(scenario=sc, out=out, transport=args.transport, iface=args.iface,
                           realtime=args.realtime, duration_s=args.duration, push_n=args.push,
                           push_start_s=args.push_start, push_duration_s=args.push_duration,
-                          comp=args.comp, quiet=args.quiet, candump=args.candump, node=args.node)
+                          comp=args.comp, quiet=args.quiet, candump=args.candump, node=args.node, faults=plan)
     try:
         s = session.run(req)
     except session.SessionError as e:
@@ -250,6 +276,10 @@ def cmd_run(args, argv) -> int:
         if e.child_rc == session.EXIT_NOT_INSTALLED:
             return EXIT_ENV
         return EXIT_USAGE if e.child_rc == 2 else EXIT_SESSION
+    if s["interrupted"]:
+        print(f"biped-hil: interrupted at t={s['duration_s']:.3f} s; {out}'s files are whole up to there "
+              f"(summary.json says interrupted: true)", file=sys.stderr)
+        return EXIT_INTERRUPTED
     _print_outcome(s, out)
     return EXIT_FELL if s["fell"] else 0
 
@@ -357,6 +387,25 @@ def main(argv=None) -> int:
     if args.cmd == "audit":
         from . import range_audit
         return range_audit.main(args)
+    if args.cmd == "keygen":
+        from . import secoc
+        try:
+            secoc.keygen(args.file)
+        except FileExistsError:
+            print(f"biped-hil keygen: {args.file} exists; a key is never overwritten (remove it first)",
+                  file=sys.stderr)
+            return EXIT_USAGE
+        except OSError as e:
+            print(f"biped-hil keygen: cannot write {args.file}: {e.strerror}", file=sys.stderr)
+            return EXIT_USAGE
+        print(f"biped-hil keygen: a new key in {args.file} (mode 0600)")
+        return 0
+    if args.cmd == "loss":
+        from . import loss
+        return loss.main(args)
+    if args.cmd == "soak":
+        from . import soak
+        return soak.main(args)
     if args.cmd in ("bench", "bench-here"):
         from . import bench
         if args.cmd == "bench-here":

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
+from .faults import FaultError, FaultPlan, from_table as faults_from_table
 from .paths import SCENARIOS, SIM_BIN
 
 FORMAT = 1
@@ -85,6 +86,7 @@ class Scenario:
     base_height_m: float | None = None
     push: Push = field(default_factory=Push)
     params: dict = field(default_factory=dict)   # plant parameter -> value
+    faults: FaultPlan | None = None       # [faults]: injected between node and plant (docs/faults.md)
 
     def override(self, assignment: str) -> None:
         """A command-line `--param NAME=VALUE`, checked like a file's key."""
@@ -207,6 +209,12 @@ def load(name_or_path: str) -> Scenario:
     sc = Scenario(name=path.stem, path=path)
     for section, body in data.items():
         if section == "format":
+            continue
+        if section == "faults":
+            try:
+                sc.faults = faults_from_table(path, body)
+            except FaultError as e:
+                raise ScenarioError(str(e)) from None
             continue
         if not isinstance(body, dict):
             raise ScenarioError(f"{path}: unknown key '{section}'")

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import busload, gait_metrics, m4
-from .paths import BRIDGE_BIN, FW_BIN, INPROC_BIN, SIM_BIN
+from .paths import BRIDGE_BIN, FW_BIN, GATEWAY_BIN, INPROC_BIN, SIM_BIN
 from .scenario import Scenario
 
 
@@ -57,6 +57,8 @@ class Request:
     quiet: bool = False
     candump: bool = False      # SocketCAN: also record candump.log with candump
     node: str = "host"         # SocketCAN: host (build/biped-fw) or m4 (the ELF on QEMU, docs/mcu.md)
+    faults: object = None      # a faults.FaultPlan over the scenario's [faults] (None: the scenario's)
+    plant_iface: str = "vcan1" # SocketCAN with faults: the plant's side of the gateway
 
     # The effective values: command line over scenario file.
     @property
@@ -69,6 +71,10 @@ class Request:
         return {"force_n": p.force_n if self.push_n is None else self.push_n,
                 "start_s": p.start_s if self.push_start_s is None else self.push_start_s,
                 "duration_s": p.duration_s if self.push_duration_s is None else self.push_duration_s}
+
+    @property
+    def fault_plan(self):
+        return self.faults if self.faults is not None else self.scenario.faults
 
     @property
     def compensation(self) -> bool:
@@ -85,6 +91,24 @@ def _plant_args(req: Request) -> list[str]:
 
 def _controller_args(req: Request) -> list[str]:
     return [*req.scenario.controller_args(), "--comp", "on" if req.compensation else "off"]
+
+
+# How long a stopped binary has to write its files before it is killed.
+STOP_GRACE_S = 20.0
+
+
+def _stop(proc: subprocess.Popen | None) -> None:
+    """Stops a child the way its files survive: SIGTERM (each binary then
+    ends its cycle, writes its report and closes its files on a whole
+    line), SIGKILL only if it does not go."""
+    if proc is None or proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGTERM)
+    try:
+        proc.wait(timeout=STOP_GRACE_S)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
 
 
 def _require(binary: Path):
@@ -121,8 +145,13 @@ def _run_with_progress(cmd: list[str], label: str, req: Request) -> subprocess.P
 
 def _pace(cmd: list[str], label: str, req: Request) -> subprocess.Popen:
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
-    reason = _progress(f"[{label}]", req.duration, proc.stderr, req.quiet)
-    if proc.wait() != 0:
+    try:
+        reason = _progress(f"[{label}]", req.duration, proc.stderr, req.quiet)
+        proc.wait()
+    except KeyboardInterrupt:
+        _stop(proc)
+        raise
+    if proc.returncode != 0:
         raise SessionError(f"{Path(cmd[0]).name} exited with {proc.returncode}" + (f": {reason}" if reason else ""),
                            proc.returncode)
     return proc
@@ -130,8 +159,9 @@ def _pace(cmd: list[str], label: str, req: Request) -> subprocess.Popen:
 
 def run_inprocess(req: Request) -> None:
     _require(INPROC_BIN)
+    plan = req.fault_plan
     _run_with_progress([str(INPROC_BIN), *_plant_args(req), *_controller_args(req),
-                        "--bus-log", str(req.out / "bus.log")], "inprocess", req)
+                        "--bus-log", str(req.out / "bus.log"), *(plan.args() if plan else [])], "inprocess", req)
 
 
 def _start_candump(req: Request):
@@ -155,8 +185,8 @@ def _stop_candump(recorder, log) -> None:
     log.close()
 
 
-def _wait_ready(proc: subprocess.Popen, timeout_s: float) -> list[str]:
-    """Reads biped-sim's stderr until it says it is ready."""
+def _wait_ready(proc: subprocess.Popen, timeout_s: float, name: str = "biped-sim") -> list[str]:
+    """Reads a binary's stderr until it says it is ready."""
     lines = []
     got = threading.Event()
 
@@ -170,18 +200,43 @@ def _wait_ready(proc: subprocess.Popen, timeout_s: float) -> list[str]:
     t.start()
     if not got.wait(timeout_s):
         proc.kill()
-        raise SessionError("biped-sim did not start: " + " | ".join(lines[-3:]))
+        raise SessionError(f"{name} did not start: " + " | ".join(lines[-3:]))
     return lines
+
+
+def _start_gateway(req: Request):
+    """With a fault plan: the gateway between the node's interface and the
+    plant's, ready before either starts."""
+    plan = req.fault_plan
+    if plan is None:
+        return None
+    _require(GATEWAY_BIN)
+    gw = subprocess.Popen([str(GATEWAY_BIN), "--node-iface", req.iface, "--plant-iface", req.plant_iface,
+                           "--stats", str(req.out / "faults.json"), *plan.args()],
+                          stderr=subprocess.PIPE, text=True)
+    _wait_ready(gw, 30, "biped-gateway")
+    return gw
+
+
+def _stop_gateway(gw) -> None:
+    if gw is None:
+        return
+    _stop(gw)
+    if gw.returncode != 0:
+        raise SessionError(f"biped-gateway exited with {gw.returncode}")
 
 
 def run_socketcan(req: Request) -> None:
     for b in (FW_BIN, SIM_BIN):
         _require(b)
     recorder, log = _start_candump(req)
-    sim = fw = None
+    sim = fw = gw = None
     try:
-        sim = subprocess.Popen([str(SIM_BIN), "--iface", req.iface, *_plant_args(req),
-                                "--bus-log", str(req.out / "bus.log")], stderr=subprocess.PIPE, text=True)
+        gw = _start_gateway(req)
+        plant_iface = req.plant_iface if gw else req.iface
+        sim = subprocess.Popen([str(SIM_BIN), "--iface", plant_iface, "--record-iface", req.iface,
+                                *_plant_args(req), "--bus-log", str(req.out / "bus.log")],
+                               stderr=subprocess.PIPE, text=True)
         _wait_ready(sim, 60)
         if recorder is not None and recorder.poll() is not None:
             raise SessionError("candump failed: " + recorder.stderr.read().decode().strip())
@@ -200,11 +255,12 @@ def run_socketcan(req: Request) -> None:
         if sim.returncode != 0:
             raise SessionError(f"biped-sim exited with {sim.returncode}")
     finally:
+        # The node first: no SYNC after it, so the plant's record ends on
+        # the node's last frames.
         for p in (fw, sim):
-            if p and p.poll() is None:
-                p.kill()
-                p.wait()
+            _stop(p)
         _stop_candump(recorder, log)
+        _stop_gateway(gw)
 
 
 def _run_m4_node(req: Request) -> subprocess.Popen:
@@ -230,18 +286,18 @@ def _run_m4_node(req: Request) -> subprocess.Popen:
             node = _pace(m4.qemu_argv(link, node_args), "socketcan, m4", req)
             bridge.wait(timeout=30)
         finally:
-            if bridge.poll() is None:
-                bridge.kill()
-                bridge.wait()
+            _stop(bridge)
         if bridge.returncode != 0:
             raise SessionError(f"can-uart-bridge exited with {bridge.returncode}: {bridge.stderr.read().strip()}")
     return node
 
 
-def summarize(req: Request) -> dict:
+def summarize(req: Request, interrupted: bool = False) -> dict:
     plant = json.loads((req.out / "plant.json").read_text())
     fw_path = req.out / "fw.json"
     fw = json.loads(fw_path.read_text()) if fw_path.exists() else {}
+    faults_path = req.out / "faults.json"
+    faults = json.loads(faults_path.read_text()) if faults_path.exists() else None
     bus_log = req.out / "bus.log"
     load = busload.log_load(bus_log) if bus_log.exists() else None
     record = busload.check_record(bus_log) if bus_log.exists() else None
@@ -259,6 +315,8 @@ def summarize(req: Request) -> dict:
         "scenario": req.scenario.name,
         "transport": req.transport,
         "realtime": req.realtime,
+        # SIGINT ended the session early: its files hold what ran, to the last whole line.
+        "interrupted": interrupted,
         "compensation": req.compensation,
         "duration_s": sim_time,
         "fell": plant["fell"],
@@ -296,6 +354,8 @@ def summarize(req: Request) -> dict:
         "bus_log_bad_lines": record.bad_lines if record else None,
         "realtime_factor": round(sim_time / wall, 3) if wall > 0 else math.inf,
         "controller": fw,
+        # The fault layer's counts (docs/faults.md); None without a plan.
+        "faults": faults,
         "devices": plant["devices"],
         "max_out_of_plane_m": plant["max_out_of_plane_m"],
         # Whether the plant stayed inside its model up to the fall (docs/plant.md).
@@ -307,19 +367,30 @@ def summarize(req: Request) -> dict:
 
 def run(req: Request) -> dict:
     req.out.mkdir(parents=True, exist_ok=True)
-    for stale in ("summary.json", "plant.json", "fw.json", "truth.csv", "bus.log", "candump.log"):
+    for stale in ("summary.json", "plant.json", "fw.json", "truth.csv", "bus.log", "candump.log", "faults.json"):
         (req.out / stale).unlink(missing_ok=True)
-    if req.transport == "inprocess":
-        run_inprocess(req)
-    else:
-        run_socketcan(req)
+    interrupted = False
+    try:
+        if req.transport == "inprocess":
+            run_inprocess(req)
+        else:
+            run_socketcan(req)
+    except KeyboardInterrupt:
+        interrupted = True
     if not req.quiet:
         print(file=sys.stderr)
-    summary = summarize(req)
+    if interrupted and not (req.out / "plant.json").exists():
+        raise SessionError("interrupted before the plant wrote anything")
+    summary = summarize(req, interrupted)
+    if interrupted:
+        return summary
     # In lockstep the record is the session's evidence: incomplete, nothing
     # in it can be trusted. In real time a plant slower than the clock drops
     # cycles by design (docs/protocol.md); the summary counts them.
-    if not req.realtime and (summary["bus_frames_missing"] or summary["bus_log_bad_lines"]):
+    # Frames the fault layer took from the plant are missing by design, and
+    # no more than those may be.
+    allowed = summary["faults"]["to_plant_faulted"] if summary["faults"] else 0
+    if not req.realtime and ((summary["bus_frames_missing"] or 0) > allowed or summary["bus_log_bad_lines"]):
         check = busload.check_record(req.out / "bus.log")
         raise SessionError(f"the session's record {req.out / 'bus.log'} is incomplete: {check.missing} frames "
                            f"missing (first: {check.first_missing}), {check.bad_lines} unreadable lines")

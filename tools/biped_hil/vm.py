@@ -17,6 +17,13 @@ from pathlib import Path
 from .paths import ROOT, VENV_BIN
 
 IN_VM_ENV = "BIPED_HIL_IN_VM"
+# A SIGINT on the host cannot reach a process in the guest: the host
+# creates this file in the shared output directory, and the guest's session
+# takes it for a SIGINT of its own (watch_stop_file).
+STOP_FILE = ".biped-hil-interrupt"
+STOP_ENV = "BIPED_HIL_STOP_FILE"
+STOP_POLL_S = 0.2
+STOP_WAIT_S = 180.0        # the guest's session stops, writes its files, and the VM powers off
 
 
 class VmError(RuntimeError):
@@ -60,18 +67,60 @@ def _kvm_usable() -> bool:
     return os.environ.get("BIPED_HIL_KVM") == "1" and os.access("/dev/kvm", os.R_OK | os.W_OK)
 
 
-VCAN_UP = ("modprobe vcan && (ip link show vcan0 >/dev/null 2>&1 || ip link add dev vcan0 type vcan)"
-           " && ip link set vcan0 mtu 72 && ip link set up vcan0")
+# vcan0 is the bus; vcan1 the plant's side of the fault gateway (docs/faults.md).
+VCAN_UP = " && ".join(["modprobe vcan"] + [
+    f"(ip link show {i} >/dev/null 2>&1 || ip link add dev {i} type vcan) && ip link set {i} mtu 72 "
+    f"&& ip link set up {i}" for i in ("vcan0", "vcan1")])
 
 
-def run_in_vm(argv: list[str], rw_dirs: list[Path], timeout_s: float = 3000) -> int:
-    """Runs argv inside the VM with vcan0 up; returns its exit code."""
+def watch_stop_file() -> None:
+    """In the guest: a thread that turns the host's stop file into a SIGINT."""
+    path = os.environ.get(STOP_ENV)
+    if not in_vm() or not path:
+        return
+
+    def watch():
+        import signal
+        import time
+        while not os.path.exists(path):
+            time.sleep(STOP_POLL_S)
+        os.kill(os.getpid(), signal.SIGINT)
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def _wait(proc: subprocess.Popen, timeout_s: float, stop_file: Path | None) -> int:
+    """The VM's exit code; a SIGINT here is passed on through stop_file, and
+    the VM is given STOP_WAIT_S to wind down."""
+    try:
+        return proc.wait(timeout=timeout_s)
+    except KeyboardInterrupt:
+        if stop_file is None:
+            proc.kill()
+            raise
+        stop_file.touch()
+        print("biped-hil: interrupted: stopping the session in the VM", file=sys.stderr, flush=True)
+        try:
+            return proc.wait(timeout=STOP_WAIT_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            raise VmError(f"the VM did not stop within {STOP_WAIT_S:.0f} s of the interrupt") from None
+        finally:
+            stop_file.unlink(missing_ok=True)
+
+
+def run_in_vm(argv: list[str], rw_dirs: list[Path], timeout_s: float = 3000, stop_file: Path | None = None) -> int:
+    """Runs argv inside the VM with vcan0 up; returns its exit code. With
+    stop_file (in one of rw_dirs), a SIGINT stops argv in the guest."""
     vng = VENV_BIN / "vng"
     if not vng.exists():
         raise VmError(f"{vng} is missing; run 'make setup'")
     # The guest sees the host's file system, so the caller's working
     # directory (and relative paths in argv) mean the same inside.
-    script = f"{VCAN_UP} && cd {shlex.quote(os.getcwd())} && export {IN_VM_ENV}=1 && exec {shlex.join(argv)}"
+    stop = f" && export {STOP_ENV}={shlex.quote(str(stop_file))}" if stop_file else ""
+    script = (f"{VCAN_UP} && cd {shlex.quote(os.getcwd())} && export {IN_VM_ENV}=1{stop} && "
+              f"exec {shlex.join(argv)}")
+    if stop_file:
+        stop_file.unlink(missing_ok=True)
     cmd = [str(vng), "-r", kernel_image(), "--cpus", str(os.cpu_count() or 2), "--memory", "2G"]
     if not _kvm_usable():
         cmd.append("--disable-kvm")
@@ -90,8 +139,10 @@ def run_in_vm(argv: list[str], rw_dirs: list[Path], timeout_s: float = 3000) -> 
     # QEMU reopens its stdout by path (/proc/self/fd/1): were that a regular
     # file, it would be truncated and lose everything printed before the
     # boot. A pipe, copied through here, keeps logs whole.
+    # Its own session: a terminal's Ctrl-C reaches this process alone, which
+    # passes it on through stop_file instead of QEMU dying on it.
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, env=env)
+                            stderr=subprocess.STDOUT, env=env, start_new_session=stop_file is not None)
 
     def copy():
         for chunk in iter(lambda: proc.stdout.read1(65536), b""):
@@ -100,7 +151,7 @@ def run_in_vm(argv: list[str], rw_dirs: list[Path], timeout_s: float = 3000) -> 
     copier = threading.Thread(target=copy, daemon=True)
     copier.start()
     try:
-        rc = proc.wait(timeout=timeout_s)
+        rc = _wait(proc, timeout_s, stop_file)
     except subprocess.TimeoutExpired as e:
         proc.kill()
         raise VmError(f"the VM did not finish within {timeout_s:.0f} s") from e

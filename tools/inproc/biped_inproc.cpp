@@ -3,6 +3,7 @@
 // inside biped-sim) exchange the *encoded* frames through memory, in the
 // same lockstep order as on the bus, so a run gives the same truth.csv as
 // a SocketCAN session. Used for fast sweeps and closed-loop tests.
+#include <csignal>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
@@ -22,6 +24,7 @@
 #include "range_audit.hpp"
 
 extern "C" {
+#include "fault_layer.h"
 #include "fw_app.h"
 #include "fw_options.h"
 }
@@ -29,6 +32,11 @@ extern "C" {
 namespace {
 
 constexpr const char* kProg = "biped-inproc";
+
+// SIGINT or SIGTERM ends the run after the cycle in progress, and the
+// reports are written as at the end: every file ends on a whole line.
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
 
 devices::Frame to_device(const fw_frame_t& f) {
     devices::Frame d;
@@ -108,6 +116,10 @@ void usage(std::FILE* out) {
                  "                        Each run's plant.json (truth.csv unless --no-truth) goes to\n"
                  "                        DIR/<item>/<N>/. Exit 5 if the compensator acted before the push\n"
                  "  --scan-max N          the largest force of a scan, N\n"
+                 "  --fault RULE          inject faults between node and plant (repeatable; docs/faults.md):\n"
+                 "                        IDS:key=value,... (drop, flip, dup, delay, delay_cycles, reorder,\n"
+                 "                        from, to) or flood:n=N,kind=junk|replay,id=ID; counts in DIR/faults.json\n"
+                 "  --fault-seed N        the faults' seed (default 1)\n"
                  "  --quiet               no progress on stderr\n"
                  "%s"
                  "  --help                this text\n\n"
@@ -116,26 +128,70 @@ void usage(std::FILE* out) {
 }
 
 
+// The path between the node and the plant: straight through, or through
+// the fault layer (--fault), the gateway's very code (tools/faults/).
+class Link {
+public:
+    Link(devices::PlantSession& session, fw_app_t& app) : session_(session), app_(app) {}
+    fl_layer_t* faults() { return faults_.get(); }
+    void enable_faults(uint64_t seed) {
+        faults_.reset(new fl_layer_t);
+        fl_init(faults_.get(), seed);
+        out_plant_.resize(FL_MAX_OUT);
+        out_node_.resize(FL_MAX_OUT);
+    }
+    // A frame the node sent, to the plant; what the plant answers, to the node.
+    void to_plant(const fw_frame_t& f) {
+        if (!faults_) {
+            answers_.clear();
+            session_.on_frame(to_device(f), answers_);
+            for (const devices::Frame& d : answers_) {
+                const fw_frame_t a = to_fw(d);
+                fw_app_rx(&app_, &a);
+            }
+            return;
+        }
+        const size_t n = fl_pass(faults_.get(), FL_TO_PLANT, &f, out_plant_.data(), out_plant_.size());
+        for (size_t i = 0; i < n; ++i) {
+            const fl_out_t& o = out_plant_[i];
+            if (o.dir == FL_TO_NODE) {
+                fw_app_rx(&app_, &o.frame);
+                continue;
+            }
+            answers_.clear();
+            session_.on_frame(to_device(o.frame), answers_);
+            // Copied: the answers' own passes may not reuse the vector.
+            const std::vector<devices::Frame> answers = answers_;
+            for (const devices::Frame& d : answers) to_node(to_fw(d));
+        }
+    }
+
+private:
+    void to_node(const fw_frame_t& f) {
+        const size_t n = fl_pass(faults_.get(), FL_TO_NODE, &f, out_node_.data(), out_node_.size());
+        for (size_t i = 0; i < n; ++i) {
+            // Towards the plant only a SYNC releases frames, and this is none.
+            if (out_node_[i].dir == FL_TO_NODE) fw_app_rx(&app_, &out_node_[i].frame);
+        }
+    }
+    devices::PlantSession& session_;
+    fw_app_t& app_;
+    std::unique_ptr<fl_layer_t> faults_;
+    std::vector<fl_out_t> out_plant_, out_node_;
+    std::vector<devices::Frame> answers_;
+};
+
 // One lockstep cycle per iteration, from cycle k until the session is done
 // or cycle `stop` is next; returns the next cycle.
-long long run_cycles(devices::PlantSession& session, fw_app_t& app, Trace& trace, audit::RangeAudit& ranges,
-                     bool quiet, long long k, long long stop) {
-    std::vector<devices::Frame> from_plant;
+long long run_cycles(devices::PlantSession& session, fw_app_t& app, Link& link, Trace& trace,
+                     audit::RangeAudit& ranges, bool quiet, long long k, long long stop) {
     fw_frame_t sync;
     fw_frame_t out[8];
-    for (; !session.done() && k < stop; ++k) {
+    for (; !session.done() && k < stop && !g_stop; ++k) {
         fw_app_begin_cycle(&app, &sync);
-        from_plant.clear();
-        session.on_frame(to_device(sync), from_plant);
-        for (const devices::Frame& d : from_plant) {
-            const fw_frame_t f = to_fw(d);
-            fw_app_rx(&app, &f);
-        }
+        link.to_plant(sync);
         const size_t n = fw_app_end_cycle(&app, out, sizeof(out) / sizeof(out[0]));
-        for (size_t i = 0; i < n; ++i) {
-            from_plant.clear();
-            session.on_frame(to_device(out[i]), from_plant);
-        }
+        for (size_t i = 0; i < n; ++i) link.to_plant(out[i]);
         trace.row(k, app);
         ranges.observe(app, !session.plant().fall().fell && session.plant().validity().valid());
         if (!quiet && k % 1000 == 999) std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (k + 1) * 1e-3);
@@ -143,9 +199,15 @@ long long run_cycles(devices::PlantSession& session, fw_app_t& app, Trace& trace
     return k;
 }
 
-void write_reports(const devices::PlantSession& session, const fw_app_t& app, const std::string& out_dir,
-                   double wall_s) {
+void write_reports(const devices::PlantSession& session, const fw_app_t& app, Link& link,
+                   const std::string& out_dir, double wall_s) {
     session.write_report(wall_s, "inprocess");
+    if (link.faults()) {
+        static char members[8192];
+        std::FILE* f = std::fopen((out_dir + "/faults.json").c_str(), "w");
+        if (f && fl_format_stats(link.faults(), members, sizeof(members)) == 0) std::fprintf(f, "{%s}\n", members);
+        if (f) std::fclose(f);
+    }
     std::FILE* fw = std::fopen((out_dir + "/fw.json").c_str(), "w");
     if (fw) {
         char members[512];
@@ -168,7 +230,7 @@ constexpr int kExitScanFell = 10;        // a scan's run: the robot fell
 constexpr int kExitScanInvalid = 11;     // ... or left the plant's model
 constexpr int kExitNotShareable = 5;     // the compensator acted before the push: no common prefix
 
-int run_scan_child(devices::PlantSession& session, fw_app_t& app, const Scan& scan, int force_n,
+int run_scan_child(devices::PlantSession& session, fw_app_t& app, Link& link, const Scan& scan, int force_n,
                    const std::string& dir, long long k) {
     session.move_outputs(dir);
     session.set_push_force(scan.sign * force_n);
@@ -176,8 +238,8 @@ int run_scan_child(devices::PlantSession& session, fw_app_t& app, const Scan& sc
     Trace no_trace("");
     audit::RangeAudit no_audit("");
     const auto t0 = std::chrono::steady_clock::now();
-    run_cycles(session, app, no_trace, no_audit, true, k, std::numeric_limits<long long>::max());
-    write_reports(session, app, dir, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    run_cycles(session, app, link, no_trace, no_audit, true, k, std::numeric_limits<long long>::max());
+    write_reports(session, app, link, dir, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     session.flush();
     // A fall ends the scan whatever the model said before it (a collapsing
     // robot crashes its stops); a run that stood but left the model is no
@@ -188,7 +250,7 @@ int run_scan_child(devices::PlantSession& session, fw_app_t& app, const Scan& sc
 
 // One scan: forces 1..max_n until the first fall or invalid run. Each run's
 // plant.json lands in OUT/<on|off><+|->/<force>/.
-int run_scan(devices::PlantSession& session, fw_app_t& app, const Scan& scan, int max_n,
+int run_scan(devices::PlantSession& session, fw_app_t& app, Link& link, const Scan& scan, int max_n,
              const std::string& out_dir, long long k) {
     const std::string scan_dir = out_dir + "/" + (scan.comp ? "on" : "off") + (scan.sign > 0 ? "+" : "-");
     mkdir(scan_dir.c_str(), 0777);
@@ -202,7 +264,7 @@ int run_scan(devices::PlantSession& session, fw_app_t& app, const Scan& scan, in
         if (pid == 0) {
             int rc = 1;
             try {
-                rc = run_scan_child(session, app, scan, f, dir, k);
+                rc = run_scan_child(session, app, link, scan, f, dir, k);
             } catch (const std::exception& e) {
                 std::fprintf(stderr, "%s: %s\n", kProg, e.what());
             }
@@ -247,6 +309,8 @@ int main(int argc, char** argv) {
     bool autostart = true;
     std::vector<Scan> scans;
     int scan_max_n = 0;
+    std::vector<std::string> fault_rules;
+    unsigned long long fault_seed = 1;
     fw_config_t cfg;
     fw_config_default(&cfg);
     const int rc = devices::parse_session_args(
@@ -265,6 +329,32 @@ int main(int argc, char** argv) {
                     return -1;
                 }
                 ++i;
+                return 1;
+            }
+            if (a == "--fault" || a == "--fault-seed") {
+                if (i + 1 >= n) {
+                    err = a + " needs a value";
+                    return -1;
+                }
+                const std::string value = v[++i];
+                if (a == "--fault") {
+                    // Checked here, so that a bad rule is a bad argument.
+                    static fl_layer_t probe;
+                    char msg[200];
+                    fl_init(&probe, 0);
+                    if (fl_add_rule(&probe, value.c_str(), msg, sizeof(msg)) != 0) {
+                        err = std::string("--fault: ") + msg;
+                        return -1;
+                    }
+                    fault_rules.push_back(value);
+                    return 1;
+                }
+                long s = 0;
+                if (!cli::parse_long(value.c_str(), s) || s < 0) {
+                    err = "--fault-seed needs an integer >= 0, got '" + value + "'";
+                    return -1;
+                }
+                fault_seed = static_cast<unsigned long long>(s);
                 return 1;
             }
             if (a == "--scan" || a == "--scan-max") {
@@ -305,22 +395,32 @@ int main(int argc, char** argv) {
         static fw_app_t app;
         if (!scans.empty()) cfg.comp.enabled = 1;   // the prefix must show whether the compensator acts
         fw_app_init(&app, &cfg);
+        Link link(session, app);
+        if (!fault_rules.empty()) {
+            link.enable_faults(fault_seed);
+            char msg[200];
+            for (const std::string& r : fault_rules)
+                if (fl_add_rule(link.faults(), r.c_str(), msg, sizeof(msg)) != 0)
+                    throw std::invalid_argument(std::string("--fault: ") + msg);
+        }
 
+        std::signal(SIGINT, on_signal);
+        std::signal(SIGTERM, on_signal);
         const auto t0 = std::chrono::steady_clock::now();
         if (!scans.empty()) {
             // The last cycle whose sub-steps all precede the push window.
             const long long fork_k = static_cast<long long>(std::floor(opt.plant.push_start_s / 1e-3 + 1e-9));
-            const long long k = run_cycles(session, app, trace, ranges, opt.quiet, 0, fork_k);
+            const long long k = run_cycles(session, app, link, trace, ranges, opt.quiet, 0, fork_k);
             if (app.zc.mode != ZC_IDLE || app.zc.dz_m != QR(0.0f) || app.zc.dzd_m_s != QR(0.0f)) {
                 std::fprintf(stderr, "%s: the compensator acted before the push: the runs share no prefix\n", kProg);
                 return kExitNotShareable;
             }
-            for (const Scan& s : scans) run_scan(session, app, s, scan_max_n, opt.out_dir, k);
+            for (const Scan& s : scans) run_scan(session, app, link, s, scan_max_n, opt.out_dir, k);
             return 0;
         }
-        run_cycles(session, app, trace, ranges, opt.quiet, 0, std::numeric_limits<long long>::max());
+        run_cycles(session, app, link, trace, ranges, opt.quiet, 0, std::numeric_limits<long long>::max());
         ranges.write();
-        write_reports(session, app, opt.out_dir,
+        write_reports(session, app, link, opt.out_dir,
                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         return 0;
     } catch (const std::invalid_argument& e) {

@@ -211,6 +211,11 @@ int main(void)
         if (o.profile) {
             report_cost(k, g_cost_ticks);
         }
+        if (fw_app_devices_silent(&app)) {
+            board_puts("biped-fw (m4): every device went silent: SAFE latched, exiting; is biped-sim still "
+                       "running?\n");
+            return FW_EXIT_DEVICES_LOST;
+        }
     }
     return 0;
 }

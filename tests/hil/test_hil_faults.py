@@ -1,0 +1,46 @@
+"""Faults on the live bus: the node on vcan0, the plant on vcan1, the C
+gateway between them (tools/faults/can_gateway.c). Its faults are the
+in-process runner's, frame for frame, so the two sessions agree to the
+byte, and the reactions are those the in-process tests establish."""
+import pytest
+
+from biped_hil import faults, scenario, session
+from conftest import ROOT
+
+pytestmark = pytest.mark.hil
+
+
+@pytest.fixture(scope="module")
+def sessions(vcan, tmp_path_factory):
+    base = tmp_path_factory.mktemp("faults")
+    plan = faults.load(ROOT / "scenarios" / "faults" / "mixed.toml")
+    out = {}
+    for transport in ("socketcan", "inprocess"):
+        req = session.Request(scenario=scenario.load("walk"), out=base / transport, transport=transport,
+                              duration_s=1.5, quiet=True, faults=plan)
+        out[transport] = (req.out, session.run(req))
+    return out
+
+
+def test_the_gateway_gives_the_in_process_faults(sessions):
+    (s_dir, s_sum), (i_dir, i_sum) = sessions["socketcan"], sessions["inprocess"]
+    assert s_sum["faults"] == i_sum["faults"]
+    counts = s_sum["faults"]["rules"]
+    assert all(counts[0][k] > 0 for k in ("delayed", "reordered"))
+    assert all(counts[1][k] > 0 for k in ("dropped", "duplicated", "flipped"))
+    assert counts[2]["dropped"] > 0 and counts[3]["injected"] > 0 and counts[4]["injected"] > 0
+    assert (s_dir / "truth.csv").read_bytes() == (i_dir / "truth.csv").read_bytes()
+    assert (s_dir / "bus.log").read_bytes() == (i_dir / "bus.log").read_bytes()
+
+
+def test_the_node_counts_every_fault_and_walks_on(sessions):
+    s_dir, s = sessions["socketcan"]
+    c, rules = s["controller"], s["faults"]["rules"]
+    assert not s["fell"] and s["model_valid"] and c["state"] == 3
+    assert c["rx_bad_crc"] == rules[1]["flipped"]
+    assert c["rx_unknown"] == rules[4]["injected"]
+    # Stale: the replayed frames, the duplicates, the delayed frames.
+    assert c["rx_stale"] == rules[3]["injected"] + rules[1]["duplicated"] + rules[0]["delayed"]
+    # The drives held through each lost command; the record lacks just those.
+    assert s["devices"]["cmd_missing"] == rules[2]["dropped"]
+    assert s["bus_frames_missing"] == rules[2]["dropped"]
