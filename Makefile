@@ -11,6 +11,14 @@ REAL_DEF  := -DREAL_Q16
 else ifneq ($(REAL),float)
 $(error REAL must be float or q16, got '$(REAL)')
 endif
+# SAN=1: the host binaries under AddressSanitizer and UndefinedBehaviorSanitizer,
+# the whole build beside the plain one (build/asan/; make sanitize).
+SAN_FLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+ifeq ($(SAN),1)
+BUILD     := build/asan
+override CC  := $(CC) $(SAN_FLAGS)
+override CXX := $(CXX) $(SAN_FLAGS)
+endif
 GEN       := $(BUILD)/gen
 VENV      := .venv
 PY        := $(VENV)/bin/python
@@ -51,7 +59,8 @@ BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
             $(BUILD)/walk-cost $(BUILD)/can-uart-bridge $(BUILD)/biped-gateway
 
-.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit fuzz clean help
+.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit fuzz clean help \
+        sanitize san-flags loss soak
 all: $(BINARIES)
 
 help:
@@ -66,8 +75,12 @@ help:
 	@echo "make firmware the node for a Cortex-M4F (QEMU mps2-an386): build/m4/biped-fw.elf, .bin, .map, size.txt, budget.txt (flash, RAM, stack)"
 	@echo "make q16     the Q16.16 build of the compensator and touchdown law, beside the float one (build/q16/;"
 	@echo "             make firmware REAL=q16 for its ELF, build/q16/m4/)"
-	@echo "make fuzz    the receive path under libFuzzer + ASan/UBSan for SECONDS (default 60): build/fuzz/report.md"
+	@echo "make fuzz    the receive path and the file parsers under libFuzzer + ASan/UBSan, SECONDS each"
+	@echo "             (default 60): build/fuzz/report.md"
 	@echo "make audit   the range audit of the core's state and outputs, for fixed point (out/audit)"
+	@echo "make sanitize the host binaries under ASan and UBSan (build/asan/), which make test runs"
+	@echo "make loss    the largest random feedback loss the walk survives (out/loss/report.md)"
+	@echo "make soak    N (default 200) in-process sessions with random faults, each checked (build/soak/report.md)"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
 	@echo "make clean   remove build/"
 
@@ -173,7 +186,7 @@ $(BUILD)/obj/tools/codec_check.o: tools/codec_check.c $(GEN)/biped.h
 
 # The node logic and core as a shared library for the pytest bindings
 # (tests/fwapp.py): position-independent copies of the same sources.
-PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c protocol/slink.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/foot_imp_shim.c tools/balance_shim.c
+PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c protocol/slink.c tools/faults/fault_layer.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/foot_imp_shim.c tools/balance_shim.c
 PIC_OBJ := $(patsubst %.c,$(BUILD)/pic/%.o,$(PIC_SRC)) $(BUILD)/pic/gen/biped.o
 $(BUILD)/pic/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)
@@ -189,19 +202,35 @@ $(BUILD)/libfwapp.so: $(PIC_OBJ)
 
 # Host tests first (fast), then the HIL tests over vcan: directly where
 # vcan0 exists, else all of them inside one VM boot.
-test: all firmware q16 fuzz-build
+test: all firmware q16 fuzz-build sanitize
 	$(PY) -m pytest -q tests -m "not hil"
 	$(HIL) hil-tests -- -q
 
-test-host: all firmware q16 fuzz-build
+test-host: all firmware q16 fuzz-build sanitize
 	$(PY) -m pytest -q tests -m "not hil"
+
+# The sanitizer build of the binaries of a session (tests/test_sanitizers.py,
+# tests/hil/test_hil_sanitizers.py).
+SAN_BINARIES := biped-inproc biped-fw biped-sim biped-gateway
+sanitize:
+	$(MAKE) --no-print-directory SAN=1 $(addprefix build/asan/,$(SAN_BINARIES))
+
+san-flags:
+	@echo $(SAN_FLAGS)
+
+loss: all
+	$(HIL) loss --out out/loss
+
+N ?= 200
+soak: all
+	$(HIL) soak -n $(N) --out $(BUILD)/soak
 
 # The Q16.16 build's in-process runner, bindings and ELF, for the tests
 # that hold it against the float build.
 q16:
 	$(MAKE) --no-print-directory REAL=q16 build/q16/biped-inproc build/q16/libfwapp.so firmware
 
-test-hil: all firmware
+test-hil: all firmware sanitize
 	$(HIL) hil-tests -- -q
 
 demo: all
@@ -226,23 +255,35 @@ audit: all
 FUZZ      := $(BUILD)/fuzz
 SECONDS   ?= 60
 FUZZ_SRC  := tools/fuzz/fuzz_rx.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c $(GEN)/biped.c
+FUZZ_PARSE_SRC := tools/fuzz/fuzz_parse.c tools/faults/fault_layer.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c \
+                  protocol/cmac.c $(GEN)/biped.c
+FUZZ_CC   := clang -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
 .PHONY: fuzz-build
-fuzz-build: $(FUZZ)/fuzz-rx $(FUZZ)/corpus/.seeded
+fuzz-build: $(FUZZ)/fuzz-rx $(FUZZ)/corpus/.seeded $(FUZZ)/fuzz-parse $(FUZZ)/parse-corpus/.seeded
 $(FUZZ)/fuzz-rx: $(FUZZ_SRC) $(GEN)/biped.h
 	@command -v clang >/dev/null || { echo "make: clang is missing: run 'make setup'" >&2; exit 3; }
 	@mkdir -p $(dir $@)
-	clang -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-	    $(INC) -o $@ $(FUZZ_SRC) -lm
+	$(FUZZ_CC) $(INC) -o $@ $(FUZZ_SRC) -lm
+# The second harness: the parsers the scenario and fault files feed.
+$(FUZZ)/fuzz-parse: $(FUZZ_PARSE_SRC) $(GEN)/biped.h
+	@command -v clang >/dev/null || { echo "make: clang is missing: run 'make setup'" >&2; exit 3; }
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(INC) -o $@ $(FUZZ_PARSE_SRC) -lm
+$(FUZZ)/parse-corpus/.seeded: tools/fuzz/seed_parsers.py $(wildcard scenarios/*.toml scenarios/faults/*.toml) | $(PY)
+	rm -rf $(FUZZ)/parse-corpus && $(PY) tools/fuzz/seed_parsers.py $(FUZZ)/parse-corpus
+	@touch $@
 $(FUZZ)/corpus/.seeded: $(BUILD)/biped-inproc tools/fuzz/seed_corpus.py
 	@mkdir -p $(FUZZ)/walk
 	$(BUILD)/biped-inproc --out $(FUZZ)/walk --quiet --no-truth --duration 3 --mode walk --bus-log $(FUZZ)/walk/bus.log
 	rm -rf $(FUZZ)/corpus && $(PY) tools/fuzz/seed_corpus.py $(FUZZ)/walk/bus.log $(FUZZ)/corpus --walk
 	@touch $@
 fuzz: fuzz-build
-	@mkdir -p $(FUZZ)/found
+	@mkdir -p $(FUZZ)/found $(FUZZ)/parse-found
 	$(FUZZ)/fuzz-rx -max_total_time=$(SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/ \
 	    $(FUZZ)/found $(FUZZ)/corpus 2>&1 | tee $(FUZZ)/fuzz.log | grep -E "^(#[0-9]+.*(pulse|DONE)|Done|stat::)"
-	$(PY) -m biped_hil.fuzz_report $(FUZZ)/fuzz.log $(FUZZ)/report.md
+	$(FUZZ)/fuzz-parse -max_total_time=$(SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/parse- \
+	    $(FUZZ)/parse-found $(FUZZ)/parse-corpus 2>&1 | tee $(FUZZ)/fuzz-parse.log | grep -E "^(Done|stat::)"
+	$(PY) -m biped_hil.fuzz_report $(FUZZ)/fuzz.log $(FUZZ)/fuzz-parse.log $(FUZZ)/report.md
 
 # MuJoCo is the benchmark's reference only: installed here, not by setup.
 bench: all

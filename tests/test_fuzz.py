@@ -1,8 +1,10 @@
-"""The node's receive path under libFuzzer with AddressSanitizer and
-UndefinedBehaviorSanitizer (tools/fuzz/fuzz_rx.c, make fuzz), for a
-bounded number of executions from the recorded walk's seeds: no crash, no
-sanitizer report, no torque out of the wire's range. Also that the
-report says so when a run did crash."""
+"""The node's receive path (tools/fuzz/fuzz_rx.c, seeded from a recorded
+walk) and the parsers the scenario and fault files feed
+(tools/fuzz/fuzz_parse.c, seeded from scenarios/) under libFuzzer with
+AddressSanitizer and UndefinedBehaviorSanitizer (make fuzz), each for a
+bounded number of executions: no crash, no sanitizer report, no torque
+out of the wire's range. Also that the report says so when a run did
+crash."""
 import subprocess
 
 import pytest
@@ -13,19 +15,21 @@ FUZZ = paths.BUILD / "fuzz"
 RUNS = 200_000
 
 
-@pytest.fixture(scope="module")
-def harness():
-    exe = FUZZ / "fuzz-rx"
-    if not exe.exists() or not (FUZZ / "corpus" / ".seeded").exists():
+def harness(name: str, corpus: str):
+    exe = FUZZ / name
+    if not exe.exists() or not (FUZZ / corpus / ".seeded").exists():
         pytest.fail("build/fuzz is missing: run 'make fuzz-build' (make test builds it)")
-    return exe
+    return exe, FUZZ / corpus
 
 
-def test_the_receive_path_survives_200k_fuzzed_inputs(harness, tmp_path):
+@pytest.mark.parametrize("name,corpus", [("fuzz-rx", "corpus"), ("fuzz-parse", "parse-corpus")],
+                         ids=["receive path", "file parsers"])
+def test_the_harness_survives_200k_fuzzed_inputs(tmp_path, name, corpus):
+    exe, seeds = harness(name, corpus)
     work = tmp_path / "found"
     work.mkdir()
-    r = subprocess.run([str(harness), f"-runs={RUNS}", "-print_final_stats=1", f"-artifact_prefix={tmp_path}/",
-                        str(work), str(FUZZ / "corpus")], capture_output=True, text=True, timeout=900)
+    r = subprocess.run([str(exe), f"-runs={RUNS}", "-print_final_stats=1", f"-artifact_prefix={tmp_path}/",
+                        str(work), str(seeds)], capture_output=True, text=True, timeout=900)
     s = fuzz_report.stats(r.stderr)
     assert r.returncode == 0 and not s["crashed"], r.stderr[-3000:]
     assert s["number_of_executed_units"] >= RUNS

@@ -5,6 +5,7 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "fault_layer.h"
 #include "fw_app.h"
 #include "fw_options.h"
 
@@ -115,4 +116,13 @@ void shim_stand(const float *q, const float *qd, float pitch, float pitch_rate, 
     in.base_pitch_rate_rad_s = pitch_rate;
     stand_ctrl_step(&p, &in, &out);
     memcpy(tau, out.tau_nm, sizeof(out.tau_nm));
+}
+
+/* The fault layer's rule parser (tools/faults/): 0 if `spec` is a rule,
+ * else -1 with the reason in err. */
+int shim_fault_rule(const char *spec, char *err, size_t err_len)
+{
+    static fl_layer_t fl;
+    fl_init(&fl, 1);
+    return fl_add_rule(&fl, spec, err, err_len);
 }

@@ -49,7 +49,10 @@ def _check_truth(out: Path, summary: dict, plant: dict) -> list[str]:
         problems.append(f"truth.csv has {len(rows)} rows for {plant['cycles']} cycles")
     if any(r.count(",") != header.count(",") for r in rows):
         problems.append("truth.csv has a row of the wrong width")
-    truth = gait_metrics.load_truth(out / "truth.csv")
+    try:
+        truth = gait_metrics.load_truth(out / "truth.csv")
+    except ValueError as e:
+        return problems + [f"truth.csv does not parse: {' '.join(str(e).split())}"]
     if abs(float(truth["t"][-1]) - summary["duration_s"]) > 1e-6:
         problems.append(f"truth.csv ends at {truth['t'][-1]} s, the summary says {summary['duration_s']} s")
     fall_t = plant["fall_time_s"] if plant["fell"] else None
@@ -78,8 +81,10 @@ def _check_counters(summary: dict, faults: dict) -> list[str]:
     fb = rules[0]
     junk = sum(r["injected"] for r, spec in zip(rules, summary["fault_rules"]) if "kind=junk" in spec)
     problems = []
-    if fw["rx_bad_crc"] != min(COUNTER_MAX, fb["flipped"]):
-        problems.append(f"node rx_bad_crc {fw['rx_bad_crc']} for {fb['flipped']} flipped frames")
+    # A flipped frame that was also duplicated arrives twice with its bad CRC.
+    if not min(COUNTER_MAX, fb["flipped"]) <= fw["rx_bad_crc"] <= fb["flipped"] + fb["duplicated"]:
+        problems.append(f"node rx_bad_crc {fw['rx_bad_crc']} for {fb['flipped']} flipped frames "
+                        f"({fb['duplicated']} duplicated)")
     if fw["fb_missed"] < min(COUNTER_MAX, fb["dropped"] + fb["flipped"]):
         problems.append(f"node fb_missed {fw['fb_missed']} below the {fb['dropped'] + fb['flipped']} frames lost")
     if fw["rx_unknown"] != min(COUNTER_MAX, junk):
