@@ -75,8 +75,8 @@ help:
 	@echo "make firmware the node for a Cortex-M4F (QEMU mps2-an386): build/m4/biped-fw.elf, .bin, .map, size.txt, budget.txt (flash, RAM, stack)"
 	@echo "make q16     the Q16.16 build of the compensator and touchdown law, beside the float one (build/q16/;"
 	@echo "             make firmware REAL=q16 for its ELF, build/q16/m4/)"
-	@echo "make fuzz    the receive path and the file parsers under libFuzzer + ASan/UBSan, SECONDS each"
-	@echo "             (default 60): build/fuzz/report.md"
+	@echo "make fuzz    the receive path (SECONDS, default 60) and the file parsers (PARSE_SECONDS, default 60)"
+	@echo "             under libFuzzer + ASan/UBSan: build/fuzz/report.md"
 	@echo "make audit   the range audit of the core's state and outputs, for fixed point (out/audit)"
 	@echo "make sanitize the host binaries under ASan and UBSan (build/asan/), which make test runs"
 	@echo "make loss    the largest random feedback loss the walk survives (out/loss/report.md)"
@@ -254,6 +254,8 @@ audit: all
 # (tests/test_fuzz.py).
 FUZZ      := $(BUILD)/fuzz
 SECONDS   ?= 60
+# The parsers' input space is small: a minute finds what a long run would.
+PARSE_SECONDS ?= 60
 FUZZ_SRC  := tools/fuzz/fuzz_rx.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c $(GEN)/biped.c
 FUZZ_PARSE_SRC := tools/fuzz/fuzz_parse.c tools/faults/fault_layer.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c \
                   protocol/cmac.c $(GEN)/biped.c
@@ -281,7 +283,7 @@ fuzz: fuzz-build
 	@mkdir -p $(FUZZ)/found $(FUZZ)/parse-found
 	$(FUZZ)/fuzz-rx -max_total_time=$(SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/ \
 	    $(FUZZ)/found $(FUZZ)/corpus 2>&1 | tee $(FUZZ)/fuzz.log | grep -E "^(#[0-9]+.*(pulse|DONE)|Done|stat::)"
-	$(FUZZ)/fuzz-parse -max_total_time=$(SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/parse- \
+	$(FUZZ)/fuzz-parse -max_total_time=$(PARSE_SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/parse- \
 	    $(FUZZ)/parse-found $(FUZZ)/parse-corpus 2>&1 | tee $(FUZZ)/fuzz-parse.log | grep -E "^(Done|stat::)"
 	$(PY) -m biped_hil.fuzz_report $(FUZZ)/fuzz.log $(FUZZ)/fuzz-parse.log $(FUZZ)/report.md
 

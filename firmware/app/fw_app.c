@@ -339,14 +339,15 @@ int fw_app_feedback_complete(const fw_app_t *app)
     return 1;
 }
 
-int fw_app_devices_silent(const fw_app_t *app)
+uint32_t fw_app_silent_cycles(const fw_app_t *app)
 {
+    uint32_t least = UINT32_MAX;
     for (int d = 0; d < FW_DEV_COUNT; ++d) {
-        if (app->dev[d].missed_in_row < 2u * app->cfg.watchdog_cycles) {
-            return 0;
+        if (app->dev[d].missed_in_row < least) {
+            least = app->dev[d].missed_in_row;
         }
     }
-    return app->state == FW_STATE_SAFE;
+    return app->state == FW_STATE_SAFE ? least : 0u;
 }
 
 static void run_watchdog(fw_app_t *app)

@@ -144,11 +144,12 @@ void fw_app_set_key(fw_app_t *app, const uint8_t key[FW_KEY_LEN]);
 void fw_app_begin_cycle(fw_app_t *app, fw_frame_t *sync_out);
 void fw_app_rx(fw_app_t *app, const fw_frame_t *frame);
 int fw_app_feedback_complete(const fw_app_t *app);
-/* 1 when every device has been silent for twice the watchdog's cycles:
- * SAFE latched at the first watchdog period and has commanded zero torque
- * for a second one, and nobody is left on the bus to answer (the plant is
- * gone). The ports end the run on it with FW_EXIT_DEVICES_LOST. */
-int fw_app_devices_silent(const fw_app_t *app);
+/* In SAFE, the cycles every device has been silent for (the least of
+ * their missed runs), else 0. A lockstep port ends the run with
+ * FW_EXIT_DEVICES_LOST once this reaches twice the watchdog's cycles: SAFE
+ * latched at the first watchdog period, zero torque commanded for a second,
+ * and nobody is left on the bus to answer (the plant is gone). */
+uint32_t fw_app_silent_cycles(const fw_app_t *app);
 #define FW_EXIT_DEVICES_LOST 5
 /* Frames fw_app_end_cycle writes: LEG_CMD_L, LEG_CMD_R, FW_STATUS. */
 #define FW_APP_MAX_TX 3u

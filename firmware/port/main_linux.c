@@ -21,6 +21,7 @@
 
 #define CYCLE_NS 1000000LL
 #define EXIT_NO_DEVICES 4
+#define SILENT_REALTIME_CYCLES 1000u   /* one second of silence, in real time, is a plant gone */
 
 typedef struct {
     const char *iface;
@@ -319,10 +320,14 @@ int main(int argc, char **argv)
             rc = 1;
             break;
         }
-        if (fw_app_devices_silent(&app)) {
+        /* In real time a plant slower than the clock misses whole cycles
+         * by design, so silence has to last a second there to mean it is
+         * gone; in lockstep every missed cycle already waited the timeout. */
+        const uint32_t lost_after = o.realtime ? SILENT_REALTIME_CYCLES : 2u * app.cfg.watchdog_cycles;
+        if (fw_app_silent_cycles(&app) >= lost_after) {
             fprintf(stderr, "biped-fw: every device silent for %u cycles (cycle %lld): SAFE latched after %u, "
-                            "exiting; is biped-sim still running on '%s'?\n", 2u * (unsigned)app.cfg.watchdog_cycles,
-                    k, (unsigned)app.cfg.watchdog_cycles, o.iface);
+                            "exiting; is biped-sim still running on '%s'?\n", (unsigned)lost_after, k,
+                    (unsigned)app.cfg.watchdog_cycles, o.iface);
             rc = FW_EXIT_DEVICES_LOST;
             break;
         }

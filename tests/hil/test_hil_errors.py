@@ -19,15 +19,15 @@ def test_missing_interface(vcan, binary, extra):
 
 
 def test_classic_can_interface_is_refused(vcan):
-    subprocess.run(["ip", "link", "add", "dev", "vcan1", "type", "vcan"], check=True)
-    subprocess.run(["ip", "link", "set", "vcan1", "mtu", "16"], check=True)
-    subprocess.run(["ip", "link", "set", "up", "vcan1"], check=True)
+    subprocess.run(["ip", "link", "add", "dev", "vcan7", "type", "vcan"], check=True)
+    subprocess.run(["ip", "link", "set", "vcan7", "mtu", "16"], check=True)
+    subprocess.run(["ip", "link", "set", "up", "vcan7"], check=True)
     try:
-        r = run([paths.FW_BIN, "--iface", "vcan1"])
+        r = run([paths.FW_BIN, "--iface", "vcan7"])
         assert r.returncode == 3
         assert "not CAN FD" in r.stderr and "make vcan" in r.stderr
     finally:
-        subprocess.run(["ip", "link", "del", "vcan1"], check=True)
+        subprocess.run(["ip", "link", "del", "vcan7"], check=True)
 
 
 def test_firmware_without_devices(vcan):

@@ -9,6 +9,9 @@
  *   ctl bit 0  end the cycle before this frame (end_cycle, begin_cycle)
  *   ctl bit 1  seal the frame with a valid E2E CRC, so that the decoders
  *              and the controllers behind the checks are reached too
+ *   ctl bit 2  a FW_CMD of full length: sign it with the node's key first
+ *              (the MAC, and the freshness the node's cycle), so that the
+ *              command handling behind the authentication is reached too
  * id is 11 bits, len is taken modulo 65 (a CAN FD frame holds at most
  * 64 bytes; lengths that are not CAN FD lengths are the node's to refuse).
  * A recorded walk's frames make the seed corpus
@@ -18,10 +21,34 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "biped.h"
+#include "cmac.h"
 #include "e2e.h"
 #include "fw_app.h"
 
 static fw_app_t g_app;
+static const uint8_t k_key[FW_KEY_LEN] = { 0x10, 0x11, 0x12, 0x13, 0x14, 0x15, 0x16, 0x17,
+                                           0x18, 0x19, 0x1A, 0x1B, 0x1C, 0x1D, 0x1E, 0x1F };
+
+/* FW_CMD as an authentic sender makes it: freshness, then the MAC over
+ * the ID and bytes 1..10 (docs/protocol.md). */
+static void sign_cmd(fw_frame_t *f)
+{
+    static cmac_key_t key;
+    static int ready;
+    if (!ready) {
+        cmac_init(&key, k_key);
+        ready = 1;
+    }
+    const uint32_t fresh = g_app.cycle;
+    memcpy(&f->data[7], &fresh, sizeof(fresh));
+    uint8_t msg[2u + FW_CMD_AUTH_LEN], tag[CMAC_TAG_LEN];
+    msg[0] = (uint8_t)(f->id & 0xFFu);
+    msg[1] = (uint8_t)(f->id >> 8);
+    memcpy(&msg[2], &f->data[1], FW_CMD_AUTH_LEN);
+    cmac_compute(&key, msg, sizeof(msg), tag);
+    memcpy(&f->data[FW_CMD_MAC_OFFSET], tag, FW_CMD_MAC_LEN);
+}
 
 /* Every torque the node commands must be a finite number within its
  * frame's range: the decoders and controllers never let a frame's
@@ -58,6 +85,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         cfg.walk_settle_cycles = 2u;       /* walk within the input's few cycles */
     }
     fw_app_init(&g_app, &cfg);
+    fw_app_set_key(&g_app, k_key);
     fw_frame_t sync;
     fw_app_begin_cycle(&g_app, &sync);
     size_t i = 1;
@@ -73,6 +101,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         i += avail;
         if (ctl & 1u) {
             end_and_begin();
+        }
+        if ((ctl & 4u) && f.id == BIPED_FW_CMD_FRAME_ID && f.len == BIPED_FW_CMD_LENGTH) {
+            sign_cmd(&f);
         }
         if ((ctl & 2u) && f.len > 0) {
             e2e_seal(f.id, f.data, f.len);

@@ -7,6 +7,7 @@ harness's input format (tools/fuzz/fuzz_rx.c), a few cycles per seed.
 import sys
 from pathlib import Path
 
+from biped_hil import protocol
 from biped_hil.m4 import NODE_IDS, SYNC_ID, read_record
 
 CYCLES_PER_SEED = 4
@@ -40,7 +41,18 @@ def main(argv) -> int:
             continue
         seed += bytes((1 if new_cycle else 0, can_id & 0xFF, can_id >> 8, len(data))) + data
         new_cycle = False
-    print(f"seed_corpus: {n} seeds in {out}")
+    # Commands the harness signs (ctl bits 1 and 2: CRC and MAC), each
+    # command and compensator switch once, for the handling behind the
+    # authentication.
+    cmd = bytearray([1 if walk else 0])
+    for command in range(6):
+        for comp_mode in range(3):
+            can_id, data = protocol.encode("FW_CMD", {"fc_counter": 3 * command + comp_mode, "fc_command": command,
+                                                      "fc_comp_mode": comp_mode, "fc_params_valid": comp_mode == 2,
+                                                      "fc_k_gain": 2.5, "fc_boundary": 0.04})
+            cmd += bytes((1 | 2 | 4, can_id & 0xFF, can_id >> 8, len(data))) + data
+    (out / "commands").write_bytes(bytes(cmd))
+    print(f"seed_corpus: {n + 1} seeds in {out}")
     return 0
 
 

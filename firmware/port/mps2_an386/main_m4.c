@@ -211,7 +211,7 @@ int main(void)
         if (o.profile) {
             report_cost(k, g_cost_ticks);
         }
-        if (fw_app_devices_silent(&app)) {
+        if (fw_app_silent_cycles(&app) >= 2u * app.cfg.watchdog_cycles) {
             board_puts("biped-fw (m4): every device went silent: SAFE latched, exiting; is biped-sim still "
                        "running?\n");
             return FW_EXIT_DEVICES_LOST;
