@@ -81,8 +81,10 @@ def _check_counters(summary: dict, faults: dict) -> list[str]:
     fb = rules[0]
     junk = sum(r["injected"] for r, spec in zip(rules, summary["fault_rules"]) if "kind=junk" in spec)
     problems = []
-    # A flipped frame that was also duplicated arrives twice with its bad CRC.
-    if not min(COUNTER_MAX, fb["flipped"]) <= fw["rx_bad_crc"] <= fb["flipped"] + fb["duplicated"]:
+    # A flipped frame that was also duplicated arrives twice with its bad
+    # CRC; one still held when the session ended never arrives.
+    if not min(COUNTER_MAX, fb["flipped"]) - faults["held_at_end"] <= fw["rx_bad_crc"] <= \
+            fb["flipped"] + fb["duplicated"]:
         problems.append(f"node rx_bad_crc {fw['rx_bad_crc']} for {fb['flipped']} flipped frames "
                         f"({fb['duplicated']} duplicated)")
     if fw["fb_missed"] < min(COUNTER_MAX, fb["dropped"] + fb["flipped"]):

@@ -422,8 +422,9 @@ size_t fl_pass(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *in, fl_out_t *out
 int fl_format_stats(const fl_layer_t *fl, char *buf, size_t len)
 {
     size_t used = 0;
-    int w = snprintf(buf, len, "\"seed\": %llu, \"held_overflow\": %u, \"to_plant_faulted\": %u, \"rules\": [",
-                     (unsigned long long)fl->seed, fl->held_overflow, fl->to_plant_faulted);
+    int w = snprintf(buf, len,
+                     "\"seed\": %llu, \"held_overflow\": %u, \"held_at_end\": %u, \"to_plant_faulted\": %u, "
+                     "\"rules\": [", (unsigned long long)fl->seed, fl->held_overflow, fl->n_held, fl->to_plant_faulted);
     for (unsigned i = 0; w >= 0 && (size_t)w < len - used && i < fl->n_rules; ++i) {
         used += (size_t)w;
         const fl_counts_t *c = &fl->rules[i].n;

@@ -100,7 +100,8 @@ int fl_add_rule(fl_layer_t *fl, const char *spec, char *err, size_t err_len);
 /* Passes one frame; writes what leaves the layer to out (at most cap) and
  * returns how many. Outputs beyond cap are dropped and counted as overflow. */
 size_t fl_pass(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *in, fl_out_t *out, size_t cap);
-/* The counters as JSON members ("rules": [...], "held_overflow": n), no braces. */
+/* The counters as JSON members (seed, held_overflow, held_at_end: frames
+ * still held, never delivered; to_plant_faulted; rules: [...]), no braces. */
 int fl_format_stats(const fl_layer_t *fl, char *buf, size_t len);
 
 #endif
