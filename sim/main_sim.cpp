@@ -230,6 +230,7 @@ int main(int argc, char** argv) {
         }
         const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (g_stop) session.set_exit_reason("signal");
+        if (rc == 1) session.set_exit_reason("bus_error");
         session.write_report(wall_s, "socketcan");
         return rc;
     } catch (const std::invalid_argument& e) {

@@ -126,13 +126,36 @@ def test_the_same_seed_gives_the_same_faults(tmp_path, built):
     assert (a / "truth.csv").read_bytes() != (c / "truth.csv").read_bytes()
 
 
-def test_one_rule_does_not_move_another(tmp_path, built):
-    # Adding a fault to another ID, or another fault class to the same rule,
-    # leaves which frames are dropped where they were.
-    a, b = tmp_path / "a", tmp_path / "b"
-    _, fa, sa = inproc(a, "--fault", "0x181:drop=0.05", duration=1.0)
-    _, fb, sb = inproc(b, "--fault", "0x181:drop=0.05,dup=0.3", "--fault", "0x182:drop=0.5", duration=1.0)
-    assert rule(sa)["dropped"] == rule(sb)["dropped"]
+def delivered(rules, seed=1, cycles=2000, frame_id=0x181):
+    """Which cycles' frame `frame_id` the fault layer let through in its cycle."""
+    import ctypes
+    import fwapp
+    out = (ctypes.c_uint8 * cycles)()
+    specs = (ctypes.c_char_p * len(rules))(*[r.encode() for r in rules])
+    assert fwapp.lib().shim_fault_delivered(specs, len(rules), ctypes.c_uint64(seed), cycles, frame_id, out) == 0
+    return list(out)
+
+
+def test_one_rule_does_not_move_another(built):
+    # Another fault class in the same rule, or a rule for other IDs after
+    # it, leaves the frames a rule drops where they were, frame for frame.
+    alone = delivered(["0x181:drop=0.05"])
+    assert 50 < alone.count(0) < 160
+    assert delivered(["0x181:drop=0.05,flip=0.0,dup=0.3", "0x182:drop=0.5", "flood:n=3,kind=junk"]) == alone
+    assert delivered(["0x181:drop=0.05"], seed=2) != alone
+
+
+def test_the_first_active_rule_takes_a_frame(built):
+    # Two windows for one ID: each rule takes the frames of its own window.
+    got = delivered(["0x181:drop=1,from=100,to=200", "0x181:drop=1,from=300,to=400"], cycles=500)
+    assert [k for k, ok in enumerate(got) if not ok] == list(range(100, 200)) + list(range(300, 400))
+
+
+def test_sync_is_never_taken_by_an_any_id_rule(built):
+    # '*' drops every frame but SYNC: the plant still steps, the feedback is gone.
+    assert delivered(["*:drop=1"], cycles=50)[1:] == [0] * 49
+    assert delivered(["*:drop=1"], cycles=50, frame_id=0x080) == [1] * 50
+    assert delivered(["0x080:drop=1"], cycles=50, frame_id=0x080)[1:] == [0] * 49
 
 
 @pytest.mark.parametrize("spec,words", [
@@ -144,6 +167,9 @@ def test_one_rule_does_not_move_another(tmp_path, built):
     ("flood:kind=junk", "needs n="),
     ("flood:n=1000", "flood n 1..200"),
     ("0x181+:drop=0.1", "ends in '+'"),
+    ("0x080:dup=0.1", "SYNC (0x080) can be dropped or flipped"),
+    ("0x080+0x181:reorder=0.5", "SYNC (0x080) can be dropped or flipped"),
+    ("flood:n=3,kind=replay", "needs id=ID"),
 ])
 def test_a_bad_rule_is_a_bad_argument(tmp_path, built, spec, words):
     r = run([INPROC, "--out", tmp_path, "--fault", spec])
@@ -170,11 +196,15 @@ def test_the_fault_file_becomes_rules(tmp_path):
     ('[[faults.flood]]\nper_cycle = 3\nkind = "replay"\n', "needs 'id'"),
     ('[[faults.flood]]\nper_cycle = 0\n', "'per_cycle' needs an integer 1..200"),
     ('color = 3\n', "unknown key 'color'"),
+    ('', "no rule"),
+    ('[[faults.frames]]\nids = ["feedback"]\ndrop = 0.1\nfrom_s = 1.0\nto_s = 1.0004\n', "at least one cycle"),
+    ('[[faults.frames]]\nids = ["feedback"]\nfrom_s = 1.0\n', "a rule with no fault"),
+    ('[[faults.frames]]\nids = ["SYNC"]\ndelay = 0.1\n', "SYNC can be dropped or flipped"),
 ])
 def test_a_bad_fault_file_names_its_key(tmp_path, body, words):
     f = tmp_path / "bad.toml"
     f.write_text("format = 1\n[faults]\n" + body)
-    with pytest.raises(faults.FaultError, match=None) as e:
+    with pytest.raises(faults.FaultError) as e:
         faults.load(f)
     assert words in str(e.value) and str(f) in str(e.value)
 
@@ -187,6 +217,24 @@ def test_run_with_a_fault_file(tmp_path, built):
     s = json.loads((out / "summary.json").read_text())
     assert s["faults"]["rules"][0]["dropped"] > 0 and s["controller"]["fb_missed"] == s["faults"]["rules"][0]["dropped"]
     assert s["bus_frames_missing"] == 0
+
+
+def test_seventeen_rules_are_a_bad_argument_before_any_file(tmp_path, built):
+    rules = [a for _ in range(17) for a in ("--fault", "0x181:drop=0.1")]
+    r = run([INPROC, "--out", tmp_path / "o", *rules])
+    assert r.returncode == 2 and "at most 16" in r.stderr and not (tmp_path / "o").exists()
+
+
+def test_a_starved_node_ends_the_run_as_biped_fw_does(tmp_path, built):
+    # 20 cycles without any feedback: SAFE after 10, the run over after 20
+    # (exit 5), the files written whole.
+    out = tmp_path / "o"
+    out.mkdir()
+    r = run([INPROC, "--out", out, "--quiet", "--duration", "3", "--mode", "walk",
+             "--fault", f"{FEEDBACK}:drop=1,from=1000,to=1030"])
+    assert r.returncode == 5 and "every device silent for 20 cycles (cycle 1019)" in r.stderr
+    plant = json.loads((out / "plant.json").read_text())
+    assert plant["cycles"] == 1020 and (out / "truth.csv").read_text().endswith("\n")
 
 
 def test_run_refuses_a_missing_fault_file(tmp_path, built):

@@ -4,6 +4,7 @@ parser's own one-line error naming the file, never another exception; and
 every rule a fault file becomes is one the fault layer's C parser takes.
 The C side of these parsers is fuzzed by tools/fuzz/fuzz_parse.c."""
 import ctypes
+import json
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -35,7 +36,8 @@ def toml_value(v) -> str:
         return repr(v)
     if isinstance(v, list):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    return '"' + v.replace("\\\\", "\\\\\\\\").replace('"', '\\\\"').replace("\\n", "\\\\n") + '"'
+    # A JSON string is a TOML basic string: the same escapes.
+    return json.dumps(v)
 
 
 def table(keys):

@@ -67,6 +67,49 @@ def _qemu(tmp_path, *node_args, timeout=120):
     return r.returncode, out
 
 
+def test_the_mcu_node_authenticates_commands(built, elf, tmp_path):
+    """--key read through semihosting: a forged SAFE is counted and ignored,
+    an authentic one taken in its cycle, as on the host."""
+    from biped_hil import protocol, secoc
+    secoc.keygen(tmp_path / "key")
+    key = secoc.load_key(tmp_path / "key")
+    log = _record(built, tmp_path / "stand", duration="0.2")
+    board = m4.Board(["--quiet", "--fb-timeout-ms", "60000", "--key", str(tmp_path / "key")])
+    states, forged, cycle = {}, None, -1
+    try:
+        for can_id, data in m4.read_record(log):
+            if can_id not in m4.NODE_IDS:
+                board.send(can_id, data)
+                continue
+            if can_id == m4.SYNC_ID:
+                cycle += 1
+            elif cycle in (50, 100) and can_id == 0x101:
+                # The cycle's feedback is in and the node has its frames
+                # out: the command reaches it in the next cycle.
+                board.send(*secoc.sign(bytes(16) if cycle == 50 else key, {"fc_counter": cycle, "fc_command": 3},
+                                       cycle))
+            got = board.recv()
+            if got[0] == 0x300:
+                st = protocol.decode(*got)
+                states[st["st_cycle"]] = st["st_state"]
+                forged = st["dg_cmd_forged"] if st["st_diag_sel"] == 8 and 50 < st["st_cycle"] < 100 else forged
+            if cycle == 101 and got[0] == 0x300:
+                break
+    finally:
+        board.close()
+    assert all(states[c] == 1 for c in range(1, 101)) and forged == 1
+    assert states[101] == 2
+
+
+def test_a_key_file_the_mcu_would_share_is_refused(elf, tmp_path):
+    from biped_hil import secoc
+    key = tmp_path / "key"
+    key.write_text("00" * 16 + "\n")
+    key.chmod(0o644)
+    with pytest.raises(secoc.KeyFileError, match="chmod 600"):
+        m4.qemu_argv(tmp_path / "s", ["--key", str(key)])
+
+
 def test_help_names_the_link_and_every_controller_option(elf, tmp_path):
     rc, out = _qemu(tmp_path, "--help")
     assert rc == 0

@@ -29,6 +29,13 @@ def test_cmac_matches_rfc_4493(built, length):
     assert secoc.cmac(RFC_KEY, RFC_MSG[:length]).hex() == RFC_TAGS[length]
 
 
+def test_the_harness_and_the_node_agree_on_the_frame(built):
+    import ctypes
+    layout = (ctypes.c_uint * 3)()
+    fwapp.lib().shim_fw_cmd_layout(layout)
+    assert list(layout) == [secoc.MAC_OFFSET, secoc.MAC_LEN, secoc.AUTH_END - secoc.AUTH_FIRST]
+
+
 def test_cmac_agrees_with_cryptography(built):
     rng = random.Random(4493)
     for _ in range(2000):

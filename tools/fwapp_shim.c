@@ -126,3 +126,58 @@ int shim_fault_rule(const char *spec, char *err, size_t err_len)
     fl_init(&fl, 1);
     return fl_add_rule(&fl, spec, err, err_len);
 }
+
+/* FW_CMD's authenticated layout as the node sees it: MAC offset, MAC
+ * length, bytes the MAC covers after the ID. */
+void shim_fw_cmd_layout(unsigned out[3])
+{
+    out[0] = FW_CMD_MAC_OFFSET;
+    out[1] = FW_CMD_MAC_LEN;
+    out[2] = FW_CMD_AUTH_LEN;
+}
+
+/* Runs `cycles` lockstep cycles of the fault layer with the given rules
+ * (SYNC, then the five feedback frames of the cycle) and marks in
+ * delivered[k] whether frame `id` of cycle k reached the node in cycle k
+ * (SYNC: the plant).
+ * 0, or -1 if a rule is refused. */
+int shim_fault_delivered(const char **rules, int n_rules, uint64_t seed, uint32_t cycles, uint32_t id,
+                         uint8_t *delivered)
+{
+    static fl_layer_t fl;
+    static fl_out_t out[FL_MAX_OUT];
+    static const uint32_t ids[] = { 0x181, 0x182, 0x191, 0x192, 0x1A0 };
+    char err[200];
+    fl_init(&fl, seed);
+    for (int i = 0; i < n_rules; ++i) {
+        if (fl_add_rule(&fl, rules[i], err, sizeof(err)) != 0) {
+            return -1;
+        }
+    }
+    for (uint32_t k = 0; k < cycles; ++k) {
+        fw_frame_t f;
+        memset(&f, 0, sizeof(f));
+        f.id = FL_SYNC_ID;
+        f.len = 5;
+        memcpy(&f.data[1], &k, sizeof(k));
+        delivered[k] = 0;
+        size_t n = fl_pass(&fl, FL_TO_PLANT, &f, out, FL_MAX_OUT);
+        for (size_t j = 0; j < n; ++j) {
+            if (id == FL_SYNC_ID && out[j].frame.id == FL_SYNC_ID && out[j].dir == FL_TO_PLANT) {
+                delivered[k] = 1;
+            }
+        }
+        for (size_t d = 0; d < sizeof(ids) / sizeof(ids[0]); ++d) {
+            f.id = ids[d];
+            f.len = 8;
+            f.data[1] = (uint8_t)k;
+            n = fl_pass(&fl, FL_TO_NODE, &f, out, FL_MAX_OUT);
+            for (size_t j = 0; j < n; ++j) {
+                if (out[j].frame.id == id && out[j].dir == FL_TO_NODE && out[j].frame.data[1] == (uint8_t)k) {
+                    delivered[k] = 1;
+                }
+            }
+        }
+    }
+    return 0;
+}

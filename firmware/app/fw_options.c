@@ -224,3 +224,34 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
     }
     return 0;
 }
+
+static int hex_digit(char c)
+{
+    if (c >= '0' && c <= '9') {
+        return c - '0';
+    }
+    if (c >= 'a' && c <= 'f') {
+        return c - 'a' + 10;
+    }
+    if (c >= 'A' && c <= 'F') {
+        return c - 'A' + 10;
+    }
+    return -1;
+}
+
+int fw_options_key_hex(const char *text, size_t len, uint8_t key[FW_KEY_LEN])
+{
+    if (len > 0 && text[len - 1] == '\n') {
+        --len;
+    }
+    int ok = len == 2u * FW_KEY_LEN;
+    for (size_t i = 0; ok && i < FW_KEY_LEN; ++i) {
+        const int hi = hex_digit(text[2 * i]), lo = hex_digit(text[2 * i + 1]);
+        ok = hi >= 0 && lo >= 0;
+        key[i] = (uint8_t)(ok ? hi * 16 + lo : 0);
+    }
+    if (!ok) {
+        memset(key, 0, FW_KEY_LEN);
+    }
+    return ok;
+}

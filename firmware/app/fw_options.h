@@ -16,6 +16,10 @@ extern const char fw_options_help[];
  * message naming the option and its accepted values in err. */
 int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len);
 
+/* A key file's text, 32 hex digits and an optional newline, into key:
+ * 1, or 0 (key zeroed) for anything else. */
+int fw_options_key_hex(const char *text, size_t len, uint8_t key[FW_KEY_LEN]);
+
 /* 1 and *out: text is a whole decimal number (sign, digits, point,
  * exponent) within [lo, hi]; 0 otherwise. The options' one parser, for
  * the ports' own options too. */

@@ -12,6 +12,8 @@ typedef enum {
     CAN_LINK_IO_ERROR
 } can_link_status_t;
 
+#define CAN_LINK_RCVBUF_BYTES (4 << 20)
+
 typedef struct {
     int fd;
 } can_link_t;

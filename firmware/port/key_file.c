@@ -2,26 +2,14 @@
 #define _POSIX_C_SOURCE 200809L
 #include "key_file.h"
 
+#include "fw_options.h"
+
 #include <errno.h>
 #include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
-
-static int hex_digit(char c)
-{
-    if (c >= '0' && c <= '9') {
-        return c - '0';
-    }
-    if (c >= 'a' && c <= 'f') {
-        return c - 'a' + 10;
-    }
-    if (c >= 'A' && c <= 'F') {
-        return c - 'A' + 10;
-    }
-    return -1;
-}
 
 int key_file_read(const char *path, uint8_t key[FW_KEY_LEN], char *err, size_t err_len)
 {
@@ -47,19 +35,9 @@ int key_file_read(const char *path, uint8_t key[FW_KEY_LEN], char *err, size_t e
     char text[2 * FW_KEY_LEN + 3];
     const ssize_t n = read(fd, text, sizeof(text));
     close(fd);
-    size_t len = n > 0 ? (size_t)n : 0u;
-    if (len > 0 && text[len - 1] == '\n') {
-        --len;
-    }
-    int ok = len == 2u * FW_KEY_LEN;
-    for (size_t i = 0; ok && i < FW_KEY_LEN; ++i) {
-        const int hi = hex_digit(text[2 * i]), lo = hex_digit(text[2 * i + 1]);
-        ok = hi >= 0 && lo >= 0;
-        key[i] = (uint8_t)(ok ? hi * 16 + lo : 0);
-    }
+    const int ok = fw_options_key_hex(text, n > 0 ? (size_t)n : 0u, key);
     memset(text, 0, sizeof(text));
     if (!ok) {
-        memset(key, 0, FW_KEY_LEN);
         snprintf(err, err_len, "--key %s: not a key (32 hex digits and an optional newline); fix: "
                  "'biped-hil keygen %s'", path, path);
         return -1;

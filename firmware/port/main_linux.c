@@ -239,6 +239,97 @@ static void write_stats(const options_t *o, const fw_app_t *app, long long wall_
     fclose(f);
 }
 
+/* The bus, or the reason and its fix on stderr: HOST_EXIT_NO_CAN. */
+static int open_bus(can_link_t *link, const char *iface)
+{
+    char err[256];
+    const can_link_status_t st = can_link_open(link, iface, err, sizeof(err));
+    if (st == CAN_LINK_NO_KERNEL_CAN) {
+        fprintf(stderr, "biped-fw: %s; fix: run it in the VM, '.venv/bin/biped-hil run --transport socketcan' "
+                        "boots one on hosts without CAN\n", err);
+    } else if (st == CAN_LINK_NO_IFACE || st == CAN_LINK_NOT_FD) {
+        fprintf(stderr, "biped-fw: %s; fix: 'make vcan' (creates vcan0 as CAN FD where the vcan module "
+                        "exists), or the VM runner '.venv/bin/biped-hil run --transport socketcan'\n", err);
+    } else if (st != CAN_LINK_OK) {
+        fprintf(stderr, "biped-fw: %s\n", err);
+    }
+    return st == CAN_LINK_OK ? 0 : HOST_EXIT_NO_CAN;
+}
+
+/* One cycle's bus side after fw_app_begin_cycle: the boot handshake in
+ * cycle 0, else SYNC out and the feedback in. 0, or the exit code. */
+static int exchange(can_link_t *link, fw_app_t *app, const options_t *o, const fw_frame_t *sync, long long k)
+{
+    if (k == 0) {
+        const int b = boot(link, app, o, sync);
+        if (b != 0) {
+            fprintf(stderr, b > 0 ? "biped-fw: no device answered SYNC within %.1f s on '%s'; is "
+                                    "biped-sim running on the same interface?\n"
+                                  : "biped-fw: bus I/O error during boot (%.1f s, %s)\n",
+                    o->boot_timeout_s, o->iface);
+            return b > 0 ? EXIT_NO_DEVICES : HOST_EXIT_IO;
+        }
+        return 0;
+    }
+    if (send_all(link, sync, 1) != 0) {
+        return HOST_EXIT_IO;
+    }
+    /* Real time: leave 20 % of the period for the computation and the
+     * command frames. */
+    const long long deadline_ns =
+        can_link_now_ns() + (o->realtime ? CYCLE_NS * 8 / 10 : o->fb_timeout_ms * 1000000LL);
+    return collect_feedback(link, app, deadline_ns) != 0 ? HOST_EXIT_IO : 0;
+}
+
+/* Every device silent long enough that the plant is gone: the message,
+ * and 1. In real time a plant slower than the clock misses whole cycles
+ * by design, so silence has to last a second there; in lockstep every
+ * missed cycle already waited the timeout. */
+static int devices_lost(const fw_app_t *app, const options_t *o, long long k)
+{
+    const uint32_t lost_after = o->realtime ? SILENT_REALTIME_CYCLES : 2u * app->cfg.watchdog_cycles;
+    if (fw_app_silent_cycles(app) < lost_after) {
+        return 0;
+    }
+    fprintf(stderr, "biped-fw: every device silent for %u cycles (cycle %lld): SAFE latched after %u, "
+                    "exiting; is biped-sim still running on '%s'?\n", (unsigned)lost_after, k,
+            (unsigned)app->cfg.watchdog_cycles, o->iface);
+    return 1;
+}
+
+/* The node's cycles until the end, a signal, or a reason to stop: the
+ * exit code. */
+static int run(can_link_t *link, fw_app_t *app, const options_t *o, int timer_fd)
+{
+    fw_frame_t out[8];
+    fw_frame_t sync;
+    for (long long k = 0; !host_stop_requested() && (o->cycles < 0 || k < o->cycles); ++k) {
+        fw_app_begin_cycle(app, &sync);
+        const int rc = exchange(link, app, o, &sync, k);
+        if (rc != 0) {
+            return rc;
+        }
+        const size_t n = fw_app_end_cycle(app, out, sizeof(out) / sizeof(out[0]));
+        if (send_all(link, out, n) != 0) {
+            return HOST_EXIT_IO;
+        }
+        if (devices_lost(app, o, k)) {
+            return FW_EXIT_DEVICES_LOST;
+        }
+        if (!o->quiet && k % 1000 == 0) {
+            fprintf(stderr, "biped-fw: t=%.1f s state=%d faults=0x%x\n", (double)k * 1e-3, (int)app->state,
+                    (unsigned)app->faults);
+        }
+        if (o->realtime) {
+            uint64_t expirations;
+            if (read(timer_fd, &expirations, sizeof(expirations)) < 0 && errno != EINTR) {
+                return HOST_EXIT_IO;
+            }
+        }
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     options_t o;
@@ -246,22 +337,8 @@ int main(int argc, char **argv)
         return HOST_EXIT_USAGE;
     }
     host_stop_install();
-
-    char err[256];
     can_link_t link;
-    const can_link_status_t st = can_link_open(&link, o.iface, err, sizeof(err));
-    if (st == CAN_LINK_NO_KERNEL_CAN) {
-        fprintf(stderr, "biped-fw: %s; fix: run it in the VM, '.venv/bin/biped-hil run --transport socketcan' "
-                        "boots one on hosts without CAN\n", err);
-        return HOST_EXIT_NO_CAN;
-    }
-    if (st == CAN_LINK_NO_IFACE || st == CAN_LINK_NOT_FD) {
-        fprintf(stderr, "biped-fw: %s; fix: 'make vcan' (creates vcan0 as CAN FD where the vcan module "
-                        "exists), or the VM runner '.venv/bin/biped-hil run --transport socketcan'\n", err);
-        return HOST_EXIT_NO_CAN;
-    }
-    if (st != CAN_LINK_OK) {
-        fprintf(stderr, "biped-fw: %s\n", err);
+    if (open_bus(&link, o.iface) != 0) {
         return HOST_EXIT_NO_CAN;
     }
 
@@ -280,70 +357,13 @@ int main(int argc, char **argv)
         struct itimerspec its = { { 0, CYCLE_NS }, { 0, CYCLE_NS } };
         if (timer_fd < 0 || timerfd_settime(timer_fd, 0, &its, NULL) != 0) {
             fprintf(stderr, "biped-fw: cannot start the 1 kHz timer: %s\n", strerror(errno));
-            return 1;
+            return HOST_EXIT_IO;
         }
     }
 
     const long long t0_ns = can_link_now_ns();
-    int rc = 0;
-    fw_frame_t out[8];
-    fw_frame_t sync;
-    long long k = 0;
-    for (; !host_stop_requested() && (o.cycles < 0 || k < o.cycles); ++k) {
-        fw_app_begin_cycle(&app, &sync);
-        long long deadline_ns;
-        if (k == 0) {
-            const int b = boot(&link, &app, &o, &sync);
-            if (b != 0) {
-                fprintf(stderr, b > 0 ? "biped-fw: no device answered SYNC within %.1f s on '%s'; is "
-                                        "biped-sim running on the same interface?\n"
-                                      : "biped-fw: bus I/O error during boot (%.1f s, %s)\n",
-                        o.boot_timeout_s, o.iface);
-                rc = b > 0 ? EXIT_NO_DEVICES : 1;
-                break;
-            }
-        } else {
-            if (send_all(&link, &sync, 1) != 0) {
-                rc = 1;
-                break;
-            }
-            /* Real time: leave 20 % of the period for the computation and
-             * the command frames. */
-            deadline_ns = can_link_now_ns() + (o.realtime ? CYCLE_NS * 8 / 10 : o.fb_timeout_ms * 1000000LL);
-            if (collect_feedback(&link, &app, deadline_ns) != 0) {
-                rc = 1;
-                break;
-            }
-        }
-        const size_t n = fw_app_end_cycle(&app, out, sizeof(out) / sizeof(out[0]));
-        if (send_all(&link, out, n) != 0) {
-            rc = 1;
-            break;
-        }
-        /* In real time a plant slower than the clock misses whole cycles
-         * by design, so silence has to last a second there to mean it is
-         * gone; in lockstep every missed cycle already waited the timeout. */
-        const uint32_t lost_after = o.realtime ? SILENT_REALTIME_CYCLES : 2u * app.cfg.watchdog_cycles;
-        if (fw_app_silent_cycles(&app) >= lost_after) {
-            fprintf(stderr, "biped-fw: every device silent for %u cycles (cycle %lld): SAFE latched after %u, "
-                            "exiting; is biped-sim still running on '%s'?\n", (unsigned)lost_after, k,
-                    (unsigned)app.cfg.watchdog_cycles, o.iface);
-            rc = FW_EXIT_DEVICES_LOST;
-            break;
-        }
-        if (!o.quiet && k % 1000 == 0) {
-            fprintf(stderr, "biped-fw: t=%.1f s state=%d faults=0x%x\n", (double)k * 1e-3, (int)app.state,
-                    (unsigned)app.faults);
-        }
-        if (o.realtime) {
-            uint64_t expirations;
-            if (read(timer_fd, &expirations, sizeof(expirations)) < 0 && errno != EINTR) {
-                rc = 1;
-                break;
-            }
-        }
-    }
-    if (rc == 1) {
+    const int rc = run(&link, &app, &o, timer_fd);
+    if (rc == HOST_EXIT_IO) {
         fprintf(stderr, "biped-fw: bus I/O error on '%s': %s\n", o.iface, strerror(errno));
     }
     write_stats(&o, &app, can_link_now_ns() - t0_ns);

@@ -85,7 +85,7 @@ private:
     std::FILE* truth_ = nullptr;
     BusLog bus_log_;
     bool record_complete_ = false;
-    std::string exit_reason_ = "complete";   // plant.json: complete, no_sync, signal
+    std::string exit_reason_ = "complete";   // plant.json: complete, no_sync, signal, bus_error
     long long stepped_ = 0;
 };
 

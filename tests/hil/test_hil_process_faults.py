@@ -12,10 +12,11 @@ import pytest
 from biped_hil import paths, protocol
 from conftest import ROOT
 from hilutil import open_bus, wait_for
+import fwapp
 
 pytestmark = pytest.mark.hil
 
-WATCHDOG_CYCLES = 10        # fw_config_default()
+WATCHDOG_CYCLES = fwapp.watchdog_cycles()
 EXIT_DEVICES_LOST = 5       # FW_EXIT_DEVICES_LOST
 EXIT_NO_SYNC = 4            # biped-sim: the bus went silent
 STATE_WALK, STATE_SAFE = 3, 2

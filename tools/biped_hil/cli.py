@@ -252,6 +252,11 @@ def cmd_run(args, argv) -> int:
     if out.exists() and not out.is_dir():
         print(f"biped-hil: --out {args.out} is a file, not a directory; name a directory", file=sys.stderr)
         return EXIT_USAGE
+    if args.transport == "socketcan" and plan is not None and vm.host_can_run(args.iface) \
+            and not vm.host_can_run(session.Request.plant_iface):
+        print(f"biped-hil: --faults puts the plant on '{session.Request.plant_iface}', which is missing or not "
+              f"CAN FD; fix: 'IFACE={session.Request.plant_iface} make vcan'", file=sys.stderr)
+        return EXIT_ENV
     if args.transport == "socketcan" and not vm.host_can_run(args.iface):
         if vm.in_vm():
             print(f"biped-hil: no CAN FD interface '{args.iface}' even inside the VM", file=sys.stderr)

@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import protocol
+from .busload import CYCLE_S
 
-CYCLE_S = 1e-3
 # The fault layer's own limits (fault_layer.h), checked here first so that
 # a file's error names its key.
 MAX_RULES = 16
@@ -104,15 +104,17 @@ def _number(where: str, key: str, value, lo: float, hi: float, integer: bool = F
 
 
 def _window(where: str, body: dict) -> list[str]:
+    """from_s/to_s as the layer's cycles: checked as cycles, since a window
+    shorter than one cycle rounds to none."""
     out = []
-    lo = _number(where, "from_s", body.get("from_s", 0.0), 0.0, 1e5)
-    hi = _number(where, "to_s", body.get("to_s", 1e6), 0.0, 1e6)
+    lo = round(_number(where, "from_s", body.get("from_s", 0.0), 0.0, 1e5) / CYCLE_S)
+    hi = round(_number(where, "to_s", body.get("to_s", 1e6), 0.0, 1e6) / CYCLE_S)
     if hi <= lo:
-        raise FaultError(f"{where}: 'to_s' must be after 'from_s'")
+        raise FaultError(f"{where}: 'to_s' must be at least one cycle ({CYCLE_S * 1e3:g} ms) after 'from_s'")
     if "from_s" in body:
-        out.append(f"from={round(lo / CYCLE_S)}")
+        out.append(f"from={lo}")
     if "to_s" in body:
-        out.append(f"to={round(hi / CYCLE_S)}")
+        out.append(f"to={hi}")
     return out
 
 
@@ -122,12 +124,17 @@ def _frame_rule(where: str, body: dict) -> str:
         raise FaultError(f"{where}: unknown key '{sorted(unknown)[0]}' (keys: {', '.join(sorted(_FRAME_KEYS))})")
     if "ids" not in body:
         raise FaultError(f"{where}: 'ids' is required")
+    sync = protocol.database().get_message_by_name("SYNC").frame_id
+    if f"0x{sync:03X}" in _ids(where, body["ids"]).split("+") and any(body.get(k) for k in ("dup", "delay", "reorder")):
+        raise FaultError(f"{where}: SYNC can be dropped or flipped, not duplicated, delayed or reordered "
+                         "(the plant would answer out of the lockstep's order)")
     keys = [f"{k}={_number(where, k, body[k], 0.0, 1.0)!r}" for k in _PROB_KEYS if k in body]
+    if not keys:
+        # It would take its frames from the rules after it and fault none.
+        raise FaultError(f"{where}: a rule with no fault (set one of {', '.join(_PROB_KEYS)})")
     if "delay_cycles" in body:
         keys.append(f"delay_cycles={_number(where, 'delay_cycles', body['delay_cycles'], 1, MAX_DELAY, True)}")
     keys += _window(where, body)
-    if not keys:
-        raise FaultError(f"{where}: a rule with no fault (set one of {', '.join(_PROB_KEYS)})")
     return f"{_ids(where, body['ids'])}:{','.join(keys)}"
 
 
@@ -161,6 +168,8 @@ def from_table(path: Path, table) -> FaultPlan:
         plan.rules += [make(f"{path}: [[faults.{kind}]] #{i + 1}", b) for i, b in enumerate(items)]
     if len(plan.rules) > MAX_RULES:
         raise FaultError(f"{where}: at most {MAX_RULES} rules")
+    if not plan.rules:
+        raise FaultError(f"{where}: no rule ([[faults.frames]] or [[faults.flood]])")
     return plan
 
 

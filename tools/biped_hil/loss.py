@@ -18,6 +18,7 @@ DURATION_S = 10.0
 
 
 def feedback_ids() -> str:
+    """The five device frames as a rule's ID list."""
     return "+".join(f"0x{database().get_message_by_name(n).frame_id:03X}" for n in GROUPS["feedback"])
 
 
@@ -82,6 +83,14 @@ def main(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     ids = feedback_ids()
     calls = [(r, s, ids) for r in rates for s in range(1, args.seeds + 1)]
+    try:
+        return _run_all(args, calls, out)
+    except executor.TaskError as e:
+        print(f"\nbiped-hil loss: a run failed: {e}", file=sys.stderr)
+        return 4
+
+
+def _run_all(args, calls, out: Path) -> int:
     rows = []
     with executor.Pool(args.jobs) as pool:
         for i, (_, row) in enumerate(pool.run(run_one, calls), 1):

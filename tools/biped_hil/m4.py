@@ -49,6 +49,11 @@ def qemu_argv(link_socket: Path, node_args=(), icount: bool = True, elf: Path | 
     bridge), the node's arguments through semihosting. -icount shift=0:
     one instruction per virtual nanosecond, so the board's clock (SysTick)
     counts instructions, not the host's speed."""
+    node_args = list(node_args)
+    if "--key" in node_args[:-1]:
+        # The board reads the file but cannot see its mode: checked here.
+        from . import secoc
+        secoc.load_key(Path(node_args[node_args.index("--key") + 1]))
     args = ",".join(f"arg={a}" for a in ("biped-fw", *node_args))
     argv = [QEMU, "-M", "mps2-an386", "-nographic", "-monitor", "none", "-nodefaults",
             "-chardev", f"socket,id=link,path={link_socket},server=on,wait=on", "-serial", "chardev:link",

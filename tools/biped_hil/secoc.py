@@ -17,9 +17,18 @@ from cryptography.hazmat.primitives.ciphers import algorithms
 from . import protocol
 
 KEY_LEN = 16
-MAC_OFFSET, MAC_LEN = 11, 4      # FW_CMD_MAC_OFFSET, FW_CMD_MAC_LEN (fw_app.h)
-AUTH_FIRST, AUTH_END = 1, 11     # bytes 1..10 (FW_CMD_AUTH_LEN)
 FW_CMD = "FW_CMD"
+
+
+def _mac_field() -> tuple[int, int]:
+    """fc_mac's bytes in FW_CMD, from the DBC (the node's FW_CMD_MAC_OFFSET
+    and FW_CMD_MAC_LEN are checked against them by tests/test_secoc.py)."""
+    sig = protocol.database().get_message_by_name(FW_CMD).get_signal_by_name("fc_mac")
+    return sig.start // 8, sig.length // 8
+
+
+MAC_OFFSET, MAC_LEN = _mac_field()
+AUTH_FIRST, AUTH_END = 1, MAC_OFFSET     # the MAC covers bytes 1 up to itself
 
 
 class KeyFileError(ValueError):

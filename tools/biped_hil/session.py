@@ -196,9 +196,10 @@ def _wait_ready(proc: subprocess.Popen, timeout_s: float, name: str = "biped-sim
             lines.append(line.rstrip())
             if "ready" in line:
                 got.set()
+        got.set()      # it ended: no need to wait out the timeout
     t = threading.Thread(target=reader, daemon=True)
     t.start()
-    if not got.wait(timeout_s):
+    if not got.wait(timeout_s) or not any("ready" in line for line in lines):
         proc.kill()
         raise SessionError(f"{name} did not start: " + " | ".join(lines[-3:]))
     return lines
@@ -216,14 +217,6 @@ def _start_gateway(req: Request):
                           stderr=subprocess.PIPE, text=True)
     _wait_ready(gw, 30, "biped-gateway")
     return gw
-
-
-def _stop_gateway(gw) -> None:
-    if gw is None:
-        return
-    _stop(gw)
-    if gw.returncode != 0:
-        raise SessionError(f"biped-gateway exited with {gw.returncode}")
 
 
 def run_socketcan(req: Request) -> None:
@@ -254,13 +247,16 @@ def run_socketcan(req: Request) -> None:
             raise SessionError("biped-sim did not finish after the controller's last cycle") from e
         if sim.returncode != 0:
             raise SessionError(f"biped-sim exited with {sim.returncode}")
+        _stop(gw)
+        if gw is not None and gw.returncode != 0:
+            raise SessionError(f"biped-gateway exited with {gw.returncode}")
     finally:
         # The node first: no SYNC after it, so the plant's record ends on
         # the node's last frames.
         for p in (fw, sim):
             _stop(p)
         _stop_candump(recorder, log)
-        _stop_gateway(gw)
+        _stop(gw)
 
 
 def _run_m4_node(req: Request) -> subprocess.Popen:

@@ -11,12 +11,17 @@ import sys
 from pathlib import Path
 
 from . import busload, executor, gait_metrics, scenario, session
-from .faults import FaultPlan
+from .faults import GROUPS, FaultPlan
 from .loss import feedback_ids
+from .protocol import database
 
 DURATION_S = 3.0
 FILES = ("summary.json", "plant.json", "fw.json", "truth.csv", "bus.log", "faults.json")
 COUNTER_MAX = 65535          # the node's counters saturate here
+
+
+def _ids(names) -> str:
+    return "+".join(f"0x{database().get_message_by_name(n).frame_id:03X}" for n in names)
 
 
 def draw(soak_seed: int, i: int) -> dict:
@@ -30,9 +35,9 @@ def draw(soak_seed: int, i: int) -> dict:
              f"flip={rng.uniform(0, 0.02):.4f},delay={rng.uniform(0, 0.02):.4f},"
              f"delay_cycles={rng.randint(1, 3)},reorder={rng.uniform(0, 0.1):.4f}"]
     if rng.random() < 0.5:
-        rules.append(f"0x101+0x102:drop={rng.uniform(0, 0.03):.4f}")
+        rules.append(f"{_ids(GROUPS['commands'])}:drop={rng.uniform(0, 0.03):.4f}")
     if rng.random() < 0.3:
-        rules.append(f"flood:n={rng.randint(1, 5)},kind=replay,id=0x1A0")
+        rules.append(f"flood:n={rng.randint(1, 5)},kind=replay,id={_ids(['IMU_DATA'])}")
         rules.append(f"flood:n={rng.randint(1, 5)},kind=junk,id=0x000")
     return {"index": i, "mode": mode, "balance": balance, "stepping": stepping, "push_n": push,
             "push_start_s": round(rng.uniform(1.0, 2.5), 3), "comp": rng.random() < 0.7,
@@ -126,7 +131,11 @@ def _run_kept(setup: dict, base: str) -> dict:
     """run_one in a directory of its own, removed when the session was sound."""
     import shutil
     out = Path(base) / f"{setup['index']:05d}"
-    result = run_one(setup, str(out))
+    try:
+        result = run_one(setup, str(out))
+    except Exception as e:     # a file the checks cannot even read is an inconsistent session, not the soak's end
+        result = {**setup, "fell": None, "model_valid": None,
+                  "problems": [f"{type(e).__name__}: {' '.join(str(e).split())}"]}
     if not result["problems"]:
         shutil.rmtree(out, ignore_errors=True)
     return result
@@ -168,6 +177,14 @@ def main(args) -> int:
     runs = out / "sessions"
     runs.mkdir(exist_ok=True)
     calls = [(draw(args.seed, i), str(runs)) for i in range(args.sessions)]
+    try:
+        return _run_all(args, calls, out)
+    except executor.TaskError as e:
+        print(f"\nbiped-hil soak: a run failed: {e}", file=sys.stderr)
+        return 4
+
+
+def _run_all(args, calls, out: Path) -> int:
     results = []
     with executor.Pool(args.jobs) as pool:
         for k, (_, r) in enumerate(pool.run(_run_kept, calls), 1):

@@ -98,12 +98,17 @@ def _wait(proc: subprocess.Popen, timeout_s: float, stop_file: Path | None) -> i
             proc.kill()
             raise
         stop_file.touch()
-        print("biped-hil: interrupted: stopping the session in the VM", file=sys.stderr, flush=True)
+        print("biped-hil: interrupted: stopping the session in the VM (again to stop the VM at once)",
+              file=sys.stderr, flush=True)
         try:
             return proc.wait(timeout=STOP_WAIT_S)
         except subprocess.TimeoutExpired:
             proc.kill()
             raise VmError(f"the VM did not stop within {STOP_WAIT_S:.0f} s of the interrupt") from None
+        except KeyboardInterrupt:
+            proc.kill()
+            proc.wait()
+            raise VmError("interrupted twice: the VM was stopped at once, its files may end mid-line") from None
         finally:
             stop_file.unlink(missing_ok=True)
 

@@ -158,6 +158,30 @@ static int set_key(fl_rule_t *r, const char *k, size_t kn, const char *v, size_t
     return 0;
 }
 
+/* Whether "key=value,..." sets `key`. */
+static int has_key(const char *s, const char *key)
+{
+    const size_t n = strlen(key);
+    for (const char *p = s; p && *p; p = strchr(p, ',') ? strchr(p, ',') + 1 : NULL) {
+        if (strncmp(p, key, n) == 0 && p[n] == '=') {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* SYNC by name: "*" does not take it (names_sync is 0 for an any-ID rule,
+ * and rule_for keeps SYNC from such a rule). */
+static int names_sync(const fl_rule_t *r)
+{
+    for (unsigned i = 0; i < r->n_ids; ++i) {
+        if (r->ids[i] == FL_SYNC_ID) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
 /* "key=value,key=value" */
 static int parse_keys(fl_rule_t *r, const char *s, char *err, size_t err_len)
 {
@@ -218,6 +242,16 @@ int fl_add_rule(fl_layer_t *fl, const char *spec, char *err, size_t err_len)
     }
     if (r.kind == FL_RULE_FLOOD && r.flood_n == 0) {
         return fail(err, err_len, "'%s': a flood needs n=FRAMES_PER_CYCLE", spec);
+    }
+    if (r.kind == FL_RULE_FLOOD && r.flood == FL_FLOOD_REPLAY && !has_key(colon + 1, "id")) {
+        return fail(err, err_len, "'%s': a replay flood needs id=ID, the frame it repeats", spec);
+    }
+    if (r.kind == FL_RULE_FRAMES && names_sync(&r) && (r.p_dup > 0.0 || r.p_delay > 0.0 || r.p_reorder > 0.0)) {
+        /* A second, late or moved SYNC makes the plant answer where the
+         * node is still sending: its order would be the sockets', not the
+         * lockstep's. SYNC may be lost or corrupted only. */
+        return fail(err, err_len, "'%s': SYNC (0x080) can be dropped or flipped, not duplicated, delayed or "
+                    "reordered", spec);
     }
     r.rng = mix_seed(fl->seed ^ mix_seed(fl->n_rules + 1u));
     fl->rules[fl->n_rules++] = r;
@@ -319,14 +353,16 @@ static void on_new_cycle(fl_layer_t *fl, sink_t *s, uint32_t cycle)
     }
 }
 
+/* The first frame rule that names the ID and is active this cycle; an
+ * any-ID rule takes every frame but SYNC. */
 static fl_rule_t *rule_for(fl_layer_t *fl, uint32_t id)
 {
     for (unsigned i = 0; i < fl->n_rules; ++i) {
         fl_rule_t *r = &fl->rules[i];
-        if (r->kind != FL_RULE_FRAMES) {
+        if (r->kind != FL_RULE_FRAMES || !active(r, fl->cycle)) {
             continue;
         }
-        if (r->n_ids == 0) {
+        if (r->n_ids == 0 && id != FL_SYNC_ID) {
             return r;
         }
         for (unsigned j = 0; j < r->n_ids; ++j) {
@@ -409,7 +445,7 @@ size_t fl_pass(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *in, fl_out_t *out
     release(fl, &s, fl->n_held, FL_BEFORE_NEXT, dir, 0);
     const unsigned held_before = fl->n_held;
     fl_rule_t *r = rule_for(fl, in->id);
-    if (r && active(r, fl->cycle)) {
+    if (r) {
         apply_rule(fl, r, &s, dir, *in);
     } else {
         emit(&s, dir, in);

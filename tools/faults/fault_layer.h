@@ -55,8 +55,9 @@ typedef struct {
     fl_counts_t n;
 } fl_rule_t;
 
-/* When a held frame goes out. Every held frame goes out at the next SYNC
- * at the latest. */
+/* When a held frame goes out: a delayed one at its release cycle's SYNC;
+ * the others behind or ahead of the next frame of their direction, at the
+ * next SYNC at the latest. */
 enum {
     FL_AT_SYNC = 0,        /* delayed: at the SYNC of its release cycle */
     FL_AFTER_NEXT = 1,     /* reordered: behind the next frame of its direction */
@@ -93,7 +94,8 @@ typedef struct {
 #define FL_MAX_OUT (FL_MAX_HELD + FL_MAX_RULES * FL_MAX_FLOOD + 1u)
 
 void fl_init(fl_layer_t *fl, uint64_t seed);
-/* Adds one rule from its text (docs/faults.md), e.g.
+/* Adds one rule from its text (docs/faults.md; the first rule that names a
+ * frame's ID and is active in the cycle takes the frame), e.g.
  * "0x181+0x182:drop=0.01,from=1000" or "flood:n=20,kind=replay,id=0x181".
  * 0 on success; -1 with a one-line reason in err. */
 int fl_add_rule(fl_layer_t *fl, const char *spec, char *err, size_t err_len);

@@ -100,11 +100,16 @@ static void fuzz_options(char **s, size_t n)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static char text[MAX_INPUT + 1];
     if (size < 1) {
         return 0;
     }
+    /* A buffer of the input's own size, so that a parser reading past a
+     * string's end is caught by ASan rather than reading stale bytes. */
     const size_t len = size - 1 < MAX_INPUT ? size - 1 : MAX_INPUT;
+    char *text = malloc(len + 1);
+    if (!text) {
+        return 0;
+    }
     memcpy(text, data + 1, len);
     text[len] = '\0';
     char *strings[MAX_STRINGS];
@@ -114,5 +119,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     } else {
         fuzz_options(strings, n);
     }
+    free(text);
     return 0;
 }

@@ -38,6 +38,11 @@ constexpr const char* kProg = "biped-inproc";
 volatile sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
+// As biped-fw in lockstep: every device silent for twice the watchdog's
+// cycles ends the run (FW_EXIT_DEVICES_LOST), so that a fault plan that
+// starves the node ends the same on both transports.
+bool g_devices_lost = false;
+
 devices::Frame to_device(const fw_frame_t& f) {
     devices::Frame d;
     d.id = f.id;
@@ -123,7 +128,8 @@ void usage(std::FILE* out) {
                  "  --quiet               no progress on stderr\n"
                  "%s"
                  "  --help                this text\n\n"
-                 "exit codes: 0 session complete, 1 file error, 2 bad arguments, 5 (--scan) no common prefix\n",
+                 "exit codes: 0 session complete, 1 file error, 2 bad arguments, 5 every device went silent\n"
+                 "            (SAFE latched, as biped-fw) or (--scan) no common prefix\n",
                  devices::session_options_help(), fw_options_help);
 }
 
@@ -193,6 +199,13 @@ long long run_cycles(devices::PlantSession& session, fw_app_t& app, Link& link, 
         const size_t n = fw_app_end_cycle(&app, out, sizeof(out) / sizeof(out[0]));
         for (size_t i = 0; i < n; ++i) link.to_plant(out[i]);
         trace.row(k, app);
+        if (fw_app_silent_cycles(&app) >= 2u * app.cfg.watchdog_cycles) {
+            std::fprintf(stderr, "%s: every device silent for %u cycles (cycle %lld): SAFE latched after %u, "
+                                 "exiting\n", kProg, 2u * app.cfg.watchdog_cycles, k, app.cfg.watchdog_cycles);
+            g_devices_lost = true;
+            ++k;
+            break;
+        }
         ranges.observe(app, !session.plant().fall().fell && session.plant().validity().valid());
         if (!quiet && k % 1000 == 999) std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (k + 1) * 1e-3);
     }
@@ -301,10 +314,8 @@ bool parse_scans(const std::string& text, std::vector<Scan>& scans) {
     return !scans.empty();
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-    devices::SessionOptions opt;
+// The runner's own options, beside the plant's and the controller's.
+struct RunnerOptions {
     std::string trace_path, audit_path;
     bool autostart = true;
     std::vector<Scan> scans;
@@ -312,76 +323,98 @@ int main(int argc, char** argv) {
     std::vector<std::string> fault_rules;
     unsigned long long fault_seed = 1;
     fw_config_t cfg;
-    fw_config_default(&cfg);
+    fl_layer_t probe;   // every --fault so far, so that a bad rule (or one too many) is a bad argument
+
+    RunnerOptions() {
+        fw_config_default(&cfg);
+        fl_init(&probe, 0);
+    }
+};
+
+// --fault RULE, --fault-seed N: 1 taken, 0 not these, -1 a bad value.
+int parse_fault_option(RunnerOptions& o, int n, char** v, int& i, std::string& err) {
+    const std::string a = v[i];
+    if (a != "--fault" && a != "--fault-seed") return 0;
+    if (i + 1 >= n) {
+        err = a + " needs a value";
+        return -1;
+    }
+    const std::string value = v[++i];
+    if (a == "--fault") {
+        char msg[200];
+        if (fl_add_rule(&o.probe, value.c_str(), msg, sizeof(msg)) != 0) {
+            err = std::string("--fault: ") + msg;
+            return -1;
+        }
+        o.fault_rules.push_back(value);
+        return 1;
+    }
+    long seed = 0;
+    if (!cli::parse_long(value.c_str(), seed) || seed < 0) {
+        err = "--fault-seed needs an integer >= 0, got '" + value + "'";
+        return -1;
+    }
+    o.fault_seed = static_cast<unsigned long long>(seed);
+    return 1;
+}
+
+// --scan LIST, --scan-max N.
+int parse_scan_option(RunnerOptions& o, int n, char** v, int& i, std::string& err) {
+    const std::string a = v[i];
+    if (a != "--scan" && a != "--scan-max") return 0;
+    if (i + 1 >= n) {
+        err = a + " needs a value";
+        return -1;
+    }
+    const std::string value = v[++i];
+    if (a == "--scan" && !parse_scans(value, o.scans)) {
+        err = "--scan needs a list of on+, on-, off+, off-, got '" + value + "'";
+        return -1;
+    }
+    long m = 0;
+    if (a == "--scan-max" && (!cli::parse_long(value.c_str(), m) || m < 1 || m > 1000)) {
+        err = "--scan-max needs an integer 1..1000, got '" + value + "'";
+        return -1;
+    }
+    if (a == "--scan-max") o.scan_max_n = static_cast<int>(m);
+    return 1;
+}
+
+// Every option that is not the plant's: the controller's (fw_options,
+// their one home), then the runner's own.
+int parse_runner_option(RunnerOptions& o, int n, char** v, int& i, std::string& err) {
+    const std::string a = v[i];
+    if (a == "--no-autostart") {
+        o.autostart = false;
+        return 1;
+    }
+    char msg[160] = "";
+    const int r = fw_options_apply(&o.cfg, v[i], i + 1 < n ? v[i + 1] : nullptr, msg, sizeof(msg));
+    if (r != 0) {
+        if (r < 0) err = msg;
+        else ++i;
+        return r;
+    }
+    int taken = parse_fault_option(o, n, v, i, err);
+    if (taken == 0) taken = parse_scan_option(o, n, v, i, err);
+    if (taken != 0) return taken;
+    if ((a != "--trace" && a != "--range-audit") || i + 1 >= n) return 0;
+    (a == "--trace" ? o.trace_path : o.audit_path) = v[++i];
+    return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    devices::SessionOptions opt;
+    static RunnerOptions ro;
     const int rc = devices::parse_session_args(
         kProg, argc, argv, opt,
-        [&](int n, char** v, int& i, std::string& err) {
-            const std::string a = v[i];
-            if (a == "--no-autostart") {
-                autostart = false;
-                return 1;
-            }
-            char msg[160] = "";
-            const int r = fw_options_apply(&cfg, v[i], i + 1 < n ? v[i + 1] : nullptr, msg, sizeof(msg));
-            if (r != 0) {
-                if (r < 0) {
-                    err = msg;
-                    return -1;
-                }
-                ++i;
-                return 1;
-            }
-            if (a == "--fault" || a == "--fault-seed") {
-                if (i + 1 >= n) {
-                    err = a + " needs a value";
-                    return -1;
-                }
-                const std::string value = v[++i];
-                if (a == "--fault") {
-                    // Checked here, so that a bad rule is a bad argument.
-                    static fl_layer_t probe;
-                    char msg[200];
-                    fl_init(&probe, 0);
-                    if (fl_add_rule(&probe, value.c_str(), msg, sizeof(msg)) != 0) {
-                        err = std::string("--fault: ") + msg;
-                        return -1;
-                    }
-                    fault_rules.push_back(value);
-                    return 1;
-                }
-                long s = 0;
-                if (!cli::parse_long(value.c_str(), s) || s < 0) {
-                    err = "--fault-seed needs an integer >= 0, got '" + value + "'";
-                    return -1;
-                }
-                fault_seed = static_cast<unsigned long long>(s);
-                return 1;
-            }
-            if (a == "--scan" || a == "--scan-max") {
-                if (i + 1 >= n) {
-                    err = a + " needs a value";
-                    return -1;
-                }
-                const std::string value = v[++i];
-                if (a == "--scan" && !parse_scans(value, scans)) {
-                    err = "--scan needs a list of on+, on-, off+, off-, got '" + value + "'";
-                    return -1;
-                }
-                long m = 0;
-                if (a == "--scan-max" && (!cli::parse_long(value.c_str(), m) || m < 1 || m > 1000)) {
-                    err = "--scan-max needs an integer 1..1000, got '" + value + "'";
-                    return -1;
-                }
-                if (a == "--scan-max") scan_max_n = static_cast<int>(m);
-                return 1;
-            }
-            if ((a != "--trace" && a != "--range-audit") || i + 1 >= n) return 0;
-            (a == "--trace" ? trace_path : audit_path) = v[++i];
-            return 1;
-        },
+        [&](int n, char** v, int& i, std::string& err) { return parse_runner_option(ro, n, v, i, err); },
         usage);
     if (rc >= 0) return rc;
-    if (!scans.empty() && (scan_max_n == 0 || !opt.bus_log.empty() || !trace_path.empty() || !audit_path.empty())) {
+    if (!ro.scans.empty() &&
+        (ro.scan_max_n == 0 || !opt.bus_log.empty() || !ro.trace_path.empty() || !ro.audit_path.empty())) {
         std::fprintf(stderr, "%s: --scan needs --scan-max N and takes no --bus-log, --trace or --range-audit "
                              "(see --help)\n",
                      kProg);
@@ -389,17 +422,17 @@ int main(int argc, char** argv) {
     }
     try {
         devices::PlantSession session(opt);
-        Trace trace(trace_path);
-        audit::RangeAudit ranges(audit_path);
-        cfg.autostart = autostart;
+        Trace trace(ro.trace_path);
+        audit::RangeAudit ranges(ro.audit_path);
+        ro.cfg.autostart = ro.autostart;
         static fw_app_t app;
-        if (!scans.empty()) cfg.comp.enabled = 1;   // the prefix must show whether the compensator acts
-        fw_app_init(&app, &cfg);
+        if (!ro.scans.empty()) ro.cfg.comp.enabled = 1;   // the prefix must show whether the compensator acts
+        fw_app_init(&app, &ro.cfg);
         Link link(session, app);
-        if (!fault_rules.empty()) {
-            link.enable_faults(fault_seed);
+        if (!ro.fault_rules.empty()) {
+            link.enable_faults(ro.fault_seed);
             char msg[200];
-            for (const std::string& r : fault_rules)
+            for (const std::string& r : ro.fault_rules)
                 if (fl_add_rule(link.faults(), r.c_str(), msg, sizeof(msg)) != 0)
                     throw std::invalid_argument(std::string("--fault: ") + msg);
         }
@@ -407,7 +440,7 @@ int main(int argc, char** argv) {
         std::signal(SIGINT, on_signal);
         std::signal(SIGTERM, on_signal);
         const auto t0 = std::chrono::steady_clock::now();
-        if (!scans.empty()) {
+        if (!ro.scans.empty()) {
             // The last cycle whose sub-steps all precede the push window.
             const long long fork_k = static_cast<long long>(std::floor(opt.plant.push_start_s / 1e-3 + 1e-9));
             const long long k = run_cycles(session, app, link, trace, ranges, opt.quiet, 0, fork_k);
@@ -415,14 +448,15 @@ int main(int argc, char** argv) {
                 std::fprintf(stderr, "%s: the compensator acted before the push: the runs share no prefix\n", kProg);
                 return kExitNotShareable;
             }
-            for (const Scan& s : scans) run_scan(session, app, link, s, scan_max_n, opt.out_dir, k);
+            for (const Scan& s : ro.scans) run_scan(session, app, link, s, ro.scan_max_n, opt.out_dir, k);
             return 0;
         }
         run_cycles(session, app, link, trace, ranges, opt.quiet, 0, std::numeric_limits<long long>::max());
         ranges.write();
+        if (g_stop) session.set_exit_reason("signal");
         write_reports(session, app, link, opt.out_dir,
                       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        return 0;
+        return g_devices_lost ? FW_EXIT_DEVICES_LOST : 0;
     } catch (const std::invalid_argument& e) {
         // An impossible parameter is a bad argument, not a crash.
         std::fprintf(stderr, "%s: %s\n", kProg, e.what());

@@ -1,5 +1,7 @@
 #include "board.h"
 
+#include <string.h>
+
 /* CMSDK APB UART0 (ARM DDI 0479, the AN386 memory map). */
 #define UART0_BASE 0x40004000u
 #define UART_DATA (*(volatile uint32_t *)(UART0_BASE + 0x00u))
@@ -25,7 +27,10 @@
 #define TICKS_PER_MS (BOARD_TICK_HZ / 1000u)
 
 /* Arm semihosting operations. */
+#define SYS_OPEN 0x01u
+#define SYS_CLOSE 0x02u
 #define SYS_WRITE0 0x04u
+#define SYS_READ 0x06u
 #define SYS_GET_CMDLINE 0x15u
 #define SYS_EXIT_EXTENDED 0x20u
 #define ADP_STOPPED_APPLICATION_EXIT 0x20026u
@@ -114,6 +119,22 @@ int board_cmdline(char *buf, size_t len, char **argv, int max_args)
     }
     argv[argc] = 0;
     return argc;
+}
+
+int board_read_file(const char *path, uint8_t *buf, size_t cap)
+{
+    /* Mode 0 is "r"; the name's length excludes its NUL. */
+    const uint32_t open_block[3] = { (uint32_t)(uintptr_t)path, 0u, (uint32_t)strlen(path) };
+    const uint32_t handle = semihost(SYS_OPEN, open_block);
+    if (handle == 0xFFFFFFFFu) {
+        return -1;
+    }
+    const uint32_t read_block[3] = { handle, (uint32_t)(uintptr_t)buf, (uint32_t)cap };
+    /* SYS_READ answers the bytes it did not read. */
+    const uint32_t not_read = semihost(SYS_READ, read_block);
+    const uint32_t close_block[1] = { handle };
+    (void)semihost(SYS_CLOSE, close_block);
+    return not_read > cap ? -1 : (int)(cap - not_read);
 }
 
 void board_puts(const char *text)

@@ -32,6 +32,9 @@ int board_cmdline(char *buf, size_t len, char **argv, int max_args);
 
 /* A line to the host's console (semihosting SYS_WRITE0). */
 void board_puts(const char *text);
+/* Up to cap bytes of a host file through semihosting: the bytes read, or
+ * -1 if it cannot be opened or read. */
+int board_read_file(const char *path, uint8_t *buf, size_t cap);
 
 /* Ends the emulation with this exit code (semihosting SYS_EXIT_EXTENDED). */
 void board_exit(int code) __attribute__((noreturn));

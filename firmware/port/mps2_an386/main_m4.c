@@ -23,6 +23,8 @@ typedef struct {
     int quiet;
     int profile;
     fw_config_t cfg;
+    int key_set;
+    uint8_t key[FW_KEY_LEN];
 } options_t;
 
 static const char k_usage[] =
@@ -37,7 +39,9 @@ static const char k_usage[] =
     "  --no-autostart        stay in STANDBY until FW_CMD says STAND\n"
     "  --quiet               no progress on the console\n"
     "  --profile             one line per cycle on the console, 'cost K TICKS': the system clock's ticks\n"
-    "                        the node spent in cycle K (fw_app's work, not the link's framing)\n";
+    "                        the node spent in cycle K (fw_app's work, not the link's framing)\n"
+    "  --key FILE            FW_CMD's AES-128 key, 32 hex digits, read through semihosting (the host\n"
+    "                        side checks the file's mode 0600); without it no FW_CMD is taken\n";
 
 /* Whole numbers: within float's exact integers (2^24). */
 static int parse_count(const char *text, real_t lo, real_t hi, real_t *out)
@@ -57,7 +61,7 @@ static void fail_usage(const char *a, const char *b)
  * with the host build), then the port's own. 0, or -1 after a message. */
 static int parse_options(int argc, char **argv, options_t *o)
 {
-    *o = (options_t){ -1, 200u, 10000u, 1, 0, 0, { 0 } };
+    *o = (options_t){ -1, 200u, 10000u, 1, 0, 0, { 0 }, 0, { 0 } };
     fw_config_default(&o->cfg);
     char err[160];
     for (int i = 1; i < argc; ++i) {
@@ -92,6 +96,16 @@ static int parse_options(int argc, char **argv, options_t *o)
             o->quiet = 1;
         } else if (strcmp(a, "--profile") == 0) {
             o->profile = 1;
+        } else if (strcmp(a, "--key") == 0 && v) {
+            char text[2u * FW_KEY_LEN + 3u];
+            const int n = board_read_file(v, (uint8_t *)text, sizeof(text));
+            o->key_set = n > 0 && fw_options_key_hex(text, (size_t)n, o->key);
+            memset(text, 0, sizeof(text));
+            if (!o->key_set) {
+                fail_usage("--key: cannot read a key (32 hex digits) from ", v);
+                return -1;
+            }
+            ++i;
         } else {
             fail_usage("unknown option or bad value: ", a);
             return -1;
@@ -184,6 +198,10 @@ int main(void)
     o.cfg.autostart = o.autostart;
     static fw_app_t app;
     fw_app_init(&app, &o.cfg);
+    if (o.key_set) {
+        fw_app_set_key(&app, o.key);
+        memset(o.key, 0, sizeof(o.key));
+    }
     if (!o.quiet) {
         board_puts("biped-fw (m4): up, SYNC master on UART0\n");
     }
