@@ -1,38 +1,42 @@
 """The plant dies mid-session: the firmware reaches SAFE exactly after the
-documented number of missed cycles, and then commands zero torque."""
+documented number of missed cycles, and then commands zero torque until
+it ends the run (exit 5, docs/firmware.md)."""
 import time
 
-import cantools.logreader
 import pytest
 
 from biped_hil import protocol
 
+import fwapp
 from hilutil import Session, open_bus, wait_for
 
 pytestmark = pytest.mark.hil
 
-WATCHDOG_CYCLES = 10       # fw_config_default(), docs/firmware.md
+WATCHDOG_CYCLES = fwapp.watchdog_cycles()
 STATE_STAND, STATE_SAFE = 1, 2
+STATUS, CMD_L, CMD_R = 0x300, 0x101, 0x102
 
 
 def test_plant_stop_trips_the_watchdog(vcan, tmp_path):
-    s = Session(tmp_path / "wd", duration_s=60, fw_args=["--fb-timeout-ms", "50"], record=True)
+    s = Session(tmp_path / "wd", duration_s=60, fw_args=["--fb-timeout-ms", "50"])
+    statuses, commands = [], []
     try:
-        # Run until the node has completed some hundreds of cycles, however
-        # slow the (emulated) machine: the bus says how far it got.
-        with open_bus([0x300]) as bus:
+        # python-can, not a recorder: an observer in the emulated VM can
+        # fall behind, and the node's last cycles are the point here.
+        with open_bus([STATUS, CMD_L, CMD_R]) as bus:
+            # Run until the node has completed some hundreds of cycles, however
+            # slow the (emulated) machine: the bus says how far it got.
             deadline = time.monotonic() + 120.0
-            while protocol.decode(0x300, wait_for(bus, 0x300).data)["st_cycle"] < 300:
+            while protocol.decode(STATUS, wait_for(bus, STATUS).data)["st_cycle"] < 300:
                 assert time.monotonic() < deadline, "the session did not reach cycle 300 in 120 s"
             s.sim.kill()
             s.sim.wait()
-            # 10 cycles x 50 ms of waiting: until the node says SAFE on the
-            # bus, however loaded the (emulated) machine is, then a second
-            # for candump to write what it received.
-            deadline = time.monotonic() + 60.0
-            while protocol.decode(0x300, wait_for(bus, 0x300).data)["st_state"] != STATE_SAFE:
-                assert time.monotonic() < deadline, "the node did not reach SAFE within 60 s of the plant's death"
-        time.sleep(1.0)
+            # 20 cycles x 50 ms of waiting, however loaded the machine, then
+            # whatever the queue still holds.
+            s.fw.wait(timeout=120)
+            while (m := bus.recv(timeout=0.5)) is not None:
+                d = protocol.decode(m.arbitration_id, m.data)
+                (statuses if m.arbitration_id == STATUS else commands).append(d)
     finally:
         fw, _ = s.stop()
     last_complete = fw["last_complete_cycle"]
@@ -40,22 +44,14 @@ def test_plant_stop_trips_the_watchdog(vcan, tmp_path):
     assert fw["state"] == STATE_SAFE
     assert fw["faults"] & 0x1F == 0x1F       # every device's watchdog bit
 
-    statuses, commands = [], []
-    for _, f in cantools.logreader.Parser(open(s.out / "bus.log")).iterlines():
-        if f is None:
-            continue
-        if f.frame_id == 0x300:
-            statuses.append(protocol.decode(f.frame_id, f.data))
-        elif f.frame_id in (0x101, 0x102):
-            commands.append((f.frame_id, protocol.decode(f.frame_id, f.data)))
     by_cycle = {d["st_cycle"]: d for d in statuses}
     first_safe = min(c for c, d in by_cycle.items() if d["st_state"] == STATE_SAFE)
     assert by_cycle[last_complete]["st_state"] == STATE_STAND
     assert first_safe - last_complete == WATCHDOG_CYCLES
     # After the trip the drives get zero torque (no fresh velocity to damp with).
     safe_counters = {c & 0xFF for c in by_cycle if c >= first_safe}
-    tail = [d for fid, d in commands[-10:]]
-    assert tail, "no command frames after the trip"
+    tail = commands[-10:]
+    assert len(tail) == 10, "no command frames after the trip"
     for d in tail:
         counter = d.get("cmd_l_counter", d.get("cmd_r_counter"))
         assert counter in safe_counters
