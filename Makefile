@@ -75,8 +75,8 @@ help:
 	@echo "make firmware the node for a Cortex-M4F (QEMU mps2-an386): build/m4/biped-fw.elf, .bin, .map, size.txt, budget.txt (flash, RAM, stack)"
 	@echo "make q16     the Q16.16 build of the compensator and touchdown law, beside the float one (build/q16/;"
 	@echo "             make firmware REAL=q16 for its ELF, build/q16/m4/)"
-	@echo "make fuzz    the receive path (SECONDS, default 60) and the file parsers (PARSE_SECONDS, default 60)"
-	@echo "             under libFuzzer + ASan/UBSan: build/fuzz/report.md"
+	@echo "make fuzz    the receive path (SECONDS, default 60, in FUZZ_JOBS processes, default 1) and the file"
+	@echo "             parsers (PARSE_SECONDS, default 60) under libFuzzer + ASan/UBSan: build/fuzz/report.md"
 	@echo "make audit   the range audit of the core's state and outputs, for fixed point (out/audit)"
 	@echo "make sanitize the host binaries under ASan and UBSan (build/asan/), which make test runs"
 	@echo "make loss    the largest random feedback loss the walk survives (out/loss/report.md)"
@@ -279,13 +279,22 @@ $(FUZZ)/corpus/.seeded: $(BUILD)/biped-inproc tools/fuzz/seed_corpus.py
 	$(BUILD)/biped-inproc --out $(FUZZ)/walk --quiet --no-truth --duration 3 --mode walk --bus-log $(FUZZ)/walk/bus.log
 	rm -rf $(FUZZ)/corpus && $(PY) tools/fuzz/seed_corpus.py $(FUZZ)/walk/bus.log $(FUZZ)/corpus --walk
 	@touch $@
+# FUZZ_JOBS=N: the receive path in N processes at once (libFuzzer's -jobs,
+# a log each in build/fuzz/jobs/), sharing one corpus; the report sums them.
+FUZZ_JOBS ?= 1
 fuzz: fuzz-build
 	@mkdir -p $(FUZZ)/found $(FUZZ)/parse-found
-	$(FUZZ)/fuzz-rx -max_total_time=$(SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/ \
-	    $(FUZZ)/found $(FUZZ)/corpus 2>&1 | tee $(FUZZ)/fuzz.log | grep -E "^(#[0-9]+.*(pulse|DONE)|Done|stat::)"
+	@rm -rf $(FUZZ)/jobs && mkdir -p $(FUZZ)/jobs
+	if [ $(FUZZ_JOBS) -gt 1 ]; then \
+	    cd $(FUZZ)/jobs && ../fuzz-rx -jobs=$(FUZZ_JOBS) -workers=$(FUZZ_JOBS) -max_total_time=$(SECONDS) \
+	        -print_final_stats=1 -artifact_prefix=../ ../found ../corpus >/dev/null 2>&1; \
+	else \
+	    $(FUZZ)/fuzz-rx -max_total_time=$(SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/ \
+	        $(FUZZ)/found $(FUZZ)/corpus 2>&1 | tee $(FUZZ)/jobs/fuzz-0.log | grep -E "^(#[0-9]+.*(pulse|DONE)|Done|stat::)"; \
+	fi
 	$(FUZZ)/fuzz-parse -max_total_time=$(PARSE_SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/parse- \
 	    $(FUZZ)/parse-found $(FUZZ)/parse-corpus 2>&1 | tee $(FUZZ)/fuzz-parse.log | grep -E "^(Done|stat::)"
-	$(PY) -m biped_hil.fuzz_report $(FUZZ)/fuzz.log $(FUZZ)/fuzz-parse.log $(FUZZ)/report.md
+	$(PY) -m biped_hil.fuzz_report $(FUZZ)/jobs/fuzz-*.log $(FUZZ)/fuzz-parse.log $(FUZZ)/report.md
 
 # MuJoCo is the benchmark's reference only: installed here, not by setup.
 bench: all

@@ -39,7 +39,10 @@ def read_status_counters(timeout_s=60.0) -> dict:
 def test_bad_frames_are_rejected_and_counted(vcan, tmp_path):
     secoc.keygen(tmp_path / "key")
     key = secoc.load_key(tmp_path / "key")
-    s = Session(tmp_path / "bad", duration_s=60, fw_args=["--key", str(tmp_path / "key")])
+    # No frame of this session is lost, so a long feedback timeout costs
+    # nothing; a short one lets a machine busy with another session make the
+    # plant late, and its late answers would count as stale.
+    s = Session(tmp_path / "bad", duration_s=60, fw_args=["--key", str(tmp_path / "key"), "--fb-timeout-ms", "20000"])
     try:
         with open_bus([LEG_FB_L]) as listen:
             old = bytes(wait_for(listen, LEG_FB_L).data)   # a frame of an earlier cycle, for replay

@@ -16,8 +16,14 @@ def stats(log_text: str) -> dict:
     return out
 
 
-HARNESSES = {"fuzz.log": "the node's receive path (`tools/fuzz/fuzz_rx.c`)",
-             "fuzz-parse.log": "the parsers the scenario and fault files feed (`tools/fuzz/fuzz_parse.c`)"}
+HARNESSES = {"receive": "the node's receive path (`tools/fuzz/fuzz_rx.c`)",
+             "parse": "the parsers the scenario and fault files feed (`tools/fuzz/fuzz_parse.c`)"}
+
+
+def harness_of(log: Path) -> str:
+    """fuzz-parse.log is the parsers'; every other log (fuzz.log, a job's
+    fuzz-N.log) the receive path's."""
+    return "parse" if log.name == "fuzz-parse.log" else "receive"
 
 
 def main(argv) -> int:
@@ -30,16 +36,23 @@ def main(argv) -> int:
             print(f"fuzz_report: {log} is missing: run 'make fuzz'", file=sys.stderr)
             return 3
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    md = ["# Fuzz report", "", f"libFuzzer with ASan and UBSan, commit `{commit}`.", "",
-          "| harness | executions | per second | new inputs kept | peak memory | crashes or sanitizer reports |",
-          "|---|---|---|---|---|---|"]
+    md = ["# Fuzz report", "", f"libFuzzer with ASan and UBSan, commit `{commit}`; a harness run in several "
+          "processes (make fuzz FUZZ_JOBS=N) is summed over them.", "",
+          "| harness | processes | executions | per second | new inputs kept | peak memory | crashes or sanitizer reports |",
+          "|---|---|---|---|---|---|---|"]
     crashed = False
-    for log in logs:
-        s = stats(log.read_text(errors="replace"))
-        crashed |= s["crashed"]
-        md.append(f"| {HARNESSES.get(log.name, log.name)} | {s.get('number_of_executed_units', 0):,} "
-                  f"| {s.get('average_exec_per_sec', 0):,} | {s.get('new_units_added', 0):,} "
-                  f"| {s.get('peak_rss_mb', 0)} MB | {'YES: see ' + str(log) if s['crashed'] else 'none'} |")
+    for key, title in HARNESSES.items():
+        group = [log for log in logs if harness_of(log) == key]
+        if not group:
+            continue
+        runs = [stats(log.read_text(errors="replace")) for log in group]
+        bad = [str(log) for log, s in zip(group, runs) if s["crashed"]]
+        crashed |= bool(bad)
+        total = lambda k: sum(s.get(k, 0) for s in runs)     # noqa: E731
+        md.append(f"| {title} | {len(runs)} | {total('number_of_executed_units'):,} "
+                  f"| {total('average_exec_per_sec'):,} | {total('new_units_added'):,} "
+                  f"| {max(s.get('peak_rss_mb', 0) for s in runs)} MB "
+                  f"| {'YES: see ' + ', '.join(bad) if bad else 'none'} |")
     md.append("")
     report.write_text("\n".join(md))
     print("\n".join(md))

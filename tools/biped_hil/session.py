@@ -30,6 +30,15 @@ VALIDITY_KEYS = ("model_valid", "model_invalid_reasons", "pad_max_penetration_m"
                  "joint_stop_max_torque_nm")
 
 
+# Lockstep's wait for a cycle's feedback. Nothing is lost in a session
+# without faults, so the wait only has to outlast a busy machine (another
+# session beside it, the emulated VM): a late answer counted as missing
+# would make the two transports part. With a fault plan every lost frame
+# costs the wait once, so it is shorter there.
+FB_TIMEOUT_MS = 5000
+FB_TIMEOUT_FAULTS_MS = 1000
+
+
 EXIT_NOT_INSTALLED = 3        # a tool or build the session needs is missing (the message names the fix)
 
 
@@ -240,6 +249,8 @@ def run_socketcan(req: Request) -> None:
                       "--stats", str(req.out / "fw.json"), *_controller_args(req)]
             if req.realtime:
                 fw_cmd.append("--realtime")
+            else:
+                fw_cmd += ["--fb-timeout-ms", str(FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS)]
             fw = _run_with_progress(fw_cmd, "socketcan", req)
         try:
             sim.wait(timeout=30)
@@ -270,7 +281,8 @@ def _run_m4_node(req: Request) -> subprocess.Popen:
     _require(BRIDGE_BIN)
     if req.realtime:
         raise SessionError("--node m4 runs in lockstep only (board time is instructions under -icount)", 2)
-    node_args = ["--duration", repr(req.duration), "--quiet", *_controller_args(req)]
+    node_args = ["--duration", repr(req.duration), "--quiet", *_controller_args(req),
+                 "--fb-timeout-ms", str(FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS)]
     if not req.scenario.autostart:
         node_args.append("--no-autostart")
     # A short path of its own: a unix socket's path has at most 107 bytes.
