@@ -206,11 +206,15 @@ static int collect_feedback(can_link_t *link, fw_app_t *app, long long deadline_
 static int boot(can_link_t *link, fw_app_t *app, const options_t *o, const fw_frame_t *sync0)
 {
     const long long give_up = can_link_now_ns() + (long long)(o->boot_timeout_s * 1e9);
+    /* SYNC(0) again every 100 ms until the devices answer; in lockstep no
+     * sooner than the feedback wait, so that devices that are up but slow
+     * (a busy machine) answer once, as in-process, not once per repeat. */
+    const long long repeat_ms = o->realtime || o->fb_timeout_ms < 100 ? 100 : o->fb_timeout_ms;
     while (!host_stop_requested()) {
         if (send_all(link, sync0, 1) != 0) {
             return -1;
         }
-        if (collect_feedback(link, app, can_link_now_ns() + 100 * 1000000LL) != 0) {
+        if (collect_feedback(link, app, can_link_now_ns() + repeat_ms * 1000000LL) != 0) {
             return -1;
         }
         if (fw_app_feedback_complete(app)) {

@@ -4,7 +4,7 @@ in-process runner's, frame for frame, so the two sessions agree to the
 byte, and the reactions are those the in-process tests establish."""
 import pytest
 
-from biped_hil import faults, scenario, session
+from biped_hil import faults, protocol, scenario, session
 from conftest import ROOT
 
 pytestmark = pytest.mark.hil
@@ -39,8 +39,11 @@ def test_the_node_counts_every_fault_and_walks_on(sessions):
     assert not s["fell"] and s["model_valid"] and c["state"] == 3
     assert c["rx_bad_crc"] == rules[1]["flipped"]
     assert c["rx_unknown"] == rules[4]["injected"]
-    # Stale: the replayed frames, the duplicates, the delayed frames.
-    assert c["rx_stale"] == rules[3]["injected"] + rules[1]["duplicated"] + rules[0]["delayed"]
+    # Stale: the replayed frames, the duplicates, the delayed frames, and
+    # over SocketCAN the devices' second answers to a boot SYNC(0) the node
+    # repeated before the first came (a busy machine), one per device.
+    boot_repeats = len(protocol.database().get_message_by_name("SYNC").receivers) * s["devices"]["sync_repeats"]
+    assert c["rx_stale"] == (rules[3]["injected"] + rules[1]["duplicated"] + rules[0]["delayed"] + boot_repeats)
     # The drives held through each lost command; the record lacks just those.
     assert s["devices"]["cmd_missing"] == rules[2]["dropped"]
     assert s["bus_frames_missing"] == rules[2]["dropped"]
