@@ -95,6 +95,11 @@ def _ids(where: str, value) -> str:
     return "+".join(f"0x{i:03X}" for i in ids)
 
 
+def rule_ids(names: list) -> str:
+    """Frame names, IDs or groups as a rule's ID list ("0x181+0x182")."""
+    return _ids("rule_ids", names)
+
+
 def _number(where: str, key: str, value, lo: float, hi: float, integer: bool = False):
     ok_type = isinstance(value, int) if integer else isinstance(value, (int, float))
     if isinstance(value, bool) or not ok_type or not lo <= value <= hi:

@@ -10,8 +10,7 @@ import tempfile
 from pathlib import Path
 
 from . import executor, paths
-from .faults import GROUPS
-from .protocol import database
+from .faults import rule_ids
 
 DEFAULT_RATES = (0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
 DURATION_S = 10.0
@@ -19,7 +18,7 @@ DURATION_S = 10.0
 
 def feedback_ids() -> str:
     """The five device frames as a rule's ID list."""
-    return "+".join(f"0x{database().get_message_by_name(n).frame_id:03X}" for n in GROUPS["feedback"])
+    return rule_ids(["feedback"])
 
 
 def run_one(rate: float, seed: int, ids: str, binary: Path | None = None) -> dict:

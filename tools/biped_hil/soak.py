@@ -11,17 +11,12 @@ import sys
 from pathlib import Path
 
 from . import busload, executor, gait_metrics, scenario, session
-from .faults import GROUPS, FaultPlan
+from .faults import FaultPlan, rule_ids
 from .loss import feedback_ids
-from .protocol import database
 
 DURATION_S = 3.0
 FILES = ("summary.json", "plant.json", "fw.json", "truth.csv", "bus.log", "faults.json")
 COUNTER_MAX = 65535          # the node's counters saturate here
-
-
-def _ids(names) -> str:
-    return "+".join(f"0x{database().get_message_by_name(n).frame_id:03X}" for n in names)
 
 
 def draw(soak_seed: int, i: int) -> dict:
@@ -35,9 +30,9 @@ def draw(soak_seed: int, i: int) -> dict:
              f"flip={rng.uniform(0, 0.02):.4f},delay={rng.uniform(0, 0.02):.4f},"
              f"delay_cycles={rng.randint(1, 3)},reorder={rng.uniform(0, 0.1):.4f}"]
     if rng.random() < 0.5:
-        rules.append(f"{_ids(GROUPS['commands'])}:drop={rng.uniform(0, 0.03):.4f}")
+        rules.append(f"{rule_ids(['commands'])}:drop={rng.uniform(0, 0.03):.4f}")
     if rng.random() < 0.3:
-        rules.append(f"flood:n={rng.randint(1, 5)},kind=replay,id={_ids(['IMU_DATA'])}")
+        rules.append(f"flood:n={rng.randint(1, 5)},kind=replay,id={rule_ids(['IMU_DATA'])}")
         rules.append(f"flood:n={rng.randint(1, 5)},kind=junk,id=0x000")
     return {"index": i, "mode": mode, "balance": balance, "stepping": stepping, "push_n": push,
             "push_start_s": round(rng.uniform(1.0, 2.5), 3), "comp": rng.random() < 0.7,
