@@ -26,8 +26,14 @@ def test_plant_stop_trips_the_watchdog(vcan, tmp_path):
         with open_bus([STATUS, CMD_L, CMD_R]) as bus:
             # Run until the node has completed some hundreds of cycles, however
             # slow the (emulated) machine: the bus says how far it got.
+            # Every status read here is kept: the plant may answer its last
+            # cycle just before the kill lands, and that status is the one
+            # the trip is counted from.
             deadline = time.monotonic() + 120.0
-            while protocol.decode(STATUS, wait_for(bus, STATUS).data)["st_cycle"] < 300:
+            while True:
+                statuses.append(protocol.decode(STATUS, wait_for(bus, STATUS).data))
+                if statuses[-1]["st_cycle"] >= 300:
+                    break
                 assert time.monotonic() < deadline, "the session did not reach cycle 300 in 120 s"
             s.sim.kill()
             s.sim.wait()
