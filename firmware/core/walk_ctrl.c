@@ -466,15 +466,60 @@ static void dcm_sole(const robot_model_t *m, real_t ankle_x_m, real_t margin_m, 
     *toe_m = ankle_x_m + m->sole_toe_m - margin_m;
 }
 
+/* What a cycle derives once from its inputs and shares between the stages:
+ * the sanitised state, the one kinematic pass, the inertia, the legs'
+ * inverses; and what the stages build up: accelerations, the free feet's
+ * wrenches, the generalised forces and the flags. */
+typedef struct {
+    real_t q[FBD_NDOF], qd[FBD_NDOF];
+    fbd_wrench_t meas[2];                /* the foot sensors, sanitised */
+    int touched[2];                      /* update_modulation's "the pad is squeezed" */
+    fbd_kin_t kin;
+    real_t J[2][3][FBD_NDOF], jdqd[2][3];
+    fbd_pose_t foot_pose[2];             /* each ankle: the free feet, the sole limits */
+    real_t H[FBD_NDOF][FBD_NDOF];
+    inv3_t leg_inv[2];                   /* each leg's Jacobian block */
+    real_t qdd[FBD_NDOF];
+    int support;                         /* the supporting leg, -1 for none */
+    int pressing[2];                     /* a free foot on the ground: force mode */
+    fbd_wrench_t known[2];               /* the free feet's wrenches in the inverse dynamics */
+    real_t At[3][3];                     /* J_c,base^T of the supporting foot */
+    real_t gen[FBD_NDOF];                /* the inverse dynamics, then the torques */
+    fbd_wrench_t wc;                     /* the supporting foot's wrench */
+    unsigned flags;
+} walk_cycle_t;
+
+/* The DCM law's input and the CoP range of the feet on the ground; returns
+ * 0 where no foot is on the ground (the law has nothing to steer with). */
+static int dcm_law_input(const walk_params_t *p, const walk_input_t *in, const walk_cycle_t *c,
+                         const real_t base_x_ref[3], dcm_input_t *d)
+{
+    real_t e_x, e_xd;
+    com_error(c->H, c->J, c->leg_inv, c->foot_pose, in->ref, c->q, c->qd, &e_x, &e_xd);
+    *d = (dcm_input_t){ base_x_ref[0] + e_x, base_x_ref[1] + e_xd, base_x_ref[0], base_x_ref[1],
+                        base_x_ref[2], in->ref->u_m_s2, R(1e4f), R(-1e4f) };
+    int on_ground = 0;
+    for (int leg = 0; leg < 2; ++leg) {
+        on_ground += in->roles.role[leg] == WALK_ROLE_SUPPORT || c->touched[leg];
+    }
+    const real_t margin = on_ground > 1 ? p->dcm_ds_margin_m : p->dcm_cop_margin_m;
+    for (int leg = 0; leg < 2; ++leg) {
+        if (in->roles.role[leg] == WALK_ROLE_SUPPORT || c->touched[leg]) {
+            real_t heel, toe;
+            dcm_sole(&p->model, c->foot_pose[leg].x_m, margin, &heel, &toe);
+            d->cop_lo_m = heel < d->cop_lo_m ? heel : d->cop_lo_m;
+            d->cop_hi_m = toe > d->cop_hi_m ? toe : d->cop_hi_m;
+        }
+    }
+    return !(d->cop_hi_m < d->cop_lo_m);
+}
+
 /* 1. The base's acceleration: the paper's impedance (Eq. 7) on every axis,
  * or on z and pitch only with the x row from the capture point's CoP law,
  * whose CoP may lie under any foot on the ground. Returns 1 where the DCM
  * law commanded a CoP (out->dcm). */
-static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk_input_t *in,
-                              const real_t q[FBD_NDOF],
-                              const real_t qd[FBD_NDOF], const fbd_pose_t foot_pose[2], const int touched[2],
-                              const real_t H[FBD_NDOF][FBD_NDOF], const real_t J[2][3][FBD_NDOF],
-                              const inv3_t leg_inv[2], real_t qdd[FBD_NDOF], walk_out_t *out)
+static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_cycle_t *c,
+                             walk_out_t *out)
 {
     const gait_ref_t *ref = in->ref;
     const real_t base_ref[WALK_NAX][3] = {
@@ -486,42 +531,24 @@ static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk
     };
     for (int a = 0; a < WALK_NAX; ++a) {
         const real_t b0 = damping(p->base_zeta, p->base_mass[a], p->base_stiffness[a]);
-        const real_t f = -b0 * (qd[a] - base_ref[a][1]) - p->base_stiffness[a] * (q[a] - base_ref[a][0]);
+        const real_t f = -b0 * (c->qd[a] - base_ref[a][1]) - p->base_stiffness[a] * (c->q[a] - base_ref[a][0]);
         /* M0 floored: a parameter, but a division all the same. */
-        qdd[a] = base_ref[a][2] + f / real_clamp(p->base_mass[a], R(1e-3f), R(1e4f));
-        out->base_acc_cmd[a] = qdd[a];
+        c->qdd[a] = base_ref[a][2] + f / real_clamp(p->base_mass[a], R(1e-3f), R(1e4f));
+        out->base_acc_cmd[a] = c->qdd[a];
     }
     out->dcm = (dcm_out_t){ R(0.0f), R(0.0f), R(0.0f), R(0.0f), R(0.0f), 0 };
     out->dcm_beyond = 0;
     if (p->balance != WALK_BALANCE_DCM) {
         return 0;
     }
-    const robot_model_t *m = &p->model;
-    real_t e_x, e_xd;
-    com_error(H, J, leg_inv, foot_pose, ref, q, qd, &e_x, &e_xd);
-    dcm_input_t d = { base_ref[WALK_AX_X][0] + e_x, base_ref[WALK_AX_X][1] + e_xd, base_ref[WALK_AX_X][0], base_ref[WALK_AX_X][1],
-                      base_ref[WALK_AX_X][2], ref->u_m_s2, R(1e4f), R(-1e4f) };
-    int on_ground = 0;
-    for (int leg = 0; leg < 2; ++leg) {
-        on_ground += in->roles.role[leg] == WALK_ROLE_SUPPORT || touched[leg];
-    }
-    const real_t margin = on_ground > 1 ? p->dcm_ds_margin_m : p->dcm_cop_margin_m;
-    for (int leg = 0; leg < 2; ++leg) {
-        const int role = in->roles.role[leg];
-        if (role == WALK_ROLE_SUPPORT || touched[leg]) {
-            real_t heel, toe;
-            dcm_sole(m, foot_pose[leg].x_m, margin, &heel, &toe);
-            d.cop_lo_m = heel < d.cop_lo_m ? heel : d.cop_lo_m;
-            d.cop_hi_m = toe > d.cop_hi_m ? toe : d.cop_hi_m;
-        }
-    }
-    if (d.cop_hi_m < d.cop_lo_m) {   /* no foot on the ground: the law has nothing to steer with */
+    dcm_input_t d;
+    if (!dcm_law_input(p, in, c, base_ref[WALK_AX_X], &d)) {
         s->dcm.valid = 0;
         return 0;
     }
     dcm_step(&p->dcm, &s->dcm, &d, &out->dcm);
-    qdd[FBD_BASE_X] = out->dcm.xdd_cmd_m_s2;
-    out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
+    c->qdd[FBD_BASE_X] = out->dcm.xdd_cmd_m_s2;
+    out->base_acc_cmd[FBD_BASE_X] = c->qdd[FBD_BASE_X];
     return 1;
 }
 
@@ -553,345 +580,416 @@ static real_t dcm_support_moment(const walk_params_t *p, const base_x_unit_t *u,
     return real_clamp((ankle.x_m - cop) * load, c_lo, c_hi);
 }
 
-void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_out_t *out)
+/* 0. The inputs, NaN replaced by zero (and flagged), and the cycle's one
+ * kinematic pass: Jacobians, J' q', the ankles, H, the legs' inverses. */
+static void cycle_inputs(const walk_input_t *in, walk_cycle_t *c)
 {
-    const robot_model_t *m = &p->model;
-    const gait_ref_t *ref = in->ref;
-    real_t q[FBD_NDOF], qd[FBD_NDOF];
-    unsigned flags = 0;
-
+    c->flags = 0;
     for (int i = 0; i < FBD_NDOF; ++i) {
-        q[i] = real_sanitize(in->q[i]);
-        qd[i] = real_sanitize(in->qd[i]);
-        if (q[i] != in->q[i] || qd[i] != in->qd[i]) {
-            flags |= WALK_FLAG_BAD_INPUT;
+        c->q[i] = real_sanitize(in->q[i]);
+        c->qd[i] = real_sanitize(in->qd[i]);
+        if (c->q[i] != in->q[i] || c->qd[i] != in->qd[i]) {
+            c->flags |= WALK_FLAG_BAD_INPUT;
         }
     }
-    fbd_wrench_t meas[2];
     for (int leg = 0; leg < 2; ++leg) {
-        meas[leg].fx_n = real_sanitize(in->foot[leg].fx_n);
-        meas[leg].fz_n = real_sanitize(in->foot[leg].fz_n);
-        meas[leg].my_nm = real_sanitize(in->foot[leg].my_nm);
+        c->meas[leg].fx_n = real_sanitize(in->foot[leg].fx_n);
+        c->meas[leg].fz_n = real_sanitize(in->foot[leg].fz_n);
+        c->meas[leg].my_nm = real_sanitize(in->foot[leg].my_nm);
     }
+}
 
-    int touched[2];
-    update_modulation(p, s, in, touched);
-
-    real_t J[2][3][FBD_NDOF], jdqd[2][3];
-    fbd_pose_t foot_pose[2];             /* each ankle, once a cycle: the free feet, the sole limits */
-    fbd_kin_t kin;                       /* the cycle's one forward pass */
-    fbd_kin(m, q, &kin);
-    fbd_kin_feet_jdot_qd(&kin, qd, jdqd);
+static void cycle_kinematics(const walk_params_t *p, walk_cycle_t *c)
+{
+    fbd_kin(&p->model, c->q, &c->kin);
+    fbd_kin_feet_jdot_qd(&c->kin, c->qd, c->jdqd);
     for (int leg = 0; leg < 2; ++leg) {
-        fbd_kin_foot_jacobian(&kin, leg, J[leg]);
-        fbd_kin_foot_pose(&kin, leg, &foot_pose[leg]);
+        fbd_kin_foot_jacobian(&c->kin, leg, c->J[leg]);
+        fbd_kin_foot_pose(&c->kin, leg, &c->foot_pose[leg]);
     }
-
-    real_t H[FBD_NDOF][FBD_NDOF];
-    fbd_kin_mass_matrix(&kin, H);
-    real_t qdd[FBD_NDOF];
-    inv3_t leg_inv[2];                   /* each leg's Jacobian block, inverted once a cycle */
+    fbd_kin_mass_matrix(&c->kin, c->H);
     for (int leg = 0; leg < 2; ++leg) {
-        leg_inverse(p, J[leg], leg, &leg_inv[leg]);
+        leg_inverse(p, c->J[leg], leg, &c->leg_inv[leg]);
     }
-    const int dcm_cop = base_acceleration(p, s, in, q, qd, foot_pose, touched, H, J, leg_inv, qdd, out);
+}
 
-    /* 2. Foot accelerations, 3. joint accelerations. */
-    int support = -1;
-    int pressing[2] = { 0, 0 };          /* a free foot on the ground: force mode */
-    fbd_wrench_t known[2] = { meas[0], meas[1] };   /* the free feet's wrenches in the ID */
+/* A free foot's reference: the plan's, held on the ground once the foot is
+ * modulated, and pushed on down while an accepting foot has not landed. */
+static void free_foot_reference(const walk_params_t *p, const walk_input_t *in, const walk_cycle_t *c, int leg,
+                                int modulated, real_t xr[WALK_NAX], real_t vr[WALK_NAX], real_t ar[WALK_NAX])
+{
+    const gait_state_t *fr = &in->ref->foot[leg];
+    xr[WALK_AX_X] = fr->x_m, xr[WALK_AX_Z] = fr->z_m, xr[WALK_AX_PITCH] = fr->pitch_rad;
+    vr[WALK_AX_X] = fr->xd_m_s, vr[WALK_AX_Z] = fr->zd_m_s, vr[WALK_AX_PITCH] = fr->pitchd_rad_s;
+    ar[WALK_AX_X] = fr->xdd_m_s2, ar[WALK_AX_Z] = fr->zdd_m_s2, ar[WALK_AX_PITCH] = fr->pitchdd_rad_s2;
+    if (in->roles.role[leg] == WALK_ROLE_ACCEPT && !c->touched[leg]) {
+        const real_t late_s = real_clamp(in->ref->phase_time_s, R(0.0f), R(1.0f));
+        const real_t depth = real_clamp(p->touchdown_search_m_s * late_s, R(0.0f), p->touchdown_search_max_m);
+        xr[WALK_AX_Z] -= depth;
+        if (depth < p->touchdown_search_max_m) {
+            vr[WALK_AX_Z] -= p->touchdown_search_m_s;
+        }
+    }
+    if (modulated) {
+        xr[WALK_AX_Z] = p->contact_z_m - p->pad_thickness_m;
+        vr[WALK_AX_Z] = R(0.0f);
+        ar[WALK_AX_Z] = R(0.0f);
+    }
+}
+
+/* The foot's velocity along one axis: row a of J q'. */
+static real_t foot_rate(const walk_cycle_t *c, int leg, int a)
+{
+    real_t v = R(0.0f);
+    for (int k = 0; k < FBD_NDOF; ++k) {
+        v += c->J[leg][a][k] * c->qd[k];
+    }
+    return v;
+}
+
+/* 2. A free foot's acceleration, Eq. 4 per axis (foot_imp.h), or on the
+ * ground its press. */
+static void free_foot_acceleration(const walk_params_t *p, const walk_state_t *s, const walk_input_t *in,
+                                   walk_cycle_t *c, int leg, real_t acc[WALK_NAX], walk_out_t *out)
+{
+    real_t minv[3][3];
+    leg_mobility(c->H, c->J[leg], leg, minv);
+    const fbd_pose_t pose = c->foot_pose[leg];
+    const real_t x[WALK_NAX] = { pose.x_m, pose.z_m, pose.pitch_rad };
+    const int modulated = p->modulation && s->modulated[leg];
+    real_t xr[WALK_NAX], vr[WALK_NAX], ar[WALK_NAX];
+    free_foot_reference(p, in, c, leg, modulated, xr, vr, ar);
+    const int pressing = c->pressing[leg] = c->touched[leg] && p->modulation;
+    /* f0 while the pad is squeezed: (0, K_u t_pad - w, 0). */
+    const real_t f0[WALK_NAX] = {
+        R(0.0f),
+        c->touched[leg] ? qr_to_real(fi_press_force(qr_from_real(p->foot_stiffness[WALK_AX_Z]),
+                                                    qr_from_real(p->pad_thickness_m),
+                                                    qr_from_real(in->roles.load_n[leg])))
+                        : R(0.0f),
+        R(0.0f)
+    };
+    for (int a = 0; a < WALK_NAX; ++a) {
+        const fi_axis_in_t ax = {
+            .stiffness = qr_from_real(p->foot_stiffness[a]),
+            .zeta = qr_from_real(modulated ? p->foot_zeta_contact : p->foot_zeta),
+            .mobility = qr_from_real(minv[a][a]),
+            .damping_cap = qr_from_real(p->foot_damping_cap),
+            .dt_s = qr_dt_from_real(real_clamp(p->dt_s, R(1e-4f), R(0.1f))),
+            .pressing = pressing,
+            .x = qr_from_real(x[a]), .x_ref = qr_from_real(xr[a]),
+            .v = qr_from_real(foot_rate(c, leg, a)), .v_ref = qr_from_real(vr[a]),
+            .a_ref = qr_from_real(ar[a]), .f0 = qr_from_real(f0[a]),
+        };
+        fi_axis_out_t imp;
+        fi_axis(&ax, &imp);
+        if (imp.capped) {
+            c->flags |= WALK_FLAG_DAMPING_CAPPED;
+        }
+        out->foot_mass[leg][a] = qr_to_real(imp.mass);
+        out->foot_damping[leg][a] = qr_to_real(imp.damping);
+        if (pressing) {
+            /* On the ground the foot cannot take the impedance's
+             * acceleration; the leg presses with the force that balances
+             * it (ground on foot = -force) and the foot stays put: Eq. 4
+             * at rest. The measured force is not fed back: through the
+             * stiff pad that loop fails at 1 kHz. */
+            acc[a] = R(0.0f);
+            (&c->known[leg].fx_n)[a] = -qr_to_real(imp.force);
+            if (a == WALK_AX_Z && c->known[leg].fz_n < R(0.0f)) {
+                /* A foot on the ground presses or lets go; the damping of
+                 * its landing must not pull it off. */
+                c->known[leg].fz_n = R(0.0f);
+            }
+        } else {
+            /* Eq. 4 solved for the acceleration with M_u = Lambda: damping
+             * and stiffness act per axis in acceleration, only the forces
+             * f0 - f go through Lambda^-1 (added below), so that each axis
+             * answers a force along it as (Lambda_ii, B_ii, K_ii). */
+            acc[a] = qr_to_real(imp.acc);
+        }
+    }
+    if (!pressing) {
+        const fbd_wrench_t *f = &c->meas[leg];
+        const real_t force[WALK_NAX] = { f0[0] + f->fx_n, f0[1] + f->fz_n, f0[2] + f->my_nm };
+        for (int a = 0; a < WALK_NAX; ++a) {
+            acc[a] += minv[a][0] * force[0] + minv[a][1] * force[1] + minv[a][2] * force[2];
+        }
+    }
+}
+
+/* 3. A leg's joint accelerations for its foot's: J_leg qdd_leg = a_foot -
+ * J' q' - J_base qdd_base. */
+static void leg_joint_accelerations(walk_cycle_t *c, int leg, const real_t acc[WALK_NAX], walk_out_t *out)
+{
+    real_t rhs[3], qdd_leg[3];
+    for (int r = 0; r < 3; ++r) {
+        out->foot_acc_cmd[leg][r] = acc[r];
+        rhs[r] = acc[r] - c->jdqd[leg][r];
+        for (int k = 0; k < FBD_NBASE; ++k) {
+            rhs[r] -= c->J[leg][r][k] * c->qdd[k];
+        }
+    }
+    inv3_apply(&c->leg_inv[leg], rhs, qdd_leg);
+    if (c->leg_inv[leg].floored) {
+        c->flags |= WALK_FLAG_LEG_SINGULAR;
+    }
+    for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
+        c->qdd[leg_col(leg, j)] = qdd_leg[j];
+    }
+}
+
+/* 2 and 3 for both legs; the supporting leg's foot stays where it is. */
+static void leg_accelerations(const walk_params_t *p, const walk_state_t *s, const walk_input_t *in,
+                              walk_cycle_t *c, walk_out_t *out)
+{
+    c->support = -1;
     for (int leg = 0; leg < 2; ++leg) {
         real_t acc[WALK_NAX] = { R(0.0f), R(0.0f), R(0.0f) };
-        const int role = in->roles.role[leg];
+        c->pressing[leg] = 0;
+        c->known[leg] = c->meas[leg];
         for (int a = 0; a < WALK_NAX; ++a) {
             out->foot_mass[leg][a] = out->foot_damping[leg][a] = R(0.0f);
         }
-        if (role == WALK_ROLE_SUPPORT) {
-            support = leg;
-            known[leg].fx_n = known[leg].fz_n = known[leg].my_nm = R(0.0f);
+        if (in->roles.role[leg] == WALK_ROLE_SUPPORT) {
+            c->support = leg;
+            c->known[leg].fx_n = c->known[leg].fz_n = c->known[leg].my_nm = R(0.0f);
         } else {
-            real_t minv[3][3];
-            leg_mobility(H, J[leg], leg, minv);
-            const fbd_pose_t pose = foot_pose[leg];
-            const real_t x[WALK_NAX] = { pose.x_m, pose.z_m, pose.pitch_rad };
-            const gait_state_t *fr = &ref->foot[leg];
-            real_t xr[WALK_NAX] = { fr->x_m, fr->z_m, fr->pitch_rad };
-            real_t vr[WALK_NAX] = { fr->xd_m_s, fr->zd_m_s, fr->pitchd_rad_s };
-            real_t ar[WALK_NAX] = { fr->xdd_m_s2, fr->zdd_m_s2, fr->pitchdd_rad_s2 };
-            const int modulated = p->modulation && s->modulated[leg];
-            if (role == WALK_ROLE_ACCEPT && !touched[leg]) {
-                const real_t late_s = real_clamp(ref->phase_time_s, R(0.0f), R(1.0f));
-                const real_t depth = real_clamp(p->touchdown_search_m_s * late_s, R(0.0f),
-                                                p->touchdown_search_max_m);
-                xr[WALK_AX_Z] -= depth;
-                if (depth < p->touchdown_search_max_m) {
-                    vr[WALK_AX_Z] -= p->touchdown_search_m_s;
-                }
-            }
-            if (modulated) {
-                xr[WALK_AX_Z] = p->contact_z_m - p->pad_thickness_m;
-                vr[WALK_AX_Z] = R(0.0f);
-                ar[WALK_AX_Z] = R(0.0f);
-            }
-            pressing[leg] = touched[leg] && p->modulation;
-            /* f0 while the pad is squeezed: (0, K_u t_pad - w, 0). */
-            const real_t f0[WALK_NAX] = {
-                R(0.0f),
-                touched[leg] ? qr_to_real(fi_press_force(qr_from_real(p->foot_stiffness[WALK_AX_Z]),
-                                                         qr_from_real(p->pad_thickness_m),
-                                                         qr_from_real(in->roles.load_n[leg])))
-                             : R(0.0f),
-                R(0.0f)
-            };
-            for (int a = 0; a < WALK_NAX; ++a) {
-                real_t v = R(0.0f);
-                for (int c = 0; c < FBD_NDOF; ++c) {
-                    v += J[leg][a][c] * qd[c];
-                }
-                const fi_axis_in_t ax = {
-                    .stiffness = qr_from_real(p->foot_stiffness[a]),
-                    .zeta = qr_from_real(modulated ? p->foot_zeta_contact : p->foot_zeta),
-                    .mobility = qr_from_real(minv[a][a]),
-                    .damping_cap = qr_from_real(p->foot_damping_cap),
-                    .dt_s = qr_dt_from_real(real_clamp(p->dt_s, R(1e-4f), R(0.1f))),
-                    .pressing = pressing[leg],
-                    .x = qr_from_real(x[a]), .x_ref = qr_from_real(xr[a]),
-                    .v = qr_from_real(v), .v_ref = qr_from_real(vr[a]),
-                    .a_ref = qr_from_real(ar[a]), .f0 = qr_from_real(f0[a]),
-                };
-                fi_axis_out_t imp;
-                fi_axis(&ax, &imp);
-                if (imp.capped) {
-                    flags |= WALK_FLAG_DAMPING_CAPPED;
-                }
-                out->foot_mass[leg][a] = qr_to_real(imp.mass);
-                out->foot_damping[leg][a] = qr_to_real(imp.damping);
-                if (pressing[leg]) {
-                    /* On the ground the foot cannot take the impedance's
-                     * acceleration; the leg presses with the force that
-                     * balances it instead (ground on foot = -force), and
-                     * the foot stays where it is. That is Eq. 4 at rest,
-                     * and it does not feed the measured force back:
-                     * through the stiff pad that loop fails at 1 kHz. */
-                    acc[a] = R(0.0f);
-                    (&known[leg].fx_n)[a] = -qr_to_real(imp.force);
-                    if (a == WALK_AX_Z && known[leg].fz_n < R(0.0f)) {
-                        /* A foot on the ground presses or lets go; the
-                         * damping of its landing must not pull it off. */
-                        known[leg].fz_n = R(0.0f);
-                    }
-                } else {
-                    /* Eq. 4 solved for the acceleration with M_u = Lambda,
-                     * B_u = Lambda D and K_u = Lambda Omega^2 (Omega_ii^2 =
-                     * K_ii / Lambda_ii): damping and stiffness act per axis
-                     * in acceleration, only the forces f0 - f go through
-                     * Lambda^-1, so that each axis answers a force along it
-                     * as the second-order system (Lambda_ii, B_ii, K_ii). */
-                    acc[a] = qr_to_real(imp.acc);
-                }
-            }
-            if (!pressing[leg]) {
-                const real_t force[WALK_NAX] = { f0[0] + meas[leg].fx_n, f0[1] + meas[leg].fz_n,
-                                                 f0[2] + meas[leg].my_nm };
-                for (int a = 0; a < WALK_NAX; ++a) {
-                    acc[a] += minv[a][0] * force[0] + minv[a][1] * force[1] + minv[a][2] * force[2];
-                }
-            }
+            free_foot_acceleration(p, s, in, c, leg, acc, out);
         }
-        real_t rhs[3], qdd_leg[3];
-        for (int r = 0; r < 3; ++r) {
-            out->foot_acc_cmd[leg][r] = acc[r];
-            rhs[r] = acc[r] - jdqd[leg][r];
-            for (int c = 0; c < FBD_NBASE; ++c) {
-                rhs[r] -= J[leg][r][c] * qdd[c];
-            }
-        }
-        inv3_apply(&leg_inv[leg], rhs, qdd_leg);
-        if (leg_inv[leg].floored) {
-            flags |= WALK_FLAG_LEG_SINGULAR;
-        }
-        for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
-            qdd[leg_col(leg, j)] = qdd_leg[j];
-        }
+        leg_joint_accelerations(c, leg, acc, out);
     }
+}
 
-    /* 4. The supporting foot's wrench from the base rows: J_c,base^T w_c =
-     * rows 0..2 of the inverse dynamics with every other foot's wrench.
-     * A pressing foot also takes its share of the horizontal force and of
-     * the moment, in proportion to its load, so that both centres of
-     * pressure sit alike under their ankles: a point foot under half the
-     * weight would leave the other foot twice the ZMP's offset. */
-    real_t gen[FBD_NDOF];
-    fbd_wrench_t wc = { R(0.0f), R(0.0f), R(0.0f) };
-    real_t At[3][3];
-    if (support >= 0) {
+/* The moment limits of a foot's ground point for its load: the sole,
+ * margin_m in at the toe and the heel. */
+static void sole_moment_limits(const robot_model_t *m, real_t margin_m, real_t load_n, real_t *lo_nm, real_t *hi_nm)
+{
+    *lo_nm = -(m->sole_toe_m - margin_m) * load_n;
+    *hi_nm = (m->sole_heel_m - margin_m) * load_n;
+}
+
+/* A pressing foot takes its share of the support's horizontal force and
+ * moment in proportion to its load, so that both centres of pressure sit
+ * alike under their ankles (a point foot under half the weight would
+ * leave the other foot twice the ZMP's offset); its moment stays within
+ * its sole. Returns 1 if any foot took a share. */
+static int share_with_pressing_feet(const walk_params_t *p, walk_cycle_t *c)
+{
+    int shared = 0;
+    for (int leg = 0; leg < 2; ++leg) {
+        if (leg == c->support || !c->pressing[leg]) {
+            continue;
+        }
+        fbd_wrench_t *k = &c->known[leg];
+        /* Its share follows the load it has, not only the one it asks for. */
+        const real_t fa = carried_n(k->fz_n, c->meas[leg].fz_n);
+        const real_t fs = real_clamp(c->wc.fz_n, R(0.0f), R(1e4f));
+        const real_t share = fa / (fa + fs + R(1.0f));   /* +1 N: never 0 / 0 */
+        k->fx_n += share * c->wc.fx_n;
+        k->my_nm += share * c->wc.my_nm;
+        const real_t za = real_clamp(c->foot_pose[leg].z_m, R(0.0f), R(0.5f));
+        real_t lo, hi;
+        sole_moment_limits(&p->model, p->accept_cop_margin_m, fa, &lo, &hi);
+        lo -= za * k->fx_n;
+        hi -= za * k->fx_n;
+        const real_t my = real_clamp(k->my_nm, lo, hi < lo ? lo : hi);
+        if (my != k->my_nm) {
+            c->flags |= WALK_FLAG_COP_LIMITED;
+        }
+        k->my_nm = my;
+        shared = 1;
+    }
+    return shared;
+}
+
+/* 4. The supporting foot's wrench from the base rows: J_c,base^T w_c =
+ * rows 0..2 of the inverse dynamics with every other foot's wrench; a
+ * second pass once the pressing feet have taken their shares. */
+static void support_wrench(const walk_params_t *p, walk_cycle_t *c)
+{
+    c->wc = (fbd_wrench_t){ R(0.0f), R(0.0f), R(0.0f) };
+    if (c->support >= 0) {
         for (int r = 0; r < 3; ++r) {
-            for (int c = 0; c < 3; ++c) {
-                At[r][c] = J[support][c][r];
+            for (int k = 0; k < 3; ++k) {
+                c->At[r][k] = c->J[c->support][k][r];
             }
         }
     }
     for (int pass = 0; pass < 2; ++pass) {
-        fbd_kin_inverse_dynamics(&kin, qd, qdd, known, gen);
-        if (support < 0) {
+        fbd_kin_inverse_dynamics(&c->kin, c->qd, c->qdd, c->known, c->gen);
+        if (c->support < 0) {
             break;
         }
         real_t w[3];
-        (void)solve3(At, gen, R(0.5f), w);   /* det is 1: unit upper triangular */
-        wc.fx_n = w[0];
-        wc.fz_n = w[1];
-        wc.my_nm = w[2];
-        if (pass == 1) {
-            break;
-        }
-        int shared = 0;
-        for (int leg = 0; leg < 2; ++leg) {
-            if (leg == support || !pressing[leg]) {
-                continue;
-            }
-            /* Its share follows the load it has, not only the one it asks for. */
-            const real_t fa = carried_n(known[leg].fz_n, meas[leg].fz_n);
-            const real_t fs = real_clamp(wc.fz_n, R(0.0f), R(1e4f));
-            const real_t share = fa / (fa + fs + R(1.0f));   /* +1 N: never 0 / 0 */
-            known[leg].fx_n += share * wc.fx_n;
-            known[leg].my_nm += share * wc.my_nm;
-            {
-                const real_t za = real_clamp(foot_pose[leg].z_m, R(0.0f), R(0.5f));
-                const real_t lo = -(m->sole_toe_m - p->accept_cop_margin_m) * fa - za * known[leg].fx_n;
-                const real_t hi = (m->sole_heel_m - p->accept_cop_margin_m) * fa - za * known[leg].fx_n;
-                const real_t my = real_clamp(known[leg].my_nm, lo, hi < lo ? lo : hi);
-                if (my != known[leg].my_nm) {
-                    flags |= WALK_FLAG_COP_LIMITED;
-                }
-                known[leg].my_nm = my;
-            }
-            shared = 1;
-        }
-        if (!shared) {
+        (void)solve3(c->At, c->gen, R(0.5f), w);   /* det is 1: unit upper triangular */
+        c->wc.fx_n = w[0];
+        c->wc.fz_n = w[1];
+        c->wc.my_nm = w[2];
+        if (pass == 1 || !share_with_pressing_feet(p, c)) {
             break;
         }
     }
-    if (support >= 0) {
-        /* Keep the centre of pressure x_a - (my + z_a fx) / fz inside the
-         * sole, for the load the foot has (the measured one, when it is
-         * less than the computed one): an ankle torque the ground cannot
-         * react spins the light foot instead of moving the base. */
-        const fbd_pose_t ankle = foot_pose[support];
-        const real_t za = real_clamp(ankle.z_m, R(0.0f), R(0.5f));
-        const real_t fz_meas = meas[support].fz_n;
-        const real_t load = carried_n(wc.fz_n, fz_meas);
-        if (wc.fz_n <= R(0.0f)) {
-            flags |= WALK_FLAG_UNLOADED;
-        }
-        /* The moment about the ground point under the ankle, and its limits. */
-        real_t c_lo = -(m->sole_toe_m - p->cop_margin_m) * load;
-        real_t c_hi = (m->sole_heel_m - p->cop_margin_m) * load;
-        real_t c_g = wc.my_nm + za * wc.fx_n;
-        int shifter = -1;
-        for (int leg = 0; leg < 2; ++leg) {
-            if (leg != support && pressing[leg]) {
-                shifter = leg;
-            }
-        }
-        /* Only ever towards the foot ahead, only when the sole's toe is
-         * what binds: that is a base running ahead. (Both ways, the
-         * nominal walk's weight transfer was rescheduled at every lift-off,
-         * where the rear foot's limits shrink to nothing with its load.) */
-        const int ahead = shifter >= 0 && foot_pose[shifter].x_m > ankle.x_m;
-        base_x_unit_t unit = { .ready = 0 };   /* filled on first use */
-        if (dcm_cop && shifter < 0) {
-            const base_x_unit_t *u = base_x_unit(H, J, leg_inv, At, za, &unit);
-            const real_t c_dcm = dcm_support_moment(p, u, ankle, load, c_g, c_lo, c_hi, ref->base.xdd_m_s2, qdd, out);
-            if (steer_base_x(u, c_g, c_dcm, qdd, gen, &wc)) {
-                out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
-                c_g = wc.my_nm + za * wc.fx_n;
-            }
-        }
-        /* The shift sets in with a step where the deadband ends: all of
-         * the excess moves at once, up to 2 N.m of ankle torque in one
-         * cycle. Measured against two continuous laws (moving only the
-         * excess past the deadband, or ramping up to all of it over a
-         * second deadband): they cost 3-6 N of the push survived without
-         * compensation at the late onsets of the sweep (19 N against 13
-         * and 16 N at 2.125 s) and changed nothing with it. */
-        const real_t db = p->load_shift_deadband_nm;
-        if (p->load_shift && ahead && c_g < c_lo - db) {
-            /* First the moment, then the weight, then the moment the
-             * measured load of the foot ahead allows: it brakes with its
-             * own sole before the schedule of the weight is touched. */
-            const real_t za_o = real_clamp(foot_pose[shifter].z_m, R(0.0f), R(0.5f));
-            const real_t per_n = -(m->sole_toe_m - p->cop_margin_m);
-            for (int k = 0; k < 3; ++k) {
-                const int axis = (k == 1) ? WALK_AX_Z : WALK_AX_PITCH;
-                real_t d_lo, d_hi;
-                if (axis == WALK_AX_Z) {
-                    d_lo = R(0.0f);
-                    d_hi = wc.fz_n - p->load_shift_min_n;   /* about: dfz_support = -dfz_other */
-                } else {
-                    const real_t fa = carried_n(known[shifter].fz_n, meas[shifter].fz_n);
-                    const real_t c_o = known[shifter].my_nm + za_o * known[shifter].fx_n;
-                    d_lo = -(m->sole_toe_m - p->accept_cop_margin_m) * fa - c_o;
-                    d_hi = R(0.0f);
-                }
-                if (d_hi > d_lo &&
-                    shift_to_other(At, J[shifter], axis, d_lo, d_hi, per_n, za, fz_meas,
-                                   &wc, &known[shifter], gen)) {
-                    flags |= WALK_FLAG_LOAD_SHIFTED;
-                }
-            }
-            const real_t load2 = carried_n(wc.fz_n, fz_meas);
-            c_lo = -(m->sole_toe_m - p->cop_margin_m) * load2;
-            c_hi = (m->sole_heel_m - p->cop_margin_m) * load2;
-            c_g = wc.my_nm + za * wc.fx_n;
-        }
-        if (p->relax_base_x && (c_g < c_lo || c_g > c_hi)) {
-            /* The sole cannot carry the moment: give up base x rather than
-             * pitch. Take the x acceleration that puts the moment on the
-             * sole's edge: the base then falls forward (or back) as the
-             * pendulum it is, while the trunk keeps its pitch; clamping the
-             * moment instead took it out of the pitch, and a push of 15 N
-             * threw the trunk past 30 deg. */
-            if (steer_base_x(base_x_unit(H, J, leg_inv, At, za, &unit), c_g, c_g < c_lo ? c_lo : c_hi, qdd, gen,
-                             &wc)) {
-                out->base_acc_cmd[FBD_BASE_X] = qdd[FBD_BASE_X];
-                flags |= WALK_FLAG_BASE_X_RELAXED;
-            }
-        }
-        const real_t lo = c_lo - za * wc.fx_n;
-        const real_t hi = c_hi - za * wc.fx_n;
-        const real_t my = real_clamp(wc.my_nm, lo, hi);
-        if (my != wc.my_nm) {
-            flags |= WALK_FLAG_COP_LIMITED;
-        }
-        wc.my_nm = my;
-        const real_t wv[3] = { wc.fx_n, wc.fz_n, wc.my_nm };
-        for (int c = FBD_JOINT0; c < FBD_NDOF; ++c) {
-            for (int r = 0; r < 3; ++r) {
-                gen[c] -= J[support][r][c] * wv[r];
-            }
-        }
-        /* The model holds the supporting foot still, but on the pad it can
-         * rock (tilt stiffness about 75 N.m/rad): damp that mode at the
-         * ankle with the foot's measured pitch rate. */
-        real_t rate = R(0.0f);
-        for (int c = 0; c < FBD_NDOF; ++c) {
-            rate += J[support][WALK_AX_PITCH][c] * qd[c];
-        }
-        gen[leg_col(support, JOINT_ANKLE)] -= p->support_pitch_damping_nms * rate;
-    }
-    out->support_wrench = wc;
-    out->support_leg = support;
-    out->free_wrench[0] = known[0];
-    out->free_wrench[1] = known[1];
+}
 
-    /* 5. Saturation. */
+/* The supporting foot's sole against its moment: the moment about the
+ * ground point under the ankle (c_g) and its limits for the load the foot
+ * has (the measured one, when it is less than the computed one). */
+typedef struct {
+    fbd_pose_t ankle;
+    real_t za, fz_meas;
+    real_t c_lo, c_hi, c_g;
+    base_x_unit_t unit;                  /* filled on first use */
+} sole_t;
+
+static void sole_update(const walk_params_t *p, const walk_cycle_t *c, sole_t *o)
+{
+    sole_moment_limits(&p->model, p->cop_margin_m, carried_n(c->wc.fz_n, o->fz_meas), &o->c_lo, &o->c_hi);
+    o->c_g = c->wc.my_nm + o->za * c->wc.fx_n;
+}
+
+static const base_x_unit_t *sole_unit(walk_cycle_t *c, sole_t *o)
+{
+    return base_x_unit(c->H, c->J, c->leg_inv, c->At, o->za, &o->unit);
+}
+
+/* Load shifting: first the moment, then the weight, then the moment the
+ * measured load of the foot ahead allows: it brakes with its own sole
+ * before the schedule of the weight is touched. */
+static void shift_load_ahead(const walk_params_t *p, walk_cycle_t *c, int other, sole_t *o)
+{
+    const robot_model_t *m = &p->model;
+    const real_t za_o = real_clamp(c->foot_pose[other].z_m, R(0.0f), R(0.5f));
+    const real_t per_n = -(m->sole_toe_m - p->cop_margin_m);
+    for (int k = 0; k < 3; ++k) {
+        const int axis = (k == 1) ? WALK_AX_Z : WALK_AX_PITCH;
+        real_t d_lo, d_hi;
+        if (axis == WALK_AX_Z) {
+            d_lo = R(0.0f);
+            d_hi = c->wc.fz_n - p->load_shift_min_n;   /* about: dfz_support = -dfz_other */
+        } else {
+            const fbd_wrench_t *ko = &c->known[other];
+            const real_t fa = carried_n(ko->fz_n, c->meas[other].fz_n);
+            const real_t c_o = ko->my_nm + za_o * ko->fx_n;
+            d_lo = -(m->sole_toe_m - p->accept_cop_margin_m) * fa - c_o;
+            d_hi = R(0.0f);
+        }
+        if (d_hi > d_lo && shift_to_other(c->At, c->J[other], axis, d_lo, d_hi, per_n, o->za, o->fz_meas, &c->wc,
+                                          &c->known[other], c->gen)) {
+            c->flags |= WALK_FLAG_LOAD_SHIFTED;
+        }
+    }
+    sole_update(p, c, o);
+}
+
+/* The pressing foot other than the supporting one, or -1. */
+static int pressing_other(const walk_cycle_t *c)
+{
+    int other = -1;
+    for (int leg = 0; leg < 2; ++leg) {
+        if (leg != c->support && c->pressing[leg]) {
+            other = leg;
+        }
+    }
+    return other;
+}
+
+/* 4b. Keep the supporting foot's centre of pressure x_a - (my + z_a fx) / fz
+ * inside its sole (an ankle torque the ground cannot react spins the light
+ * foot instead of moving the base): the DCM law's CoP, then the load
+ * shifted ahead, then base x relaxed, and last the moment clipped. */
+static void support_sole_limit(const walk_params_t *p, const walk_input_t *in, walk_cycle_t *c, int dcm_cop,
+                               walk_out_t *out)
+{
+    sole_t o = { .ankle = c->foot_pose[c->support], .unit = { .ready = 0 } };
+    o.za = real_clamp(o.ankle.z_m, R(0.0f), R(0.5f));
+    o.fz_meas = c->meas[c->support].fz_n;
+    if (c->wc.fz_n <= R(0.0f)) {
+        c->flags |= WALK_FLAG_UNLOADED;
+    }
+    sole_update(p, c, &o);
+    const int other = pressing_other(c);
+    if (dcm_cop && other < 0) {
+        const base_x_unit_t *u = sole_unit(c, &o);
+        const real_t load = carried_n(c->wc.fz_n, o.fz_meas);
+        const real_t c_dcm = dcm_support_moment(p, u, o.ankle, load, o.c_g, o.c_lo, o.c_hi, in->ref->base.xdd_m_s2,
+                                                c->qdd, out);
+        if (steer_base_x(u, o.c_g, c_dcm, c->qdd, c->gen, &c->wc)) {
+            out->base_acc_cmd[FBD_BASE_X] = c->qdd[FBD_BASE_X];
+            o.c_g = c->wc.my_nm + o.za * c->wc.fx_n;
+        }
+    }
+    /* Only ever towards the foot ahead, only when the sole's toe is what
+     * binds: that is a base running ahead (both ways, the nominal weight
+     * transfer was rescheduled at every lift-off, where the rear foot's
+     * limits shrink to nothing with its load). All of the excess moves at
+     * once where the deadband ends. */
+    const int ahead = other >= 0 && c->foot_pose[other].x_m > o.ankle.x_m;
+    if (p->load_shift && ahead && o.c_g < o.c_lo - p->load_shift_deadband_nm) {
+        shift_load_ahead(p, c, other, &o);
+    }
+    if (p->relax_base_x && (o.c_g < o.c_lo || o.c_g > o.c_hi)) {
+        /* The sole cannot carry the moment: give up base x rather than
+         * pitch, with the x acceleration that puts the moment on the
+         * sole's edge (clamping the moment took it out of the pitch, and
+         * threw the trunk over under a push). */
+        if (steer_base_x(sole_unit(c, &o), o.c_g, o.c_g < o.c_lo ? o.c_lo : o.c_hi, c->qdd, c->gen, &c->wc)) {
+            out->base_acc_cmd[FBD_BASE_X] = c->qdd[FBD_BASE_X];
+            c->flags |= WALK_FLAG_BASE_X_RELAXED;
+        }
+    }
+    const real_t my = real_clamp(c->wc.my_nm, o.c_lo - o.za * c->wc.fx_n, o.c_hi - o.za * c->wc.fx_n);
+    if (my != c->wc.my_nm) {
+        c->flags |= WALK_FLAG_COP_LIMITED;
+    }
+    c->wc.my_nm = my;
+}
+
+/* The supporting leg's torques: the ground's wrench through its Jacobian,
+ * and the foot's rocking on the pad (which the model holds still) damped
+ * at the ankle with the foot's measured pitch rate. */
+static void support_torques(const walk_params_t *p, walk_cycle_t *c)
+{
+    const int leg = c->support;
+    const real_t wv[3] = { c->wc.fx_n, c->wc.fz_n, c->wc.my_nm };
+    for (int k = FBD_JOINT0; k < FBD_NDOF; ++k) {
+        for (int r = 0; r < 3; ++r) {
+            c->gen[k] -= c->J[leg][r][k] * wv[r];
+        }
+    }
+    c->gen[leg_col(leg, JOINT_ANKLE)] -= p->support_pitch_damping_nms * foot_rate(c, leg, WALK_AX_PITCH);
+}
+
+/* 5. Saturation. */
+static void saturate_torques(const walk_params_t *p, walk_cycle_t *c, walk_out_t *out)
+{
     for (int k = 0; k < ROBOT_NUM_JOINTS; ++k) {
         const real_t lim = p->tau_max_nm[k % ROBOT_LEG_JOINTS];
-        const real_t tau = real_sanitize(gen[FBD_JOINT0 + k]);
+        const real_t tau = real_sanitize(c->gen[FBD_JOINT0 + k]);
         out->tau_nm[k] = real_clamp(tau, -lim, lim);
         if (out->tau_nm[k] != tau) {
-            flags |= WALK_FLAG_TAU_SATURATED;
+            c->flags |= WALK_FLAG_TAU_SATURATED;
         }
     }
-    out->flags = flags;
+}
+
+void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_out_t *out)
+{
+    walk_cycle_t c;
+    cycle_inputs(in, &c);
+    update_modulation(p, s, in, c.touched);
+    cycle_kinematics(p, &c);
+    const int dcm_cop = base_acceleration(p, s, in, &c, out);
+    leg_accelerations(p, s, in, &c, out);
+    support_wrench(p, &c);
+    if (c.support >= 0) {
+        support_sole_limit(p, in, &c, dcm_cop, out);
+        support_torques(p, &c);
+    }
+    out->support_wrench = c.wc;
+    out->support_leg = c.support;
+    out->free_wrench[0] = c.known[0];
+    out->free_wrench[1] = c.known[1];
+    saturate_torques(p, &c, out);
+    out->flags = c.flags;
 }
