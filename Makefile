@@ -59,7 +59,7 @@ BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
             $(BUILD)/walk-cost $(BUILD)/can-uart-bridge $(BUILD)/biped-gateway
 
-.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit fuzz clean help \
+.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit fuzz guard clean help \
         sanitize san-flags loss soak
 all: $(BINARIES)
 
@@ -81,6 +81,8 @@ help:
 	@echo "make sanitize the host binaries under ASan and UBSan (build/asan/), which make test runs"
 	@echo "make loss    the largest random feedback loss the walk survives (out/loss/report.md)"
 	@echo "make soak    N (default 200) in-process sessions with random faults, each checked (build/soak/report.md)"
+	@echo "make guard   REF=rev (default HEAD): truth.csv and bus.log of every scenario, this tree against REF,"
+	@echo "             byte for byte, float and Q16.16: the check that a refactor kept behaviour"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
 	@echo "make clean   remove build/"
 
@@ -222,6 +224,11 @@ loss: all
 	$(HIL) loss --out out/loss
 
 N ?= 200
+# A behaviour-preserving change keeps every session's files byte for byte.
+REF ?= HEAD
+guard: all
+	$(HIL) guard --ref $(REF) --q16
+
 soak: all
 	$(HIL) soak -n $(N) --out $(BUILD)/soak
 

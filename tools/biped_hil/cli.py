@@ -179,6 +179,11 @@ def _parser() -> argparse.ArgumentParser:
     sk.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: one per core)")
     sk.add_argument("--quiet", action="store_true", help="no progress output")
 
+    gd = sub.add_parser("guard", help="the refactoring guard: truth.csv and bus.log of every scenario and of the "
+                        "paper's cases, this tree against a commit, byte for byte")
+    gd.add_argument("--ref", default="HEAD", help="the commit to hold this tree against (default HEAD)")
+    gd.add_argument("--q16", action="store_true", help="also the Q16.16 build (REAL=q16)")
+
     # Internal: the part of the bench that runs inside the VM.
     bh = sub.add_parser("bench-here")
     bh.add_argument("--out", type=Path, required=True)
@@ -411,6 +416,9 @@ def main(argv=None) -> int:
     if args.cmd == "soak":
         from . import soak
         return soak.main(args)
+    if args.cmd == "guard":
+        from . import guard
+        return guard.main(args)
     if args.cmd in ("bench", "bench-here"):
         from . import bench
         if args.cmd == "bench-here":
