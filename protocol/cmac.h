@@ -2,11 +2,15 @@
  * FW_CMD (docs/protocol.md, "Authenticated commands"). Small and table-light
  * for the node: the S-box is computed once, the round keys and subkeys
  * are derived once per key. No allocation, no I/O. */
-#ifndef CMAC_H
-#define CMAC_H
+#ifndef BIPED_PROTOCOL_CMAC_H
+#define BIPED_PROTOCOL_CMAC_H
 
 #include <stddef.h>
 #include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #define CMAC_KEY_LEN 16u
 #define CMAC_TAG_LEN 16u
@@ -25,4 +29,8 @@ int cmac_verify(const cmac_key_t *k, const uint8_t *msg, size_t len, const uint8
 /* One AES-128 block, for the known-answer test. */
 void cmac_aes_encrypt(const cmac_key_t *k, const uint8_t in[16], uint8_t out[16]);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_PROTOCOL_CMAC_H */

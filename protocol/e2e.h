@@ -5,8 +5,8 @@
  * payload bytes 1..len-1. Mixing the ID in means a payload that is valid for
  * one frame is never accepted under another ID of the same length.
  */
-#ifndef E2E_H
-#define E2E_H
+#ifndef BIPED_PROTOCOL_E2E_H
+#define BIPED_PROTOCOL_E2E_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -25,4 +25,4 @@ int e2e_check(uint32_t can_id, const uint8_t *data, size_t len);
 }
 #endif
 
-#endif
+#endif /* BIPED_PROTOCOL_E2E_H */

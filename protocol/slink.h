@@ -12,13 +12,17 @@
  *
  * Pure: no I/O, no allocation; the caller moves the bytes.
  */
-#ifndef SLINK_H
-#define SLINK_H
+#ifndef BIPED_PROTOCOL_SLINK_H
+#define BIPED_PROTOCOL_SLINK_H
 
 #include <stddef.h>
 #include <stdint.h>
 
 #include "fw_frame.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* The longest encoded frame: both flags and every byte escaped. */
 #define SLINK_MAX_ENCODED (2u + 2u * (2u + 1u + FW_FRAME_MAX_LEN + 2u))
@@ -49,4 +53,8 @@ void slink_decoder_init(slink_decoder_t *d);
  * (written to *frame), 0 otherwise. */
 int slink_decode_byte(slink_decoder_t *d, uint8_t byte, fw_frame_t *frame);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_PROTOCOL_SLINK_H */

@@ -130,85 +130,70 @@ void usage(std::FILE* out) {
                  devices::session_options_help());
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-    devices::SessionOptions opt;
+// The command line beyond the session's own options (plant_session.hpp).
+struct SimOptions {
+    devices::SessionOptions session;
     std::string iface = "vcan0", record_iface;
     double idle_timeout_s = 30.0;
+};
+
+// -1: parsed; otherwise the exit code (0 after --help).
+int parse_args(int argc, char** argv, SimOptions& o) {
     const int rc = devices::parse_session_args(
-        "biped-sim", argc, argv, opt,
+        kProg, argc, argv, o.session,
         [&](int n, char** v, int& i, std::string& err) {
             const std::string a = v[i];
             if ((a != "--iface" && a != "--record-iface" && a != "--idle-timeout-s") || i + 1 >= n) return 0;
             if (a == "--iface" || a == "--record-iface") {
-                (a == "--iface" ? iface : record_iface) = v[++i];
+                (a == "--iface" ? o.iface : o.record_iface) = v[++i];
                 return 1;
             }
             char* end = nullptr;
-            idle_timeout_s = std::strtod(v[++i], &end);
-            if (*end != '\0' || !(idle_timeout_s > 0.0)) {
+            o.idle_timeout_s = std::strtod(v[++i], &end);
+            if (*end != '\0' || !(o.idle_timeout_s > 0.0)) {
                 err = "--idle-timeout-s needs seconds > 0";
                 return -1;
             }
             return 1;
         },
         usage);
-    if (rc >= 0) return rc;
-    opt.bus_iface = record_iface.empty() ? iface : record_iface;
+    o.session.bus_iface = o.record_iface.empty() ? o.iface : o.record_iface;
+    return rc;
+}
 
-    // Refuse impossible parameters before touching the bus or any file.
-    try {
-        plant::Plant probe(opt.plant);
-    } catch (const std::invalid_argument& e) {
-        std::fprintf(stderr, "%s: %s\n", kProg, e.what());
-        return kExitUsage;
-    }
+using Clock = std::chrono::steady_clock;
 
-    CanSocket bus;
-    const std::string why = bus.open(iface);
-    if (!why.empty()) {
-        std::fprintf(stderr, "biped-sim: %s\n", why.c_str());
-        return kExitNoCan;
-    }
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
+double seconds_between(Clock::time_point a, Clock::time_point b) {
+    return std::chrono::duration<double>(b - a).count();
+}
 
-    try {
-        devices::PlantSession session(opt);
-        // Always printed: the harness waits for this line before starting the controller.
-        std::fprintf(stderr, "biped-sim: ready on %s, %lld cycles\n", iface.c_str(), opt.cycles);
-        // Speed is reported from the first SYNC on, not from start-up.
-        auto t0 = std::chrono::steady_clock::now();
-        bool started = false;
-        auto last_rx = t0;
-        std::vector<devices::Frame> out;
-        int rc = 0;
-        long long next_progress = 1000;
-        // After the last cycle, the controller's last outputs for the record;
-        // a controller that sends none is not waited for long.
-        constexpr double kRecordWaitS = 1.0;
-        while (!(session.done() && session.record_complete()) && !g_stop) {
-            devices::Frame f;
-            const int r = bus.read(f, 100);
-            if (r < 0) {
-                std::fprintf(stderr, "biped-sim: bus read error: %s\n", std::strerror(errno));
-                rc = 1;
-                break;
-            }
-            const auto now = std::chrono::steady_clock::now();
-            if (r == 0 && session.done() && std::chrono::duration<double>(now - last_rx).count() > kRecordWaitS)
-                break;
-            if (r == 0) {
-                if (std::chrono::duration<double>(now - last_rx).count() > idle_timeout_s) {
-                    std::fprintf(stderr, "biped-sim: no SYNC for %.0f s; the drives cut their torque; is biped-fw "
-                                         "running on %s?\n", idle_timeout_s, iface.c_str());
-                    session.on_bus_silent();
-                    rc = kExitIdle;
-                    break;
-                }
-                continue;
-            }
+// Answers the bus until the session's last cycle is recorded, a signal, a
+// bus error or a silent bus. Returns the exit code; *wall_s is the time
+// from the first SYNC on (speed is not reported from start-up).
+int serve(CanSocket& bus, devices::PlantSession& session, const SimOptions& o, double* wall_s) {
+    // After the last cycle, the controller's last outputs for the record;
+    // a controller that sends none is not waited for long.
+    constexpr double kRecordWaitS = 1.0;
+    auto t0 = Clock::now(), last_rx = t0;
+    bool started = false;
+    std::vector<devices::Frame> out;
+    long long next_progress = 1000;
+    int rc = 0;
+    while (rc == 0 && !(session.done() && session.record_complete()) && !g_stop) {
+        devices::Frame f;
+        const int r = bus.read(f, 100);
+        const auto now = Clock::now();
+        if (r < 0) {
+            std::fprintf(stderr, "%s: bus read error: %s\n", kProg, std::strerror(errno));
+            rc = 1;
+        } else if (r == 0 && session.done() && seconds_between(last_rx, now) > kRecordWaitS) {
+            break;
+        } else if (r == 0 && seconds_between(last_rx, now) > o.idle_timeout_s) {
+            std::fprintf(stderr, "%s: no SYNC for %.0f s; the drives cut their torque; is biped-fw running on %s?\n",
+                         kProg, o.idle_timeout_s, o.iface.c_str());
+            session.on_bus_silent();
+            rc = kExitIdle;
+        } else if (r == 1) {
             last_rx = now;
             if (!started && f.id == 0x080u) {
                 started = true;
@@ -216,29 +201,62 @@ int main(int argc, char** argv) {
             }
             out.clear();
             session.on_frame(f, out);
-            for (const devices::Frame& o : out) {
-                if (!bus.write(o)) {
-                    std::fprintf(stderr, "biped-sim: bus write error: %s\n", std::strerror(errno));
+            for (const devices::Frame& fo : out) {
+                if (!bus.write(fo)) {
+                    std::fprintf(stderr, "%s: bus write error: %s\n", kProg, std::strerror(errno));
                     rc = 1;
                     break;
                 }
             }
-            if (!opt.quiet && session.devices().has_cycle() && session.devices().last_cycle() + 1 >= next_progress) {
-                std::fprintf(stderr, "biped-sim: t=%.1f s\n", session.plant().time_s());
+            if (!o.session.quiet && session.devices().has_cycle() &&
+                session.devices().last_cycle() + 1 >= next_progress) {
+                std::fprintf(stderr, "%s: t=%.1f s\n", kProg, session.plant().time_s());
                 next_progress += 1000;
             }
         }
-        const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+    *wall_s = seconds_between(t0, Clock::now());
+    return rc;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    SimOptions o;
+    const int rc = parse_args(argc, argv, o);
+    if (rc >= 0) return rc;
+
+    // Refuse impossible parameters before touching the bus or any file.
+    try {
+        plant::Plant probe(o.session.plant);
+    } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "%s: %s\n", kProg, e.what());
+        return kExitUsage;
+    }
+    CanSocket bus;
+    const std::string why = bus.open(o.iface);
+    if (!why.empty()) {
+        std::fprintf(stderr, "%s: %s\n", kProg, why.c_str());
+        return kExitNoCan;
+    }
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    try {
+        devices::PlantSession session(o.session);
+        // Always printed: the harness waits for this line before starting the controller.
+        std::fprintf(stderr, "%s: ready on %s, %lld cycles\n", kProg, o.iface.c_str(), o.session.cycles);
+        double wall_s = 0.0;
+        const int served = serve(bus, session, o, &wall_s);
         if (g_stop) session.set_exit_reason("signal");
-        if (rc == 1) session.set_exit_reason("bus_error");
+        if (served == 1) session.set_exit_reason("bus_error");
         session.write_report(wall_s, "socketcan");
-        return rc;
+        return served;
     } catch (const std::invalid_argument& e) {
         // An impossible parameter is a bad argument, not a crash.
         std::fprintf(stderr, "%s: %s\n", kProg, e.what());
-        return 2;
+        return kExitUsage;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "biped-sim: %s\n", e.what());
+        std::fprintf(stderr, "%s: %s\n", kProg, e.what());
         return 1;
     }
 }

@@ -1,9 +1,13 @@
 /* Frame-ID dispatch over the generated codec, for build/codec-check. */
-#ifndef CODEC_TABLE_H
-#define CODEC_TABLE_H
+#ifndef BIPED_TOOLS_CODEC_TABLE_H
+#define BIPED_TOOLS_CODEC_TABLE_H
 
 #include <stddef.h>
 #include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef struct {
     uint32_t id;
@@ -17,4 +21,8 @@ typedef struct {
 extern const codec_entry_t codec_table[];
 extern const size_t codec_table_len;
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_TOOLS_CODEC_TABLE_H */

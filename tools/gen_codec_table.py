@@ -69,6 +69,10 @@ def main() -> int:
             for what, value in (("MIN", sig.minimum), ("MAX", sig.maximum), ("SCALE", sig.scale),
                                 ("OFFSET", sig.offset)):
                 limits.append("#define %s_%s_F (%rf)" % (key, what, float(value)))
+    # The control period is the SYNC's cycle time: the one place it is written.
+    sync = db.get_message_by_name("SYNC")
+    limits.append("#define BIPED_CONTROL_PERIOD_S (%r)" % (sync.cycle_time / 1000.0))
+    limits.append("#define BIPED_CONTROL_PERIOD_S_F (%rf)" % (sync.cycle_time / 1000.0))
     limits.append("#endif")
     with open(out_dir + "/biped_limits.h", "w") as f:
         f.write("\n".join(limits) + "\n")

@@ -5,6 +5,7 @@
 
 #include "biped.h"          /* generated from protocol/biped.dbc at build time */
 #include "biped_limits.h"   /* ... and its [min|max] of every signal */
+#include "core_util.h"
 #include "e2e.h"
 #include "fw_scale.h"       /* the signals' scaling in float: no double on the node's path */
 
@@ -16,7 +17,7 @@ void fw_config_default(fw_config_t *cfg)
     cfg->watchdog_cycles = 10u;
     cfg->autostart = 1;
     cfg->start_state = FW_STATE_STAND;
-    cfg->dt_s = R(0.001f);
+    cfg->dt_s = R(CU_PERIOD_S);
     cfg->safe_kd_nms_per_rad = R(5.0f);
     cfg->zmp_band_m = R(0.07f);
     cfg->hold_at_s = R(-1.0f);
@@ -459,14 +460,11 @@ static void gait_reference(fw_app_t *app)
     walk_roles(&app->cfg.walk, &app->ref, &app->roles);
 }
 
-/* Estimator, gait reference and sensed ZMP of this cycle. The estimator
- * starts with the first complete set of feedback and then runs in every
- * state, so that walking can start from a settled estimate. */
 /* A drive whose feedback is missing or rejected this cycle: its angles move
  * on with the last accepted rates (for at most the watchdog's cycles, after
  * which SAFE takes over), instead of standing still while the joint does
- * not. Holding the angle put the walking controller's torques a few N.m off
- * after 3 cycles; dead reckoning keeps them within the normal variation. */
+ * not: a held angle puts the walking controller's torques off within a few
+ * cycles, dead reckoning keeps them in their normal variation. */
 static void extrapolate_stale_drives(fw_app_t *app)
 {
     for (int leg = 0; leg < 2; ++leg) {
@@ -477,30 +475,29 @@ static void extrapolate_stale_drives(fw_app_t *app)
         for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
             const int k = leg * ROBOT_LEG_JOINTS + j;
             app->sensors.q_rad[k] = real_clamp(app->sensors.q_rad[k] + app->sensors.qd_rad_s[k] * app->cfg.dt_s,
-                                               R(-3.1416f), R(3.1416f));
+                                               BIPED_LEG_FB_L_Q_HIP_L_MIN_F, BIPED_LEG_FB_L_Q_HIP_L_MAX_F);
         }
     }
 }
 
-static void compensate(fw_app_t *app, real_t support_x_m);
-
-static void estimate(fw_app_t *app)
+/* The estimator starts with the first complete set of feedback and then
+ * runs in every state, so that walking can start from a settled estimate.
+ * Returns 0 until it has started. */
+static int estimator_started(fw_app_t *app)
 {
-    const stand_input_t *sn = &app->sensors;
-    extrapolate_stale_drives(app);
-    if (!app->est_ready) {
-        if (!all_devices_seen(app)) {
-            return;
-        }
-        est_init(&app->est, &app->cfg.est, sn->q_rad, sn->base_pitch_rad);
+    if (!app->est_ready && all_devices_seen(app)) {
+        est_init(&app->est, &app->cfg.est, app->sensors.q_rad, app->sensors.base_pitch_rad);
         app->est_ready = 1;
     }
-    for (int leg = 0; leg < 2; ++leg) {
-        (void)gait_contact_update(&app->cfg.contact, &app->contact[leg], sn->foot_fz_n[leg]);
-    }
-    /* Planned one cycle, walking the next: a walk pending from the start
-     * is planned in the cycle before walk_settle_cycles and starts at it;
-     * one asked for later (FW_CMD WALK) starts a cycle after the request. */
+    return app->est_ready;
+}
+
+/* STAND to WALK: planned one cycle, walking the next. A walk pending from
+ * the start is planned in the cycle before walk_settle_cycles and starts
+ * at it; one asked for later (FW_CMD WALK) starts a cycle after the
+ * request. */
+static void advance_to_walk(fw_app_t *app)
+{
     if (app->walk_pending && app->state == FW_STATE_STAND && app->cycle + 1u >= app->cfg.walk_settle_cycles) {
         if (app->walk_planned && app->cycle >= app->cfg.walk_settle_cycles) {
             start_walk(app);
@@ -508,22 +505,33 @@ static void estimate(fw_app_t *app)
             plan_walk(app);
         }
     }
+}
 
-    unsigned support = EST_SUPPORT_BOTH;
+/* The gait's reference of this cycle while walking, and the feet it has
+ * the estimator stand on (EST_SUPPORT_*): the supporting one, and an
+ * accepting one the touchdown detector has down. */
+static unsigned gait_support(fw_app_t *app)
+{
     app->support_leg = -1;
-    if (app->state == FW_STATE_WALK) {
-        gait_reference(app);
-        support = 0;
-        for (int leg = 0; leg < 2; ++leg) {
-            if (app->roles.role[leg] == WALK_ROLE_SUPPORT) {
-                support |= 1u << leg;
-                app->support_leg = leg;
-            } else if (app->roles.role[leg] == WALK_ROLE_ACCEPT && app->contact[leg].in_contact) {
-                support |= 1u << leg;
-            }
+    if (app->state != FW_STATE_WALK) {
+        return EST_SUPPORT_BOTH;
+    }
+    gait_reference(app);
+    unsigned support = 0;
+    for (int leg = 0; leg < 2; ++leg) {
+        if (app->roles.role[leg] == WALK_ROLE_SUPPORT) {
+            support |= 1u << leg;
+            app->support_leg = leg;
+        } else if (app->roles.role[leg] == WALK_ROLE_ACCEPT && app->contact[leg].in_contact) {
+            support |= 1u << leg;
         }
     }
+    return support;
+}
 
+static void estimate(fw_app_t *app, unsigned support)
+{
+    const stand_input_t *sn = &app->sensors;
     est_input_t in;
     for (int k = 0; k < ROBOT_NUM_JOINTS; ++k) {
         in.q_rad[k] = sn->q_rad[k];
@@ -537,7 +545,13 @@ static void estimate(fw_app_t *app)
     in.foot_fz_n[LEG_RIGHT] = sn->foot_fz_n[LEG_RIGHT];
     in.support = support;
     est_update(&app->est, &app->cfg.est, &in);
+}
 
+/* The sensed ZMP from the foot sensors at the estimated ankles, relative
+ * to the supporting ankle (or the ankles' midpoint); returns that ankle. */
+static real_t sense_zmp(fw_app_t *app)
+{
+    const stand_input_t *sn = &app->sensors;
     const est_output_t *e = est_output(&app->est);
     zmp_foot_t feet[2];
     for (int leg = 0; leg < 2; ++leg) {
@@ -551,13 +565,41 @@ static void estimate(fw_app_t *app)
     const real_t ref_x = app->support_leg >= 0 ? e->ankle_x_m[app->support_leg]
                                                : R(0.5f) * (e->ankle_x_m[LEG_LEFT] + e->ankle_x_m[LEG_RIGHT]);
     app->zmp_rel_m = zmp_relative(&app->zmp, ref_x);
-    if (app->state == FW_STATE_WALK) {
-        /* The footholds re-planned from this cycle's DCM (off: the plan as is). */
-        const sa_input_t sa_in = { e->base_x_m, e->vx_m_s,
-                                   { app->contact[LEG_LEFT].in_contact, app->contact[LEG_RIGHT].in_contact } };
-        sa_step(&app->cfg.step_adjust, &app->sa, &sa_in, &app->ref);
+    return ref_x;
+}
+
+/* The footholds re-planned from this cycle's DCM (stepping off: the plan
+ * as is). */
+static void adjust_steps(fw_app_t *app)
+{
+    if (app->state != FW_STATE_WALK) {
+        return;
     }
-    compensate(app, ref_x);
+    const est_output_t *e = est_output(&app->est);
+    const sa_input_t sa_in = { e->base_x_m, e->vx_m_s,
+                               { app->contact[LEG_LEFT].in_contact, app->contact[LEG_RIGHT].in_contact } };
+    sa_step(&app->cfg.step_adjust, &app->sa, &sa_in, &app->ref);
+}
+
+static void compensate(fw_app_t *app, real_t support_x_m);
+
+/* The cycle's perception and planning, in order: touchdown detection, the
+ * state transition to WALK, the gait reference, the estimate, the sensed
+ * ZMP, the stepping and the ZMP compensator. */
+static void perceive_and_plan(fw_app_t *app)
+{
+    extrapolate_stale_drives(app);
+    if (!estimator_started(app)) {
+        return;
+    }
+    for (int leg = 0; leg < 2; ++leg) {
+        (void)gait_contact_update(&app->cfg.contact, &app->contact[leg], app->sensors.foot_fz_n[leg]);
+    }
+    advance_to_walk(app);
+    estimate(app, gait_support(app));
+    const real_t support_x_m = sense_zmp(app);
+    adjust_steps(app);
+    compensate(app, support_x_m);
 }
 
 /* The ZMP compensator, single support only: in a double support the ZMP
@@ -576,7 +618,7 @@ static void compensate(fw_app_t *app, real_t support_x_m)
     /* A swing foot already down (early touchdown, a push that hurried the
      * robot onto it) makes it a double support: the ZMP heads for that foot
      * by right, and a band around the rear ankle would call it a fault. */
-    const int swing = app->support_leg == LEG_LEFT ? LEG_RIGHT : LEG_LEFT;
+    const int swing = cu_other_leg(app->support_leg);
     /* A landing being moved (capture-point stepping), or about to be,
      * takes the balance over: the step is placed for the ankle on its
      * sole's edge and the plan's pendulum, and a base lifted or lowered
@@ -765,7 +807,7 @@ size_t fw_app_end_cycle(fw_app_t *app, fw_frame_t *out, size_t max_frames)
 {
     size_t n = 0;
     run_watchdog(app);
-    estimate(app);
+    perceive_and_plan(app);
     compute_torques(app);
     if (max_frames >= FW_APP_MAX_TX) {
         n += pack_commands(app, &out[n]);

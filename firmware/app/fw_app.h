@@ -8,8 +8,8 @@
  *   fw_app_end_cycle()    -> command and status frames of cycle k; k++.
  * It never knows which port it runs behind.
  */
-#ifndef FW_APP_H
-#define FW_APP_H
+#ifndef BIPED_APP_FW_APP_H
+#define BIPED_APP_FW_APP_H
 
 #include <stddef.h>
 #include <stdint.h>
@@ -23,6 +23,10 @@
 #include "walk_ctrl.h"
 #include "zmp.h"
 #include "zmp_comp.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef enum {
     FW_STATE_STANDBY = 0,   /* zero torque, waiting for a start */
@@ -159,4 +163,8 @@ size_t fw_app_end_cycle(fw_app_t *app, fw_frame_t *out, size_t max_frames);
  * host ports' --stats file. Returns what snprintf returns. */
 int fw_app_format_stats(const fw_app_t *app, char *buf, size_t len);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_APP_FW_APP_H */

@@ -1,8 +1,12 @@
 /* A CAN FD frame as the node logic sees it: no socket, no timestamps. */
-#ifndef FW_FRAME_H
-#define FW_FRAME_H
+#ifndef BIPED_APP_FW_FRAME_H
+#define BIPED_APP_FW_FRAME_H
 
 #include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #define FW_FRAME_MAX_LEN 64u
 
@@ -12,4 +16,8 @@ typedef struct {
     uint8_t data[FW_FRAME_MAX_LEN];
 } fw_frame_t;
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_APP_FW_FRAME_H */

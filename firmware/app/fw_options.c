@@ -136,33 +136,46 @@ static int on_off(const char *text, int *out)
     return 0;
 }
 
-int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
+/* Each apply_* returns 1 applied, -1 refused (err says why), 0 not its
+ * option. */
+
+/* 0 or 1: which of the two names value is; -1: neither (or no value). */
+static int which_of(const char *value, const char *first, const char *second)
 {
-    real_t v;
-    int b;
+    if (value && strcmp(value, first) == 0) {
+        return 0;
+    }
+    return (value && strcmp(value, second) == 0) ? 1 : -1;
+}
+
+/* The options that name one of two values. */
+static int apply_choice(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
+{
+    const char *needs;
+    int w;
     if (strcmp(name, "--mode") == 0) {
-        if (value && strcmp(value, "stand") == 0) {
-            cfg->start_state = FW_STATE_STAND;
-        } else if (value && strcmp(value, "walk") == 0) {
-            cfg->start_state = FW_STATE_WALK;
-        } else {
-            bad_value(err, err_len, name, "stand or walk", value);
-            return -1;
+        needs = "stand or walk";
+        if ((w = which_of(value, "stand", "walk")) >= 0) {
+            cfg->start_state = w ? FW_STATE_WALK : FW_STATE_STAND;
         }
-        return 1;
-    }
-    if (strcmp(name, "--balance") == 0) {
-        if (value && strcmp(value, "paper") == 0) {
-            cfg->walk.balance = WALK_BALANCE_PAPER;
-        } else if (value && strcmp(value, "dcm") == 0) {
-            cfg->walk.balance = WALK_BALANCE_DCM;
-        } else {
-            bad_value(err, err_len, name, "paper or dcm", value);
-            return -1;
+    } else if (strcmp(name, "--balance") == 0) {
+        needs = "paper or dcm";
+        if ((w = which_of(value, "paper", "dcm")) >= 0) {
+            cfg->walk.balance = w ? WALK_BALANCE_DCM : WALK_BALANCE_PAPER;
         }
-        return 1;
+    } else {
+        return 0;
     }
-    /* The switches: on or off, and where the value goes. */
+    if (w < 0) {
+        bad_value(err, err_len, name, needs, value);
+        return -1;
+    }
+    return 1;
+}
+
+/* The switches: on or off, and where the value goes. */
+static int apply_switch(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
+{
     int *const switches[] = { &cfg->comp.enabled, &cfg->walk.modulation, &cfg->step_adjust.enabled,
                               &cfg->step_adjust.timing };
     static const char *const k_switches[] = { "--comp", "--modulation", "--stepping", "--step-timing" };
@@ -170,6 +183,7 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         if (strcmp(name, k_switches[i]) != 0) {
             continue;
         }
+        int b;
         if (!value || !on_off(value, &b)) {
             bad_value(err, err_len, name, "on or off", value);
             return -1;
@@ -177,52 +191,78 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         *switches[i] = b;
         return 1;
     }
-    /* The numeric options: a range, a message, and where the value goes. */
-    static const struct {
-        const char *name;
-        real_t lo, hi;
-        int integer;
-        const char *needs;
-    } k_numbers[] = {
-        { "--steps", R(0.0f), R(1000.0f), 1, "an integer 0..1000" },
-        { "--hold-at", R(0.0f), R(1.0e5f), 0, "seconds >= 0" },
-        { "--touchdown-depth", R(0.0f), R(0.009f), 0, "0..0.009 m" },
-        /* The gait planner's own ranges (gait.h), the base height narrowed
-         * to what the legs reach with the knee bent. */
-        { "--step-length", R(0.0f), R(0.3f), 0, "0..0.3 m" },
-        { "--single-support", R(0.2f), R(1.0f), 0, "0.2..1 s" },
-        { "--double-support", R(0.02f), R(0.5f), 0, "0.02..0.5 s" },
-        { "--base-height", R(0.45f), R(0.62f), 0, "0.45..0.62 m" },
-        { "--base-omega-x", R(0.5f), R(20.0f), 0, "0.5..20 rad/s" },
-        { "--base-zeta", R(0.1f), R(5.0f), 0, "0.1..5" },
-        { "--dcm-gain", R(1.0f), R(10.0f), 0, "1..10" },
-        { "--step-gain", R(0.5f), R(2.0f), 0, "0.5..2" },
-    };
-    for (size_t i = 0; i < sizeof(k_numbers) / sizeof(k_numbers[0]); ++i) {
+    return 0;
+}
+
+/* The numeric options: a range, a message, and where the value goes. */
+enum {
+    OPT_STEPS, OPT_HOLD_AT, OPT_TOUCHDOWN_DEPTH, OPT_STEP_LENGTH, OPT_SINGLE_SUPPORT, OPT_DOUBLE_SUPPORT,
+    OPT_BASE_HEIGHT, OPT_BASE_OMEGA_X, OPT_BASE_ZETA, OPT_DCM_GAIN, OPT_STEP_GAIN, OPT_NUMBERS
+};
+
+static const struct {
+    const char *name;
+    real_t lo, hi;
+    int integer;
+    const char *needs;
+} k_numbers[OPT_NUMBERS] = {
+    [OPT_STEPS] = { "--steps", R(0.0f), R(1000.0f), 1, "an integer 0..1000" },
+    [OPT_HOLD_AT] = { "--hold-at", R(0.0f), R(1.0e5f), 0, "seconds >= 0" },
+    [OPT_TOUCHDOWN_DEPTH] = { "--touchdown-depth", R(0.0f), R(0.009f), 0, "0..0.009 m" },
+    /* The gait planner's own ranges (gait.h), the base height narrowed to
+     * what the legs reach with the knee bent. */
+    [OPT_STEP_LENGTH] = { "--step-length", R(0.0f), R(0.3f), 0, "0..0.3 m" },
+    [OPT_SINGLE_SUPPORT] = { "--single-support", R(0.2f), R(1.0f), 0, "0.2..1 s" },
+    [OPT_DOUBLE_SUPPORT] = { "--double-support", R(0.02f), R(0.5f), 0, "0.02..0.5 s" },
+    [OPT_BASE_HEIGHT] = { "--base-height", R(0.45f), R(0.62f), 0, "0.45..0.62 m" },
+    [OPT_BASE_OMEGA_X] = { "--base-omega-x", R(0.5f), R(20.0f), 0, "0.5..20 rad/s" },
+    [OPT_BASE_ZETA] = { "--base-zeta", R(0.1f), R(5.0f), 0, "0.1..5" },
+    [OPT_DCM_GAIN] = { "--dcm-gain", R(1.0f), R(10.0f), 0, "1..10" },
+    [OPT_STEP_GAIN] = { "--step-gain", R(0.5f), R(2.0f), 0, "0.5..2" },
+};
+
+static void set_number(fw_config_t *cfg, int which, real_t v)
+{
+    switch (which) {
+    case OPT_STEPS: cfg->gait.n_steps = (int)v; break;
+    case OPT_HOLD_AT: cfg->hold_at_s = v; break;
+    case OPT_TOUCHDOWN_DEPTH: cfg->gait.touchdown_depth_m = v; break;
+    case OPT_STEP_LENGTH: cfg->gait.step_len_m = v; break;
+    case OPT_SINGLE_SUPPORT: cfg->gait.t_ss_s = v; break;
+    case OPT_DOUBLE_SUPPORT: cfg->gait.t_ds_s = v; break;
+    case OPT_BASE_HEIGHT: cfg->gait.base_z_m = v; break;
+    case OPT_BASE_OMEGA_X: cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * v * v; break;
+    case OPT_BASE_ZETA: cfg->walk.base_zeta = v; break;
+    case OPT_DCM_GAIN: cfg->walk.dcm.gain = v; break;
+    default: cfg->step_adjust.step_gain_ahead = v; break;
+    }
+}
+
+static int apply_number(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
+{
+    for (int i = 0; i < OPT_NUMBERS; ++i) {
         if (strcmp(name, k_numbers[i].name) != 0) {
             continue;
         }
+        real_t v;
         if (!fw_options_number(value, k_numbers[i].lo, k_numbers[i].hi, &v) ||
             (k_numbers[i].integer && v != (real_t)(int)v)) {
             bad_value(err, err_len, name, k_numbers[i].needs, value);
             return -1;
         }
-        switch (i) {
-        case 0: cfg->gait.n_steps = (int)v; break;
-        case 1: cfg->hold_at_s = v; break;
-        case 2: cfg->gait.touchdown_depth_m = v; break;
-        case 3: cfg->gait.step_len_m = v; break;
-        case 4: cfg->gait.t_ss_s = v; break;
-        case 5: cfg->gait.t_ds_s = v; break;
-        case 6: cfg->gait.base_z_m = v; break;
-        case 7: cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * v * v; break;
-        case 8: cfg->walk.base_zeta = v; break;
-        case 9: cfg->walk.dcm.gain = v; break;
-        default: cfg->step_adjust.step_gain_ahead = v; break;
-        }
+        set_number(cfg, i, v);
         return 1;
     }
     return 0;
+}
+
+int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
+{
+    int r = apply_choice(cfg, name, value, err, err_len);
+    if (r == 0) {
+        r = apply_switch(cfg, name, value, err, err_len);
+    }
+    return r != 0 ? r : apply_number(cfg, name, value, err, err_len);
 }
 
 static int hex_digit(char c)

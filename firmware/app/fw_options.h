@@ -1,12 +1,16 @@
 /* The controller's command-line options, shared by the host ports
  * (biped-fw on SocketCAN and biped-inproc), so both read them alike.
  * Each option takes one value. */
-#ifndef FW_OPTIONS_H
-#define FW_OPTIONS_H
+#ifndef BIPED_APP_FW_OPTIONS_H
+#define BIPED_APP_FW_OPTIONS_H
 
 #include <stddef.h>
 
 #include "fw_app.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* Lines for a port's --help. */
 extern const char fw_options_help[];
@@ -25,4 +29,8 @@ int fw_options_key_hex(const char *text, size_t len, uint8_t key[FW_KEY_LEN]);
  * the ports' own options too. */
 int fw_options_number(const char *text, real_t lo, real_t hi, real_t *out);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_APP_FW_OPTIONS_H */

@@ -10,13 +10,17 @@
  * changes the node at the next build. The two CPUs round float the same,
  * so the host and the board still send the same bytes.
  */
-#ifndef FW_SCALE_H
-#define FW_SCALE_H
+#ifndef BIPED_APP_FW_SCALE_H
+#define BIPED_APP_FW_SCALE_H
 
 #include <stdint.h>
 
 #include "biped_limits.h"
 #include "real.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* Round half away from zero, as cantools' round(). The value is inside
  * the signal's range, whose raw integers are far below 2^23, so adding a
@@ -33,4 +37,8 @@ static inline int32_t fw_scale_encode(real_t v, real_t scale, real_t offset, rea
     fw_scale_encode((v), BIPED_##SIG##_SCALE_F, BIPED_##SIG##_OFFSET_F, BIPED_##SIG##_MIN_F, \
                     BIPED_##SIG##_MAX_F)
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_APP_FW_SCALE_H */

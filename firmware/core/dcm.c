@@ -1,5 +1,7 @@
 #include "dcm.h"
 
+#include "core_util.h"
+
 void dcm_params_default(dcm_params_t *p)
 {
     /* z0 = 0.58 m; the node sets it from its gait plan at each walk's start. */
@@ -15,7 +17,7 @@ void dcm_params_default(dcm_params_t *p)
      * support's 0.1 s; 2 m/s held the CoP back from the front foot that
      * brakes a hard push. */
     p->cop_rate_max_m_s = R(5.0f);
-    p->dt_s = R(0.001f);
+    p->dt_s = R(CU_PERIOD_S);
 }
 
 void dcm_reset(dcm_state_t *s)

@@ -26,10 +26,14 @@
  *
  * Pure, float real_t, one division by a floored w^2.
  */
-#ifndef DCM_H
-#define DCM_H
+#ifndef BIPED_CORE_DCM_H
+#define BIPED_CORE_DCM_H
 
 #include "real.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef struct {
     real_t omega_rad_s;   /* w of the pendulum, 1..10 rad/s (sqrt(g / z0)) */
@@ -62,4 +66,8 @@ void dcm_params_default(dcm_params_t *p);
 void dcm_reset(dcm_state_t *s);
 void dcm_step(const dcm_params_t *p, dcm_state_t *s, const dcm_input_t *in, dcm_out_t *out);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_DCM_H */

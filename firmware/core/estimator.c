@@ -1,5 +1,6 @@
 #include "estimator.h"
 
+#include "core_util.h"
 #include "leg_kin.h"
 
 /* Input ranges beyond which a sample is taken for a sensor fault. They are
@@ -22,7 +23,7 @@
 void est_params_default(est_params_t *p)
 {
     robot_model_default(&p->model);
-    p->dt_s = R(0.001f);
+    p->dt_s = R(CU_PERIOD_S);
     /* The plant's 1 cm pad over the floor at z = 0 (docs/plant.md). */
     p->sole_rest_z_m = R(0.01f);
     /* Rigid by default: the model the issue asks for; tests/test_estimator.py
@@ -158,146 +159,186 @@ void est_init(est_t *e, const est_params_t *p, const real_t q_rad[ROBOT_NUM_JOIN
     o->bad_inputs = 0u;
 }
 
-void est_update(est_t *e, const est_params_t *p, const est_input_t *in)
+/* The parameters as this cycle uses them: each within its range. */
+typedef struct {
+    real_t dt, pos_max, vel_max, acc_max, compliance, blend_min, alpha, rest_z;
+} est_limits_t;
+
+static est_limits_t est_limits(const est_params_t *p)
 {
-    const robot_model_t *m = &p->model;
-    est_input_t *lg = &e->last_good;
-    est_output_t *o = &e->out;
-    unsigned bad = 0u;
+    return (est_limits_t){
+        .dt = param(p->dt_s, R(1e-4f), R(0.1f)),
+        .pos_max = param(p->pos_max_m, R(1.0f), R(1000.0f)),
+        .vel_max = param(p->vel_max_m_s, R(0.1f), R(100.0f)),
+        .acc_max = param(p->acc_max_m_s2, R(1.0f), R(1000.0f)),
+        .compliance = param(p->pad_compliance_m_per_n, R(0.0f), R(1e-4f)),
+        .blend_min = param(p->blend_min_n, EST_BLEND_FLOOR_N, R(100.0f)),
+        .alpha = param(p->vel_blend, R(0.0f), R(0.999f)),
+        .rest_z = param(p->sole_rest_z_m, R(0.0f), R(0.1f)),
+    };
+}
 
-    const real_t dt = param(p->dt_s, R(1e-4f), R(0.1f));
-    const real_t pos_max = param(p->pos_max_m, R(1.0f), R(1000.0f));
-    const real_t vel_max = param(p->vel_max_m_s, R(0.1f), R(100.0f));
-    const real_t acc_max = param(p->acc_max_m_s2, R(1.0f), R(1000.0f));
-    const real_t compliance = param(p->pad_compliance_m_per_n, R(0.0f), R(1e-4f));
-    const real_t blend_min = param(p->blend_min_n, EST_BLEND_FLOOR_N, R(100.0f));
-    const real_t alpha = param(p->vel_blend, R(0.0f), R(0.999f));
-    const real_t rest_z = param(p->sole_rest_z_m, R(0.0f), R(0.1f));
-
-    /* ---- inputs, each replaced by its last good value when it is bad */
+/* One cycle's inputs, each bad one replaced by its last good value. */
+typedef struct {
     real_t q[ROBOT_NUM_JOINTS], qd[ROBOT_NUM_JOINTS], fz[2];
+    real_t pitch, wy, ax_b, az_b;
+    unsigned support;
+} est_sample_t;
+
+static unsigned take_inputs(est_t *e, const est_input_t *in, est_sample_t *x)
+{
+    est_input_t *lg = &e->last_good;
+    unsigned bad = 0u;
     for (int j = 0; j < ROBOT_NUM_JOINTS; ++j) {
-        q[j] = take(in->q_rad[j], -EST_ANGLE_MAX_RAD, EST_ANGLE_MAX_RAD, &lg->q_rad[j], &bad, EST_BAD_Q);
-        qd[j] = take(in->qd_rad_s[j], -EST_RATE_MAX_RAD_S, EST_RATE_MAX_RAD_S, &lg->qd_rad_s[j], &bad, EST_BAD_QD);
+        x->q[j] = take(in->q_rad[j], -EST_ANGLE_MAX_RAD, EST_ANGLE_MAX_RAD, &lg->q_rad[j], &bad, EST_BAD_Q);
+        x->qd[j] = take(in->qd_rad_s[j], -EST_RATE_MAX_RAD_S, EST_RATE_MAX_RAD_S, &lg->qd_rad_s[j], &bad,
+                        EST_BAD_QD);
     }
-    const real_t pitch = take(in->pitch_rad, -EST_ANGLE_MAX_RAD, EST_ANGLE_MAX_RAD, &lg->pitch_rad, &bad,
-                              EST_BAD_PITCH);
-    const real_t wy = take(in->pitch_rate_rad_s, -EST_RATE_MAX_RAD_S, EST_RATE_MAX_RAD_S, &lg->pitch_rate_rad_s,
-                           &bad, EST_BAD_PITCH_RATE);
-    const real_t ax_b = take(in->imu_ax_m_s2, -EST_ACCEL_MAX_M_S2, EST_ACCEL_MAX_M_S2, &lg->imu_ax_m_s2, &bad,
-                             EST_BAD_ACCEL);
-    const real_t az_b = take(in->imu_az_m_s2, -EST_ACCEL_MAX_M_S2, EST_ACCEL_MAX_M_S2, &lg->imu_az_m_s2, &bad,
-                             EST_BAD_ACCEL);
+    x->pitch = take(in->pitch_rad, -EST_ANGLE_MAX_RAD, EST_ANGLE_MAX_RAD, &lg->pitch_rad, &bad, EST_BAD_PITCH);
+    x->wy = take(in->pitch_rate_rad_s, -EST_RATE_MAX_RAD_S, EST_RATE_MAX_RAD_S, &lg->pitch_rate_rad_s, &bad,
+                 EST_BAD_PITCH_RATE);
+    x->ax_b = take(in->imu_ax_m_s2, -EST_ACCEL_MAX_M_S2, EST_ACCEL_MAX_M_S2, &lg->imu_ax_m_s2, &bad, EST_BAD_ACCEL);
+    x->az_b = take(in->imu_az_m_s2, -EST_ACCEL_MAX_M_S2, EST_ACCEL_MAX_M_S2, &lg->imu_az_m_s2, &bad, EST_BAD_ACCEL);
     for (int leg = 0; leg < 2; ++leg) {
-        fz[leg] = take(in->foot_fz_n[leg], EST_FZ_MIN_N, EST_FZ_MAX_N, &lg->foot_fz_n[leg], &bad, EST_BAD_FORCE);
+        x->fz[leg] = take(in->foot_fz_n[leg], EST_FZ_MIN_N, EST_FZ_MAX_N, &lg->foot_fz_n[leg], &bad, EST_BAD_FORCE);
     }
-    unsigned support = in->support;
-    if (support > EST_SUPPORT_BOTH) {
-        support = o->support;
+    x->support = in->support;
+    if (x->support > EST_SUPPORT_BOTH) {
+        x->support = e->out.support;
         bad |= EST_BAD_SUPPORT;
     }
+    return bad;
+}
 
-    /* ---- acceleration: the specific force a - g, base frame (fwd, up),
-     * rotated into the world (fwd = (cos, -sin), up = (sin, cos)), plus g */
-    const real_t s = real_sin(pitch), c = real_cos(pitch);
-    const real_t ax = real_clamp(ax_b * c + az_b * s, -acc_max, acc_max);
-    const real_t az = real_clamp(-ax_b * s + az_b * c - m->gravity_m_s2, -acc_max, acc_max);
-
-    /* ---- the legs relative to the base */
-    leg_rel_t rel[2];
-    for (int leg = 0; leg < 2; ++leg) {
-        rel[leg] = leg_relative(m, p->pivot_on_sole, pitch, wy, &q[leg * ROBOT_LEG_JOINTS],
-                                &qd[leg * ROBOT_LEG_JOINTS]);
-    }
-
-    /* ---- the stance points. A foot entering support is latched where the
-     * base, predicted one cycle on from the last estimate, puts it through
-     * this cycle's kinematics; its height is the floor's: the rigid flat
-     * sole on the pad's surface, i.e. the ankle one ankle height above it,
-     * or the sole's centre on it. */
-    const real_t pred_x = o->base_x_m + o->vx_m_s * dt;
-    const real_t point_rest_z = p->pivot_on_sole ? rest_z : rest_z + m->ankle_height_m;
+/* A foot entering support is latched where the base, predicted one cycle
+ * on from the last estimate, puts it through this cycle's kinematics; its
+ * height is the floor's: the rigid flat sole on the pad's surface, i.e.
+ * the ankle one ankle height above it, or the sole's centre on it. */
+static void latch_stance_points(est_t *e, const est_params_t *p, const est_limits_t *l, const leg_rel_t rel[2],
+                                unsigned support)
+{
+    const est_output_t *o = &e->out;
+    const real_t pred_x = o->base_x_m + o->vx_m_s * l->dt;
+    const real_t point_rest_z = p->pivot_on_sole ? l->rest_z : l->rest_z + p->model.ankle_height_m;
     for (int leg = 0; leg < 2; ++leg) {
         const unsigned bit = 1u << leg;
         if ((support & bit) && !(o->support & bit)) {
-            e->latch_x_m[leg] = real_clamp(pred_x + rel[leg].point.x, -pos_max, pos_max);
+            e->latch_x_m[leg] = real_clamp(pred_x + rel[leg].point.x, -l->pos_max, l->pos_max);
             e->latch_z_m[leg] = point_rest_z;
         }
     }
+}
 
-    real_t bx, bz, vx_kin, vz_kin;
-    if (support == EST_SUPPORT_NONE) {
-        /* Flight: the IMU alone, from the last estimate. */
-        const real_t vx = o->vx_m_s + ax * dt;
-        const real_t vz = o->vz_m_s + az * dt;
-        vx_kin = vx;
-        vz_kin = vz;
-        bx = o->base_x_m + vx * dt;
-        bz = o->base_z_m + vz * dt;
-    } else {
-        /* Each stance foot's opinion of the base, weighted by its load in
-         * double support (one foot alone has weight 1). The stance point
-         * sinks into the pad by the modelled compliance (0: rigid). */
-        real_t w[2], fbx[2], fbz[2];
-        for (int leg = 0; leg < 2; ++leg) {
-            const real_t load = real_clamp(fz[leg], R(0.0f), EST_FZ_MAX_N);
-            w[leg] = (support & (1u << leg)) ? real_clamp(fz[leg], blend_min, EST_FZ_MAX_N) : R(0.0f);
-            fbx[leg] = e->latch_x_m[leg] - rel[leg].point.x;
-            fbz[leg] = e->latch_z_m[leg] - compliance * load - rel[leg].point.z;
-        }
-        /* The share of the right foot: 0 or 1 in single support, else its
-         * load over both (the sum is at least 2 blend_min > 0). */
-        real_t share_r;
-        if (support == EST_SUPPORT_LEFT) {
-            share_r = R(0.0f);
-        } else if (support == EST_SUPPORT_RIGHT) {
-            share_r = R(1.0f);
-        } else {
-            share_r = w[LEG_RIGHT] / (w[LEG_LEFT] + w[LEG_RIGHT]);
-        }
-        const real_t share_l = R(1.0f) - share_r;
-        /* Blended as left + share * (right - left), so that one foot alone
-         * gives exactly its own estimate. */
-        bx = fbx[LEG_LEFT] + share_r * (fbx[LEG_RIGHT] - fbx[LEG_LEFT]);
-        bz = fbz[LEG_LEFT] + share_r * (fbz[LEG_RIGHT] - fbz[LEG_LEFT]);
-        /* A fixed stance point: the base moves opposite to the point's
-         * motion relative to it. */
-        vx_kin = -(share_l * rel[LEG_LEFT].point_v.x + share_r * rel[LEG_RIGHT].point_v.x);
-        vz_kin = -(share_l * rel[LEG_LEFT].point_v.z + share_r * rel[LEG_RIGHT].point_v.z);
+/* The base's position and kinematic velocity: each stance foot's opinion,
+ * weighted by its load in double support (one foot alone has weight 1);
+ * the stance point sinks into the pad by the modelled compliance (0:
+ * rigid). In flight, the IMU alone from the last estimate. */
+typedef struct {
+    real_t x, z, vx_kin, vz_kin;
+} est_base_t;
+
+static est_base_t base_from_feet(const est_t *e, const est_limits_t *l, const est_sample_t *x, const leg_rel_t rel[2],
+                                 real_t ax, real_t az)
+{
+    const est_output_t *o = &e->out;
+    est_base_t b;
+    if (x->support == EST_SUPPORT_NONE) {
+        const real_t vx = o->vx_m_s + ax * l->dt;
+        const real_t vz = o->vz_m_s + az * l->dt;
+        b.vx_kin = vx;
+        b.vz_kin = vz;
+        b.x = o->base_x_m + vx * l->dt;
+        b.z = o->base_z_m + vz * l->dt;
+        return b;
     }
-
-    /* Complementary filter: alpha = 0 is the kinematic velocity as is; a
-     * larger alpha trusts the integrated IMU over short times and the
-     * kinematics over long ones (time constant dt alpha / (1 - alpha)). */
-    const real_t vx = alpha * (o->vx_m_s + ax * dt) + (R(1.0f) - alpha) * vx_kin;
-    const real_t vz = alpha * (o->vz_m_s + az * dt) + (R(1.0f) - alpha) * vz_kin;
-
-    o->base_x_m = real_clamp(bx, -pos_max, pos_max);
-    o->base_z_m = real_clamp(bz, EST_Z_MIN_M, EST_Z_MAX_M);
-    o->pitch_rad = pitch;
-    o->vx_m_s = real_clamp(vx, -vel_max, vel_max);
-    o->vz_m_s = real_clamp(vz, -vel_max, vel_max);
-    o->wy_rad_s = wy;
-    o->ax_m_s2 = ax;
-    o->az_m_s2 = az;
+    real_t w[2], fbx[2], fbz[2];
     for (int leg = 0; leg < 2; ++leg) {
-        /* A stance ankle is its own latched point less the ankle-to-point
-         * offset (in double support each keeps its own, not the blend's
-         * compromise); a swing ankle is where its leg puts it from the base. */
-        if (support & (1u << leg)) {
+        const real_t load = real_clamp(x->fz[leg], R(0.0f), EST_FZ_MAX_N);
+        w[leg] = (x->support & (1u << leg)) ? real_clamp(x->fz[leg], l->blend_min, EST_FZ_MAX_N) : R(0.0f);
+        fbx[leg] = e->latch_x_m[leg] - rel[leg].point.x;
+        fbz[leg] = e->latch_z_m[leg] - l->compliance * load - rel[leg].point.z;
+    }
+    /* The share of the right foot: 0 or 1 in single support, else its
+     * load over both (the sum is at least 2 blend_min > 0). */
+    real_t share_r;
+    if (x->support == EST_SUPPORT_LEFT) {
+        share_r = R(0.0f);
+    } else if (x->support == EST_SUPPORT_RIGHT) {
+        share_r = R(1.0f);
+    } else {
+        share_r = w[LEG_RIGHT] / (w[LEG_LEFT] + w[LEG_RIGHT]);
+    }
+    const real_t share_l = R(1.0f) - share_r;
+    /* Blended as left + share * (right - left), so that one foot alone
+     * gives exactly its own estimate. */
+    b.x = fbx[LEG_LEFT] + share_r * (fbx[LEG_RIGHT] - fbx[LEG_LEFT]);
+    b.z = fbz[LEG_LEFT] + share_r * (fbz[LEG_RIGHT] - fbz[LEG_LEFT]);
+    /* A fixed stance point: the base moves opposite to the point's motion
+     * relative to it. */
+    b.vx_kin = -(share_l * rel[LEG_LEFT].point_v.x + share_r * rel[LEG_RIGHT].point_v.x);
+    b.vz_kin = -(share_l * rel[LEG_LEFT].point_v.z + share_r * rel[LEG_RIGHT].point_v.z);
+    return b;
+}
+
+/* A stance ankle is its own latched point less the ankle-to-point offset
+ * (in double support each keeps its own, not the blend's compromise); a
+ * swing ankle is where its leg puts it from the base. */
+static void ankles(est_t *e, const est_limits_t *l, const est_sample_t *x, const leg_rel_t rel[2])
+{
+    est_output_t *o = &e->out;
+    for (int leg = 0; leg < 2; ++leg) {
+        if (x->support & (1u << leg)) {
             o->ankle_x_m[leg] = e->latch_x_m[leg] - rel[leg].ankle_to_point.x;
-            o->ankle_z_m[leg] = e->latch_z_m[leg] - compliance * real_clamp(fz[leg], R(0.0f), EST_FZ_MAX_N) -
+            o->ankle_z_m[leg] = e->latch_z_m[leg] - l->compliance * real_clamp(x->fz[leg], R(0.0f), EST_FZ_MAX_N) -
                                 rel[leg].ankle_to_point.z;
         } else {
-            o->ankle_x_m[leg] = real_clamp(o->base_x_m + rel[leg].point.x - rel[leg].ankle_to_point.x, -pos_max,
-                                           pos_max);
+            o->ankle_x_m[leg] = real_clamp(o->base_x_m + rel[leg].point.x - rel[leg].ankle_to_point.x,
+                                           -l->pos_max, l->pos_max);
             o->ankle_z_m[leg] = real_clamp(o->base_z_m + rel[leg].point.z - rel[leg].ankle_to_point.z,
                                            EST_Z_MIN_M, EST_Z_MAX_M);
         }
     }
-    o->support = support;
+}
+
+void est_update(est_t *e, const est_params_t *p, const est_input_t *in)
+{
+    const robot_model_t *m = &p->model;
+    est_output_t *o = &e->out;
+    const est_limits_t l = est_limits(p);
+    est_sample_t x;
+    const unsigned bad = take_inputs(e, in, &x);
+
+    /* The specific force a - g, base frame (fwd, up), rotated into the
+     * world (fwd = (cos, -sin), up = (sin, cos)), plus g. */
+    const real_t s = real_sin(x.pitch), c = real_cos(x.pitch);
+    const real_t ax = real_clamp(x.ax_b * c + x.az_b * s, -l.acc_max, l.acc_max);
+    const real_t az = real_clamp(-x.ax_b * s + x.az_b * c - m->gravity_m_s2, -l.acc_max, l.acc_max);
+
+    leg_rel_t rel[2];    /* the legs relative to the base */
+    for (int leg = 0; leg < 2; ++leg) {
+        rel[leg] = leg_relative(m, p->pivot_on_sole, x.pitch, x.wy, &x.q[leg * ROBOT_LEG_JOINTS],
+                                &x.qd[leg * ROBOT_LEG_JOINTS]);
+    }
+    latch_stance_points(e, p, &l, rel, x.support);
+    const est_base_t b = base_from_feet(e, &l, &x, rel, ax, az);
+
+    /* Complementary filter: alpha = 0 is the kinematic velocity as is; a
+     * larger alpha trusts the integrated IMU over short times and the
+     * kinematics over long ones (time constant dt alpha / (1 - alpha)). */
+    const real_t vx = l.alpha * (o->vx_m_s + ax * l.dt) + (R(1.0f) - l.alpha) * b.vx_kin;
+    const real_t vz = l.alpha * (o->vz_m_s + az * l.dt) + (R(1.0f) - l.alpha) * b.vz_kin;
+    o->base_x_m = real_clamp(b.x, -l.pos_max, l.pos_max);
+    o->base_z_m = real_clamp(b.z, EST_Z_MIN_M, EST_Z_MAX_M);
+    o->pitch_rad = x.pitch;
+    o->vx_m_s = real_clamp(vx, -l.vel_max, l.vel_max);
+    o->vz_m_s = real_clamp(vz, -l.vel_max, l.vel_max);
+    o->wy_rad_s = x.wy;
+    o->ax_m_s2 = ax;
+    o->az_m_s2 = az;
+    ankles(e, &l, &x, rel);
+    o->support = x.support;
     o->bad_inputs = bad;
-    lg->support = support;
+    e->last_good.support = x.support;
 }
 
 const est_output_t *est_output(const est_t *e)

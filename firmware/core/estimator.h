@@ -50,10 +50,14 @@
  * last good value and flagged (EST_BAD_* bits of the cycle); every output
  * is clamped to its range, so the estimate is always finite and bounded.
  */
-#ifndef ESTIMATOR_H
-#define ESTIMATOR_H
+#ifndef BIPED_CORE_ESTIMATOR_H
+#define BIPED_CORE_ESTIMATOR_H
 
 #include "robot_model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 enum {
     EST_SUPPORT_NONE = 0,
@@ -140,4 +144,8 @@ const est_output_t *est_output(const est_t *e);
  * near one threshold does not chatter the support between cycles. */
 unsigned est_contact_from_forces(unsigned prev_support, const real_t foot_fz_n[2], real_t on_n, real_t off_n);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_ESTIMATOR_H */

@@ -30,10 +30,14 @@
  * (tests/test_fbd.py: joints over their stops, rates up to 4 rad/s, every
  * term within a few 1e-6 of exact in float).
  */
-#ifndef FBD_H
-#define FBD_H
+#ifndef BIPED_CORE_FBD_H
+#define BIPED_CORE_FBD_H
 
 #include "robot_model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #define FBD_NDOF 9
 #define FBD_NBODIES 7
@@ -124,4 +128,8 @@ void fbd_foot_jacobian(const robot_model_t *m, const real_t q[FBD_NDOF], int leg
 void fbd_foot_jdot_qd(const robot_model_t *m, const real_t q[FBD_NDOF], const real_t qd[FBD_NDOF],
                       int leg, real_t out[3]);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_FBD_H */

@@ -15,10 +15,14 @@
  * with f0 = K_z t_pad - w on the vertical axis while the pad is squeezed
  * (fi_press_force). The caller adds Lambda^-1 (f0 - f) to acc in the air.
  */
-#ifndef FOOT_IMP_H
-#define FOOT_IMP_H
+#ifndef BIPED_CORE_FOOT_IMP_H
+#define BIPED_CORE_FOOT_IMP_H
 
 #include "qreal.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef struct {
     qr_t stiffness;       /* K_ii: N/m (x, z), N.m/rad (pitch) */
@@ -46,4 +50,8 @@ void fi_axis(const fi_axis_in_t *in, fi_axis_out_t *out);
 /* f0's vertical part while the pad is squeezed: K_z t_pad - w. */
 qr_t fi_press_force(qr_t stiffness_z, qr_t pad_thickness_m, qr_t load_n);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_FOOT_IMP_H */

@@ -16,6 +16,8 @@
 
 #include <stddef.h>
 
+#include "core_util.h"
+
 /* q(c): quintic step 0 -> 1 over c in [-1, 1], zero rate and curvature at
  * both ends; beta(c) = (1 - c^2)^3: bump 0 -> 1 -> 0, flat to second order
  * at both ends. Coefficients in ascending powers of c. */
@@ -74,11 +76,7 @@ void gait_params_default(gait_params_t *p)
 
 static real_t clampf(real_t x, real_t lo, real_t hi, unsigned *flags)
 {
-    const real_t c = real_clamp(real_sanitize(x), lo, hi);
-    if (c != x) {
-        *flags |= GAIT_PLAN_CLAMPED;
-    }
-    return c;
+    return cu_clamp_flag(x, lo, hi, flags, GAIT_PLAN_CLAMPED);
 }
 
 static int clampi(int x, int lo, int hi, unsigned *flags)
@@ -323,11 +321,10 @@ real_t gait_ss_start_s(const gait_plan_t *plan, int k)
     return plan->p.t_init_s + (real_t)(k - 1) * plan->period_s;
 }
 
-unsigned gait_plan_prepare(gait_plan_t *plan, const gait_params_t *in)
+/* The parameters within their ranges (gait.h); flags what was clamped. */
+static unsigned clamp_params(gait_params_t *p)
 {
     unsigned flags = 0;
-    gait_params_t *p = &plan->p;
-    *p = *in;
     p->t_init_s = clampf(p->t_init_s, R(0.2f), R(3.0f), &flags);
     p->t_ss_s = clampf(p->t_ss_s, R(0.2f), R(1.0f), &flags);
     p->t_ds_s = clampf(p->t_ds_s, R(0.02f), R(0.5f), &flags);
@@ -345,8 +342,14 @@ unsigned gait_plan_prepare(gait_plan_t *plan, const gait_params_t *in)
     p->swing_com_dx_m = clampf(p->swing_com_dx_m, R(-0.1f), R(0.1f), &flags);
     p->swing_com_dz_m = clampf(p->swing_com_dz_m, R(-0.1f), R(0.1f), &flags);
     p->gravity_m_s2 = clampf(p->gravity_m_s2, R(1.0f), R(20.0f), &flags);
+    return flags;
+}
 
-    /* Every divisor below is a clamped parameter, bounded away from zero. */
+/* The plan's constants; every divisor is a clamped parameter, bounded
+ * away from zero. */
+static void derive_constants(gait_plan_t *plan)
+{
+    const gait_params_t *p = &plan->p;
     plan->omega_rad_s = real_sqrt(p->gravity_m_s2 / p->base_z_m);
     plan->k_u = p->swing_mass_kg / (p->base_mass_kg * p->base_z_m);
     plan->foothold_z_m = p->ankle_height_m + p->pad_thickness_m - p->touchdown_depth_m;
@@ -357,71 +360,77 @@ unsigned gait_plan_prepare(gait_plan_t *plan, const gait_params_t *in)
     plan->inv_t_ds = R(1.0f) / p->t_ds_s;
     plan->inv_t_init = R(1.0f) / p->t_init_s;
     plan->inv_t_final = R(1.0f) / p->t_final_s;
-    {
-        const int n = p->n_steps;
-        plan->t_final_start_s = n > 0 ? gait_ss_start_s(plan, n) + p->t_ss_s : p->t_init_s;
-        plan->t_end_s = plan->t_final_start_s + (n > 0 ? p->t_final_s : R(0.0f));
+    const int n = p->n_steps;
+    plan->t_final_start_s = n > 0 ? gait_ss_start_s(plan, n) + p->t_ss_s : p->t_init_s;
+    plan->t_end_s = plan->t_final_start_s + (n > 0 ? p->t_final_s : R(0.0f));
+}
+
+/* Middle step: the two masses' CoM over the ankle at mid step, m0 (x0 - p)
+ * + m_s (xs - p) = 0 at c = 0, and the double support to an identical step
+ * L further on obeys the rule: k0 . s(+1) + k1 . (s(-1) + (L, 0, 0)) = 0.
+ * With the swing mass point on the hip-ankle line U is odd about mid step
+ * and this is the base over the ankle; the knee's forward offset adds an
+ * even part, and the CoM condition keeps the step symmetric where the
+ * base's would leave the double support braking. */
+static unsigned prepare_middle_step(gait_plan_t *plan, const real_t k0[3], const real_t k1[3])
+{
+    const gait_params_t *p = &plan->p;
+    const real_t L = p->step_len_m;
+    const real_t pos[3] = { R(1.0f), R(0.0f), R(0.0f) };
+    cond_t cd[2];
+    swing_poly_t sp;
+    gait_ss_prep_t pr;
+    swing_poly(plan, -L, L, &sp);
+    cond_one(&cd[0], R(0.0f), pos, -p->swing_mass_kg / p->base_mass_kg * sp.xs[0]);
+    cd[1].n = 2;
+    cd[1].c[0] = R(1.0f);
+    cd[1].c[1] = R(-1.0f);
+    for (int i = 0; i < 3; ++i) {
+        cd[1].k[0][i] = k0[i];
+        cd[1].k[1][i] = k1[i];
     }
+    cd[1].rhs = -L;
+    solve_ss_prepare(plan, -L, L, cd, &pr);
+    return solve_ss_finish(plan, &pr, cd[0].rhs, cd[1].rhs, &plan->ss[GAIT_SS_MIDDLE]);
+}
 
-    {
-        const int n = p->n_steps;
-        const real_t L = p->step_len_m;
-        real_t k0[3], k1[3], ki0[3], ki1[3], kf0[3], kf1[3];
-        cond_t cd[2];
-        ds_rule(p->t_ds_s, k0, k1);
-        ds_rule(p->t_init_s, ki0, ki1);
-        ds_rule(p->t_final_s, kf0, kf1);
-        (void)ki0;
-        (void)kf1;
-
-        /* Middle step: the two masses' CoM over the ankle at mid step,
-         * m0 (x0 - p) + m_s (xs - p) = 0 at c = 0, and the double support
-         * to an identical step L further on obeys the rule:
-         * k0 . s(+1) + k1 . (s(-1) + (L, 0, 0)) = 0. With the swing mass
-         * point on the hip-ankle line U is odd about mid step and this is
-         * the base over the ankle; the knee's forward offset adds an even
-         * part, and it is the CoM condition that keeps the step symmetric
-         * (the same speed at both ends, to 2 mm/s) where the base's would
-         * leave the double support 0.12 m/s to brake. */
-        {
-            const real_t pos[3] = { R(1.0f), R(0.0f), R(0.0f) };
-            swing_poly_t sp;
-            gait_ss_prep_t pr;
-            swing_poly(plan, -L, L, &sp);
-            cond_one(&cd[0], R(0.0f), pos, -p->swing_mass_kg / p->base_mass_kg * sp.xs[0]);
-            cd[1].n = 2;
-            cd[1].c[0] = R(1.0f);
-            cd[1].c[1] = R(-1.0f);
-            for (int i = 0; i < 3; ++i) {
-                cd[1].k[0][i] = k0[i];
-                cd[1].k[1][i] = k1[i];
-            }
-            cd[1].rhs = -L;
-            solve_ss_prepare(plan, -L, L, cd, &pr);
-            flags |= solve_ss_finish(plan, &pr, cd[0].rhs, cd[1].rhs, &plan->ss[GAIT_SS_MIDDLE]);
-        }
-
-        /* First step: from rest at the start offset through the initial
-         * double support, k1 . s(-1) = off; then either the final rest
-         * (a single step, in place) or the rule towards a middle step's
-         * start L further on: k0 . s(+1) = -L - k1 . start_middle. The
-         * right-hand sides are gait_plan_place's. */
-        cond_one(&cd[0], R(-1.0f), ki1, R(0.0f));
-        if (n <= 1) {
-            cond_one(&cd[1], R(1.0f), kf0, R(0.0f));
-            solve_ss_prepare(plan, R(0.0f), R(0.0f), cd, &plan->prep_first);
-        } else {
-            cond_one(&cd[1], R(1.0f), k0, R(0.0f));
-            solve_ss_prepare(plan, R(0.0f), L, cd, &plan->prep_first);
-        }
-
-        /* Last step (closing: lands beside the support foot): from the
-         * previous step's end L behind, k1 . s(-1) = -L - k0 . end_prev,
-         * to the final rest, k0f . s(+1) = -off. */
-        cond_one(&cd[0], R(-1.0f), k1, R(0.0f));
+/* First step: from rest at the start offset through the initial double
+ * support, k1 . s(-1) = off; then either the final rest (a single step, in
+ * place) or the rule towards a middle step's start L further on: k0 .
+ * s(+1) = -L - k1 . start_middle. Last step (closing: lands beside the
+ * support foot): from the previous step's end L behind, k1 . s(-1) = -L -
+ * k0 . end_prev, to the final rest, k0f . s(+1) = -off. The right-hand
+ * sides are gait_plan_place's. */
+static void prepare_end_steps(gait_plan_t *plan, const real_t k0[3], const real_t k1[3])
+{
+    const gait_params_t *p = &plan->p;
+    const real_t L = p->step_len_m;
+    real_t ki0[3], ki1[3], kf0[3], kf1[3];
+    cond_t cd[2];
+    ds_rule(p->t_init_s, ki0, ki1);
+    ds_rule(p->t_final_s, kf0, kf1);
+    cond_one(&cd[0], R(-1.0f), ki1, R(0.0f));
+    if (p->n_steps <= 1) {
         cond_one(&cd[1], R(1.0f), kf0, R(0.0f));
-        solve_ss_prepare(plan, -L, R(0.0f), cd, &plan->prep_last);
+        solve_ss_prepare(plan, R(0.0f), R(0.0f), cd, &plan->prep_first);
+    } else {
+        cond_one(&cd[1], R(1.0f), k0, R(0.0f));
+        solve_ss_prepare(plan, R(0.0f), L, cd, &plan->prep_first);
     }
+    cond_one(&cd[0], R(-1.0f), k1, R(0.0f));
+    cond_one(&cd[1], R(1.0f), kf0, R(0.0f));
+    solve_ss_prepare(plan, -L, R(0.0f), cd, &plan->prep_last);
+}
+
+unsigned gait_plan_prepare(gait_plan_t *plan, const gait_params_t *in)
+{
+    plan->p = *in;
+    unsigned flags = clamp_params(&plan->p);
+    derive_constants(plan);
+    real_t k0[3], k1[3];
+    ds_rule(plan->p.t_ds_s, k0, k1);
+    flags |= prepare_middle_step(plan, k0, k1);
+    prepare_end_steps(plan, k0, k1);
     return flags;
 }
 
@@ -499,16 +508,11 @@ static const gait_ss_plan_t *ss_of(const gait_plan_t *plan, int k)
 /* Right swings in odd steps, left in even ones. */
 static int landing_leg(int k) { return (k & 1) ? LEG_RIGHT : LEG_LEFT; }
 
-void gait_eval(const gait_plan_t *plan, real_t t_in, gait_ref_t *out)
+/* What every segment starts from: the base at rest at z0, both feet down. */
+static void eval_defaults(const gait_plan_t *plan, gait_ref_t *out)
 {
-    const gait_params_t *p = &plan->p;
-    const int n = p->n_steps;
-    const real_t t = real_clamp(real_sanitize(t_in), R(0.0f), plan->t_end_s + R(1e6f));
-    int k = 0;   /* the step of a single support, or the one before a double support */
-    real_t tau;
-
     state_zero(&out->base);
-    out->base.z_m = p->base_z_m;
+    out->base.z_m = plan->p.base_z_m;
     out->phase = GAIT_PHASE_DS;
     out->support = GAIT_SUPPORT_BOTH;
     out->swing_leg = -1;
@@ -518,31 +522,160 @@ void gait_eval(const gait_plan_t *plan, real_t t_in, gait_ref_t *out)
     out->swing_com_xdd_m_s2 = out->swing_com_zdd_m_s2 = R(0.0f);
     out->u_m_s2 = R(0.0f);
     out->foothold_z_m = plan->foothold_z_m;
+}
 
+/* Initial double support: the base lowered to z0 (quintic, rest to rest)
+ * while x leaves rest towards the first step's start. */
+static void eval_init(const gait_plan_t *plan, real_t t, gait_ref_t *out)
+{
+    const gait_params_t *p = &plan->p;
+    const real_t s = t * plan->inv_t_init;
+    real_t qv, qd, qdd, h[3];
+    const real_t dz = p->base_z_m - p->base_z_start_m;
+    const real_t c = R(2.0f) * s - R(1.0f);
+    poly_eval(Q_COEF, Q_N, c, &qv, &qd, &qdd);
+    out->base.z_m = p->base_z_start_m + dz * qv;
+    out->base.zd_m_s = dz * qd * R(2.0f) * plan->inv_t_init;
+    out->base.zdd_m_s2 = dz * qdd * R(4.0f) * plan->inv_t_init * plan->inv_t_init;
+    if (p->n_steps > 0) {
+        const gait_ss_plan_t *f = &plan->ss[GAIT_SS_FIRST];
+        const real_t dx = (p->foot_x_start_m - p->base_x_start_m) + f->start[0];
+        hermite5(R(0.0f), R(0.0f), dx, f->start[1], f->start[2], p->t_init_s, plan->inv_t_init, t, h);
+    } else {
+        h[0] = h[1] = h[2] = R(0.0f);
+    }
+    set_x(&out->base, p->base_x_start_m + h[0], h[1], h[2]);
+    out->segment = GAIT_SEG_INIT;
+    out->step = 0;
+    out->steps_done = 0;
+    out->phase_time_s = t;
+    out->phase_duration_s = p->t_init_s;
+}
+
+/* The swing foot and the swing leg's CoM of single support k at c in
+ * [-1, 1], and the forcing u they put on the base's pendulum (Eq. 12). */
+static void eval_swing(const gait_plan_t *plan, const gait_ss_plan_t *ss, real_t pk, int sw, real_t c,
+                       gait_ref_t *out)
+{
+    const real_t w1 = plan->two_over_t_ss, w2 = w1 * w1;
+    swing_poly_t sp;
+    real_t xa, xad, xadd, za, zad, zadd, xs, xsd, xsdd, zs, zsd, zsdd;
+    swing_poly(plan, ss->swing_from_m, ss->swing_to_m, &sp);
+    poly_eval(sp.xa, Q_N, c, &xa, &xad, &xadd);
+    poly_eval(sp.za, BETA_N, c, &za, &zad, &zadd);
+    poly_eval(sp.xs, Q_N, c, &xs, &xsd, &xsdd);
+    poly_eval(sp.zs, BETA_N, c, &zs, &zsd, &zsdd);
+    for (int leg = 0; leg < 2; ++leg) {
+        state_zero(&out->foot[leg]);
+    }
+    out->foot[sw].x_m = pk + xa;
+    out->foot[sw].xd_m_s = w1 * xad;
+    out->foot[sw].xdd_m_s2 = w2 * xadd;
+    out->foot[sw].z_m = za;
+    out->foot[sw].zd_m_s = w1 * zad;
+    out->foot[sw].zdd_m_s2 = w2 * zadd;
+    out->foot[cu_other_leg(sw)].x_m = pk;
+    out->foot[cu_other_leg(sw)].z_m = plan->foothold_z_m;
+    out->swing_com_x_m = pk + xs;
+    out->swing_com_z_m = zs;
+    out->swing_com_xd_m_s = w1 * xsd;
+    out->swing_com_zd_m_s = w1 * zsd;
+    out->swing_com_xdd_m_s2 = w2 * xsdd;
+    out->swing_com_zdd_m_s2 = w2 * zsdd;
+    out->u_m_s2 = plan->k_u * ((w2 * zsdd + plan->p.gravity_m_s2) * xs - w2 * xsdd * zs);
+}
+
+/* Single support k at tau into its period: the base on the GCIPM series
+ * about the supporting foot at p_(k-1). */
+static void eval_single_support(const gait_plan_t *plan, int k, real_t tau, gait_ref_t *out)
+{
+    const gait_params_t *p = &plan->p;
+    const gait_ss_plan_t *ss = ss_of(plan, k);
+    const real_t pk = gait_foothold_x(plan, k - 1);
+    const real_t c = real_clamp(tau * plan->two_over_t_ss - R(1.0f), R(-1.0f), R(1.0f));
+    const int sw = landing_leg(k);
+    real_t s[3];
+    series_state(plan, ss->y, c, s);
+    set_x(&out->base, pk + s[0], s[1], s[2]);
+    out->phase = GAIT_PHASE_SS;
+    out->segment = GAIT_SEG_SS;
+    out->support = (sw == LEG_RIGHT) ? GAIT_SUPPORT_LEFT : GAIT_SUPPORT_RIGHT;
+    out->swing_leg = sw;
+    out->phase_time_s = real_clamp(tau, R(0.0f), p->t_ss_s);
+    out->phase_duration_s = p->t_ss_s;
+    out->steps_done = k - 1;
+    out->support_x_m = pk;
+    eval_swing(plan, ss, pk, sw, c, out);
+    out->foothold_x_m[sw] = gait_foothold_x(plan, k);
+    out->foothold_x_m[cu_other_leg(sw)] = pk;
+    out->liftoff_x_m = pk + ss->swing_from_m;
+    out->step = k;
+    out->base.z_m = p->base_z_m;
+}
+
+/* Double support after step k at tau into its period, towards step k + 1
+ * (L further): the base on a quintic between the two series' ends. */
+static void eval_double_support(const gait_plan_t *plan, int k, real_t tau, gait_ref_t *out)
+{
+    const gait_params_t *p = &plan->p;
+    const gait_ss_plan_t *ss = ss_of(plan, k);
+    const gait_ss_plan_t *nx = ss_of(plan, k + 1);
+    const real_t pk = gait_foothold_x(plan, k - 1);
+    const real_t dx = p->step_len_m + nx->start[0] - ss->end[0];
+    real_t h[3];
+    hermite5(ss->end[1], ss->end[2], dx, nx->start[1], nx->start[2], p->t_ds_s, plan->inv_t_ds, tau - p->t_ss_s, h);
+    set_x(&out->base, pk + ss->end[0] + h[0], h[1], h[2]);
+    out->segment = GAIT_SEG_DS;
+    out->phase_time_s = real_clamp(tau - p->t_ss_s, R(0.0f), p->t_ds_s);
+    out->phase_duration_s = p->t_ds_s;
+}
+
+/* Final double support, tau into it: the base to rest at x_rest. */
+static void eval_final(const gait_plan_t *plan, real_t tau, gait_ref_t *out)
+{
+    const gait_params_t *p = &plan->p;
+    const int n = p->n_steps;
+    const gait_ss_plan_t *ss = ss_of(plan, n);
+    const real_t pn = gait_foothold_x(plan, n - 1);
+    const real_t dx = plan->x_rest_m - pn - ss->end[0];
+    real_t h[3];
+    hermite5(ss->end[1], ss->end[2], dx, R(0.0f), R(0.0f), p->t_final_s, plan->inv_t_final, tau, h);
+    set_x(&out->base, pn + ss->end[0] + h[0], h[1], h[2]);
+    out->segment = GAIT_SEG_FINAL;
+    out->phase_time_s = real_clamp(tau, R(0.0f), p->t_final_s);
+    out->phase_duration_s = p->t_final_s;
+}
+
+/* Any double support (the initial one too): both feet at their footholds,
+ * the one that landed in step k and the other in step k - 1. */
+static void eval_feet_down(const gait_plan_t *plan, int k, gait_ref_t *out)
+{
+    out->step = k;
+    out->steps_done = k;
+    const int lk = k > 0 ? landing_leg(k) : LEG_RIGHT;
+    out->foothold_x_m[lk] = gait_foothold_x(plan, k);
+    out->foothold_x_m[cu_other_leg(lk)] = gait_foothold_x(plan, k - 1);
+    for (int leg = 0; leg < 2; ++leg) {
+        state_zero(&out->foot[leg]);
+        out->foot[leg].x_m = out->foothold_x_m[leg];
+        out->foot[leg].z_m = plan->foothold_z_m;
+    }
+    /* The foot that lifts next stands where step k - 1 put it. */
+    out->liftoff_x_m = gait_foothold_x(plan, k - 1);
+    out->support_x_m = R(0.5f) * (out->foothold_x_m[0] + out->foothold_x_m[1]);
+}
+
+void gait_eval(const gait_plan_t *plan, real_t t_in, gait_ref_t *out)
+{
+    const gait_params_t *p = &plan->p;
+    const int n = p->n_steps;
+    const real_t t = real_clamp(real_sanitize(t_in), R(0.0f), plan->t_end_s + R(1e6f));
+    int k = n;   /* the step of a single support, or the one before a double support */
+
+    eval_defaults(plan, out);
     if (t < p->t_init_s) {
-        /* Initial double support: lower the base to z0 (quintic, rest to
-         * rest) while x leaves rest towards the first step's start. */
-        const real_t s = t * plan->inv_t_init;
-        real_t qv, qd, qdd, h[3];
-        const real_t dz = p->base_z_m - p->base_z_start_m;
-        const real_t c = R(2.0f) * s - R(1.0f);
-        poly_eval(Q_COEF, Q_N, c, &qv, &qd, &qdd);
-        out->base.z_m = p->base_z_start_m + dz * qv;
-        out->base.zd_m_s = dz * qd * R(2.0f) * plan->inv_t_init;
-        out->base.zdd_m_s2 = dz * qdd * R(4.0f) * plan->inv_t_init * plan->inv_t_init;
-        if (n > 0) {
-            const gait_ss_plan_t *f = &plan->ss[GAIT_SS_FIRST];
-            const real_t dx = (p->foot_x_start_m - p->base_x_start_m) + f->start[0];
-            hermite5(R(0.0f), R(0.0f), dx, f->start[1], f->start[2], p->t_init_s, plan->inv_t_init, t, h);
-        } else {
-            h[0] = h[1] = h[2] = R(0.0f);
-        }
-        set_x(&out->base, p->base_x_start_m + h[0], h[1], h[2]);
-        out->segment = GAIT_SEG_INIT;
-        out->step = 0;
-        out->steps_done = 0;
-        out->phase_time_s = t;
-        out->phase_duration_s = p->t_init_s;
+        k = 0;
+        eval_init(plan, t, out);
     } else if (t < plan->t_final_start_s) {
         /* Walking: single support k, or the double support after it. The
          * floor of a non-negative, bounded quotient; rounding at a
@@ -550,109 +683,22 @@ void gait_eval(const gait_plan_t *plan, real_t t_in, gait_ref_t *out)
         const real_t rel = t - p->t_init_s;
         k = (int)(rel * plan->inv_period_s) + 1;
         k = k < 1 ? 1 : (k > n ? n : k);
-        tau = real_clamp(rel - (real_t)(k - 1) * plan->period_s, R(0.0f), plan->period_s);
-        {
-            const gait_ss_plan_t *ss = ss_of(plan, k);
-            const real_t pk = gait_foothold_x(plan, k - 1);
-            if (tau < p->t_ss_s || k == n) {
-                /* Single support. */
-                const real_t c = real_clamp(tau * plan->two_over_t_ss - R(1.0f), R(-1.0f), R(1.0f));
-                const real_t w1 = plan->two_over_t_ss, w2 = w1 * w1;
-                const int sw = landing_leg(k);
-                swing_poly_t sp;
-                real_t s[3], xa, xad, xadd, za, zad, zadd, xs, xsd, xsdd, zs, zsd, zsdd;
-                series_state(plan, ss->y, c, s);
-                set_x(&out->base, pk + s[0], s[1], s[2]);
-                swing_poly(plan, ss->swing_from_m, ss->swing_to_m, &sp);
-                poly_eval(sp.xa, Q_N, c, &xa, &xad, &xadd);
-                poly_eval(sp.za, BETA_N, c, &za, &zad, &zadd);
-                poly_eval(sp.xs, Q_N, c, &xs, &xsd, &xsdd);
-                poly_eval(sp.zs, BETA_N, c, &zs, &zsd, &zsdd);
-                out->phase = GAIT_PHASE_SS;
-                out->segment = GAIT_SEG_SS;
-                out->support = (sw == LEG_RIGHT) ? GAIT_SUPPORT_LEFT : GAIT_SUPPORT_RIGHT;
-                out->swing_leg = sw;
-                out->phase_time_s = real_clamp(tau, R(0.0f), p->t_ss_s);
-                out->phase_duration_s = p->t_ss_s;
-                out->steps_done = k - 1;
-                out->support_x_m = pk;
-                for (int leg = 0; leg < 2; ++leg) {
-                    state_zero(&out->foot[leg]);
-                }
-                out->foot[sw].x_m = pk + xa;
-                out->foot[sw].xd_m_s = w1 * xad;
-                out->foot[sw].xdd_m_s2 = w2 * xadd;
-                out->foot[sw].z_m = za;
-                out->foot[sw].zd_m_s = w1 * zad;
-                out->foot[sw].zdd_m_s2 = w2 * zadd;
-                out->foot[1 - sw].x_m = pk;
-                out->foot[1 - sw].z_m = plan->foothold_z_m;
-                out->foothold_x_m[sw] = gait_foothold_x(plan, k);
-                out->foothold_x_m[1 - sw] = pk;
-                out->liftoff_x_m = pk + ss->swing_from_m;
-                out->swing_com_x_m = pk + xs;
-                out->swing_com_z_m = zs;
-                out->swing_com_xd_m_s = w1 * xsd;
-                out->swing_com_zd_m_s = w1 * zsd;
-                out->swing_com_xdd_m_s2 = w2 * xsdd;
-                out->swing_com_zdd_m_s2 = w2 * zsdd;
-                out->u_m_s2 = plan->k_u * ((w2 * zsdd + p->gravity_m_s2) * xs - w2 * xsdd * zs);
-                out->step = k;
-                out->base.z_m = p->base_z_m;
-                return;
-            }
-            /* Double support after step k, towards step k + 1 (L further). */
-            {
-                const gait_ss_plan_t *nx = ss_of(plan, k + 1);
-                const real_t dx = p->step_len_m + nx->start[0] - ss->end[0];
-                real_t h[3];
-                hermite5(ss->end[1], ss->end[2], dx, nx->start[1], nx->start[2], p->t_ds_s, plan->inv_t_ds,
-                         tau - p->t_ss_s, h);
-                set_x(&out->base, pk + ss->end[0] + h[0], h[1], h[2]);
-                out->segment = GAIT_SEG_DS;
-                out->phase_time_s = real_clamp(tau - p->t_ss_s, R(0.0f), p->t_ds_s);
-                out->phase_duration_s = p->t_ds_s;
-            }
+        const real_t tau = real_clamp(rel - (real_t)(k - 1) * plan->period_s, R(0.0f), plan->period_s);
+        if (tau < p->t_ss_s || k == n) {
+            eval_single_support(plan, k, tau, out);
+            return;
         }
+        eval_double_support(plan, k, tau, out);
     } else if (t < plan->t_end_s) {
-        /* Final double support: to rest at x_rest. */
-        const gait_ss_plan_t *ss = ss_of(plan, n);
-        const real_t pn = gait_foothold_x(plan, n - 1);
-        const real_t dx = plan->x_rest_m - pn - ss->end[0];
-        real_t h[3];
-        k = n;
-        tau = t - plan->t_final_start_s;
-        hermite5(ss->end[1], ss->end[2], dx, R(0.0f), R(0.0f), p->t_final_s, plan->inv_t_final, tau, h);
-        set_x(&out->base, pn + ss->end[0] + h[0], h[1], h[2]);
-        out->segment = GAIT_SEG_FINAL;
-        out->phase_time_s = real_clamp(tau, R(0.0f), p->t_final_s);
-        out->phase_duration_s = p->t_final_s;
+        eval_final(plan, t - plan->t_final_start_s, out);
     } else {
-        k = n;
         out->base.x_m = plan->x_rest_m;
         out->segment = GAIT_SEG_DONE;
         out->done = 1;
         out->phase_time_s = t - plan->t_end_s;
         out->phase_duration_s = R(0.0f);
     }
-
-    /* Double support (or the initial one): both feet at their footholds,
-     * the one that landed in step k and the other in step k - 1. */
-    out->step = k;
-    out->steps_done = k;
-    {
-        const int lk = k > 0 ? landing_leg(k) : LEG_RIGHT;
-        out->foothold_x_m[lk] = gait_foothold_x(plan, k);
-        out->foothold_x_m[1 - lk] = gait_foothold_x(plan, k - 1);
-        for (int leg = 0; leg < 2; ++leg) {
-            state_zero(&out->foot[leg]);
-            out->foot[leg].x_m = out->foothold_x_m[leg];
-            out->foot[leg].z_m = plan->foothold_z_m;
-        }
-        /* The foot that lifts next stands where step k - 1 put it. */
-        out->liftoff_x_m = gait_foothold_x(plan, k - 1);
-        out->support_x_m = R(0.5f) * (out->foothold_x_m[0] + out->foothold_x_m[1]);
-    }
+    eval_feet_down(plan, k, out);
 }
 
 /* ------------------------------------------------------------ touchdown */
@@ -679,7 +725,7 @@ int gait_contact_update(const gait_contact_params_t *p, gait_contact_t *c, real_
 {
     const int on_cycles = p->on_cycles < 1 ? 1 : (p->on_cycles > 100 ? 100 : p->on_cycles);
     const int off_cycles = p->off_cycles < 1 ? 1 : (p->off_cycles > 100 ? 100 : p->off_cycles);
-    if (fz_n != fz_n) {
+    if (cu_is_nan(fz_n)) {
         c->count = 0;
         return GAIT_CONTACT_NONE;
     }

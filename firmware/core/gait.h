@@ -79,10 +79,14 @@
  * 0.2 m of it; t anywhere (NaN and t < 0 read as 0). kappa stays below 3.6,
  * where the series' 24th term is 3e-11 of the motion.
  */
-#ifndef GAIT_H
-#define GAIT_H
+#ifndef BIPED_CORE_GAIT_H
+#define BIPED_CORE_GAIT_H
 
 #include "robot_model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #define GAIT_MAX_STEPS 1000
 #define GAIT_NCOEF 24       /* power-series terms of a single support's base path */
@@ -246,4 +250,8 @@ void gait_contact_reset(gait_contact_t *c, int in_contact);
 /* One sample; returns the edge it caused (GAIT_CONTACT_*). */
 int gait_contact_update(const gait_contact_params_t *p, gait_contact_t *c, real_t fz_n);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_GAIT_H */

@@ -5,10 +5,14 @@
  * cumulative: thigh = base + q_hip, shank = thigh + q_knee,
  * foot = shank + q_ankle.
  */
-#ifndef LEG_KIN_H
-#define LEG_KIN_H
+#ifndef BIPED_CORE_LEG_KIN_H
+#define BIPED_CORE_LEG_KIN_H
 
 #include "robot_model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef struct {
     real_t x_m, z_m;
@@ -23,4 +27,8 @@ typedef struct {
 void leg_kin_forward(const robot_model_t *m, real_t base_pitch_rad,
                      const real_t q_rad[ROBOT_LEG_JOINTS], leg_pose_t *out);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_LEG_KIN_H */

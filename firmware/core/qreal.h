@@ -17,12 +17,16 @@
  * boundary (qr_from_real, qr_to_real), which in the float build is the
  * identity. docs/fixed_point.md has the range audit.
  */
-#ifndef QREAL_H
-#define QREAL_H
+#ifndef BIPED_CORE_QREAL_H
+#define BIPED_CORE_QREAL_H
 
 #include <stdint.h>
 
 #include "real.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #ifdef REAL_Q16
 
@@ -162,4 +166,8 @@ static inline qr_t qr_sanitize(qr_t x) { return real_sanitize(x); }
 /* The same in both builds: comparisons order Q16.16 as they order float. */
 static inline qr_t qr_clamp(qr_t x, qr_t lo, qr_t hi) { return x < lo ? lo : (x > hi ? hi : x); }
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_QREAL_H */

@@ -7,12 +7,16 @@
  * The float build is what runs today; it must not promote to double
  * (-Wdouble-promotion), because a Cortex-M4F has a single-precision FPU only.
  */
-#ifndef REAL_H
-#define REAL_H
+#ifndef BIPED_CORE_REAL_H
+#define BIPED_CORE_REAL_H
 
 #include <math.h>
 
 #include "trig.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef float real_t;
 
@@ -38,4 +42,8 @@ static inline real_t real_sanitize(real_t x)
     return (x == x) ? x : R(0.0f);
 }
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_REAL_H */

@@ -5,10 +5,14 @@
  * tests/test_fbd.py::test_firmware_nominal_model_matches_the_plant_table
  * checks they agree.
  */
-#ifndef ROBOT_MODEL_H
-#define ROBOT_MODEL_H
+#ifndef BIPED_CORE_ROBOT_MODEL_H
+#define BIPED_CORE_ROBOT_MODEL_H
 
 #include "real.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #define ROBOT_NUM_JOINTS 6
 #define ROBOT_LEG_JOINTS 3
@@ -36,4 +40,8 @@ typedef struct {
 
 void robot_model_default(robot_model_t *m);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_ROBOT_MODEL_H */

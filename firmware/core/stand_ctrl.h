@@ -14,11 +14,15 @@
  * cycle's delay they form a loop through the pad that tipped the feet within
  * 60 ms in the closed-loop runs (docs/control.md).
  */
-#ifndef STAND_CTRL_H
-#define STAND_CTRL_H
+#ifndef BIPED_CORE_STAND_CTRL_H
+#define BIPED_CORE_STAND_CTRL_H
 
 #include "leg_kin.h"
 #include "robot_model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef struct {
     real_t q_rad[ROBOT_NUM_JOINTS];
@@ -50,4 +54,8 @@ typedef struct {
 void stand_params_default(stand_params_t *p);
 void stand_ctrl_step(const stand_params_t *p, const stand_input_t *in, joint_cmd_t *out);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_STAND_CTRL_H */

@@ -1,5 +1,7 @@
 #include "step_adjust.h"
 
+#include "core_util.h"
+
 #ifndef DS_SKIP_FRACTION
 #define DS_SKIP_FRACTION R(1.0f)
 #endif
@@ -68,7 +70,7 @@ void sa_params_default(sa_params_t *p)
     p->time_rate_slew_per_s = R(10.0f);
     p->swing_height_m = R(0.032f);   /* clearance 3 cm + touchdown 2 mm: the node sets the plan's */
     p->swing_com_ratio = R(2.0f) / R(3.0f);
-    p->dt_s = R(0.001f);
+    p->dt_s = R(CU_PERIOD_S);
 }
 
 void sa_reset(sa_state_t *s)
@@ -85,11 +87,6 @@ void sa_reset(sa_state_t *s)
     s->step = 0;
     s->swing_leg = LEG_RIGHT;
     s->limited = 0;
-}
-
-static int other_leg(int leg)
-{
-    return leg == LEG_LEFT ? LEG_RIGHT : LEG_LEFT;
 }
 
 /* exp(x) for 0 <= x <= 10 (clamped): halve until x <= 1/2, six terms of
@@ -137,7 +134,7 @@ static real_t step_gain(const sa_params_t *p, real_t e)
 static void fold_landing(sa_state_t *s)
 {
     const int swing = s->swing_leg;
-    s->off_m[swing] = s->off_m[other_leg(swing)] + s->delta_m;
+    s->off_m[swing] = s->off_m[cu_other_leg(swing)] + s->delta_m;
     s->base_off_m = s->off_m[swing];
     s->delta_m = s->delta_rate_m_s = s->delta_acc_m_s2 = s->target_m = R(0.0f);
     s->time_rate = R(1.0f);
@@ -244,7 +241,7 @@ static void update_time_rate(const sa_params_t *p, sa_state_t *s, real_t reach_m
  * speed and rate, held over the swing's last freeze_s. */
 static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
 {
-    const int swing = s->swing_leg, sup = other_leg(swing);
+    const int swing = s->swing_leg, sup = cu_other_leg(swing);
     const real_t w = real_clamp(real_sanitize(p->omega_rad_s), R(1.0f), R(10.0f));
     advance_swing_clock(p, s, ref);
     const real_t remaining = s->remaining_s;
@@ -301,7 +298,7 @@ static void retime_swing(const sa_params_t *p, const sa_state_t *s, real_t a_new
  * on its own clock, the plan's shape re-timed. */
 static void move_swing(const sa_params_t *p, const sa_state_t *s, gait_ref_t *ref)
 {
-    const int swing = s->swing_leg, sup = other_leg(swing);
+    const int swing = s->swing_leg, sup = cu_other_leg(swing);
     gait_state_t *f = &ref->foot[swing];
     const real_t a = ref->liftoff_x_m, b = ref->foothold_x_m[swing];
     const real_t span = b - a;
@@ -370,7 +367,7 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
     ref->base.x_m += s->base_off_m;
     if (ss) {
         move_swing(p, s, ref);
-        ref->support_x_m += s->off_m[other_leg(s->swing_leg)];
+        ref->support_x_m += s->off_m[cu_other_leg(s->swing_leg)];
         /* The swing mass point lies on the hip-ankle line: the hip moves
          * with the base, the ankle with the swing foot. */
         const real_t foot_shift = ref->foot[s->swing_leg].x_m - swing_nom_x;

@@ -54,10 +54,14 @@
  * reference and the state out. exp by a series, no logarithm, no division
  * by a state-dependent quantity without a floor.
  */
-#ifndef STEP_ADJUST_H
-#define STEP_ADJUST_H
+#ifndef BIPED_CORE_STEP_ADJUST_H
+#define BIPED_CORE_STEP_ADJUST_H
 
 #include "gait.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef struct {
     int enabled;
@@ -119,4 +123,8 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
  * about to be (its predicted capture point beyond the deadband). */
 int sa_moving(const sa_params_t *p, const sa_state_t *s);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_STEP_ADJUST_H */

@@ -13,12 +13,20 @@
  * |x| beyond TRIG_X_MAX is clamped to it (no angle of this robot comes
  * near; a NaN gives NaN).
  */
-#ifndef TRIG_H
-#define TRIG_H
+#ifndef BIPED_CORE_TRIG_H
+#define BIPED_CORE_TRIG_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #define TRIG_X_MAX 1.0e4f
 
 float trig_sin(float x);
 float trig_cos(float x);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_TRIG_H */

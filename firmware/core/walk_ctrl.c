@@ -1,12 +1,13 @@
 #include "walk_ctrl.h"
 
+#include "core_util.h"
 #include "foot_imp.h"
 
 void walk_params_default(walk_params_t *p)
 {
     robot_model_default(&p->model);
     const robot_model_t *m = &p->model;
-    p->dt_s = R(0.001f);
+    p->dt_s = R(CU_PERIOD_S);
     /* Free foot. The sampling bounds the stiffness: at 50 x critical the
      * damping's rate B_u / M_u is 100 w, and the dead-beat cap 1 / T keeps
      * it only if w <= 10 rad/s, i.e. K_u <= 100 M_u. With the leg's own
@@ -48,9 +49,9 @@ void walk_params_default(walk_params_t *p)
     p->base_mass[WALK_AX_X] = R(11.3f);
     p->base_mass[WALK_AX_Z] = R(12.4f);
     p->base_mass[WALK_AX_PITCH] = R(0.108f);
-    p->base_stiffness[WALK_AX_X] = R(11.3f) * R(64.0f);
-    p->base_stiffness[WALK_AX_Z] = R(12.4f) * R(64.0f);
-    p->base_stiffness[WALK_AX_PITCH] = R(0.108f) * R(100.0f);
+    p->base_stiffness[WALK_AX_X] = p->base_mass[WALK_AX_X] * R(64.0f);
+    p->base_stiffness[WALK_AX_Z] = p->base_mass[WALK_AX_Z] * R(64.0f);
+    p->base_stiffness[WALK_AX_PITCH] = p->base_mass[WALK_AX_PITCH] * R(100.0f);
     p->base_zeta = R(1.0f);
     p->balance = WALK_BALANCE_PAPER;
     dcm_params_default(&p->dcm);
@@ -134,7 +135,7 @@ void walk_roles(const walk_params_t *p, const gait_ref_t *ref, walk_roles_t *out
 
     switch (ref->segment) {
     case GAIT_SEG_SS:
-        out->role[ref->swing_leg == LEG_LEFT ? LEG_RIGHT : LEG_LEFT] = WALK_ROLE_SUPPORT;
+        out->role[cu_other_leg(ref->swing_leg)] = WALK_ROLE_SUPPORT;
         out->role[ref->swing_leg == LEG_LEFT ? LEG_LEFT : LEG_RIGHT] = WALK_ROLE_SWING;
         out->load_n[0] = out->load_n[1] = R(0.0f);
         return;
@@ -157,9 +158,9 @@ void walk_roles(const walk_params_t *p, const gait_ref_t *ref, walk_roles_t *out
         break;
     }
     out->role[accept] = WALK_ROLE_ACCEPT;
-    out->role[accept == LEG_LEFT ? LEG_RIGHT : LEG_LEFT] = WALK_ROLE_SUPPORT;
+    out->role[cu_other_leg(accept)] = WALK_ROLE_SUPPORT;
     out->load_n[accept] = load;
-    out->load_n[accept == LEG_LEFT ? LEG_RIGHT : LEG_LEFT] = R(0.0f);
+    out->load_n[cu_other_leg(accept)] = R(0.0f);
 }
 
 /* A 3 x 3 inverse as adj(A) / det A, by Cramer's rule; |det A| is floored

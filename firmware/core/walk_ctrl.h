@@ -76,13 +76,17 @@
  * Pure: parameters, state and inputs in, torques out; no division by a
  * state-dependent quantity without a floor.
  */
-#ifndef WALK_CTRL_H
-#define WALK_CTRL_H
+#ifndef BIPED_CORE_WALK_CTRL_H
+#define BIPED_CORE_WALK_CTRL_H
 
 #include "dcm.h"
 #include "fbd.h"
 #include "gait.h"
 #include "robot_model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 enum { WALK_AX_X = 0, WALK_AX_Z = 1, WALK_AX_PITCH = 2, WALK_NAX = 3 };
 
@@ -205,4 +209,8 @@ void walk_roles(const walk_params_t *p, const gait_ref_t *ref, walk_roles_t *out
 
 void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_out_t *out);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_WALK_CTRL_H */

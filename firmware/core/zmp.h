@@ -30,10 +30,14 @@
  * huge value is clamped to the sensor/workspace range, so the output is
  * always finite and within the feet's soles.
  */
-#ifndef ZMP_H
-#define ZMP_H
+#ifndef BIPED_CORE_ZMP_H
+#define BIPED_CORE_ZMP_H
 
 #include "robot_model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* One foot: the sensor's wrench and where the estimator puts the ankle. */
 typedef struct {
@@ -90,4 +94,8 @@ zmp_band_t zmp_band(const zmp_result_t *z, real_t support_ankle_x_m, real_t band
  * not "inside", so a caller that needs "outside" must ask zmp_band. */
 int zmp_in_band(const zmp_result_t *z, real_t support_ankle_x_m, real_t band_m);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_ZMP_H */

@@ -1,5 +1,7 @@
 #include "zmp_comp.h"
 
+#include "core_util.h"
+
 void zc_params_default(zc_params_t *p)
 {
     p->enabled = 1;
@@ -28,7 +30,7 @@ void zc_params_default(zc_params_t *p)
     p->dz_min_m = QR(-0.06f);
     p->dz_max_m = QR(0.03f);
     p->return_s = QR(0.3f);
-    p->dt_s = QR_DT(0.001f);
+    p->dt_s = QR_DT(CU_PERIOD_S);
 }
 
 void zc_reset(zc_state_t *s)

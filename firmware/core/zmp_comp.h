@@ -38,10 +38,14 @@
  * An undefined ZMP (no load) never activates the compensator; while
  * ACTIVE it counts as back inside.
  */
-#ifndef ZMP_COMP_H
-#define ZMP_COMP_H
+#ifndef BIPED_CORE_ZMP_COMP_H
+#define BIPED_CORE_ZMP_COMP_H
 
 #include "qreal.h"   /* float, or Q16.16 with REAL_Q16 */
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 enum { ZC_FORM_EQ12 = 0, ZC_FORM_FORCE = 1 };
 enum { ZC_IDLE = 0, ZC_ACTIVE = 1, ZC_RETURN = 2 };
@@ -104,4 +108,8 @@ void zc_reset(zc_state_t *s);
 qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags);
 void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t *out);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_CORE_ZMP_COMP_H */

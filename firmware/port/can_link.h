@@ -1,8 +1,12 @@
 /* Linux SocketCAN link of the controller board (raw socket, CAN FD). */
-#ifndef CAN_LINK_H
-#define CAN_LINK_H
+#ifndef BIPED_PORT_CAN_LINK_H
+#define BIPED_PORT_CAN_LINK_H
 
 #include "fw_frame.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 typedef enum {
     CAN_LINK_OK = 0,
@@ -26,4 +30,8 @@ int can_link_send(can_link_t *link, const fw_frame_t *frame);
 int can_link_recv(can_link_t *link, fw_frame_t *frame, long long deadline_ns);
 long long can_link_now_ns(void);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_PORT_CAN_LINK_H */

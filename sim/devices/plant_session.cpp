@@ -1,6 +1,7 @@
 #include "devices/plant_session.hpp"
 
 #include "biped.h"   // generated from protocol/biped.dbc: the frame IDs
+#include "biped_limits.h"   // ... and the control period, the SYNC's cycle time
 #include "cli_numbers.hpp"
 #include "plant/plant_params.hpp"
 
@@ -65,7 +66,7 @@ int parse_session_option(int argc, char** argv, int& i, SessionOptions& opt, std
             err = "--duration needs 0 < S <= 100000";
             return -1;
         }
-        opt.cycles = std::llround(v * 1000.0);
+        opt.cycles = std::llround(v / BIPED_CONTROL_PERIOD_S);
     } else if (name == "--push") {
         if (std::fabs(v) > 1000.0) {
             err = "--push needs |N| <= 1000";
@@ -90,7 +91,7 @@ int parse_session_option(int argc, char** argv, int& i, SessionOptions& opt, std
             return -1;
         }
         opt.plant.substeps = static_cast<int>(v);
-        opt.plant.physics_dt_s = 1.0e-3 / v;
+        opt.plant.physics_dt_s = BIPED_CONTROL_PERIOD_S / v;
     }
     return 1;
 }
@@ -203,6 +204,18 @@ bool PlantSession::done() const {
 namespace {
 
 // plant.json's model-validity members (docs/summary.md): per foot l, r.
+// The bodies' dimensions, for whatever draws the robot from truth.csv.
+std::string geometry_json(const plant::Config& c) {
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "\"geometry\": {\"thigh_len_m\": %.6g, \"shank_len_m\": %.6g, \"sole_heel_m\": %.6g,"
+                  " \"sole_toe_m\": %.6g, \"ankle_height_m\": %.6g, \"base_length_m\": %.6g,"
+                  " \"base_height_m\": %.6g, \"pad_thickness_m\": %.6g}",
+                  c.thigh_len_m, c.shank_len_m, c.sole_heel_m, c.sole_toe_m, c.ankle_height_m, c.base_length_m,
+                  c.base_height_m, c.pad.thickness_m);
+    return buf;
+}
+
 std::string validity_json(const plant::ModelValidity& v) {
     std::string reasons;
     auto reason = [&reasons](bool ok, const char* name) {
@@ -240,6 +253,7 @@ void PlantSession::write_report(double wall_s, const std::string& transport) con
                  " \"base_z_final_m\": %.6f,\n"
                  " \"max_out_of_plane_m\": %.3e, \"substeps\": %d,\n"
                  " %s,\n"
+                 " %s,\n"
                  " \"devices\": {\"rx_ignored\": %u, \"rx_bad_len\": %u, \"rx_bad_crc\": %u,"
                  " \"rx_out_of_range\": %u, \"rx_stale\": %u, \"cmd_missing\": %u,"
                  " \"drive_timeouts\": %u, \"sync_repeats\": %u},\n"
@@ -248,7 +262,7 @@ void PlantSession::write_report(double wall_s, const std::string& transport) con
                  fall.reason.c_str(), fall.time_s, plant_.nominal_base_height_m(), opt_.plant.base_x0_m, base.x_m,
                  base.z_m,
                  plant_.max_out_of_plane_m(), opt_.plant.substeps, validity_json(plant_.validity()).c_str(),
-                 c.rx_ignored, c.rx_bad_len,
+                 geometry_json(opt_.plant).c_str(), c.rx_ignored, c.rx_bad_len,
                  c.rx_bad_crc, c.rx_out_of_range, c.rx_stale, c.cmd_missing, c.drive_timeouts,
                  c.sync_repeats, exit_reason_.c_str(), tau[0], tau[1], tau[2], tau[3], tau[4], tau[5]);
     std::fclose(f);

@@ -124,6 +124,12 @@ struct Plant::Impl {
 
     explicit Impl(const Config& c);
     ~Impl();
+    void validate_config() const;
+    void build_soles();
+    std::array<dMass, kNumBodies> mass_properties() const;
+    double placement_height() const;
+    void create_bodies(const std::array<Planar, kNumBodies>& pose, const std::array<dMass, kNumBodies>& masses);
+    void create_joints(const std::array<Planar, kNumBodies>& pose);
     double time_at(uint64_t substep_index) const {
         // Integer step count times dt, so time never accumulates rounding.
         return static_cast<double>(substep_index) * cfg.physics_dt_s;
@@ -148,7 +154,8 @@ struct Plant::Impl {
     void record_stop_torques();
 };
 
-Plant::Impl::Impl(const Config& c) : cfg(c) {
+// A Config the plant cannot be: thrown before anything is built.
+void Plant::Impl::validate_config() const {
     auto require = [](bool ok, const char* what) {
         if (!ok) throw std::invalid_argument(std::string("impossible plant parameter: ") + what);
     };
@@ -167,8 +174,11 @@ Plant::Impl::Impl(const Config& c) : cfg(c) {
             throw std::invalid_argument(std::string("plant::Config: initial ") + kJointNames[j] +
                                         " outside its joint stops");
     }
-    n_pts = cfg.contact_points;
+}
 
+// The contact points along each sole, and a pad under each foot.
+void Plant::Impl::build_soles() {
+    n_pts = cfg.contact_points;
     // A uniform foot box has its CoM at the centre of the box, which is under
     // the ankle when the sole is centred (heel == toe, the default).
     const double cx = 0.5 * (cfg.sole_toe_m - cfg.sole_heel_m);
@@ -185,9 +195,11 @@ Plant::Impl::Impl(const Config& c) : cfg(c) {
         }
         pads.emplace_back(cfg.pad, pts);
     }
+}
 
-    // Mass properties first: they are pure arithmetic, so a bad Config is
-    // rejected before any ODE resource exists that would need unwinding.
+// Every body's mass and inertia: pure arithmetic, so a bad Config is
+// rejected before any ODE resource exists that would need unwinding.
+std::array<dMass, kNumBodies> Plant::Impl::mass_properties() const {
     const double r = kOutOfPlaneRadius, d = 2.0 * r;
     auto box = [d](double m, double a, double b) {   // a along body X, b along body Y
         return std::array<double, 3>{m * (b * b + d * d) / 12, m * (a * a + d * d) / 12,
@@ -211,23 +223,26 @@ Plant::Impl::Impl(const Config& c) : cfg(c) {
         if (!(m > 0.0) || !dMassCheck(&mass))
             throw std::invalid_argument("plant::Config: bad mass or link dimensions");
     }
+    return masses;
+}
 
-    // Place the robot: FK at base z = 0, then lift it so the lowest sole
-    // point rests on the pad surface (the rigid sole sits on top of the pad).
-    double base_z = cfg.base_z0_m;
-    if (cfg.start_on_ground && !cfg.hang_base) {
-        const auto pose0 = forward_kinematics(0.0);
-        double lowest = std::numeric_limits<double>::infinity();
-        for (int side = 0; side < 2; ++side) {
-            const Planar& f = pose0[static_cast<size_t>(3 + 3 * side)];
-            for (const Vec2& sp : sole[static_cast<size_t>(side)])
-                lowest = std::min(lowest, to_world(f.c, f.th, sp).y());
-        }
-        base_z = cfg.pad.thickness_m - lowest;
+// The base height that places the robot: FK at base z = 0, then lifted so
+// the lowest sole point rests on the pad surface (the rigid sole sits on
+// top of the pad).
+double Plant::Impl::placement_height() const {
+    if (!cfg.start_on_ground || cfg.hang_base) return cfg.base_z0_m;
+    const auto pose0 = forward_kinematics(0.0);
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int side = 0; side < 2; ++side) {
+        const Planar& f = pose0[static_cast<size_t>(3 + 3 * side)];
+        for (const Vec2& sp : sole[static_cast<size_t>(side)])
+            lowest = std::min(lowest, to_world(f.c, f.th, sp).y());
     }
-    nominal_z = base_z;
-    const auto pose = forward_kinematics(base_z);
+    return cfg.pad.thickness_m - lowest;
+}
 
+void Plant::Impl::create_bodies(const std::array<Planar, kNumBodies>& pose,
+                                const std::array<dMass, kNumBodies>& masses) {
     {
         std::lock_guard<std::mutex> lock(g_ode_mutex);
         if (g_ode_users++ == 0) dInitODE2(0);
@@ -244,14 +259,16 @@ Plant::Impl::Impl(const Config& c) : cfg(c) {
         dBodySetRotation(b, R);
         bodies[static_cast<size_t>(i)] = b;
     }
+}
 
-    // Each joint is a ball joint (3 constraint rows) at its anchor, not a
-    // hinge (5): the two rows that keep a hinge's axis aligned have nothing
-    // to do in a motion that is planar by construction (see below), and the
-    // system ODE factors every step shrinks from 30 rows to 18. The stops
-    // are a one-axis angular motor per joint, which adds a row only while a
-    // stop is engaged. Anchors come from the placed bodies, so this follows
-    // placement; the joints are owned by the world.
+// Each joint is a ball joint (3 constraint rows) at its anchor, not a
+// hinge (5): the two rows that keep a hinge's axis aligned have nothing
+// to do in a motion that is planar by construction (see below), and the
+// system ODE factors every step shrinks from 30 rows to 18. The stops
+// are a one-axis angular motor per joint, which adds a row only while a
+// stop is engaged. Anchors come from the placed bodies, so this follows
+// placement; the joints are owned by the world.
+void Plant::Impl::create_joints(const std::array<Planar, kNumBodies>& pose) {
     for (int j = 0; j < kNumJoints; ++j) {
         const size_t i = static_cast<size_t>(j);
         dBodyID parent = bodies[static_cast<size_t>(parent_body(j))];
@@ -291,7 +308,16 @@ Plant::Impl::Impl(const Config& c) : cfg(c) {
         dJointAttach(hold, bodies[0], nullptr);
         dJointSetFixed(hold);
     }
+}
 
+Plant::Impl::Impl(const Config& c) : cfg(c) {
+    validate_config();
+    build_soles();
+    const auto masses = mass_properties();
+    nominal_z = placement_height();
+    const auto pose = forward_kinematics(nominal_z);
+    create_bodies(pose, masses);
+    create_joints(pose);
     // Before the first period the robot is at rest; report the IMU as if
     // it were supported so that the first sample is not a spurious 0 g.
     const double th = pose[0].th;

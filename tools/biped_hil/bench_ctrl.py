@@ -16,12 +16,12 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from . import gait_metrics, scenario, session
+from . import gait_metrics, protocol, scenario, session
 from .paths import BUILD
 
 M4_HZ = 170e6
 CPI = 1.25
-PERIOD_S = 1e-3
+PERIOD_S = protocol.CYCLE_S
 FW_STATE_WALK = 3          # FW_STATUS st_state (protocol/biped.dbc)
 SEGMENTS = {0: "initial double support", 1: "single support", 2: "double support", 3: "final double support",
             4: "at rest", 15: "not walking"}

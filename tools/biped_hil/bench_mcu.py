@@ -14,14 +14,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import gait_metrics, m4, scenario, session
+from . import gait_metrics, m4, protocol, scenario, session
 from .bench_ctrl import FW_STATE_WALK, touchdown_cycles
 
 # The budget's reference part: an STM32G4-class M4F at 170 MHz, about
 # 1.25 cycles per instruction, 1 kHz.
 MCU_HZ = 170e6
 CPI = 1.25
-PERIOD_S = 1e-3
+PERIOD_S = protocol.CYCLE_S
 GOAL_MEDIAN = 20_000         # instructions per cycle
 GOAL_WORST = 30_000
 CASES = (("paper (the walk)", "walk"), ("paper + comp, +20 N", "push20"),

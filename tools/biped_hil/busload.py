@@ -17,9 +17,8 @@ import math
 import re
 from dataclasses import dataclass
 
-from .protocol import database
+from .protocol import CYCLE_S, database
 
-CYCLE_S = 1e-3
 BUDGET_PCT = 70.0
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from . import protocol
 
-CYCLE_S = 1e-3
+CYCLE_S = protocol.CYCLE_S
 BAND_HALF_M = 0.035          # the 7 cm safety band around the supporting ankle (docs/plant.md)
 TOUCHDOWN_N = 20.0           # a foot lands when its true load rises above this ...
 LIFTOFF_N = 5.0              # ... after having been below this

@@ -12,6 +12,10 @@ def database():
     return cantools.database.load_file(str(DBC))
 
 
+# The control period: the SYNC's cycle time in the DBC, its one home.
+CYCLE_S = database().get_message_by_name("SYNC").cycle_time / 1000.0
+
+
 def _crc8_update(crc: int, byte: int) -> int:
     crc ^= byte
     for _ in range(8):

@@ -14,13 +14,17 @@
  * not move when another rule is added. Cycle 0 (the boot handshake, which
  * a SocketCAN node repeats and an in-process one does not) is never
  * faulted. docs/faults.md has the spec language and the reactions. */
-#ifndef FAULT_LAYER_H
-#define FAULT_LAYER_H
+#ifndef BIPED_TOOLS_FAULT_LAYER_H
+#define BIPED_TOOLS_FAULT_LAYER_H
 
 #include <stddef.h>
 #include <stdint.h>
 
 #include "fw_frame.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 #define FL_MAX_RULES 16u
 #define FL_MAX_IDS 12u
@@ -106,4 +110,8 @@ size_t fl_pass(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *in, fl_out_t *out
  * still held, never delivered; to_plant_faulted; rules: [...]), no braces. */
 int fl_format_stats(const fl_layer_t *fl, char *buf, size_t len);
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_TOOLS_FAULT_LAYER_H */

@@ -24,6 +24,7 @@
 #include "range_audit.hpp"
 
 extern "C" {
+#include "biped_limits.h"
 #include "fault_layer.h"
 #include "fw_app.h"
 #include "fw_options.h"
@@ -207,7 +208,7 @@ long long run_cycles(devices::PlantSession& session, fw_app_t& app, Link& link, 
             break;
         }
         ranges.observe(app, !session.plant().fall().fell && session.plant().validity().valid());
-        if (!quiet && k % 1000 == 999) std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (k + 1) * 1e-3);
+        if (!quiet && k % 1000 == 999) std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (static_cast<double>(k) + 1.0) * BIPED_CONTROL_PERIOD_S);
     }
     return k;
 }
@@ -442,7 +443,7 @@ int main(int argc, char** argv) {
         const auto t0 = std::chrono::steady_clock::now();
         if (!ro.scans.empty()) {
             // The last cycle whose sub-steps all precede the push window.
-            const long long fork_k = static_cast<long long>(std::floor(opt.plant.push_start_s / 1e-3 + 1e-9));
+            const long long fork_k = static_cast<long long>(std::floor(opt.plant.push_start_s / BIPED_CONTROL_PERIOD_S + 1e-9));
             const long long k = run_cycles(session, app, link, trace, ranges, opt.quiet, 0, fork_k);
             if (app.zc.mode != ZC_IDLE || app.zc.dz_m != QR(0.0f) || app.zc.dzd_m_s != QR(0.0f)) {
                 std::fprintf(stderr, "%s: the compensator acted before the push: the runs share no prefix\n", kProg);

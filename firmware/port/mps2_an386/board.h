@@ -2,11 +2,15 @@
  * (CMSDK APB UART0), a 1 ms SysTick, and the host through Arm
  * semihosting (the command line, a console, the exit code). Nothing here
  * knows the node; main_m4.c joins the two. */
-#ifndef BOARD_H
-#define BOARD_H
+#ifndef BIPED_PORT_MPS2_BOARD_H
+#define BIPED_PORT_MPS2_BOARD_H
 
 #include <stddef.h>
 #include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
 
 /* UART0 for the frame link, polled; SysTick at 1 kHz from the 25 MHz
  * system clock. */
@@ -39,4 +43,8 @@ int board_read_file(const char *path, uint8_t *buf, size_t cap);
 /* Ends the emulation with this exit code (semihosting SYS_EXIT_EXTENDED). */
 void board_exit(int code) __attribute__((noreturn));
 
+#ifdef __cplusplus
+}
 #endif
+
+#endif /* BIPED_PORT_MPS2_BOARD_H */

@@ -1,0 +1,47 @@
+/* What every core module shares: the control period, the other leg, the
+ * NaN test and the clamp that reports it clamped (prefix cu_).
+ *
+ * The period is the SYNC's cycle time in protocol/biped.dbc; the core
+ * includes no protocol header, so it carries the figure here, and
+ * tests/test_code_shape.py holds the two equal. Each module's dt_s
+ * parameter defaults to it; the node sets them all from one value.
+ */
+#ifndef BIPED_CORE_CORE_UTIL_H
+#define BIPED_CORE_CORE_UTIL_H
+
+#include "real.h"
+#include "robot_model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* A float literal, so that R() and the Q16.16 QR_DT() both take it. */
+#define CU_PERIOD_S 0.001f
+
+static inline int cu_other_leg(int leg)
+{
+    return leg == LEG_LEFT ? LEG_RIGHT : LEG_LEFT;
+}
+
+/* NaN is the one value unequal to itself. */
+static inline int cu_is_nan(real_t x)
+{
+    return x != x;
+}
+
+/* x within [lo, hi], NaN read as 0; *flags gets bit when that changed x. */
+static inline real_t cu_clamp_flag(real_t x, real_t lo, real_t hi, unsigned *flags, unsigned bit)
+{
+    const real_t c = real_clamp(real_sanitize(x), lo, hi);
+    if (c != x) {
+        *flags |= bit;
+    }
+    return c;
+}
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* BIPED_CORE_CORE_UTIL_H */
