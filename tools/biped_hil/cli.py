@@ -179,6 +179,16 @@ def _parser() -> argparse.ArgumentParser:
     sk.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: one per core)")
     sk.add_argument("--quiet", action="store_true", help="no progress output")
 
+    an = sub.add_parser("animate", help="the session in DIR as a stick figure from truth.csv and the bus record: "
+                        "an MP4 (with ffmpeg) or a GIF")
+    an.add_argument("dir", type=Path, help="a session's folder (biped-hil run --out DIR)")
+    an.add_argument("--speed", type=float, default=1.0, help="playback speed, 0.05..20 (default 1: real time)")
+    an.add_argument("--format", choices=("auto", "gif", "mp4"), default="auto",
+                    help="auto (default): mp4 where ffmpeg is installed, else gif")
+    an.add_argument("-o", "--output", type=Path, help="the file to write (default DIR/walk.gif or .mp4)")
+    an.add_argument("--title", help="the title over the figure (default: the folder's name)")
+    an.add_argument("--quiet", action="store_true", help="no progress output")
+
     gd = sub.add_parser("guard", help="the refactoring guard: truth.csv and bus.log of every scenario and of the "
                         "paper's cases, this tree against a commit, byte for byte")
     gd.add_argument("--ref", default="HEAD", help="the commit to hold this tree against (default HEAD)")
@@ -416,6 +426,9 @@ def main(argv=None) -> int:
     if args.cmd == "soak":
         from . import soak
         return soak.main(args)
+    if args.cmd == "animate":
+        from . import animate
+        return animate.main(args)
     if args.cmd == "guard":
         from . import guard
         return guard.main(args)

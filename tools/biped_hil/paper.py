@@ -378,6 +378,11 @@ def demo_main(args) -> int:
         print(f"demo: {c.title} [{s['transport']}]: {what}; {zmp}, {s['time_outside_boundary_s']} s outside the band; "
               f"inside the plant's model: {model_cell(s)}")
     print(f"demo: figure {fig_path}")
+    from . import animate
+    for c in DEMO_CASES:
+        path = out / c.key / f"walk.{animate.encoder('auto')}"
+        n = animate.write(animate.load(out / c.key), path, title=c.title, quiet=args.quiet)
+        print(f"demo: animation {path} ({n} frames)")
     return 0
 
 
