@@ -57,9 +57,9 @@ DEV_OBJ  := $(patsubst %.cpp,$(BUILD)/obj/%.o,$(DEV_SRC))
 
 BINARIES := $(BUILD)/biped-fw $(BUILD)/biped-sim $(BUILD)/biped-inproc $(BUILD)/codec-check $(BUILD)/format-check \
             $(BUILD)/libfwapp.so $(BUILD)/pad-rig $(BUILD)/plant-bench $(BUILD)/dyn-probe \
-            $(BUILD)/walk-cost $(BUILD)/can-uart-bridge $(BUILD)/biped-gateway
+            $(BUILD)/walk-cost $(BUILD)/can-uart-bridge $(BUILD)/biped-gateway $(BUILD)/param-table
 
-.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit fuzz guard clean help \
+.PHONY: all setup vcan test test-host test-hil demo paper sweep tradeoff bench firmware q16 audit fuzz guard params clean help \
         sanitize san-flags loss soak
 all: $(BINARIES)
 
@@ -81,6 +81,7 @@ help:
 	@echo "make sanitize the host binaries under ASan and UBSan (build/asan/), which make test runs"
 	@echo "make loss    the largest random feedback loss the walk survives (out/loss/report.md)"
 	@echo "make soak    N (default 200) in-process sessions with random faults, each checked (build/soak/report.md)"
+	@echo "make params  the core's parameter tables (default, unit, range, reason) -> build/params.md"
 	@echo "make guard   REF=rev (default HEAD): truth.csv and bus.log of every scenario, this tree against REF,"
 	@echo "             byte for byte, float and Q16.16: the check that a refactor kept behaviour"
 	@echo "make vcan    create vcan0 (CAN FD) on a host with the vcan module"
@@ -142,9 +143,9 @@ SIM_MAIN_OBJ := $(BUILD)/obj/sim/main_sim.o
 $(BUILD)/pad-rig: $(BUILD)/obj/sim/rig/pad_rig.o $(BUILD)/obj/sim/plant/pad_contact.o
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
 
-$(BUILD)/plant-bench: $(BUILD)/obj/sim/bench/plant_bench.o $(PLANT_OBJ)
+$(BUILD)/plant-bench: $(BUILD)/obj/tools/bench/plant_bench.o $(PLANT_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
-$(BUILD)/dyn-probe: $(BUILD)/obj/tools/dyn_probe.o $(PLANT_OBJ)
+$(BUILD)/dyn-probe: $(BUILD)/obj/sim/rig/dyn_probe.o $(PLANT_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
 $(BUILD)/biped-sim: $(SIM_MAIN_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
@@ -162,10 +163,17 @@ $(BUILD)/biped-gateway: $(BUILD)/obj/tools/faults/can_gateway.o $(FAULT_OBJ) $(B
 $(BUILD)/biped-inproc: $(BUILD)/obj/tools/inproc/biped_inproc.o $(BUILD)/obj/tools/inproc/range_audit.o $(FAULT_OBJ) $(CORE_OBJ) $(APP_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
 
-$(BUILD)/walk-cost: $(BUILD)/obj/tools/walk_cost.o $(CORE_OBJ) $(APP_OBJ) $(PROTO_OBJ)
+$(BUILD)/walk-cost: $(BUILD)/obj/tools/bench/walk_cost.o $(CORE_OBJ) $(APP_OBJ) $(PROTO_OBJ)
 	$(CC) -o $@ $^ -lm
 
-$(BUILD)/obj/tools/walk_cost.o: tools/walk_cost.c $(GEN)/biped.h
+$(BUILD)/obj/tools/bench/walk_cost.o: tools/bench/walk_cost.c $(GEN)/biped.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
+
+# The core's parameter tables as Markdown (make params: build/params.md).
+$(BUILD)/param-table: $(BUILD)/obj/tools/param_table.o $(CORE_OBJ)
+	$(CC) -o $@ $^ -lm
+$(BUILD)/obj/tools/param_table.o: tools/param_table.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
 
@@ -187,8 +195,10 @@ $(BUILD)/obj/tools/codec_check.o: tools/codec_check.c $(GEN)/biped.h
 	$(CC) $(CFLAGS_COMMON) -I$(GEN) -Iprotocol -Itools -c $< -o $@
 
 # The node logic and core as a shared library for the pytest bindings
-# (tests/fwapp.py): position-independent copies of the same sources.
-PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c protocol/slink.c tools/faults/fault_layer.c tools/fwapp_shim.c tools/fbd_shim.c tools/gait_shim.c tools/estimator_shim.c tools/walk_shim.c tools/zmp_comp_shim.c tools/foot_imp_shim.c tools/balance_shim.c
+# (tests/bindings/, the C shims beside their Python halves): position-independent
+# copies of the same sources.
+SHIM_SRC := $(wildcard tests/bindings/*_shim.c)
+PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c protocol/slink.c tools/faults/fault_layer.c $(SHIM_SRC)
 PIC_OBJ := $(patsubst %.c,$(BUILD)/pic/%.o,$(PIC_SRC)) $(BUILD)/pic/gen/biped.o
 $(BUILD)/pic/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)
@@ -224,6 +234,10 @@ loss: all
 	$(HIL) loss --out out/loss
 
 N ?= 200
+params: $(BUILD)/param-table
+	$(BUILD)/param-table > $(BUILD)/params.md
+	@echo "params: $(BUILD)/params.md"
+
 # A behaviour-preserving change keeps every session's files byte for byte.
 REF ?= HEAD
 guard: all

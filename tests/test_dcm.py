@@ -1,12 +1,12 @@
 """The DCM (capture point) balance law alone (firmware/core/dcm.h, through
-tests/balance.py), against a float64 reference written here from the
+tests/bindings/balance.py), against a float64 reference written here from the
 pendulum's equations, and closed around a linear inverted pendulum."""
 import math
 
 import numpy as np
 import pytest
 
-import balance
+from bindings import balance
 
 pytestmark = pytest.mark.usefixtures("built")
 

@@ -21,7 +21,7 @@ import math
 import numpy as np
 import pytest
 
-import estimator as est
+from bindings import estimator as est
 from conftest import ROOT, run
 
 HIL = ROOT / ".venv" / "bin" / "biped-hil"

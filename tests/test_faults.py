@@ -129,7 +129,7 @@ def test_the_same_seed_gives_the_same_faults(tmp_path, built):
 def delivered(rules, seed=1, cycles=2000, frame_id=0x181):
     """Which cycles' frame `frame_id` the fault layer let through in its cycle."""
     import ctypes
-    import fwapp
+    from bindings import fwapp
     out = (ctypes.c_uint8 * cycles)()
     specs = (ctypes.c_char_p * len(rules))(*[r.encode() for r in rules])
     assert fwapp.lib().shim_fault_delivered(specs, len(rules), ctypes.c_uint64(seed), cycles, frame_id, out) == 0

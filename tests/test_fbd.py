@@ -15,7 +15,7 @@ import json
 import numpy as np
 import pytest
 
-import fbd
+from bindings import fbd
 from conftest import run
 
 # docs/plant.md, restated rather than read from the firmware.
@@ -304,7 +304,7 @@ def _ode_errors(lib, out, recs):
 @pytest.mark.parametrize("torques", [True, False], ids=["torques", "free_fall"])
 def test_first_ode_step_sees_h_and_g_only(built, lib, rng, torques):
     """From an exactly consistent state ODE's first step has no centripetal
-    constraint forces (tools/dyn_probe.cpp): it matches H qdd = S^T tau - g
+    constraint forces (sim/rig/dyn_probe.cpp): it matches H qdd = S^T tau - g
     and misses the model's C(q, qd) qd entirely. This checks H and g against
     ODE with the velocity terms out of the way, and the probe's reason for
     its warm-up. The residue, 4e-5 at 1e-5 s, grows as 1/dt (the hinges'
@@ -329,7 +329,7 @@ def test_forward_dynamics_matches_ode(built, lib, rng, torques):
     the joint accelerations are C(q, qd) qd alone.
 
     ODE's step is first order and carries the hinge constraints' centripetal
-    terms with a lag of a few steps (tools/dyn_probe.cpp), so its
+    terms with a lag of a few steps (sim/rig/dyn_probe.cpp), so its
     acceleration is off by O(dt): at 1e-5 s up to 4e-5 of the acceleration,
     against a float32 floor near 1e-6. The test holds the error to 2e-4 at
     1e-5 s and shows that it is the step's: halving the step halves it."""

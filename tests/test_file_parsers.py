@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from biped_hil import faults, scenario
 from biped_hil.faults import GROUPS
 from biped_hil.scenario import PLANT_SECTIONS, _SESSION_SCHEMA
-import fwapp
+from bindings import fwapp
 
 EXAMPLES = 1000
 SETTINGS = settings(max_examples=EXAMPLES, derandomize=True, deadline=None,

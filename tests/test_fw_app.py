@@ -7,8 +7,8 @@ import pytest
 
 from biped_hil import protocol, secoc
 
-import fwapp
-from fwapp import App, stand_torques, watchdog_cycles
+from bindings import fwapp
+from bindings.fwapp import App, stand_torques, watchdog_cycles
 
 STAND, SAFE, STANDBY = 1, 2, 0
 CMD_L, CMD_R, STATUS = 0x101, 0x102, 0x300

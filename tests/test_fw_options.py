@@ -8,7 +8,7 @@ import ctypes
 import numpy as np
 import pytest
 
-import fwapp
+from bindings import fwapp
 
 
 def _number(text, lo=-1e30, hi=1e30):

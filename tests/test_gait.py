@@ -19,7 +19,7 @@ import math
 import numpy as np
 import pytest
 
-import gait
+from bindings import gait
 
 DT = 1e-3
 

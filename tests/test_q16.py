@@ -12,7 +12,7 @@ import subprocess
 import numpy as np
 import pytest
 
-import zmp_comp as zc
+from bindings import zmp_comp as zc
 from biped_hil import paths
 
 from conftest import run

@@ -9,7 +9,7 @@ import pytest
 
 from biped_hil import busload, protocol, secoc
 from conftest import ROOT, run
-import fwapp
+from bindings import fwapp
 
 FW_CMD = 0x600
 FW_BIN = ROOT / "build" / "biped-fw"

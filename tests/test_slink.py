@@ -12,7 +12,7 @@ import random
 import pytest
 
 from biped_hil import m4
-from fwapp import lib
+from bindings.fwapp import lib
 
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 MAX_ENCODED = 2 + 2 * (2 + 1 + 64 + 2)

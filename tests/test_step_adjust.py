@@ -1,12 +1,12 @@
 """Capture-point stepping alone (firmware/core/step_adjust.h, through
-tests/balance.py) on the gait module's default plan, against a float64
+tests/bindings/balance.py) on the gait module's default plan, against a float64
 reference written here from the header's rules."""
 import math
 
 import numpy as np
 import pytest
 
-import balance
+from bindings import balance
 
 pytestmark = pytest.mark.usefixtures("built")
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fwapp import lib
+from bindings.fwapp import lib
 
 
 def _fns():

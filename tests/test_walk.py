@@ -18,8 +18,8 @@ import math
 import numpy as np
 import pytest
 
-import fbd
-import walk
+from bindings import fbd
+from bindings import walk
 from biped_hil import scenario, session
 
 Q_STAND = [-0.3, 0.6, -0.3, -0.3, 0.6, -0.3]

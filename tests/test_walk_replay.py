@@ -22,7 +22,7 @@ reactions (docs/firmware.md, "Bad input"):
 import numpy as np
 import pytest
 
-import fwapp
+from bindings import fwapp
 from biped_hil import protocol, scenario, session
 
 FEEDBACK_IDS = {0x181, 0x182, 0x191, 0x192, 0x1A0}

@@ -5,7 +5,7 @@ base stays in its height range, and the cubic brings the base back."""
 import numpy as np
 import pytest
 
-import zmp_comp as zc
+from bindings import zmp_comp as zc
 
 G = 9.81
 M0 = 13.0

@@ -59,6 +59,9 @@ void fw_app_init(fw_app_t *app, const fw_config_t *cfg)
 {
     memset(app, 0, sizeof(*app));
     app->cfg = *cfg;
+    /* The core's last guard: its parameter tables' ranges (the options
+     * that set them refuse a value outside first, with a message). */
+    (void)walk_params_clamp(&app->cfg.walk);
     app->state = FW_STATE_STANDBY;
     app->support_leg = -1;
     if (cfg->autostart) {

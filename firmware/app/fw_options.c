@@ -231,7 +231,10 @@ static void set_number(fw_config_t *cfg, int which, real_t v)
     case OPT_SINGLE_SUPPORT: cfg->gait.t_ss_s = v; break;
     case OPT_DOUBLE_SUPPORT: cfg->gait.t_ds_s = v; break;
     case OPT_BASE_HEIGHT: cfg->gait.base_z_m = v; break;
-    case OPT_BASE_OMEGA_X: cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * v * v; break;
+    case OPT_BASE_OMEGA_X:
+        cfg->walk.base_omega_rad_s[WALK_AX_X] = v;
+        cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * v * v;
+        break;
     case OPT_BASE_ZETA: cfg->walk.base_zeta = v; break;
     case OPT_DCM_GAIN: cfg->walk.dcm.gain = v; break;
     default: cfg->step_adjust.step_gain_ahead = v; break;

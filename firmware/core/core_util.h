@@ -40,6 +40,16 @@ static inline real_t cu_clamp_flag(real_t x, real_t lo, real_t hi, unsigned *fla
     return c;
 }
 
+/* The same for an int; *flags gets 1. */
+static inline int cu_clamp_int(int x, int lo, int hi, unsigned *flags)
+{
+    const int c = x < lo ? lo : (x > hi ? hi : x);
+    if (c != x) {
+        *flags |= 1u;
+    }
+    return c;
+}
+
 #ifdef __cplusplus
 }
 #endif

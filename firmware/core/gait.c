@@ -30,48 +30,35 @@ static const real_t BETA_COEF[BETA_N] = { R(1.0f), R(0.0f), R(-3.0f), R(0.0f), R
 
 void gait_params_default(gait_params_t *p)
 {
+#define GAIT_DEFAULT_R(field, def, unit, lo, hi, why) p->field = R(def);
+#define GAIT_DEFAULT_I(field, def, unit, lo, hi, why) p->field = (def);
+#define GAIT_DERIVED(field, unit, lo, hi, why)
+#define GAIT_DEFAULT_P(field, def, unit, why) p->field = R(def);
+    GAIT_PARAM_TABLE(GAIT_DEFAULT_R, GAIT_DEFAULT_I, GAIT_DERIVED, GAIT_DEFAULT_P)
+#undef GAIT_DEFAULT_R
+#undef GAIT_DEFAULT_I
+#undef GAIT_DERIVED
+#undef GAIT_DEFAULT_P
     robot_model_t m;
     robot_model_default(&m);
-    /* Timing: SS_2 = [1.65, 2.20) s holds the 1.8-2.0 s push with 0.15 s
-     * before and 0.20 s after it; the long initial double support lowers
-     * the base by 4 cm at 0.23 m/s^2 at most. 12 steps end at 8.70 s and
-     * the base is at rest at 9.70 s, 1.32 m ahead. */
-    p->t_init_s = R(1.0f);
-    p->t_ss_s = R(0.55f);
-    p->t_ds_s = R(0.10f);
-    p->t_final_s = R(1.0f);
-    p->n_steps = 12;
-    p->step_len_m = R(0.12f);
-    p->base_z_m = R(0.58f);
-    p->base_z_start_m = R(0.62f);
-    p->base_x_start_m = R(0.0f);
-    p->foot_x_start_m = R(0.0f);
-    p->clearance_m = R(0.03f);
-    p->touchdown_depth_m = R(0.002f);
-    p->pad_thickness_m = R(0.01f);
     p->ankle_height_m = m.ankle_height_m;
-    {
-        const real_t leg_kg = m.thigh_mass_kg + m.shank_mass_kg + m.foot_mass_kg;
-        p->base_mass_kg = m.base_mass_kg + leg_kg;
-        p->swing_mass_kg = leg_kg;
-        /* Thigh and shank CoMs project onto 1/4 and 3/4 of the hip-ankle
-         * line (with equal links the knee projects onto its middle), the
-         * foot's is at the ankle: (1/4 + 3/4 + 1) / 3, weighted by mass. */
-        p->swing_com_ratio = (m.thigh_mass_kg * R(0.25f) + m.shank_mass_kg * R(0.75f) + m.foot_mass_kg) / leg_kg;
-        p->swing_com_dz_m = -(m.foot_mass_kg * R(0.5f) * m.ankle_height_m) / leg_kg;
-        /* The knee bends forward, off the hip-ankle line by
-         * e = sqrt(l1^2 - (l/2)^2) for equal thigh and shank; their CoMs at
-         * the links' middles are e/2 ahead of the line. Taken at the
-         * walking leg's nominal length, hip at z0 over an ankle at its
-         * foothold; over the walk l is 0.50..0.57 m, e/3 within 6 mm. */
-        {
-            const real_t l = p->base_z_m - (p->ankle_height_m + p->pad_thickness_m - p->touchdown_depth_m);
-            const real_t e2 = m.thigh_len_m * m.thigh_len_m - R(0.25f) * l * l;
-            const real_t e = e2 > R(0.0f) ? real_sqrt(e2) : R(0.0f);
-            p->swing_com_dx_m = R(0.5f) * e * (m.thigh_mass_kg + m.shank_mass_kg) / leg_kg;
-        }
-    }
     p->gravity_m_s2 = m.gravity_m_s2;
+    const real_t leg_kg = m.thigh_mass_kg + m.shank_mass_kg + m.foot_mass_kg;
+    p->base_mass_kg = m.base_mass_kg + leg_kg;
+    p->swing_mass_kg = leg_kg;
+    /* Thigh and shank CoMs project onto 1/4 and 3/4 of the hip-ankle line
+     * (with equal links the knee projects onto its middle), the foot's is
+     * at the ankle: (1/4 + 3/4 + 1) / 3, weighted by mass. */
+    p->swing_com_ratio = (m.thigh_mass_kg * R(0.25f) + m.shank_mass_kg * R(0.75f) + m.foot_mass_kg) / leg_kg;
+    p->swing_com_dz_m = -(m.foot_mass_kg * R(0.5f) * m.ankle_height_m) / leg_kg;
+    /* The knee bends forward, off the hip-ankle line by e = sqrt(l1^2 -
+     * (l/2)^2) for equal thigh and shank; their CoMs at the links' middles
+     * are e/2 ahead of the line. Taken at the walking leg's nominal
+     * length: the hip at z0 over an ankle at its foothold. */
+    const real_t l = p->base_z_m - (p->ankle_height_m + p->pad_thickness_m - p->touchdown_depth_m);
+    const real_t e2 = m.thigh_len_m * m.thigh_len_m - R(0.25f) * l * l;
+    const real_t e = e2 > R(0.0f) ? real_sqrt(e2) : R(0.0f);
+    p->swing_com_dx_m = R(0.5f) * e * (m.thigh_mass_kg + m.shank_mass_kg) / leg_kg;
 }
 
 static real_t clampf(real_t x, real_t lo, real_t hi, unsigned *flags)
@@ -321,27 +308,22 @@ real_t gait_ss_start_s(const gait_plan_t *plan, int k)
     return plan->p.t_init_s + (real_t)(k - 1) * plan->period_s;
 }
 
-/* The parameters within their ranges (gait.h); flags what was clamped. */
+/* The parameters within the table's ranges, in its order; flags what was
+ * clamped. A landing is never planned deeper than the pad. The placement
+ * fields are gait_plan_place's to bound. */
 static unsigned clamp_params(gait_params_t *p)
 {
     unsigned flags = 0;
-    p->t_init_s = clampf(p->t_init_s, R(0.2f), R(3.0f), &flags);
-    p->t_ss_s = clampf(p->t_ss_s, R(0.2f), R(1.0f), &flags);
-    p->t_ds_s = clampf(p->t_ds_s, R(0.02f), R(0.5f), &flags);
-    p->t_final_s = clampf(p->t_final_s, R(0.2f), R(3.0f), &flags);
-    p->n_steps = clampi(p->n_steps, 0, GAIT_MAX_STEPS, &flags);
-    p->step_len_m = clampf(p->step_len_m, R(0.0f), R(0.3f), &flags);
-    p->base_z_m = clampf(p->base_z_m, R(0.4f), R(0.7f), &flags);
-    p->clearance_m = clampf(p->clearance_m, R(0.0f), R(0.2f), &flags);
-    p->pad_thickness_m = clampf(p->pad_thickness_m, R(0.0f), R(0.05f), &flags);
+#define GAIT_CLAMP_R(field, def, unit, lo, hi, why) p->field = clampf(p->field, R(lo), R(hi), &flags);
+#define GAIT_CLAMP_I(field, def, unit, lo, hi, why) p->field = clampi(p->field, lo, hi, &flags);
+#define GAIT_CLAMP_D(field, unit, lo, hi, why) p->field = clampf(p->field, R(lo), R(hi), &flags);
+#define GAIT_PLACED(field, def, unit, why)
+    GAIT_PARAM_TABLE(GAIT_CLAMP_R, GAIT_CLAMP_I, GAIT_CLAMP_D, GAIT_PLACED)
+#undef GAIT_CLAMP_R
+#undef GAIT_CLAMP_I
+#undef GAIT_CLAMP_D
+#undef GAIT_PLACED
     p->touchdown_depth_m = clampf(p->touchdown_depth_m, R(0.0f), p->pad_thickness_m, &flags);
-    p->ankle_height_m = clampf(p->ankle_height_m, R(0.0f), R(0.2f), &flags);
-    p->base_mass_kg = clampf(p->base_mass_kg, R(1.0f), R(50.0f), &flags);
-    p->swing_mass_kg = clampf(p->swing_mass_kg, R(0.0f), R(50.0f), &flags);
-    p->swing_com_ratio = clampf(p->swing_com_ratio, R(0.0f), R(1.0f), &flags);
-    p->swing_com_dx_m = clampf(p->swing_com_dx_m, R(-0.1f), R(0.1f), &flags);
-    p->swing_com_dz_m = clampf(p->swing_com_dz_m, R(-0.1f), R(0.1f), &flags);
-    p->gravity_m_s2 = clampf(p->gravity_m_s2, R(1.0f), R(20.0f), &flags);
     return flags;
 }
 

@@ -114,6 +114,34 @@ enum {
 /* gait_plan's result bits. */
 enum { GAIT_PLAN_CLAMPED = 1, GAIT_PLAN_SINGULAR = 2 };
 
+/* The parameter table: field, default, unit, range, reason; the one home
+ * of each number. gait_params_default sets the defaults, gait_plan clamps
+ * a plan's parameters to the ranges (and says so: GAIT_PLAN_CLAMPED), in
+ * this order; param-table prints it. R: a real, I: an int, D: a real
+ * derived from the robot model by gait_params_default (its range only),
+ * P: where the robot stands, which gait_plan_place takes as it is. */
+#define GAIT_PARAM_TABLE(R, I, D, P)                                                                                \
+    R(t_init_s, 1.0f, "s", 0.2f, 3.0f, "the initial double support: lowers the base gently to z0")              \
+    R(t_ss_s, 0.55f, "s", 0.2f, 1.0f, "a single support: the second holds the paper's 1.8-2.0 s push")          \
+    R(t_ds_s, 0.10f, "s", 0.02f, 0.5f, "a double support between steps")                                        \
+    R(t_final_s, 1.0f, "s", 0.2f, 3.0f, "the final double support, to rest")                                    \
+    I(n_steps, 12, "", 0, GAIT_MAX_STEPS, "the walk's steps")                                                    \
+    R(step_len_m, 0.12f, "m", 0.0f, 0.3f, "a step's length")                                                     \
+    R(base_z_m, 0.58f, "m", 0.4f, 0.7f, "z0: the base's height while walking, knees bent")                      \
+    R(clearance_m, 0.03f, "m", 0.0f, 0.2f, "the sole above the pad at mid swing")                               \
+    R(pad_thickness_m, 0.01f, "m", 0.0f, 0.05f, "t_pad")                                                         \
+    R(touchdown_depth_m, 0.002f, "m", 0.0f, 0.05f, "a landing planned into the pad (and never deeper than it)")  \
+    D(ankle_height_m, "m", 0.0f, 0.2f, "the robot model's")                                                      \
+    D(base_mass_kg, "kg", 1.0f, 50.0f, "m0: the base with the supporting leg")                                   \
+    D(swing_mass_kg, "kg", 0.0f, 50.0f, "m_s: the swing leg (0 gives the plain LIPM)")                           \
+    D(swing_com_ratio, "", 0.0f, 1.0f, "the swing leg's CoM along the hip-ankle line")                           \
+    D(swing_com_dx_m, "m", -0.1f, 0.1f, "... ahead of the line: the knee's bend")                                \
+    D(swing_com_dz_m, "m", -0.1f, 0.1f, "... below it: the foot's CoM")                                          \
+    D(gravity_m_s2, "m/s2", 1.0f, 20.0f, "the robot model's")                                                     \
+    P(base_z_start_m, 0.62f, "m", "the base's height at t = 0, standing")                                       \
+    P(base_x_start_m, 0.0f, "m", "the base's x at t = 0")                                                       \
+    P(foot_x_start_m, 0.0f, "m", "both ankles' x at t = 0")
+
 typedef struct {
     real_t t_init_s, t_ss_s, t_ds_s, t_final_s;
     int n_steps;

@@ -5,97 +5,34 @@
 
 void walk_params_default(walk_params_t *p)
 {
+#define WALK_DEFAULT_R(field, def, unit, lo, hi, why) p->field = R(def);
+#define WALK_DEFAULT_I(field, def, unit, lo, hi, why) p->field = (def);
+    WALK_PARAM_TABLE(WALK_DEFAULT_R, WALK_DEFAULT_I)
+#undef WALK_DEFAULT_R
+#undef WALK_DEFAULT_I
     robot_model_default(&p->model);
-    const robot_model_t *m = &p->model;
-    p->dt_s = R(CU_PERIOD_S);
-    /* Free foot. The sampling bounds the stiffness: at 50 x critical the
-     * damping's rate B_u / M_u is 100 w, and the dead-beat cap 1 / T keeps
-     * it only if w <= 10 rad/s, i.e. K_u <= 100 M_u. With the leg's own
-     * apparent mass at the foot (1.5-3 kg in x and z over the gait's
-     * postures) 250 N/m puts the modulated foot at the cap or just below;
-     * in the air (zeta 0.7) the foot follows at 9-13 rad/s, its
-     * feed-forward acceleration doing the tracking. The foot's pitch
-     * (about 2e-3 kg.m2) is capped in contact in any case. */
-    p->foot_stiffness[WALK_AX_X] = R(2000.0f);
-    p->foot_stiffness[WALK_AX_Z] = R(2000.0f);
-    p->foot_stiffness[WALK_AX_PITCH] = R(20.0f);
-    p->foot_zeta = R(0.7f);
-    p->foot_zeta_contact = R(50.0f);
-    /* Measured in the 10 s walk (scenario walk): at 0.1 the largest
-     * |base pitch| is 4.7 deg and no torque steps by more than 20 N.m from
-     * one cycle to the next; at 0.3 the modulated feet and the supporting
-     * leg begin to fight through the damping in the double support's
-     * closed chain (8.4 deg, 0.25 s of the ZMP outside the band), at 0.5
-     * 17 deg. */
-    p->foot_damping_cap = R(0.1f);
-    p->support_pitch_damping_nms = R(1.0f);
-    p->relax_base_x = 1;
-    /* A foot due on the ground that has not touched it (a push tipped the
-     * supporting foot onto its toe and lifted the robot by a few mm, or
-     * the ground is lower) goes on down instead of hovering above it
-     * while the weight is scheduled across: 30 cm/s, at most 2 cm (the
-     * double support it would lose is the one that brakes after a push;
-     * 5 and 15 cm/s landed too late to save +15 N). */
-    p->touchdown_search_m_s = R(0.30f);
-    p->touchdown_search_max_m = R(0.02f);
-    /* Base: M0 is the robot's own apparent inertia at the base with both
-     * feet on the ground (at z0 = 0.58 m: 11.3 kg in x, 12.4 kg in z,
-     * 0.108 kg.m2 in pitch; tests/test_walk.py derives it from the model).
-     * Without a force sensor at the base, Eq. 7 shapes only the stiffness
-     * and the damping an external force meets: it meets (Lambda, B0
-     * Lambda / M0, K0 Lambda / M0). With M0 = Lambda a push meets (M0, B0,
-     * K0) itself. The law a0 = a0_d - (B0 e' + K0 e) / M0 depends only on
-     * the ratios: 8 rad/s in x and z, 10 in pitch, critically damped. */
-    p->base_mass[WALK_AX_X] = R(11.3f);
-    p->base_mass[WALK_AX_Z] = R(12.4f);
-    p->base_mass[WALK_AX_PITCH] = R(0.108f);
-    p->base_stiffness[WALK_AX_X] = p->base_mass[WALK_AX_X] * R(64.0f);
-    p->base_stiffness[WALK_AX_Z] = p->base_mass[WALK_AX_Z] * R(64.0f);
-    p->base_stiffness[WALK_AX_PITCH] = p->base_mass[WALK_AX_PITCH] * R(100.0f);
-    p->base_zeta = R(1.0f);
-    p->balance = WALK_BALANCE_PAPER;
     dcm_params_default(&p->dcm);
-    /* A millimetre inside the sole limit below, so that the realised CoP
-     * stays off the toe (the sole less 5 mm); wider margins lost the 15 N
-     * push at the paper's onset, and left the stepping's prediction (the
-     * CoP on the edge) short of what the ankle did. */
-    p->dcm_cop_margin_m = R(0.006f);
-    /* In double support the law's CoP is the pendulum's alone (no
-     * whole-body step with two feet down), and it lands centimetres off: at
-     * the sole's margin the front foot rolled onto its toe as the rear one
-     * unloaded. */
-    p->dcm_ds_margin_m = R(0.010f);
-    p->modulation = 1;
-    p->touchdown_min_phase = R(0.0f);
-    p->pad_thickness_m = R(0.01f);
+    /* Derived. A push on the base meets (M0, B0, K0) itself with M0 the
+     * robot's apparent inertia at the base: the law depends only on the
+     * ratios, the natural frequency and the damping. */
+    const robot_model_t *m = &p->model;
+    for (int a = 0; a < WALK_NAX; ++a) {
+        p->base_stiffness[a] = p->base_mass[a] * (p->base_omega_rad_s[a] * p->base_omega_rad_s[a]);
+    }
     p->contact_z_m = m->ankle_height_m + p->pad_thickness_m;
     const real_t total_kg = m->base_mass_kg + R(2.0f) * (m->thigh_mass_kg + m->shank_mass_kg + m->foot_mass_kg);
     p->weight_n = total_kg * m->gravity_m_s2;
-    p->tau_max_nm[JOINT_HIP] = R(60.0f);
-    p->tau_max_nm[JOINT_KNEE] = R(80.0f);
-    p->tau_max_nm[JOINT_ANKLE] = R(20.0f);
-    p->cop_margin_m = R(0.005f);
-    /* A landing foot is not the supporting one: its load is still coming
-     * and its pad is still settling, so its share of the moment stops
-     * with its CoP 1 cm inside the sole (4 cm from the ankle); what it
-     * cannot take stays with the supporting foot, whose limit gives up
-     * base x. Without this, a push that left both feet on their toes in
-     * the double support tipped the landing foot over its toe (+15 N). */
-    p->accept_cop_margin_m = R(0.01f);
-    /* The paper ramps the weight across on a schedule; when the supporting
-     * foot's sole cannot carry the moment the base impedance asks, the
-     * moment and then the weight go to the foot ahead sooner instead:
-     * braking after a push is the front foot taking the load, not the
-     * rear one's toe. Any pressing foot ahead counts: a swing foot
-     * already down early in a single support too. */
-    p->load_shift = 1;
-    p->load_shift_min_n = R(10.0f);
-    /* The nominal walk's rear toe touches its limit briefly in every
-     * double support; shifting there rescheduled the nominal weight
-     * transfer (ZMP -2.4..+3.7 cm instead of -0.4..+3.1 in the next
-     * single support). 2 N.m is twice the largest nominal excess. */
-    p->load_shift_deadband_nm = R(2.0f);
-    p->leg_det_min_m2 = R(0.005f);
+}
+
+unsigned walk_params_clamp(walk_params_t *p)
+{
+    unsigned clamped = 0u;
+#define WALK_CLAMP_R(field, def, unit, lo, hi, why) p->field = cu_clamp_flag(p->field, R(lo), R(hi), &clamped, 1u);
+#define WALK_CLAMP_I(field, def, unit, lo, hi, why) p->field = cu_clamp_int(p->field, lo, hi, &clamped);
+    WALK_PARAM_TABLE(WALK_CLAMP_R, WALK_CLAMP_I)
+#undef WALK_CLAMP_R
+#undef WALK_CLAMP_I
+    return clamped;
 }
 
 void walk_state_reset(walk_state_t *s)

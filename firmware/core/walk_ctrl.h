@@ -79,6 +79,7 @@
 #ifndef BIPED_CORE_WALK_CTRL_H
 #define BIPED_CORE_WALK_CTRL_H
 
+#include "core_util.h"
 #include "dcm.h"
 #include "fbd.h"
 #include "gait.h"
@@ -114,6 +115,46 @@ enum {
     WALK_FLAG_LOAD_SHIFTED = 1u << 7    /* moment or weight moved to the pressing foot ahead */
 };
 
+/* The parameter table: field, default, unit, range, reason. It is the one
+ * home of each number: walk_params_default sets the defaults from it,
+ * walk_params_clamp holds a configuration to its ranges, and the host's
+ * param-table program prints it for docs/parameters.md. R: a real, I: an
+ * int. The fields it does not list are derived (walk_params_default). */
+#define WALK_PARAM_TABLE(R, I)                                                                                  \
+    R(dt_s, CU_PERIOD_S, "s", 1e-4f, 0.1f, "the control period, for the damping cap")                           \
+    R(foot_stiffness[WALK_AX_X], 2000.0f, "N/m", 0.0f, 1e5f, "a free foot's K_u in x")                          \
+    R(foot_stiffness[WALK_AX_Z], 2000.0f, "N/m", 0.0f, 1e5f, "a free foot's K_u in z")                          \
+    R(foot_stiffness[WALK_AX_PITCH], 20.0f, "N.m/rad", 0.0f, 1e3f, "a free foot's K_u in pitch")                \
+    R(foot_zeta, 0.7f, "", 0.0f, 5.0f, "a free foot's damping ratio in the air")                                \
+    R(foot_zeta_contact, 50.0f, "", 0.0f, 100.0f, "after touchdown: the paper's impedance modulation")           \
+    R(foot_damping_cap, 0.1f, "1/T", 0.0f, 2.0f, "a double support's closed chain holds far less than dead beat (1)") \
+    R(support_pitch_damping_nms, 1.0f, "N.m.s/rad", 0.0f, 5.0f, "damps the supporting foot's rocking on the pad") \
+    I(relax_base_x, 1, "", 0, 1, "a sole that cannot carry the moment gives up base x, not the trunk's pitch")  \
+    R(touchdown_search_m_s, 0.30f, "m/s", 0.0f, 1.0f, "a foot due down that has not landed goes on down")      \
+    R(touchdown_search_max_m, 0.02f, "m", 0.0f, 0.05f, "... this far below its planned landing at most")        \
+    R(base_mass[WALK_AX_X], 11.3f, "kg", 1e-3f, 1e4f, "M0 in x: the robot's apparent inertia at the base")     \
+    R(base_mass[WALK_AX_Z], 12.4f, "kg", 1e-3f, 1e4f, "M0 in z (tests/test_walk.py derives both)")              \
+    R(base_mass[WALK_AX_PITCH], 0.108f, "kg.m2", 1e-3f, 1e4f, "M0 in pitch")                                    \
+    R(base_omega_rad_s[WALK_AX_X], 8.0f, "rad/s", 0.5f, 20.0f, "the base impedance's natural frequency in x: K0 = M0 w^2") \
+    R(base_omega_rad_s[WALK_AX_Z], 8.0f, "rad/s", 0.5f, 20.0f, "... in z")                                     \
+    R(base_omega_rad_s[WALK_AX_PITCH], 10.0f, "rad/s", 0.5f, 20.0f, "... in pitch")                            \
+    R(base_zeta, 1.0f, "", 0.1f, 5.0f, "the base impedance critically damped")                                  \
+    I(balance, WALK_BALANCE_PAPER, "", 0, 1, "the paper's base impedance, or the DCM law (WALK_BALANCE_*)")      \
+    R(dcm_cop_margin_m, 0.006f, "m", 0.0f, 0.05f, "the DCM law's CoP this far inside the sole")                 \
+    R(dcm_ds_margin_m, 0.010f, "m", 0.0f, 0.05f, "... with both feet down, where its CoP is the pendulum's")    \
+    I(modulation, 1, "", 0, 1, "the paper's impedance modulation; 0 is the ablation")                            \
+    R(touchdown_min_phase, 0.0f, "", 0.0f, 1.0f, "a contact before this fraction of a swing is a scuff")       \
+    R(pad_thickness_m, 0.01f, "m", 0.0f, 0.05f, "t_pad, the pad the sole presses into")                         \
+    R(tau_max_nm[JOINT_HIP], 60.0f, "N.m", 0.0f, 500.0f, "the hip drive's limit")                               \
+    R(tau_max_nm[JOINT_KNEE], 80.0f, "N.m", 0.0f, 500.0f, "the knee drive's limit")                             \
+    R(tau_max_nm[JOINT_ANKLE], 20.0f, "N.m", 0.0f, 500.0f, "the ankle drive's limit")                           \
+    R(cop_margin_m, 0.005f, "m", 0.0f, 0.05f, "the supporting foot's CoP this far inside its sole")             \
+    R(accept_cop_margin_m, 0.01f, "m", 0.0f, 0.05f, "a landing foot's CoP further in: its pad still settles")   \
+    I(load_shift, 1, "", 0, 1, "a sole that cannot brake hands moment, then weight, to the foot ahead")         \
+    R(load_shift_min_n, 10.0f, "N", 0.0f, 200.0f, "... leaving the supporting foot at least this")              \
+    R(load_shift_deadband_nm, 2.0f, "N.m", 0.0f, 20.0f, "... past twice the nominal walk's largest excess")     \
+    R(leg_det_min_m2, 0.005f, "m2", 1e-6f, 0.1f, "the floor of |det J_leg|: a straight knee is not solved")
+
 typedef struct {
     robot_model_t model;
     real_t dt_s;                 /* control period, for the damping cap */
@@ -134,8 +175,9 @@ typedef struct {
     /* 1: when the sole limit binds, the base's x acceleration gives way
      * (the trunk keeps its pitch); 0: the moment is clipped. */
     int relax_base_x;    /* 0..1 per cycle: the accepting foot's moment share's low pass */
-    /* Base impedance (M0, K0 per axis). */
+    /* Base impedance (M0, K0 per axis); K0 = M0 omega^2 by default. */
     real_t base_mass[WALK_NAX], base_stiffness[WALK_NAX];
+    real_t base_omega_rad_s[WALK_NAX];
     real_t base_zeta;
     int balance;                 /* WALK_BALANCE_* */
     dcm_params_t dcm;            /* WALK_BALANCE_DCM; omega from the gait plan */
@@ -197,6 +239,8 @@ typedef struct {
 } walk_out_t;
 
 void walk_params_default(walk_params_t *p);
+/* Each field of the table within its range; returns 1 if one was clamped. */
+unsigned walk_params_clamp(walk_params_t *p);
 void walk_state_reset(walk_state_t *s);
 
 /* The roles of the legs at this point of the gait, and the accepting leg's

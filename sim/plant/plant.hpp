@@ -159,7 +159,7 @@ public:
     // joint angles, moving at the given base velocity (world frame, at the
     // base CoM) and joint rates, and forgets the pad anchors; time, torques,
     // the last period's outputs and the fall status are kept. For probes
-    // and tests (tools/dyn_probe.cpp); a session never calls it. With
+    // and tests (sim/rig/dyn_probe.cpp); a session never calls it. With
     // hang_base the base is held at its new pose. Throws
     // std::invalid_argument for a non-finite value or, with joint_limits,
     // an angle outside the joint stops.

@@ -12,7 +12,7 @@ import pytest
 from biped_hil import paths, protocol
 from conftest import ROOT
 from hilutil import open_bus, wait_for
-import fwapp
+from bindings import fwapp
 
 pytestmark = pytest.mark.hil
 

@@ -7,7 +7,7 @@ import pytest
 
 from biped_hil import protocol
 
-import fwapp
+from bindings import fwapp
 from hilutil import Session, open_bus, wait_for
 
 pytestmark = pytest.mark.hil

@@ -1,9 +1,19 @@
 /* A flat C API over the walking controller (firmware/core/walk_ctrl.h) for
- * the Python bindings (tests/walk.py): default parameters, except for the
- * switches a test sets; the controller's state lives in a caller's buffer. */
+ * the Python bindings (walk.py beside it): default parameters, except for
+ * the switches a test sets; the controller's state lives in a caller's
+ * buffer. */
 #include <string.h>
 
+#include "shim_abi.h"
 #include "walk_ctrl.h"
+
+enum { WALK_SHIM_PARAMS = 14, WALK_SHIM_OUT = 38 };
+
+static const shim_abi_t k_abi[] = {
+    { "params", WALK_SHIM_PARAMS }, { "q", FBD_NDOF }, { "wrench", 6 }, { "ref_base", 9 },
+    { "ref_foot", 18 }, { "out", WALK_SHIM_OUT },
+};
+SHIM_ABI(walk_shim, k_abi)
 
 int walk_shim_state_size(void)
 {
@@ -17,7 +27,7 @@ void walk_shim_params(float *out)
 {
     walk_params_t p;
     walk_params_default(&p);
-    const float v[14] = { p.base_mass[0], p.base_mass[1], p.base_mass[2], p.base_stiffness[0],
+    const float v[WALK_SHIM_PARAMS] = { p.base_mass[0], p.base_mass[1], p.base_mass[2], p.base_stiffness[0],
                           p.base_stiffness[1], p.base_stiffness[2], p.base_zeta, p.foot_stiffness[0],
                           p.foot_stiffness[1], p.foot_stiffness[2], p.foot_zeta, p.foot_zeta_contact,
                           p.foot_damping_cap, p.dt_s };
@@ -32,8 +42,8 @@ void walk_shim_reset(void *state)
 /* ref_base[9], ref_foot[2][9]: x, z, pitch, their rates and accelerations.
  * wrench[2][3]: fx, fz, my. out: tau[6], base_acc[3], foot_acc[2][3],
  * support wrench[3], support leg, flags, foot_mass[2][3], foot_damping[2][3],
- * free_wrench[2][3] (38 floats). */
-void walk_shim_step(int modulation, const float *q, const float *qd, const float *wrench, const int *contact,
+ * free_wrench[2][3] (WALK_SHIM_OUT floats). Returns the count written. */
+int walk_shim_step(int modulation, const float *q, const float *qd, const float *wrench, const int *contact,
                     const float *ref_base, const float *ref_foot, const int *roles, const float *load,
                     float base_zdd_extra, void *state, float *out)
 {
@@ -90,4 +100,5 @@ void walk_shim_step(int modulation, const float *q, const float *qd, const float
         *w++ = o.free_wrench[leg].fz_n;
         *w++ = o.free_wrench[leg].my_nm;
     }
+    return (int)(w - out);
 }

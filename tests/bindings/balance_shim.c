@@ -1,11 +1,22 @@
 /* Flat ctypes API of the balance modules beyond the paper (firmware/core
- * dcm.h, step_adjust.h) for tests/balance.py: arrays of float in and out,
- * so the tests need no struct layouts. */
+ * dcm.h, step_adjust.h) for balance.py beside it: arrays of float in and
+ * out, so the tests need no struct layouts. */
 #include <stddef.h>
 
 #include "dcm.h"
 #include "gait.h"
+#include "shim_abi.h"
 #include "step_adjust.h"
+
+#define SA_NPARAM 23
+#define SA_NREF 24
+#define SA_NSTATE 15
+
+static const shim_abi_t k_abi[] = {
+    { "dcm_in", 8 }, { "dcm_out", 6 }, { "dcm_params", 3 }, { "sa_params", SA_NPARAM }, { "sa_ref", SA_NREF },
+    { "sa_state", SA_NSTATE }, { "sa_base", 4 }, { "swing_shape", 6 },
+};
+SHIM_ABI(balance_shim, k_abi)
 
 /* in: x, xd, x_ref, xd_ref, xdd_ref, u, cop_lo, cop_hi
  * out: xi, xi_ref, cop_ref, cop_cmd, xdd_cmd, saturated */
@@ -50,7 +61,6 @@ void sa_shim_plan_default(void *plan)
     (void)gait_plan((gait_plan_t *)plan, &gp);
 }
 
-#define SA_NPARAM 23
 /* enabled, omega, sole_ahead, sole_behind, step_gain_ahead, step_gain_behind, deadband, step_min, step_max,
  * long_step,
  * swing_speed_max, follow, rate_max, acc_max, freeze, filter, touchdown_lead, timing, time_rate_max,
@@ -71,7 +81,6 @@ void sa_shim_defaults(float out[SA_NPARAM])
     }
 }
 
-#define SA_NREF 24
 /* segment, step, swing_leg, phase_time, phase_duration, base x, base xd,
  * foot l x, xd, xdd, foot r x, xd, xdd, foothold l, foothold r, liftoff,
  * support_x, swing_com_x, base xdd, foot l z, zd, foot r z, zd, foothold z */
@@ -92,7 +101,7 @@ static void ref_out(const gait_ref_t *r, float out[SA_NREF])
  * phase, time_rate, remaining, warped */
 /* base: x, xd, the left and right touchdown detectors (0/1) */
 void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, float t_s, const float base[4],
-                  float nominal[SA_NREF], float adjusted[SA_NREF], float st[15])
+                  float nominal[SA_NREF], float adjusted[SA_NREF], float st[SA_NSTATE])
 {
     const sa_params_t p = { (int)prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
                             prm[8], prm[9], prm[10], prm[11], prm[12], prm[13], prm[14], prm[15],
@@ -104,7 +113,7 @@ void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, flo
     const sa_input_t in = { base[0], base[1], { base[2] != 0.0f, base[3] != 0.0f } };
     sa_step(&p, s, &in, &ref);
     ref_out(&ref, adjusted);
-    const float v[15] = { s->off_m[0], s->off_m[1], s->base_off_m, s->delta_m, s->delta_rate_m_s,
+    const float v[SA_NSTATE] = { s->off_m[0], s->off_m[1], s->base_off_m, s->delta_m, s->delta_rate_m_s,
                           s->xi_err_m, s->xi_err_land_m, (float)s->step, (float)s->swing_leg,
                           (float)s->limited, s->target_m, s->phase, s->time_rate, s->remaining_s,
                           (float)s->warped };

@@ -1,29 +1,27 @@
 """ctypes bindings of the walking controller (firmware/core/walk_ctrl.h
-through tools/walk_shim.c in build/libfwapp.so), with a rigid-contact
+through walk_shim.c in build/libfwapp.so), with a rigid-contact
 reference: the robot's accelerations for given torques when the supporting
 feet cannot move, from the firmware's own model terms solved in float64."""
 import ctypes
 
 import numpy as np
 
-import fbd
-from fwapp import lib
+from . import AbiMismatch, check_abi, fbd, floats, ints, ptr, zeros
+from . import lib as _any_lib
 
 SUPPORT, SWING, ACCEPT = 0, 1, 2
-OUT_FIELDS = 44
-_F = ctypes.POINTER(ctypes.c_float)
-_I = ctypes.POINTER(ctypes.c_int)
+PARAMS = 14
+OUT_FIELDS = 38
 
 
-def _f(x, n):
-    a = np.ascontiguousarray(np.asarray(x, dtype=np.float32).reshape(-1))
-    assert a.size == n, (a.size, n)
-    return a
+def lib():
+    return check_abi(_any_lib(), "walk_shim", {"params": PARAMS, "q": fbd.NDOF, "wrench": 6, "ref_base": 9,
+                                                "ref_foot": 18, "out": OUT_FIELDS})
 
 
 def params() -> dict:
-    out = np.zeros(14, dtype=np.float32)
-    lib().walk_shim_params(out.ctypes.data_as(_F))
+    out = zeros(PARAMS)
+    lib().walk_shim_params(ptr(out))
     o = out.astype(float)
     return {"base_mass": o[0:3], "base_stiffness": o[3:6], "base_zeta": o[6], "foot_stiffness": o[7:10],
             "foot_zeta": o[10], "foot_zeta_contact": o[11], "foot_damping_cap": o[12], "dt": o[13]}
@@ -48,15 +46,14 @@ class Controller:
         lib().walk_shim_reset(self.state)
 
     def step(self, q, qd, wrench, contact, ref_base, ref_foot, roles, load=(0.0, 0.0), zdd_extra=0.0):
-        args = [_f(q, 9), _f(qd, 9), _f(wrench, 6)]
-        c = np.ascontiguousarray(np.asarray(contact, dtype=np.int32))
-        r = np.ascontiguousarray(np.asarray(roles, dtype=np.int32))
-        rb, rf, ld = _f(ref_base, 9), _f(ref_foot, 18), _f(load, 2)
-        out = np.zeros(OUT_FIELDS, dtype=np.float32)
-        lib().walk_shim_step(ctypes.c_int(self.modulation), args[0].ctypes.data_as(_F), args[1].ctypes.data_as(_F),
-                             args[2].ctypes.data_as(_F), c.ctypes.data_as(_I), rb.ctypes.data_as(_F),
-                             rf.ctypes.data_as(_F), r.ctypes.data_as(_I), ld.ctypes.data_as(_F),
-                             ctypes.c_float(zdd_extra), self.state, out.ctypes.data_as(_F))
+        q, qd, w = floats(q, fbd.NDOF), floats(qd, fbd.NDOF), floats(wrench, 6)
+        c, r = ints(contact, 2), ints(roles, 2)
+        rb, rf, ld = floats(ref_base, 9), floats(ref_foot, 18), floats(load, 2)
+        out = zeros(OUT_FIELDS)
+        n = lib().walk_shim_step(ctypes.c_int(self.modulation), ptr(q), ptr(qd), ptr(w), ptr(c), ptr(rb), ptr(rf),
+                                 ptr(r), ptr(ld), ctypes.c_float(zdd_extra), self.state, ptr(out))
+        if n != OUT_FIELDS:
+            raise AbiMismatch(f"walk_shim_step wrote {n} values, the bindings read {OUT_FIELDS}")
         o = out.astype(float)
         return {"tau": o[0:6], "base_acc": o[6:9], "foot_acc": o[9:15].reshape(2, 3),
                 "support_wrench": o[15:18], "support_leg": int(o[18]), "flags": int(o[19]),

@@ -1,17 +1,26 @@
 /* A flat C API over the floating-base model (firmware/core/fbd.h) for the
- * Python bindings (tests/fbd.py). Always the default robot model, so a
+ * Python bindings (fbd.py beside it). Always the default robot model, so a
  * test compares the firmware's nominal numbers, not a copy made in Python. */
 #include <string.h>
 
 #include "fbd.h"
+#include "shim_abi.h"
 
-/* The default robot_model_t, in the order of tests/fbd.py MODEL_FIELDS, so
- * a test can hold the firmware's nominal numbers against docs/plant.md. */
-void fbd_shim_model(float out[14])
+enum { FBD_SHIM_MODEL = 14 };
+
+static const shim_abi_t k_abi[] = {
+    { "model", FBD_SHIM_MODEL }, { "q", FBD_NDOF }, { "body_poses", 3 * FBD_NBODIES }, { "pose", 3 },
+    { "mass_matrix", FBD_NDOF * FBD_NDOF }, { "jacobian", 3 * FBD_NDOF }, { "wrench", 6 },
+};
+SHIM_ABI(fbd_shim, k_abi)
+
+/* The default robot_model_t, in the order of fbd.py MODEL_FIELDS, so a
+ * test can hold the firmware's nominal numbers against docs/plant.md. */
+void fbd_shim_model(float out[FBD_SHIM_MODEL])
 {
     robot_model_t m;
     robot_model_default(&m);
-    const float v[14] = { m.base_mass_kg, m.thigh_mass_kg, m.thigh_len_m, m.shank_mass_kg, m.shank_len_m,
+    const float v[FBD_SHIM_MODEL] = { m.base_mass_kg, m.thigh_mass_kg, m.thigh_len_m, m.shank_mass_kg, m.shank_len_m,
                           m.foot_mass_kg, m.ankle_height_m, m.gravity_m_s2, m.sole_heel_m, m.sole_toe_m,
                           m.base_inertia_kgm2, m.thigh_inertia_kgm2, m.shank_inertia_kgm2,
                           m.foot_inertia_kgm2 };

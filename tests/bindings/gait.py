@@ -1,12 +1,13 @@
 """ctypes bindings of the firmware's gait planner (firmware/core/gait.h through
-tools/gait_shim.c in build/libfwapp.so), in numpy float64 arrays. The planner
+gait_shim.c in build/libfwapp.so), in numpy float64 arrays. The planner
 computes in float32: the arguments are narrowed on the way in. A whole time
 series goes through in one call (Plan.eval)."""
 import ctypes
 
 import numpy as np
 
-from fwapp import lib
+from . import check_abi, floats, ptr, zeros
+from . import lib as _any_lib
 
 LEFT, RIGHT = 0, 1
 PHASE_DS, PHASE_SS = 0, 1
@@ -15,7 +16,7 @@ SUPPORT_LEFT, SUPPORT_RIGHT, SUPPORT_BOTH = 1, 2, 3
 PLAN_CLAMPED, PLAN_SINGULAR = 1, 2
 CONTACT_LIFTOFF, CONTACT_NONE, CONTACT_TOUCHDOWN = -1, 0, 1
 
-# The orders of tools/gait_shim.c.
+# The orders of gait_shim.c.
 PARAM_FIELDS = ("t_init_s", "t_ss_s", "t_ds_s", "t_final_s", "step_len_m", "base_z_m", "base_z_start_m",
                 "base_x_start_m", "foot_x_start_m", "clearance_m", "touchdown_depth_m", "pad_thickness_m",
                 "ankle_height_m", "base_mass_kg", "swing_mass_kg", "swing_com_ratio", "swing_com_dx_m", "swing_com_dz_m",
@@ -33,12 +34,14 @@ INFO_FIELDS = ("omega", "k_u", "foothold_z", "swing_height", "period", "t_final_
 SS_KINDS = ("first", "middle", "last")
 INT_FIELDS = {"phase", "segment", "support", "swing_leg", "step", "steps_done", "done"}
 
+CONTACT_FIELDS = ("on_n", "off_n", "on_cycles", "off_cycles")
 _F = ctypes.POINTER(ctypes.c_float)
 _I = ctypes.POINTER(ctypes.c_int)
 
 
 def _lib():
-    L = lib()
+    L = check_abi(_any_lib(), "gait_shim", {"params": len(PARAM_FIELDS), "eval": len(EVAL_FIELDS),
+                                             "info": len(INFO_FIELDS) + 18, "contact_params": len(CONTACT_FIELDS)})
     L.gait_shim_plan_size.restype = ctypes.c_size_t
     L.gait_shim_plan.restype = ctypes.c_uint
     L.gait_shim_plan.argtypes = [ctypes.c_void_p, _F, _F, ctypes.c_int]
@@ -53,13 +56,9 @@ def _lib():
     return L
 
 
-def _ptr(a, kind=_F):
-    return a.ctypes.data_as(kind)
-
-
 def defaults() -> dict:
-    out = np.zeros(len(PARAM_FIELDS), dtype=np.float32)
-    _lib().gait_shim_defaults(_ptr(out))
+    out = zeros(len(PARAM_FIELDS))
+    _lib().gait_shim_defaults(ptr(out))
     d = dict(zip(PARAM_FIELDS, out.astype(float)))
     d["n_steps"] = int(d["n_steps"])
     return d
@@ -78,11 +77,11 @@ class Plan:
         v = np.array([p[f] for f in PARAM_FIELDS], dtype=np.float32)
         clamped = np.zeros_like(v)
         self.buf = ctypes.create_string_buffer(_lib().gait_shim_plan_size())
-        self.flags = _lib().gait_shim_plan(self.buf, _ptr(v), _ptr(clamped), int(split))
+        self.flags = _lib().gait_shim_plan(self.buf, ptr(v), ptr(clamped), int(split))
         self.params = dict(zip(PARAM_FIELDS, clamped.astype(float)))
         self.params["n_steps"] = int(self.params["n_steps"])
         info = np.zeros(len(INFO_FIELDS) + 18, dtype=np.float32)
-        _lib().gait_shim_info(self.buf, _ptr(info))
+        _lib().gait_shim_info(self.buf, ptr(info))
         self.info = dict(zip(INFO_FIELDS, info[:len(INFO_FIELDS)].astype(float)))
         ss = info[len(INFO_FIELDS):].astype(float).reshape(3, 2, 3)
         # (x - p, v, a) at the start and end of each kind of single support
@@ -92,7 +91,7 @@ class Plan:
         """Every EVAL_FIELDS entry as an array over t (ints as int arrays)."""
         t = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=np.float32)))
         out = np.zeros((t.size, len(EVAL_FIELDS)), dtype=np.float32)
-        _lib().gait_shim_eval(self.buf, _ptr(t), t.size, _ptr(out))
+        _lib().gait_shim_eval(self.buf, ptr(t), t.size, ptr(out))
         res = {}
         for i, f in enumerate(EVAL_FIELDS):
             col = out[:, i].astype(float)
@@ -108,8 +107,8 @@ class Plan:
 
 
 def contact_defaults() -> dict:
-    out = np.zeros(4, dtype=np.float32)
-    _lib().gait_shim_contact_defaults(_ptr(out))
+    out = zeros(len(CONTACT_FIELDS))
+    _lib().gait_shim_contact_defaults(ptr(out))
     return {"on_n": float(out[0]), "off_n": float(out[1]), "on_cycles": int(out[2]), "off_cycles": int(out[3])}
 
 
@@ -118,9 +117,9 @@ def contact_run(fz, in_contact=False, **params):
     p = contact_defaults()
     p.update(params)
     pv = np.array([p["on_n"], p["off_n"], p["on_cycles"], p["off_cycles"]], dtype=np.float32)
-    fz = np.ascontiguousarray(np.asarray(fz, dtype=np.float32))
+    fz = floats(fz)
     state = np.zeros(fz.size, dtype=np.int32)
     event = np.zeros(fz.size, dtype=np.int32)
-    _lib().gait_shim_contact_run(_ptr(pv), int(bool(in_contact)), _ptr(fz), fz.size, _ptr(state, _I),
-                                 _ptr(event, _I))
+    _lib().gait_shim_contact_run(ptr(pv), int(bool(in_contact)), ptr(fz), fz.size, ptr(state),
+                                 ptr(event))
     return state, event

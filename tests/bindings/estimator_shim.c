@@ -1,6 +1,6 @@
 /* A flat C API over the sensed ZMP (firmware/core/zmp.h) and the base state
  * estimator (firmware/core/estimator.h) for the Python bindings
- * (tests/estimator.py). Parameters travel as float arrays in the order of
+ * (estimator.py beside it). Parameters travel as float arrays in the order of
  * the *_PARAM_FIELDS lists there; the defaults come from the firmware, so a
  * test exercises the firmware's numbers, not a copy made in Python. The
  * batch functions run a whole recorded session in one call. */
@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "estimator.h"
+#include "shim_abi.h"
 #include "zmp.h"
 
 /* ---------------------------------------------------------------- ZMP */
@@ -100,6 +101,13 @@ int zmp_shim_in_band(float x, int valid, float ankle_x, float band)
 #define EST_SHIM_NIN 18
 /* Outputs per cycle: base x, z, pitch, vx, vz, wy, ax, az, ankle x l, z l, x r, z r. */
 #define EST_SHIM_NOUT 12
+
+static const shim_abi_t k_abi[] = {
+    { "zmp_params", ZMP_SHIM_NPARAMS }, { "zmp_feet", 10 }, { "zmp_out", 4 }, { "zmp_flags", 4 },
+    { "est_params", EST_SHIM_NPARAMS }, { "est_in", EST_SHIM_NIN }, { "est_out", EST_SHIM_NOUT },
+    { "est_flags", 2 },
+};
+SHIM_ABI(est_shim, k_abi)
 
 typedef struct {
     est_params_t p;

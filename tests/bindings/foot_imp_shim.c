@@ -1,7 +1,13 @@
 /* A flat C API over the touchdown impedance law (firmware/core/foot_imp.h)
- * for the Python bindings (tests/zmp_comp.py): floats in and out, in
+ * for the Python bindings (zmp_comp.py beside it): floats in and out, in
  * either build of the law (float, or Q16.16 in build/q16/libfwapp.so). */
 #include "foot_imp.h"
+#include "shim_abi.h"
+
+static const shim_abi_t k_abi[] = {
+    { "in", 12 }, { "out", 5 },
+};
+SHIM_ABI(fi_shim, k_abi)
 
 /* in: stiffness, zeta, mobility, damping_cap, dt, pressing, x, x_ref, v,
  * v_ref, a_ref, f0 (12 floats); out: mass, damping, acc, force, capped. */

@@ -1,9 +1,15 @@
 /* A flat C API over the ZMP compensator (firmware/core/zmp_comp.h) for the
- * Python bindings (tests/zmp_comp.py): default parameters but for the
+ * Python bindings (zmp_comp.py beside it): default parameters but for the
  * switches a test sets; the state lives in a caller's buffer. Floats in
  * and out, in either build of the compensator (float, or Q16.16 with
  * REAL_Q16: build/q16/libfwapp.so). */
+#include "shim_abi.h"
 #include "zmp_comp.h"
+
+static const shim_abi_t k_abi[] = {
+    { "defaults", 8 }, { "inputs", 11 }, { "out", 6 },
+};
+SHIM_ABI(zc_shim, k_abi)
 
 /* 1 in the Q16.16 build. */
 int zc_shim_q16(void)

@@ -1,17 +1,24 @@
 /* A flat C API over the gait planner (firmware/core/gait.h) for the Python
- * bindings (tests/gait.py). The plan lives in a caller-owned buffer of
+ * bindings (gait.py beside it). The plan lives in a caller-owned buffer of
  * gait_shim_plan_size() bytes; parameters and results travel as float
- * arrays in the orders of tests/gait.py PARAM_FIELDS and EVAL_FIELDS, so a
+ * arrays in the orders of gait.py's PARAM_FIELDS and EVAL_FIELDS, so a
  * test sees the firmware's own numbers, not a copy made in Python. */
 #include <stddef.h>
 #include <string.h>
 
 #include "gait.h"
+#include "shim_abi.h"
 
 #define NPARAMS 20
 #define NSTATE 9
 #define NEVAL (9 + 3 * NSTATE + 5 + 7)
 #define NINFO (10 + 3 * 6)
+#define NCONTACT 4
+
+static const shim_abi_t k_abi[] = {
+    { "params", NPARAMS }, { "eval", NEVAL }, { "info", NINFO }, { "contact_params", NCONTACT },
+};
+SHIM_ABI(gait_shim, k_abi)
 
 size_t gait_shim_plan_size(void) { return sizeof(gait_plan_t); }
 

@@ -2,9 +2,10 @@
 fw_app driven from pytest with frames encoded by cantools, as on the bus."""
 import ctypes
 
-from biped_hil import paths, protocol, secoc
+from biped_hil import protocol, secoc
 
-LIB = None
+from . import check_abi
+from . import lib as _any_lib
 
 COUNTERS = ("rx_unknown", "rx_bad_len", "rx_bad_crc", "rx_out_of_range", "rx_stale", "fb_missed",
             "cmd_accepted", "cmd_forged", "cmd_replayed", "cmd_stale", "cmd_mac_short")
@@ -15,14 +16,16 @@ COUNTER_SIGNAL = {"LEG_FB_L": "fb_l_counter", "LEG_FB_R": "fb_r_counter", "FOOT_
                   "FOOT_FT_R": "ft_r_counter", "IMU_DATA": "imu_counter"}
 
 
+TX_FRAMES, FRAME_LEN, KEY_LEN, JOINTS = 3, 64, 16, 6
+
+
 def lib():
-    global LIB
-    if LIB is None:
-        LIB = ctypes.CDLL(str(paths.BUILD / "libfwapp.so"))
-        LIB.shim_app_size.restype = ctypes.c_size_t
-        LIB.shim_watchdog_cycles.restype = ctypes.c_uint32
-        LIB.shim_faults.restype = ctypes.c_uint
-    return LIB
+    L = check_abi(_any_lib(), "shim", {"counters": len(COUNTERS), "tx_frames": TX_FRAMES, "frame_len": FRAME_LEN,
+                                        "key": KEY_LEN, "joints": JOINTS, "fw_cmd_layout": 3})
+    L.shim_app_size.restype = ctypes.c_size_t
+    L.shim_watchdog_cycles.restype = ctypes.c_uint32
+    L.shim_faults.restype = ctypes.c_uint
+    return L
 
 
 class App:
@@ -38,7 +41,7 @@ class App:
         else:
             lib().shim_init(self.buf, int(autostart))
         if key is not None:
-            lib().shim_set_key(self.buf, (ctypes.c_uint8 * 16)(*key))
+            lib().shim_set_key(self.buf, (ctypes.c_uint8 * KEY_LEN)(*key))
         self.sender = secoc.Sender(key or bytes(16))
         self.cycle = 0
 
@@ -57,12 +60,12 @@ class App:
 
     def end_raw(self) -> dict:
         """The cycle's frames as sent: {CAN ID: payload bytes}."""
-        ids = (ctypes.c_uint32 * 3)()
-        lens = (ctypes.c_uint8 * 3)()
-        data = (ctypes.c_uint8 * 192)()
+        ids = (ctypes.c_uint32 * TX_FRAMES)()
+        lens = (ctypes.c_uint8 * TX_FRAMES)()
+        data = (ctypes.c_uint8 * (TX_FRAMES * FRAME_LEN))()
         n = lib().shim_end(self.buf, ids, lens, data)
         self.cycle += 1
-        return {ids[i]: bytes(data[64 * i:64 * i + lens[i]]) for i in range(n)}
+        return {ids[i]: bytes(data[FRAME_LEN * i:FRAME_LEN * i + lens[i]]) for i in range(n)}
 
     def end(self) -> dict:
         return {cid: protocol.decode(cid, payload) for cid, payload in self.end_raw().items()}
@@ -103,7 +106,7 @@ class App:
 
 
 def stand_torques(q, qd, pitch=0.0, pitch_rate=0.0):
-    f6 = ctypes.c_float * 6
+    f6 = ctypes.c_float * JOINTS
     tau = f6()
     lib().shim_stand(f6(*q), f6(*qd), ctypes.c_float(pitch), ctypes.c_float(pitch_rate), tau)
     return list(tau)
@@ -115,6 +118,6 @@ def watchdog_cycles() -> int:
 
 def node_cmac(key: bytes, msg: bytes) -> bytes:
     """The node's AES-128-CMAC (protocol/cmac.c) of msg."""
-    tag = (ctypes.c_uint8 * 16)()
-    lib().shim_cmac((ctypes.c_uint8 * 16)(*key), (ctypes.c_uint8 * max(len(msg), 1))(*msg), len(msg), tag)
+    tag = (ctypes.c_uint8 * KEY_LEN)()
+    lib().shim_cmac((ctypes.c_uint8 * KEY_LEN)(*key), (ctypes.c_uint8 * max(len(msg), 1))(*msg), len(msg), tag)
     return bytes(tag)

@@ -1,4 +1,4 @@
-/* A flat C API over fw_app for the Python bindings (tests/fwapp.py): the
+/* A flat C API over fw_app for the Python bindings (fwapp.py beside it): the
  * node logic and core tested from pytest with the same encoded frames the
  * bus carries, no bus needed (the crazyflie-firmware way). */
 #include <stddef.h>
@@ -8,6 +8,15 @@
 #include "fault_layer.h"
 #include "fw_app.h"
 #include "fw_options.h"
+#include "shim_abi.h"
+
+#define SHIM_COUNTERS 11
+
+static const shim_abi_t k_abi[] = {
+    { "counters", SHIM_COUNTERS }, { "tx_frames", FW_APP_MAX_TX }, { "frame_len", FW_FRAME_MAX_LEN },
+    { "key", FW_KEY_LEN }, { "joints", ROBOT_NUM_JOINTS }, { "fw_cmd_layout", 3 },
+};
+SHIM_ABI(shim, k_abi)
 
 size_t shim_app_size(void) { return sizeof(fw_app_t); }
 
@@ -62,7 +71,7 @@ void shim_rx(void *app, uint32_t id, uint8_t len, const uint8_t *data)
     fw_app_rx((fw_app_t *)app, &f);
 }
 
-/* ids[3], lens[3], data[3 * 64] */
+/* ids[FW_APP_MAX_TX], lens[FW_APP_MAX_TX], data[FW_APP_MAX_TX * FW_FRAME_MAX_LEN] */
 int shim_end(void *app, uint32_t *ids, uint8_t *lens, uint8_t *data)
 {
     fw_frame_t out[FW_APP_MAX_TX];
@@ -81,10 +90,10 @@ unsigned shim_faults(const void *app) { return ((const fw_app_t *)app)->faults; 
 
 /* rx_unknown, rx_bad_len, rx_bad_crc, rx_out_of_range, rx_stale, fb_missed, cmd_accepted,
  * cmd_forged, cmd_replayed, cmd_stale, cmd_mac_short */
-void shim_counters(const void *app, uint16_t out[11])
+void shim_counters(const void *app, uint16_t out[SHIM_COUNTERS])
 {
     const fw_counters_t *c = &((const fw_app_t *)app)->counters;
-    const uint16_t v[11] = { c->rx_unknown, c->rx_bad_len, c->rx_bad_crc, c->rx_out_of_range,
+    const uint16_t v[SHIM_COUNTERS] = { c->rx_unknown, c->rx_bad_len, c->rx_bad_crc, c->rx_out_of_range,
                              c->rx_stale, c->fb_missed, c->cmd_accepted, c->cmd_forged,
                              c->cmd_replayed, c->cmd_stale, c->cmd_mac_short };
     memcpy(out, v, sizeof(v));

@@ -1,12 +1,12 @@
 """ctypes bindings of the balance modules beyond the paper (firmware/core
-dcm.h and step_adjust.h through tools/balance_shim.c in build/libfwapp.so)."""
+dcm.h and step_adjust.h through balance_shim.c in build/libfwapp.so)."""
 import ctypes
 
 import numpy as np
 
-from fwapp import lib
+from . import check_abi, floats, ptr, zeros
+from . import lib as _any_lib
 
-_F = ctypes.POINTER(ctypes.c_float)
 DCM_IN = ("x", "xd", "x_ref", "xd_ref", "xdd_ref", "u", "cop_lo", "cop_hi")
 DCM_OUT = ("xi", "xi_ref", "cop_ref", "cop_cmd", "xdd_cmd", "saturated")
 SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "step_gain_ahead", "step_gain_behind", "deadband",
@@ -18,17 +18,22 @@ REF = ("segment", "step", "swing_leg", "phase_time", "phase_duration", "base_x",
        "support_x", "swing_com_x", "base_xdd", "foot_l_z", "foot_l_zd", "foot_r_z", "foot_r_zd", "foothold_z")
 SA_STATE = ("off_l", "off_r", "base_off", "delta", "delta_rate", "xi_err", "xi_err_land", "step", "swing_leg",
             "limited", "target", "phase", "time_rate", "remaining", "warped")
+SWING_SHAPE = ("q", "dq", "ddq", "beta", "dbeta", "ddbeta")
+DCM_PARAMS = ("omega", "gain", "cop_rate")
 SEG_SS = 1
 
 
-def _f32(values) -> np.ndarray:
-    return np.ascontiguousarray(values, dtype=np.float32)
+def lib():
+    return check_abi(_any_lib(), "balance_shim", {"dcm_in": len(DCM_IN), "dcm_out": len(DCM_OUT),
+                                                   "dcm_params": len(DCM_PARAMS), "sa_params": len(SA_PARAMS),
+                                                   "sa_ref": len(REF), "sa_state": len(SA_STATE), "sa_base": 4,
+                                                   "swing_shape": len(SWING_SHAPE)})
 
 
 def dcm_defaults() -> dict:
-    out = np.zeros(3, dtype=np.float32)
-    lib().dcm_shim_defaults(out.ctypes.data_as(_F))
-    return {"omega": float(out[0]), "gain": float(out[1]), "cop_rate": float(out[2])}
+    out = zeros(len(DCM_PARAMS))
+    lib().dcm_shim_defaults(ptr(out))
+    return dict(zip(DCM_PARAMS, out.astype(float)))
 
 
 class DcmState:
@@ -41,22 +46,22 @@ class DcmState:
 
 def dcm_step(omega: float, gain: float, state: DcmState | None = None, cop_rate: float = 2.0, **inputs) -> dict:
     """One call; without a state the call has no memory (no rate limit)."""
-    x = _f32([inputs.get(k, 0.0) for k in DCM_IN])
-    out = np.zeros(len(DCM_OUT), dtype=np.float32)
+    x = floats([inputs.get(k, 0.0) for k in DCM_IN])
+    out = zeros(len(DCM_OUT))
     lib().dcm_shim_step(ctypes.c_float(omega), ctypes.c_float(gain), ctypes.c_float(cop_rate),
-                        state.buf if state else None, x.ctypes.data_as(_F), out.ctypes.data_as(_F))
+                        state.buf if state else None, ptr(x), ptr(out))
     return dict(zip(DCM_OUT, out.astype(float)))
 
 
 def swing_shape(c: float) -> dict:
-    out = np.zeros(6, dtype=np.float32)
-    lib().sa_shim_swing_shape(ctypes.c_float(c), out.ctypes.data_as(_F))
-    return dict(zip(("q", "dq", "ddq", "beta", "dbeta", "ddbeta"), out.astype(float)))
+    out = zeros(len(SWING_SHAPE))
+    lib().sa_shim_swing_shape(ctypes.c_float(c), ptr(out))
+    return dict(zip(SWING_SHAPE, out.astype(float)))
 
 
 def sa_defaults() -> dict:
-    out = np.zeros(len(SA_PARAMS), dtype=np.float32)
-    lib().sa_shim_defaults(out.ctypes.data_as(_F))
+    out = zeros(len(SA_PARAMS))
+    lib().sa_shim_defaults(ptr(out))
     return dict(zip(SA_PARAMS, out.astype(float)))
 
 
@@ -67,7 +72,7 @@ class Stepper:
         p = sa_defaults()
         p.update(params)
         self.params = p
-        self._p = _f32([p[k] for k in SA_PARAMS])
+        self._p = floats([p[k] for k in SA_PARAMS])
         self._state = ctypes.create_string_buffer(lib().sa_shim_state_size())
         self._plan = ctypes.create_string_buffer(lib().sa_shim_plan_size())
         lib().sa_shim_reset(self._state)
@@ -76,12 +81,12 @@ class Stepper:
     def step(self, t_s: float, base_x: float, base_xd: float, contact=(0, 0)) -> tuple[dict, dict, dict]:
         """(nominal reference, adjusted reference, state) of one cycle at gait
         time t_s; contact: the touchdown detectors (left, right)."""
-        nom = np.zeros(len(REF), dtype=np.float32)
-        adj = np.zeros(len(REF), dtype=np.float32)
-        st = np.zeros(len(SA_STATE), dtype=np.float32)
-        base = _f32([base_x, base_xd, float(contact[0]), float(contact[1])])
-        lib().sa_shim_step(self._p.ctypes.data_as(_F), self._state, self._plan, ctypes.c_float(t_s),
-                           base.ctypes.data_as(_F), nom.ctypes.data_as(_F), adj.ctypes.data_as(_F),
-                           st.ctypes.data_as(_F))
+        nom = zeros(len(REF))
+        adj = zeros(len(REF))
+        st = zeros(len(SA_STATE))
+        base = floats([base_x, base_xd, float(contact[0]), float(contact[1])])
+        lib().sa_shim_step(self.ptr(_p), self._state, self._plan, ctypes.c_float(t_s),
+                           ptr(base), ptr(nom), ptr(adj),
+                           ptr(st))
         return dict(zip(REF, nom.astype(float))), dict(zip(REF, adj.astype(float))), \
             dict(zip(SA_STATE, st.astype(float)))
