@@ -8,8 +8,11 @@ from biped_hil.paths import BUILD, ROOT
 
 # The fields a module's *_params_default derives from its table, or takes
 # from another module's own defaults.
-DERIVED = {"walk_ctrl": {"model", "dcm", "base_stiffness", "contact_z_m", "weight_n"}, "gait": set()}
-HEADERS = {"walk_ctrl": ("firmware/core/walk_ctrl.h", "walk_params_t"), "gait": ("firmware/core/gait.h", "gait_params_t")}
+DERIVED = {"walk_ctrl": {"model", "dcm", "base_stiffness", "contact_z_m", "weight_n"}, "gait": set(),
+           "estimator": {"model"}}
+HEADERS = {"walk_ctrl": ("firmware/core/walk_ctrl.h", "walk_params_t"),
+           "gait": ("firmware/core/gait.h", "gait_params_t"),
+           "estimator": ("firmware/core/estimator.h", "est_params_t")}
 
 
 def _tables() -> dict:

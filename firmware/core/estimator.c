@@ -16,25 +16,26 @@
  * this is an estimate gone wrong, and bounding it keeps it representable. */
 #define EST_Z_MIN_M R(-1.0f)
 #define EST_Z_MAX_M R(2.0f)
-/* Floor under blend_min_n whatever the parameters say: the double-support
- * blend divides by at least twice this. */
-#define EST_BLEND_FLOOR_N R(0.1f)
 
 void est_params_default(est_params_t *p)
 {
+#define EST_DEFAULT_R(field, def, unit, lo, hi, why) p->field = R(def);
+#define EST_DEFAULT_I(field, def, unit, lo, hi, why) p->field = (def);
+    EST_PARAM_TABLE(EST_DEFAULT_R, EST_DEFAULT_I)
+#undef EST_DEFAULT_R
+#undef EST_DEFAULT_I
     robot_model_default(&p->model);
-    p->dt_s = R(CU_PERIOD_S);
-    /* The plant's 1 cm pad over the floor at z = 0 (docs/plant.md). */
-    p->sole_rest_z_m = R(0.01f);
-    /* Rigid by default: the model the issue asks for; tests/test_estimator.py
-     * measures both. */
-    p->pad_compliance_m_per_n = R(0.0f);
-    p->pivot_on_sole = 0;
-    p->blend_min_n = R(1.0f);
-    p->vel_blend = R(0.0f);
-    p->pos_max_m = R(1000.0f);
-    p->vel_max_m_s = R(10.0f);
-    p->acc_max_m_s2 = R(300.0f);
+}
+
+unsigned est_params_clamp(est_params_t *p)
+{
+    unsigned clamped = 0u;
+#define EST_CLAMP_R(field, def, unit, lo, hi, why) p->field = cu_clamp_flag(p->field, R(lo), R(hi), &clamped, 1u);
+#define EST_CLAMP_I(field, def, unit, lo, hi, why) p->field = cu_clamp_int(p->field, lo, hi, &clamped);
+    EST_PARAM_TABLE(EST_CLAMP_R, EST_CLAMP_I)
+#undef EST_CLAMP_R
+#undef EST_CLAMP_I
+    return clamped;
 }
 
 typedef struct {
@@ -92,9 +93,20 @@ static real_t take(real_t x, real_t lo, real_t hi, real_t *last, unsigned *bad, 
     return *last;
 }
 
-static real_t param(real_t x, real_t lo, real_t hi)
+/* The parameters as this cycle uses them: each within its range. */
+typedef struct {
+    real_t dt, pos_max, vel_max, acc_max, compliance, blend_min, alpha, rest_z;
+} est_limits_t;
+
+static est_limits_t est_limits(const est_params_t *p)
 {
-    return real_clamp(real_sanitize(x), lo, hi);
+    est_params_t c = *p;
+    (void)est_params_clamp(&c);
+    return (est_limits_t){
+        .dt = c.dt_s, .pos_max = c.pos_max_m, .vel_max = c.vel_max_m_s, .acc_max = c.acc_max_m_s2,
+        .compliance = c.pad_compliance_m_per_n, .blend_min = c.blend_min_n, .alpha = c.vel_blend,
+        .rest_z = c.sole_rest_z_m,
+    };
 }
 
 void est_init(est_t *e, const est_params_t *p, const real_t q_rad[ROBOT_NUM_JOINTS], real_t pitch_rad)
@@ -141,7 +153,7 @@ void est_init(est_t *e, const est_params_t *p, const real_t q_rad[ROBOT_NUM_JOIN
 
     est_output_t *o = &e->out;
     o->base_x_m = R(0.0f);
-    o->base_z_m = real_clamp(param(p->sole_rest_z_m, R(0.0f), R(0.1f)) - lowest, EST_Z_MIN_M, EST_Z_MAX_M);
+    o->base_z_m = real_clamp(est_limits(p).rest_z - lowest, EST_Z_MIN_M, EST_Z_MAX_M);
     o->pitch_rad = pitch;
     o->vx_m_s = o->vz_m_s = o->wy_rad_s = R(0.0f);
     o->ax_m_s2 = o->az_m_s2 = R(0.0f);
@@ -157,25 +169,6 @@ void est_init(est_t *e, const est_params_t *p, const real_t q_rad[ROBOT_NUM_JOIN
     }
     o->support = EST_SUPPORT_BOTH;
     o->bad_inputs = 0u;
-}
-
-/* The parameters as this cycle uses them: each within its range. */
-typedef struct {
-    real_t dt, pos_max, vel_max, acc_max, compliance, blend_min, alpha, rest_z;
-} est_limits_t;
-
-static est_limits_t est_limits(const est_params_t *p)
-{
-    return (est_limits_t){
-        .dt = param(p->dt_s, R(1e-4f), R(0.1f)),
-        .pos_max = param(p->pos_max_m, R(1.0f), R(1000.0f)),
-        .vel_max = param(p->vel_max_m_s, R(0.1f), R(100.0f)),
-        .acc_max = param(p->acc_max_m_s2, R(1.0f), R(1000.0f)),
-        .compliance = param(p->pad_compliance_m_per_n, R(0.0f), R(1e-4f)),
-        .blend_min = param(p->blend_min_n, EST_BLEND_FLOOR_N, R(100.0f)),
-        .alpha = param(p->vel_blend, R(0.0f), R(0.999f)),
-        .rest_z = param(p->sole_rest_z_m, R(0.0f), R(0.1f)),
-    };
 }
 
 /* One cycle's inputs, each bad one replaced by its last good value. */

@@ -53,6 +53,7 @@
 #ifndef BIPED_CORE_ESTIMATOR_H
 #define BIPED_CORE_ESTIMATOR_H
 
+#include "core_util.h"
 #include "robot_model.h"
 
 #ifdef __cplusplus
@@ -86,6 +87,21 @@ typedef struct {
     real_t foot_fz_n[2];                 /* measured vertical foot loads [leg], -500..5000 N */
     unsigned support;                    /* EST_SUPPORT_* */
 } est_input_t;
+
+/* The parameter table: field, default, unit, range, reason; the one home
+ * of each number. est_params_default sets the defaults, est_update works
+ * with the parameters held to the ranges (est_params_clamp), param-table
+ * prints it. R: a real, I: an int. */
+#define EST_PARAM_TABLE(R, I)                                                                                    \
+    R(dt_s, CU_PERIOD_S, "s", 1e-4f, 0.1f, "the control period")                                                 \
+    R(sole_rest_z_m, 0.01f, "m", 0.0f, 0.1f, "a supporting sole rests on the unloaded pad, t_pad above the floor") \
+    R(pad_compliance_m_per_n, 0.0f, "m/N", 0.0f, 1e-4f, "the pad's modelled sink per newton; 0: rigid")         \
+    I(pivot_on_sole, 0, "", 0, 1, "1: the sole's centre is the fixed point, the ankle rides on it")             \
+    R(blend_min_n, 1.0f, "N", 0.1f, 100.0f, "a foot's least blend weight: the blend divides by twice it")       \
+    R(vel_blend, 0.0f, "", 0.0f, 0.999f, "0: the kinematic velocity; towards 1, more of the integrated IMU")     \
+    R(pos_max_m, 1000.0f, "m", 1.0f, 1000.0f, "the base's and the ankles' x held within this")                  \
+    R(vel_max_m_s, 10.0f, "m/s", 0.1f, 100.0f, "the base's velocity held within this")                           \
+    R(acc_max_m_s2, 300.0f, "m/s2", 1.0f, 1000.0f, "the base's acceleration held within this")
 
 typedef struct {
     robot_model_t model;
@@ -128,6 +144,9 @@ typedef struct {
 } est_t;
 
 void est_params_default(est_params_t *p);
+/* Each field of the table within its range (NaN read as 0); returns 1 if
+ * one was clamped. */
+unsigned est_params_clamp(est_params_t *p);
 
 /* The plant's starting convention: the base at x = 0 with pitch `pitch_rad`
  * and the joints at q_rad (the standing posture), lifted so that the lower
