@@ -1,28 +1,15 @@
-/* Divergent component of motion (capture point) balance in x: a modern
- * alternative to the paper's stiff time-indexed base impedance, selected
- * by walk_params_t.balance (docs/firmware.md, "Balance modes").
+/* Divergent component of motion (capture point) balance in x, beyond the
+ * paper: the base's x row of the walking controller with
+ * walk_params_t.balance = WALK_BALANCE_DCM (docs/balance.md).
  *
- * The robot is taken as the linear inverted pendulum of the gait planner,
- *     x'' = w^2 (x - p) + u,   w = sqrt(g / z0),
- * u the GCIPM's swing-leg forcing, p the centre of pressure. Its divergent
- * component xi = x + x'/w moves as xi' = w (xi - p) + u / w, so only the
- * CoP steers it. The reference (x_r, x_r', x_r'') defines the reference
- * CoP p_r = x_r - (x_r'' - u) / w^2 and xi_r; the law commands
+ * The robot is the gait planner's linear inverted pendulum, x'' = w^2 (x -
+ * p) + u, p the centre of pressure; its divergent component xi = x + x'/w
+ * is steered by the CoP alone. dcm_step commands
  *     p = p_r + k (xi - xi_r),   clamped to [cop_lo, cop_hi],
- * and realises it through the acceleration x'' = w^2 (x - p) + u.
- * Unsaturated the DCM error decays as exp(-(k - 1) w t) for k > 1.
- *
- * x is the whole robot's CoM expressed on the base's reference: the
- * walking controller passes x_r plus the CoM's error, so that a push,
- * which moves the base and not the swing foot, counts for the mass that
- * moved. In single support the controller puts p - p_r on top of the CoP
- * the whole body needs for the plan itself (walk_ctrl.c,
- * dcm_support_moment).
- *
- * The commanded CoP moves at most cop_rate_max_m_s (dcm_state_t keeps the
- * last one): a foot that touches down widens the CoP's range at once, but
- * the load can only follow its CoP as fast as the legs move it; a CoP
- * that jumped onto a landing foot tipped it.
+ * p_r and xi_r the reference's, and realises it as the acceleration x'' =
+ * w^2 (x - p) + u. The commanded CoP moves at most cop_rate_max_m_s
+ * (dcm_state_t keeps the last one): a landing foot widens the CoP's range
+ * at once, but its load follows only as fast as the legs move it.
  *
  * Pure, float real_t, one division by a floored w^2.
  */

@@ -1,54 +1,19 @@
-/* Base state estimate: leg odometry from the stance foot plus the IMU
- * (the controller never reads plant truth).
+/* Base state estimate (docs/estimation.md): leg odometry from the stance
+ * feet plus the IMU; the controller never reads plant truth.
  *
- * Model. A supporting foot does not slip and rests flat on a rigid floor:
- * its ankle is a point fixed in the world, latched when the foot enters
- * support. The base (its CoM is the hip axis) then hangs off that ankle
- * through the leg's kinematics, with the base pitch from the IMU:
- *     base = ankle_world - ankle_from_hip(pitch, q)
- *     v    = -d/dt ankle_from_hip = -(w_thigh x (knee - hip) + w_shank x (ankle - knee))
- * with w_thigh = wy + qd_hip and w_shank = w_thigh + qd_knee (the ankle
- * joint turns the foot about the ankle and does not move it). The base
- * acceleration is the IMU's specific force rotated into the world, plus
- * gravity. Pitch and pitch rate are the IMU's.
+ * A supporting foot is taken not to slip: its fixed point (the ankle, or
+ * the sole's centre with pivot_on_sole) is latched in the world when it
+ * enters support, x carried over through the base, z the known floor's.
+ * The base hangs off it through the leg's kinematics at the IMU's pitch;
+ * two supporting feet are blended by their measured loads; in flight the
+ * IMU's acceleration is integrated. The caller says which feet support
+ * (EST_SUPPORT_*); est_contact_from_forces offers a force-based guess with
+ * hysteresis.
  *
- * With pivot_on_sole the fixed point is the sole's centre instead, and the
- * ankle rides on it at the foot's pitch (IMU pitch + the leg's three
- * joints), which adds w_foot x (sole centre - ankle) to the point's
- * velocity: a foot rocking on its pad.
- *
- * Support (the caller says which feet support, EST_SUPPORT_* bits; the
- * gait knows its phase, and est_contact_from_forces offers a force-based
- * guess with hysteresis):
- * - a foot that enters support latches its fixed point at x = the base
- *   estimate (predicted one cycle on) plus the leg's kinematics, and z =
- *   the floor's (the ankle at sole_rest_z_m + the ankle height, or the
- *   sole's centre at sole_rest_z_m): the floor is flat and known, so
- *   resetting z at every touchdown keeps the height from drifting, while x
- *   is carried over from the previous stance foot through the base
- *   (odometry: x drifts with every step's error, z does not);
- * - in double support each foot gives a base estimate and the two are
- *   blended by the feet's measured loads (floored at blend_min_n so that
- *   the weights never divide by zero). The load moves continuously from one
- *   foot to the other, so the estimate moves continuously too; picking the
- *   more loaded foot instead would jump by the two feet's disagreement
- *   when the loads cross;
- * - with no foot in support (flight) the base integrates the IMU's
- *   acceleration from its last velocity, and the ankles follow the base.
- * Optionally (vel_blend > 0) the velocity is a complementary filter of the
- * kinematic velocity and the integrated IMU acceleration; the default 0 is
- * pure kinematics, which has no lag and, without sensor noise, no drift.
- *
- * Known errors of the rigid flat-foot model (quantified in docs/firmware.md
- * and tests/test_estimator.py): the pad compresses under the load (3.7 mm
- * at half the weight, 6.7 mm at all of it) so the base is estimated that
- * much too high unless pad_compliance_m_per_n models it, and the foot tilts
- * on the pad, which moves the ankle by ankle_height * sin(foot pitch), about
- * 1 mm at a standing foot's 0.02 rad unless pivot_on_sole models it.
- *
- * Bad inputs: an input that is NaN or out of its range is replaced by its
- * last good value and flagged (EST_BAD_* bits of the cycle); every output
- * is clamped to its range, so the estimate is always finite and bounded.
+ * Bad inputs: NaN or out of range is replaced by its last good value and
+ * flagged (EST_BAD_* of the cycle); every output is clamped, so the
+ * estimate is always finite and bounded. Parameters: EST_PARAM_TABLE.
+ * Pure: structs in, structs out.
  */
 #ifndef BIPED_CORE_ESTIMATOR_H
 #define BIPED_CORE_ESTIMATOR_H

@@ -1,34 +1,20 @@
 /* Planar floating-base rigid-body model of the 9-DOF robot: the terms of
- * the paper's Eq. 1-3 for the walking controller (docs/firmware.md, "The
- * floating-base model").
+ * the paper's Eq. 1-3 for the walking controller (docs/model.md).
  *
- * Generalized coordinates q[FBD_NDOF]:
- *   0 base x, 1 base z (the base CoM, which is the hip axis), 2 base pitch,
- *   3 hip_l, 4 knee_l, 5 ankle_l, 6 hip_r, 7 knee_r, 8 ankle_r.
- * qd is dq/dt: the base velocity (vx, vz, wy) in the world frame and the
- * joint rates. Frame as everywhere in the project: x forward, z up, pitch
- * positive about +y; a link of pitch th hangs from its proximal joint along
- * (-sin th, -cos th); joint q = pitch(child) - pitch(parent), and a positive
- * joint torque acts +tau on the child and -tau on the parent.
+ * q[FBD_NDOF]: 0 base x, 1 base z (the base CoM, at the hip axis), 2 base
+ * pitch, 3..5 hip, knee, ankle of the left leg, 6..8 of the right. qd:
+ * the base's world velocity (vx, vz, wy) and the joint rates. x forward, z
+ * up, pitch positive about +y; joint q = pitch(child) - pitch(parent).
+ *     H(q) qdd + b(q, qd) = S^T tau + sum over feet of J_foot^T w_foot
+ * w_foot the ground-on-foot wrench (fx, fz, my about the ankle) as the
+ * foot sensors report it. fbd_kin does the cycle's one forward pass; the
+ * mass matrix, the inverse dynamics, the feet's Jacobians and J' q' come
+ * from it.
  *
- * Equation of motion:
- *   H(q) qdd + b(q, qd) = S^T tau + sum over feet of J_foot^T w_foot
- * with b = C(q, qd) qd + g(q), S = [0 | I6], and w_foot the ground-on-foot
- * wrench (fx, fz, my about the ankle, world axes) as the foot F/T sensors
- * report it. The generalized force of the base coordinates is the force
- * (x, z) and the moment about +y applied to the base at its CoM.
- *
- * Bodies (fbd_body_poses): 0 base, 1 thigh_l, 2 shank_l, 3 foot_l,
- * 4 thigh_r, 5 shank_r, 6 foot_r, as in the plant.
- *
- * Every function is pure: model and state in, result out. There is no
- * division anywhere, so no state can make the model singular; only the
- * caller's solve of H qdd = ... needs H positive definite, which it is for
- * positive masses and inertias. The dynamic terms do not depend on the base
- * position at all (it is added only to the poses) nor on the base's linear
- * velocity. Ranges: angles within +-2 pi, rates bounded by the drives
- * (tests/test_fbd.py: joints over their stops, rates up to 4 rad/s, every
- * term within a few 1e-6 of exact in float).
+ * Pure: model and state in, result out. No division anywhere, so no state
+ * makes the model singular; H is positive definite for positive masses
+ * and inertias. The terms do not depend on the base's position or linear
+ * velocity (tests/test_fbd.py holds them to the plant's).
  */
 #ifndef BIPED_CORE_FBD_H
 #define BIPED_CORE_FBD_H

@@ -1,83 +1,21 @@
-/* Gait planner: step schedule, GCIPM base trajectory, swing-foot paths, and
- * a touchdown detector (docs/firmware.md, "The gait").
+/* Gait planner (docs/gait.md): the step schedule, the GCIPM base
+ * trajectory, the swing feet's paths, and the touchdown detector.
  *
- * Schedule (gait time t, 0 when the walk starts):
- *   initial double support  [0, t_init)             base lowers to z0, starts moving
- *   SS_k, k = 1..n_steps    t_init + (k-1)(t_ss + t_ds), for t_ss
- *   DS after SS_k, k < n    t_ds
- *   final double support    t_final, the base comes to rest; then "done"
- * The right foot swings first (SS_1 stands on the left foot), then the feet
- * alternate. Step 1 lands the right foot step_len ahead of where both feet
- * started, every following step lands step_len ahead of the other foot,
- * and the last step closes: its foot lands beside the support foot, so the
- * walk ends, as it began, with both feet together. With the defaults the
- * push window of the paper (1.8-2.0 s) lies inside SS_2 = [1.65, 2.20) s.
+ * gait_plan solves a walk once from gait_params_t, clamped to the table
+ * below (GAIT_PLAN_CLAMPED says so; GAIT_PLAN_SINGULAR a floored solve);
+ * gait_plan_prepare and gait_plan_place do the same in two parts, the
+ * second once the robot's standing place is known. gait_eval then gives the
+ * reference at any gait time t (0 when the walk starts; NaN and t < 0
+ * read as 0): the segment, the base's x, z and pitch with their rates and
+ * accelerations (x is C2 over the whole walk), both feet, and the swing
+ * leg's mass point with the forcing u it puts on the base's pendulum.
+ * The right foot swings first; the last step closes beside the other foot.
  *
- * Base (x, z, pitch). z lowers from base_z_start to base_z (z0) during the
- * initial double support along a quintic (rest to rest) and stays at z0;
- * pitch is 0. x obeys the GCIPM in single support (docs/firmware.md, "Base:
- * the GCIPM as implemented"):
- *     x'' = w^2 (x - p) + u(t),  w^2 = g / z0,
- *     u   = (m_s / (m0 z0)) [(zs'' + g)(xs - p) - xs'' zs],
- * p the support ankle, (xs, zs) the swing leg's mass point on its planned
- * path (below), m0 the base with the support leg, m_s the swing leg. In
- * double support x is a quintic Hermite between the neighbouring states
- * (position, velocity and acceleration), so x is C2 over the whole walk.
- * Each single support's two boundary conditions are chosen so that the walk
- * is periodic and symmetric in steady state:
- * - in a middle step the CoM of the two masses passes over the support
- *   ankle at mid single support, and the double supports around it satisfy
- *   the corrected trapezoid rule dx = T (v0 + v1) / 2 + T^2 (a0 - a1) / 12,
- *   which makes their quintic degenerate to the smoothest
- *   (linear-acceleration) blend; the speed is then the same at both ends
- *   of the step (exactly when u is odd about mid step, to 2 mm/s with the
- *   knee's offset below);
- * - the first step instead meets the initial double support (from rest at
- *   base_x_start) and the steady second step by that rule, the last step
- *   the previous step and the final rest by it.
- *
- * Closed form. Over a single support of duration T with c = 2 tau / T - 1
- * in [-1, 1] the GCIPM reads y_cc = kappa^2 y + U(c), y = x - p,
- * kappa = w T / 2, and U is a polynomial of degree 9 (the swing path is
- * polynomial). The solution is the power series
- *     y(c) = sum_n y_n c^n,  y_{n+2} = (kappa^2 y_n + U_n) / ((n+2)(n+1)),
- * whose terms fall like kappa^n / n!; GAIT_NCOEF terms are exact to float
- * for every parameter in range. The plan solves each kind of step once
- * (first, middle, last: the middle steps differ only by p) and gait_eval
- * is a Horner evaluation at any t: no state, no transcendental function,
- * no division by anything that depends on t.
- *
- * Swing foot (level, pitch 0): x from the lift-off foothold a to the next
- * foothold b along the quintic a + (b - a) q(c), z = z_f + h (1 - c^2)^3;
- * both have zero velocity and acceleration at both ends. z_f, the planned
- * ankle height of every foothold, is touchdown_depth below the ankle height
- * of a sole resting on the unloaded pad surface (ankle_height + t_pad), so
- * the planned touchdown presses the pad by that depth; the sole clears the
- * pad surface by `clearance` at mid swing (h = clearance + touchdown_depth).
- * The impedance modulation takes over at first contact (walk_ctrl.h).
- *
- * Swing leg mass point (the lumping): the swing leg's mass sits on the
- * line from the hip to its ankle at swing_com_ratio of the way down
- * (2/3 for thigh, shank and foot of equal mass with their CoMs at the
- * thigh's and shank's middles and at the ankle), swing_com_dx ahead of it
- * (the knee's forward bend: e/3 with e = sqrt(l1^2 - (l/2)^2) at the
- * nominal hip-ankle length l) and swing_com_dz below (the foot's CoM below
- * the ankle, over 3). The hip on that line moves at constant speed from the
- * midpoint of the support and lift-off footholds to the midpoint of the
- * support and landing footholds, instead of with the base itself, which
- * keeps the path known before the base is solved (that line is within
- * 14-35 mm of the base, 5-12 mm on the mass point). Against the leg's CoM
- * from the inverse kinematics of the planned base and ankle the mass point
- * is within 14 mm in x and 9 mm in z (tests/test_gait.py). m0 sits at the
- * base (the paper's Eq. 12 with base and swing-leg masses only): the
- * support leg's own offset is not modelled.
- *
- * Ranges (plans are clamped to them, and gait_plan says so): times in
- * seconds t_init 0.2..3, t_ss 0.2..1, t_ds 0.02..0.5, t_final 0.2..3;
- * n_steps 0..GAIT_MAX_STEPS; step_len 0..0.3 m; base_z 0.4..0.7 m; masses
- * 0..50 kg (m0 >= 1); base_x_start within +-100 m, foot_x_start within
- * 0.2 m of it; t anywhere (NaN and t < 0 read as 0). kappa stays below 3.6,
- * where the series' 24th term is 3e-11 of the motion.
+ * gait_eval holds no state, calls no transcendental function and divides
+ * by nothing that depends on t; the plan's series is exact to float for
+ * every parameter in range. gait_contact_update is the touchdown detector:
+ * a debounced threshold with hysteresis on one foot's measured load.
+ * Pure: structs in, structs out.
  */
 #ifndef BIPED_CORE_GAIT_H
 #define BIPED_CORE_GAIT_H

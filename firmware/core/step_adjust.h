@@ -1,54 +1,17 @@
-/* Capture-point stepping: the swing foot's landing point, and its landing
- * time, re-planned on line from the measured divergent component of motion
- * (DCM), beyond the paper (docs/firmware.md, "Balance modes"). After Pratt
- * 2006 and Englsberger 2015 for the place, Khadiv 2016 for the time.
+/* Capture-point stepping, beyond the paper (docs/balance.md): the swing
+ * foot's landing point, and its landing time, re-planned on line from the
+ * measured divergent component of motion (DCM).
  *
- * The gait plan stays the nominal one (gait.h); this module keeps where the
- * walk stands against it and rewrites each cycle's reference:
- * - every foot carries an offset off[leg], where it stands (or, swinging,
- *   stood) relative to its nominal foothold;
- * - the base's reference is offset by the support foot's offset in single
- *   support and by the newest foothold's from the landing on: the plan from
- *   there is the nominal one translated onto the new foothold, whose middle
- *   steps differ only by their support point;
- * - in single support the landing foothold moves by delta from its nominal
- *   place, and the swing path becomes the plan's own shape from the
- *   lift-off point to the new foothold.
- *
- * Where: delta comes from the DCM xi = x + x'/w against its reference.
- * With the support CoP held at the sole's edge c (the most the ankle can
- * do), the DCM error e at the touchdown, T from now (touchdown_lead_s
- * before the planned end), is
- *     e_T = c + (e - c) exp(w T)   if |e| > c (the ankle cannot hold it),
- *     e_T = e                      otherwise (it can: the error shrinks),
- * low-passed, and the target is step_gain times e_T: onto the predicted
- * capture point ahead, beyond it behind. Below a deadband the target is
- * exactly 0, so an undisturbed walk keeps its nominal footholds; it ramps
- * to the full value over a second deadband. It is limited to the legs'
- * reach (the step from the support ankle) and the swing foot's speed, and
- * held over the swing's last freeze_s. delta follows it as a critically
- * damped pair with bounded rate and acceleration, so that the swing's
- * reference stays smooth: a target jumping with the estimator's noise
- * passed the jump to the swing foot's stiff impedance, whose reaction slid
- * the support foot.
- *
- * When: where the capture point at the planned landing lies beyond what
- * the legs reach, the swing runs on its own clock, faster by r (1..
- * time_rate_max, slewing), so that it lands when the predicted capture
- * point is where the foot can go: c + (|e| - c) exp(w T') = the reachable
- * offset, solved for T' by bisection. Its path is the plan's shape
- * (gait_swing_shape) at the faster clock, its average speed within
- * swing_speed_max.
- *
- * Landed: a swing that finishes its own clock, or a moved one that touches
- * down in its last quarter, ends its single support: the gait's clock skips
- * the rest of it (time_skip_s, which the node adds to the gait time), so
- * the double support and the rear foot's lift-off come as much sooner, and
- * the plan is translated from the touchdown on. From there the CoP can
- * brake on the new foot, which the prediction does not know; translating
- * only at the planned end took the DCM reference past the braked DCM. A
- * landing moved by more than long_step_m skips its double support too:
- * the rear leg is then near its reach and must lift off at once.
+ * The gait plan stays the nominal one (gait.h); sa_step rewrites each
+ * cycle's reference: every foot carries its offset from its nominal
+ * foothold, the base's reference follows the support foot's, and in single
+ * support the landing moves by delta, towards the capture point predicted
+ * at the touchdown with the support CoP held at the sole's edge. Below a
+ * deadband delta is exactly 0, so an undisturbed walk keeps its footholds.
+ * Where the legs cannot reach that point in time, the swing runs on a
+ * faster clock (the landing time). A swing that has landed ends its single
+ * support: the gait's clock skips the rest (time_skip_s, which the node
+ * adds to the gait time).
  *
  * Pure: parameters, state and the nominal reference in; the rewritten
  * reference and the state out. exp by a series, no logarithm, no division

@@ -1,80 +1,21 @@
-/* Walking controller of the paper (Sections 3-4, Eq. 4-7; docs/firmware.md,
- * "The walking controller"):
- * swing-leg impedance at the foot, supporting-leg torques that realise a
- * base-link impedance, and impedance modulation at touchdown.
+/* Walking controller (the paper's Sections 3-4, Eq. 4-7; docs/control.md):
+ * the supporting leg's torques realise a base impedance (Eq. 7), each free
+ * foot follows its own impedance (Eq. 4), and a foot that touches down is
+ * modulated: stiff damping, held on the pad, pressing with its load.
  *
- * One cycle, given the estimated state q, qd (fbd coordinates), the foot
- * sensors' wrenches and the gait reference:
+ * walk_ctrl_step, one cycle: the estimated state q, qd (fbd coordinates),
+ * the foot sensors' wrenches, the touchdown detectors, the gait reference
+ * with the legs' roles (walk_roles) and the ZMP compensator's z offset in;
+ * six saturated joint torques and the stages' figures (walk_out_t) out.
+ * Its stages, in order: the base's acceleration (Eq. 7, or the DCM law's
+ * x row with WALK_BALANCE_DCM), each leg's foot and joint accelerations,
+ * the supporting foot's wrench from the base rows of the inverse dynamics,
+ * that wrench held inside the sole, the torques, saturation.
  *
- * 1. Base (Eq. 7). The base acceleration the supporting leg must produce:
- *        a0 = a0_d - M0^-1 [B0 (v0 - v0_d) + K0 (x0 - x0_d)]
- *    per axis (x, z, pitch), the z reference offset by the ZMP
- *    compensator's dz, dz', dz'' (zmp_comp). With WALK_BALANCE_DCM the
- *    x row is the capture point's CoP law instead (dcm.h), its CoP range
- *    the feet on the ground.
- * 2. Free feet (Eq. 4). A leg that is not the supporting one (swinging,
- *    or accepting weight in double support) follows its foot impedance
- *        M_u (xdd - xdd_d) + B_u (xd - xd_d) + K_u (x - x_d) = f0 - f,
- *    f the force the foot applies to the ground (minus the sensor's
- *    ground-on-foot reading), f0 = (0, K_u t_pad - w, 0) while the pad is
- *    squeezed, w the vertical load the foot should carry. M_u = Lambda =
- *    (J_leg H_leg^-1 J_leg^T)^-1, the leg's own apparent inertia at the
- *    foot with the base's acceleration given, computed every cycle;
- *    B_u = Lambda D and K_u = Lambda Omega^2 with D and Omega^2 diagonal
- *    (D_ii = 2 zeta sqrt(K_ii / Lambda_ii), Omega_ii^2 = K_ii / Lambda_ii),
- *    so in the air
- *        xdd = xdd_d - D (xd - xd_d) - Omega^2 (x - x_d) + Lambda^-1 (f0 - f)
- *    and each axis answers a force along it as (Lambda_ii, B_ii, K_ii).
- *    With M_u = Lambda the measured f cancels exactly against Eq. 5's
- *    D_u h_u: no force loop through the stiff pad.
- *    On the ground (after a touchdown, with the modulation on) the foot
- *    cannot take that acceleration: it stays where it is and the leg
- *    presses with the force that balances the impedance, ground on foot =
- *    -(f0 - B_u (xd - xd_d) - K_u (x - x_d)), its vertical part never
- *    negative; an accepting foot adds its load's share of the supporting
- *    foot's horizontal force and moment (a point foot under half the
- *    weight would leave the other foot twice the ZMP's offset).
- *    The supporting foot's acceleration is zero: it stays where it is.
- * 3. Joint accelerations. Each leg's three joints move its foot (ankle x,
- *    z and foot pitch), so with the base acceleration fixed a leg's joint
- *    accelerations follow from its 3 x 3 Jacobian block:
- *        qdd_leg = J_leg^-1 (xdd_foot - Jdot qd - J_base a0)
- *    (the knee's bend keeps J_leg regular; its determinant is floored).
- * 4. Torques (Eq. 5-6 in floating-base form). Inverse dynamics of the
- *    whole robot with that qdd and the free feet's wrenches (measured in
- *    the air, pressed on the ground)
- *    leaves, in its three base rows, the wrench the supporting foot must
- *    take from the ground: J_c,base^T w_c = rows 0..2, J_c,base unit upper
- *    triangular, so w_c always exists. The joint torques are the other six
- *    rows minus J_c,joints^T w_c. This is Eq. 6: with the foot fixed the
- *    supporting leg is fully determined by the base motion, and the whole
- *    body's dynamics replaces the paper's partitioned H, G, D, Q, R, P.
- *    The ground can only push within the sole, so w_c's moment is limited
- *    to keep its centre of pressure inside the sole (less cop_margin_m);
- *    the base then falls behind its reference instead of the foot tipping.
- *    The supporting foot's pitch rate is damped at its ankle
- *    (support_pitch_damping_nms): on the pad the foot can rock.
- * 5. Every torque is saturated at tau_max_nm of its joint.
- *
- * Impedance modulation (the paper, Section 3): at the moment of contact of
- * a free foot its damping goes to zeta_contact (50) times critical on every
- * axis, capped at foot_damping_cap / T (the sampled loop's limit, well
- * below 50 x critical; docs/firmware.md), its desired vertical position to
- * z_c - t_pad and its desired vertical velocity and acceleration to zero,
- * regardless of the reference, and it presses as above. With modulation
- * off (the ablation) the foot keeps its swing damping and its reference,
- * in the air form with the sensed force; f0 is the same.
- *
- * Roles (walk_roles) come from the gait: in single support the support
- * leg is the supporting one and the other swings; in double support the
- * rear (previous support) leg stays the supporting one while the front
- * leg accepts the weight through w, ramped across the double support
- * (docs/firmware.md). In the initial double support the leg that swings
- * first hands its half of the weight over; in the final one and at rest
- * the closing leg takes half of it.
- *
- * Pure: parameters, state and inputs in, torques out; no division by a
- * state-dependent quantity without a floor.
+ * Parameters: WALK_PARAM_TABLE below, their one home. walk_state_t keeps
+ * what outlives a cycle (the modulation, the DCM law's last CoP).
+ * Pure: parameters, state and inputs in, torques out; every division by a
+ * state-dependent quantity is floored. WALK_FLAG_* say which guard acted.
  */
 #ifndef BIPED_CORE_WALK_CTRL_H
 #define BIPED_CORE_WALK_CTRL_H

@@ -1,34 +1,17 @@
-/* Sensed ZMP from the foot force/torque sensors (docs/firmware.md, "Sensed
- * ZMP").
+/* Sensed ZMP from the foot force/torque sensors (docs/estimation.md).
  *
- * Each foot sensor reports the ground-on-foot wrench at the ankle in world
- * axes (fx, fz, my about the ankle). With the ankle at (x_a, z_a), z_a its
- * height above the ground (z = 0), the moment of that wrench about a ground
- * point (x, 0) is my + z_a fx - (x_a - x) fz, so the foot's centre of
- * pressure is
- *     cop = x_a - (my + z_a fx) / fz
- * and the robot's ZMP is the fz-weighted mean of the feet's,
- *     x_zmp = sum(fz x_a - my - z_a fx) / sum(fz),
- * the Eq. 8 form with the heights measured from the ground.
+ * Each sensor reports the ground-on-foot wrench at its ankle (fx, fz, my),
+ * the ankle at (x_a, z_a) above the ground; a foot's centre of pressure is
+ * x_a - (my + z_a fx) / fz and the robot's ZMP the fz-weighted mean, the
+ * paper's Eq. 8 with heights from the ground. zmp_sense computes it with
+ * no per-foot division: only the sum is divided, by at least total_min_n.
  *
- * The ZMP does not exist without vertical load (flight, lift-off), so:
- * - a foot contributes only above foot_min_n: an unloaded sensor's offset
- *   or noise must not pull the ZMP, and a foot's own CoP needs a divisor
- *   bounded away from zero;
- * - the result is flagged valid only when the contributing load reaches
- *   total_min_n; otherwise x_m is a bounded placeholder (the midpoint of the
- *   ankles) that a consumer must not act on;
- * - a unilateral contact cannot put its CoP outside its sole, so each foot's
- *   moment term is saturated to keep its CoP within the sole extents plus
- *   cop_margin_m (flagged): a sensor fault then moves the ZMP at most to the
- *   edge of a foot instead of anywhere.
- * The weighted mean needs no per-foot division at all: the saturated moment
- * enters as fz * (offset of the CoP from the ankle), and only the final sum
- * is divided, by at least total_min_n.
- *
- * Every input is sanitized: a NaN drops the foot (flagged), an infinite or
- * huge value is clamped to the sensor/workspace range, so the output is
- * always finite and within the feet's soles.
+ * A foot counts only above foot_min_n, and the ZMP is valid only when the
+ * load reaches total_min_n: otherwise x_m is a bounded placeholder (the
+ * ankles' midpoint) a consumer must not act on. A foot's moment is held so
+ * that its CoP stays within its sole (flagged). A NaN drops the foot, a huge
+ * value is clamped (flagged): the output is always finite. zmp_band and
+ * zmp_relative judge it against the band around the supporting ankle.
  */
 #ifndef BIPED_CORE_ZMP_H
 #define BIPED_CORE_ZMP_H

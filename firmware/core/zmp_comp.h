@@ -1,42 +1,17 @@
 /* On-line ZMP compensator (the paper's Section 4, Eq. 8-13;
- * docs/firmware.md, "The ZMP compensator"): when the sensed ZMP leaves the safety band, a vertical base
- * acceleration that moves it back; when it is inside again, a cubic that
- * returns the base to its nominal height.
+ * docs/balance.md): when the sensed ZMP leaves the safety band, a vertical
+ * base acceleration that moves it back; when it is inside again, a cubic
+ * that returns the base to its nominal height.
  *
- * The compensator generates an offset to the nominal base trajectory in z:
- * dz, dz', dz''. The walking controller tracks z_nom + dz (base impedance,
- * Eq. 7), so the offset is what the paper calls the on-line trajectory.
- *
- * ACTIVE (ZMP outside the band on the toe side; the heel side too with
- * act_on_heel, else it is only watched): dz'' = K_gain e_acc, with e_acc in one of
- * two forms (zc_params_t.form):
- * - ZC_FORM_EQ12, the paper's Eq. 12 with only the base mass m0 and the
- *   swing-leg mass m_s (the gait's two-mass model, gait.h):
- *       e_acc = (x_b - x_zmp) [m_s (zs'' + g)(x0 - xs) + m_s xs'' zs + m0 x0'' z0]
- *               / (m0 (x_b - x0)(x_zmp - x0));
- * - ZC_FORM_FORCE, the same balance from the measured total vertical force
- *   F_z instead of the planned accelerations:
- *       e_acc = F_z (x_zmp - x_b) / (m0 (x_b - x0)).
- *   Raising F_z by m0 e_acc moves the ZMP from x_zmp to the boundary x_b
- *   for the same horizontal motion.
- * x_b is the boundary the ZMP crossed, x0 the base (all x relative to the
- * supporting ankle). Both forms are singular at x_b = x0 (and Eq. 12 at
- * x_zmp = x0): the denominators are floored in magnitude at
- * den_min_m, keeping their sign.
- *
- * Saturation, in this order: |dz''| <= zdd_max; the base's height range
- * [dz_min, dz_max]: dz'' is limited so that, braking at zdd_max, dz would
- * stop inside it; never unload the feet, F_z + m_total dz'' >= fz_min_n
- * (physics, so it wins over the range, which is then held hard); and
- * |dz''| <= zdd_max again.
- *
- * RETURN (the ZMP back inside): a cubic in time from (dz, dz') at the
- * moment of return to (0, 0) after return_s; its second derivative is
- * the offset acceleration. A ZMP that leaves the band again goes back to
- * ACTIVE from where the offset is.
- *
- * An undefined ZMP (no load) never activates the compensator; while
- * ACTIVE it counts as back inside.
+ * zc_step gives an offset to the nominal base trajectory in z (dz, dz',
+ * dz''), which the walking controller tracks with its base impedance: the
+ * paper's on-line trajectory. ACTIVE: dz'' = K_gain e_acc, e_acc from the
+ * paper's Eq. 12 (ZC_FORM_EQ12) or from the measured vertical force
+ * (ZC_FORM_FORCE, the default); its singular denominators are floored at
+ * den_min_m, keeping their sign. It is saturated so that the base stays in
+ * its height range and the feet keep fz_min_n of load. RETURN: a cubic
+ * from (dz, dz') to rest after return_s. An undefined ZMP never activates
+ * it. It builds in float or Q16.16 (qreal.h). Pure: structs in and out.
  */
 #ifndef BIPED_CORE_ZMP_COMP_H
 #define BIPED_CORE_ZMP_COMP_H
