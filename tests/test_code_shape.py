@@ -55,3 +55,24 @@ def test_the_period_has_no_other_home():
     hits = [f"{p.relative_to(ROOT)}: {line.strip()}" for p in SOURCES for line in p.read_text().splitlines()
             if re.search(r"dt_s\s*=\s*(R|QR_DT)\(0\.001f\)", line)]
     assert not hits, "\n".join(hits)
+
+
+C_HEADERS = [p for d in ("firmware", "protocol", "tools", "tests/bindings") for p in sorted((ROOT / d).rglob("*.h"))]
+
+
+def test_headers_have_a_prefixed_guard_extern_c_and_a_short_contract():
+    import re
+    bad = []
+    for path in C_HEADERS:
+        text = path.read_text()
+        name = path.relative_to(ROOT)
+        guard = re.search(r"^#ifndef (\w+)\n#define \1$", text, re.M)
+        if not guard or not guard.group(1).startswith("BIPED_"):
+            bad.append(f"{name}: its include guard is not BIPED_*")
+            continue
+        if 'extern "C"' not in text and path.parent.name != "bindings":
+            bad.append(f"{name}: no extern \"C\" for its C++ users")
+        contract = text[:guard.start()].rstrip("\n").count("\n") + 1
+        if contract > 20:
+            bad.append(f"{name}: a {contract}-line comment before its guard (20 at most)")
+    assert not bad, "\n".join(bad)

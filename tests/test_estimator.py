@@ -262,7 +262,7 @@ def test_zmp_bad_inputs_stay_bounded():
 
 
 def test_zmp_band_around_the_support_ankle():
-    band = 0.07   # the paper's 7 cm band, +-3.5 cm around the ankle (docs/firmware.md)
+    band = 0.07   # the paper's 7 cm band, +-3.5 cm around the ankle (docs/estimation.md)
     for x, side in ((0.0, est.BAND_INSIDE), (0.0349, est.BAND_INSIDE), (-0.0349, est.BAND_INSIDE),
                     (0.0351, est.BAND_AHEAD), (-0.0351, est.BAND_BEHIND), (0.2, est.BAND_AHEAD)):
         s, rel = est.zmp_band(1.0 + x, True, 1.0, band)

@@ -4,7 +4,7 @@ references that do not share its algorithm:
 - the LIPM (no swing mass) against the closed form x0 cosh(wt) + v0/w sinh(wt);
 - the GCIPM against a float64 RK4 integration of x'' = w^2 (x - p) + u(t),
   with u computed here from the planner's swing-leg mass point, and that
-  mass point against the lumping docs/firmware.md states (from the swing
+  mass point against the lumping docs/gait.md states (from the swing
   ankle and the footholds);
 - the two-mass ZMP of the plan, computed here, at the support ankle;
 - continuity by one-sided limits at every phase boundary, derivatives by

@@ -1,6 +1,6 @@
 """The paper's experiments (Section 5), in-process: the walk without a
 push, +15 N and +20 N at the base CoM from 1.8 s to 2.0 s, with and
-without the on-line ZMP compensator (docs/firmware.md).
+without the on-line ZMP compensator (docs/balance.md).
 
 - No push: the compensator never acts, so the walk with it on is the walk
   without it, to the byte of truth.csv.
@@ -20,7 +20,7 @@ from biped_hil import gait_metrics, paper, scenario, session
 DURATION_S = 6.0
 PUSH_END_S = 2.0
 TOE_M = 0.045                 # the supporting sole's CoP limit: toe 5 cm less the 5 mm margin
-RETURN_S = 0.3                # zc_params_default: the cubic's duration (docs/firmware.md)
+RETURN_S = 0.3                # zc_params_default: the cubic's duration (docs/balance.md)
 
 
 def _run(out, name, comp, duration=DURATION_S):

@@ -274,8 +274,8 @@ def test_modulation_softens_the_touchdown(ablation):
     override: the foot keeps tracking its swing reference into the pad,
     Eq. 4 in acceleration form with the sensed force), the first 150 ms
     after touchdown are measurably worse: a faster-changing load and a foot
-    that bounces back up. Both walks still finish (figures in
-    docs/firmware.md)."""
+    that bounces back up. Both walks still finish (docs/control.md, "The
+    ablation")."""
     on, off = ablation[True], ablation[False]
     assert not on["fell"] and on["steps"] >= 10
     assert on["touchdown_peak_force_rate_n_s"] * 1.5 < off["touchdown_peak_force_rate_n_s"]

@@ -101,7 +101,7 @@ def test_inside_the_band_it_stays_idle(lib):
 
 def test_heel_side_is_watched_not_acted_on_by_default(lib):
     """A ZMP past the heel side of the band: idle by default (the sweep's
-    pulls, docs/firmware.md), acted on (upwards, the base inside the ZMP)
+    pulls, docs/balance.md), acted on (upwards, the base inside the ZMP)
     with act_on_heel; the toe side is acted on either way."""
     watch, act = zc.Compensator(), zc.Compensator(heel=True)
     for _ in range(50):

@@ -24,10 +24,9 @@ void fw_config_default(fw_config_t *cfg)
     cfg->walk_settle_cycles = 300u;
     stand_params_default(&cfg->stand);
     gait_params_default(&cfg->gait);
-    /* The walk starts after walk_settle_cycles (0.3 s); a 0.7 s initial
-     * double support keeps the gait's single supports where the session
-     * clock expects them: SS_2 = 1.65-2.20 s of session time holds the
-     * paper's push window 1.8-2.0 s (docs/firmware.md, "The gait"). */
+    /* The walk starts after walk_settle_cycles; a shorter initial double
+     * support keeps the paper's push window inside the second single
+     * support in session time (docs/gait.md, "Schedule and numbers"). */
     cfg->gait.t_init_s = R(0.7f);
     gait_contact_default(&cfg->contact);
     /* A landing foot that the swing path sets down 2 mm into the pad
@@ -40,13 +39,12 @@ void fw_config_default(fw_config_t *cfg)
     sa_params_default(&cfg->step_adjust);
     est_params_default(&cfg->est);
     /* The estimator models what it can of the pad: its sink under load and
-     * the foot rocking on it (docs/firmware.md, the estimator's errors). */
+     * the foot rocking on it (docs/estimation.md). */
     cfg->est.pad_compliance_m_per_n = R(4.4e-5f);
     cfg->est.pivot_on_sole = 1;
-    /* Half the velocity from the integrated IMU: the pure kinematic
-     * velocity of a foot rocking on its pad carried a 150 Hz ripple into
-     * the base damping, which the walking controller's torques repeated
-     * at +-5 N.m; blended, the ripple is gone (docs/firmware.md). */
+    /* Half the velocity from the integrated IMU: the kinematic velocity of
+     * a foot rocking on its pad carries a ripple into the base damping
+     * that the torques repeat (docs/estimation.md, "Settings for walking"). */
     cfg->est.vel_blend = R(0.5f);
     cfg->est.dt_s = cfg->dt_s;
     zmp_params_default(&cfg->zmp, &cfg->walk.model);
@@ -607,7 +605,7 @@ static void perceive_and_plan(fw_app_t *app)
 
 /* The ZMP compensator, single support only: in a double support the ZMP
  * travels from the rear ankle to the front one by design, and a band
- * around either would call that a fault (docs/firmware.md). An offset in
+ * around either would call that a fault (docs/balance.md). An offset in
  * progress returns along its cubic. */
 static void compensate(fw_app_t *app, real_t support_x_m)
 {

@@ -8,10 +8,7 @@ void dcm_params_default(dcm_params_t *p)
     p->omega_rad_s = R(4.11f);
     /* The DCM error decays at (k - 1) w. With fixed footholds a hard push
      * is survived only with the CoP on the sole's edge from its first tens
-     * of milliseconds: the error grows at F / (m w) meanwhile, and the next
-     * support cannot take back more than its sole holds. k = 5 puts the CoP
-     * there at about 1 cm of error; lower gains reached it later and lost
-     * the paper's 15 N push a step after it (docs/firmware.md). */
+     * of milliseconds: a high gain puts it there (docs/balance.md). */
     p->gain = R(5.0f);
     /* 5 m/s: a 24 cm step crossed in about 50 ms, inside the double
      * support's 0.1 s; 2 m/s held the CoP back from the front foot that

@@ -53,11 +53,9 @@ void sa_params_default(sa_params_t *p)
     /* The DCM's velocity part carries the estimator's noise at a hard
      * landing, which the prediction multiplies by exp(w T): 20 ms. */
     p->filter_s = R(0.02f);
-    /* The plan sets a foot down 2 mm into the pad: the sole meets the pad
-     * about 60 ms before the planned end (docs/firmware.md, "The gait"),
-     * and from then on the CoP can brake on it. The capture point is
-     * predicted for that moment; predicted for the planned end, the
-     * landing overshot the braked DCM by centimetres. */
+    /* The plan sets a foot down into the pad, so the sole meets it before
+     * the planned end and the CoP can brake on it from then: the capture
+     * point is predicted for that moment (docs/gait.md). */
     p->touchdown_lead_s = R(0.06f);
     /* Landing sooner, with the gait's clock skipping ahead after it, is
      * what lets a hard push be caught: a step placed late but in time

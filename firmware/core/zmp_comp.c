@@ -8,12 +8,9 @@ void zc_params_default(zc_params_t *p)
     p->form = ZC_FORM_FORCE;
     p->k_gain = QR(3.0f);
     p->band_m = QR(0.07f);
-    /* The heel side is watched, not acted on. Measured with the sweep
-     * (docs/firmware.md): behind the heel the base of a pulled robot
-     * lingers on the same side of the ZMP for the whole single support,
-     * so the offset's acceleration and its braking at the range's end
-     * pay about the same, and the braking came last: acting on both
-     * sides cost 1-2 N of pull at 4 of 8 onsets and bought 1 N at 2. */
+    /* The heel side is watched, not acted on: behind the heel the offset's
+     * acceleration and its later braking pay about the same, and the
+     * braking comes last (docs/balance.md, "The heel side is watched"). */
     p->act_on_heel = 0;
     p->m0_kg = QR(13.0f);
     p->ms_kg = QR(3.0f);

@@ -50,7 +50,7 @@ GAIT_OPTIONS = {"step_length_m": "--step-length", "single_support_s": "--single-
                 "double_support_s": "--double-support", "base_height_m": "--base-height"}
 CONTROLLER_MODES = ("stand", "walk")
 # How the walking controller balances the base in x: the paper's impedance,
-# or the capture point's CoP law (beyond the paper; docs/firmware.md).
+# or the capture point's CoP law (beyond the paper; docs/balance.md).
 BALANCE_MODES = ("paper", "dcm")
 
 

@@ -36,7 +36,7 @@ from pathlib import Path
 from . import executor
 from .paths import INPROC_BIN
 
-# The gait (docs/firmware.md, "The gait"): single support 0.55 s, double
+# The gait (docs/gait.md, "Schedule and numbers"): single support 0.55 s, double
 # support 0.10 s, two steps to a cycle; the paper's onset is mid single support.
 GAIT_CYCLE_S = 1.30
 PAPER_ONSET_S = 1.8
