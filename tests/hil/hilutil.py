@@ -3,6 +3,8 @@ tests need to reach between them), talk to the bus with python-can."""
 import json
 import signal
 import subprocess
+import sys
+import threading
 import time
 from pathlib import Path
 
@@ -24,8 +26,11 @@ class Session:
             self.recorder = subprocess.Popen(["candump", "-L", "-r", str(CANDUMP_RCVBUF), iface], stdout=self.log)
             time.sleep(0.3)
         self.sim = subprocess.Popen([str(paths.SIM_BIN), "--iface", iface, "--out", str(out),
-                                     "--duration", str(duration_s), "--quiet"])
-        time.sleep(0.5)
+                                     "--duration", str(duration_s), "--quiet"], stderr=subprocess.PIPE, text=True)
+        # The node's first SYNC must find the plant listening: on a machine
+        # busy with another emulator the plant takes seconds to bind, and a
+        # boot SYNC repeats only after the node's feedback wait.
+        wait_ready(self.sim)
         self.fw = subprocess.Popen([str(paths.FW_BIN), "--iface", iface, "--duration", str(duration_s),
                                     "--stats", str(out / "fw.json"), "--quiet", *fw_args])
 
@@ -49,6 +54,20 @@ class Session:
         plant_path = self.out / "plant.json"
         plant = json.loads(plant_path.read_text()) if plant_path.exists() else None
         return fw, plant
+
+
+def wait_ready(proc: subprocess.Popen, timeout_s: float = 60.0) -> None:
+    """Waits until biped-sim says it is ready; its stderr goes on to ours."""
+    ready = threading.Event()
+
+    def forward():
+        for line in proc.stderr:
+            sys.stderr.write(line)
+            if "ready" in line:
+                ready.set()
+        ready.set()     # it ended: no need to wait out the timeout
+    threading.Thread(target=forward, daemon=True).start()
+    assert ready.wait(timeout_s) and proc.poll() is None, f"biped-sim did not start in {timeout_s} s"
 
 
 def open_bus(ids=None, iface="vcan0") -> can.BusABC:
