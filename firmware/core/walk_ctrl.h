@@ -1,84 +1,26 @@
-/* Walking controller of the paper (Sections 3-4, Eq. 4-7; docs/firmware.md,
- * "The walking controller"):
- * swing-leg impedance at the foot, supporting-leg torques that realise a
- * base-link impedance, and impedance modulation at touchdown.
+/* Walking controller (the paper's Sections 3-4, Eq. 4-7; docs/control.md):
+ * the supporting leg's torques realise a base impedance (Eq. 7), each free
+ * foot follows its own impedance (Eq. 4), and a foot that touches down is
+ * modulated: stiff damping, held on the pad, pressing with its load.
  *
- * One cycle, given the estimated state q, qd (fbd coordinates), the foot
- * sensors' wrenches and the gait reference:
+ * walk_ctrl_step, one cycle: the estimated state q, qd (fbd coordinates),
+ * the foot sensors' wrenches, the touchdown detectors, the gait reference
+ * with the legs' roles (walk_roles) and the ZMP compensator's z offset in;
+ * six saturated joint torques and the stages' figures (walk_out_t) out.
+ * Its stages, in order: the base's acceleration (Eq. 7, or the DCM law's
+ * x row with WALK_BALANCE_DCM), each leg's foot and joint accelerations,
+ * the supporting foot's wrench from the base rows of the inverse dynamics,
+ * that wrench held inside the sole, the torques, saturation.
  *
- * 1. Base (Eq. 7). The base acceleration the supporting leg must produce:
- *        a0 = a0_d - M0^-1 [B0 (v0 - v0_d) + K0 (x0 - x0_d)]
- *    per axis (x, z, pitch), the z reference offset by the ZMP
- *    compensator's dz, dz', dz'' (zmp_comp). With WALK_BALANCE_DCM the
- *    x row is the capture point's CoP law instead (dcm.h), its CoP range
- *    the feet on the ground.
- * 2. Free feet (Eq. 4). A leg that is not the supporting one (swinging,
- *    or accepting weight in double support) follows its foot impedance
- *        M_u (xdd - xdd_d) + B_u (xd - xd_d) + K_u (x - x_d) = f0 - f,
- *    f the force the foot applies to the ground (minus the sensor's
- *    ground-on-foot reading), f0 = (0, K_u t_pad - w, 0) while the pad is
- *    squeezed, w the vertical load the foot should carry. M_u = Lambda =
- *    (J_leg H_leg^-1 J_leg^T)^-1, the leg's own apparent inertia at the
- *    foot with the base's acceleration given, computed every cycle;
- *    B_u = Lambda D and K_u = Lambda Omega^2 with D and Omega^2 diagonal
- *    (D_ii = 2 zeta sqrt(K_ii / Lambda_ii), Omega_ii^2 = K_ii / Lambda_ii),
- *    so in the air
- *        xdd = xdd_d - D (xd - xd_d) - Omega^2 (x - x_d) + Lambda^-1 (f0 - f)
- *    and each axis answers a force along it as (Lambda_ii, B_ii, K_ii).
- *    With M_u = Lambda the measured f cancels exactly against Eq. 5's
- *    D_u h_u: no force loop through the stiff pad.
- *    On the ground (after a touchdown, with the modulation on) the foot
- *    cannot take that acceleration: it stays where it is and the leg
- *    presses with the force that balances the impedance, ground on foot =
- *    -(f0 - B_u (xd - xd_d) - K_u (x - x_d)), its vertical part never
- *    negative; an accepting foot adds its load's share of the supporting
- *    foot's horizontal force and moment (a point foot under half the
- *    weight would leave the other foot twice the ZMP's offset).
- *    The supporting foot's acceleration is zero: it stays where it is.
- * 3. Joint accelerations. Each leg's three joints move its foot (ankle x,
- *    z and foot pitch), so with the base acceleration fixed a leg's joint
- *    accelerations follow from its 3 x 3 Jacobian block:
- *        qdd_leg = J_leg^-1 (xdd_foot - Jdot qd - J_base a0)
- *    (the knee's bend keeps J_leg regular; its determinant is floored).
- * 4. Torques (Eq. 5-6 in floating-base form). Inverse dynamics of the
- *    whole robot with that qdd and the free feet's wrenches (measured in
- *    the air, pressed on the ground)
- *    leaves, in its three base rows, the wrench the supporting foot must
- *    take from the ground: J_c,base^T w_c = rows 0..2, J_c,base unit upper
- *    triangular, so w_c always exists. The joint torques are the other six
- *    rows minus J_c,joints^T w_c. This is Eq. 6: with the foot fixed the
- *    supporting leg is fully determined by the base motion, and the whole
- *    body's dynamics replaces the paper's partitioned H, G, D, Q, R, P.
- *    The ground can only push within the sole, so w_c's moment is limited
- *    to keep its centre of pressure inside the sole (less cop_margin_m);
- *    the base then falls behind its reference instead of the foot tipping.
- *    The supporting foot's pitch rate is damped at its ankle
- *    (support_pitch_damping_nms): on the pad the foot can rock.
- * 5. Every torque is saturated at tau_max_nm of its joint.
- *
- * Impedance modulation (the paper, Section 3): at the moment of contact of
- * a free foot its damping goes to zeta_contact (50) times critical on every
- * axis, capped at foot_damping_cap / T (the sampled loop's limit, well
- * below 50 x critical; docs/firmware.md), its desired vertical position to
- * z_c - t_pad and its desired vertical velocity and acceleration to zero,
- * regardless of the reference, and it presses as above. With modulation
- * off (the ablation) the foot keeps its swing damping and its reference,
- * in the air form with the sensed force; f0 is the same.
- *
- * Roles (walk_roles) come from the gait: in single support the support
- * leg is the supporting one and the other swings; in double support the
- * rear (previous support) leg stays the supporting one while the front
- * leg accepts the weight through w, ramped across the double support
- * (docs/firmware.md). In the initial double support the leg that swings
- * first hands its half of the weight over; in the final one and at rest
- * the closing leg takes half of it.
- *
- * Pure: parameters, state and inputs in, torques out; no division by a
- * state-dependent quantity without a floor.
+ * Parameters: WALK_PARAM_TABLE below, their one home. walk_state_t keeps
+ * what outlives a cycle (the modulation, the DCM law's last CoP).
+ * Pure: parameters, state and inputs in, torques out; every division by a
+ * state-dependent quantity is floored. WALK_FLAG_* say which guard acted.
  */
 #ifndef BIPED_CORE_WALK_CTRL_H
 #define BIPED_CORE_WALK_CTRL_H
 
+#include "core_util.h"
 #include "dcm.h"
 #include "fbd.h"
 #include "gait.h"
@@ -114,6 +56,46 @@ enum {
     WALK_FLAG_LOAD_SHIFTED = 1u << 7    /* moment or weight moved to the pressing foot ahead */
 };
 
+/* The parameter table: field, default, unit, range, reason. It is the one
+ * home of each number: walk_params_default sets the defaults from it,
+ * walk_params_clamp holds a configuration to its ranges, and the host's
+ * param-table program prints it for docs/parameters.md. R: a real, I: an
+ * int. The fields it does not list are derived (walk_params_default). */
+#define WALK_PARAM_TABLE(R, I)                                                                                  \
+    R(dt_s, CU_PERIOD_S, "s", 1e-4f, 0.1f, "the control period, for the damping cap")                           \
+    R(foot_stiffness[WALK_AX_X], 2000.0f, "N/m", 0.0f, 1e5f, "a free foot's K_u in x")                          \
+    R(foot_stiffness[WALK_AX_Z], 2000.0f, "N/m", 0.0f, 1e5f, "a free foot's K_u in z")                          \
+    R(foot_stiffness[WALK_AX_PITCH], 20.0f, "N.m/rad", 0.0f, 1e3f, "a free foot's K_u in pitch")                \
+    R(foot_zeta, 0.7f, "", 0.0f, 5.0f, "a free foot's damping ratio in the air")                                \
+    R(foot_zeta_contact, 50.0f, "", 0.0f, 100.0f, "after touchdown: the paper's impedance modulation")           \
+    R(foot_damping_cap, 0.1f, "1/T", 0.0f, 2.0f, "a double support's closed chain holds far less than dead beat (1)") \
+    R(support_pitch_damping_nms, 1.0f, "N.m.s/rad", 0.0f, 5.0f, "damps the supporting foot's rocking on the pad") \
+    I(relax_base_x, 1, "", 0, 1, "a sole that cannot carry the moment gives up base x, not the trunk's pitch")  \
+    R(touchdown_search_m_s, 0.30f, "m/s", 0.0f, 1.0f, "a foot due down that has not landed goes on down")      \
+    R(touchdown_search_max_m, 0.02f, "m", 0.0f, 0.05f, "... this far below its planned landing at most")        \
+    R(base_mass[WALK_AX_X], 11.3f, "kg", 1e-3f, 1e4f, "M0 in x: the robot's apparent inertia at the base")     \
+    R(base_mass[WALK_AX_Z], 12.4f, "kg", 1e-3f, 1e4f, "M0 in z (tests/test_walk.py derives both)")              \
+    R(base_mass[WALK_AX_PITCH], 0.108f, "kg.m2", 1e-3f, 1e4f, "M0 in pitch")                                    \
+    R(base_omega_rad_s[WALK_AX_X], 8.0f, "rad/s", 0.5f, 20.0f, "the base impedance's natural frequency in x: K0 = M0 w^2") \
+    R(base_omega_rad_s[WALK_AX_Z], 8.0f, "rad/s", 0.5f, 20.0f, "... in z")                                     \
+    R(base_omega_rad_s[WALK_AX_PITCH], 10.0f, "rad/s", 0.5f, 20.0f, "... in pitch")                            \
+    R(base_zeta, 1.0f, "", 0.1f, 5.0f, "the base impedance critically damped")                                  \
+    I(balance, WALK_BALANCE_PAPER, "", 0, 1, "the paper's base impedance, or the DCM law (WALK_BALANCE_*)")      \
+    R(dcm_cop_margin_m, 0.006f, "m", 0.0f, 0.05f, "the DCM law's CoP this far inside the sole")                 \
+    R(dcm_ds_margin_m, 0.010f, "m", 0.0f, 0.05f, "... with both feet down, where its CoP is the pendulum's")    \
+    I(modulation, 1, "", 0, 1, "the paper's impedance modulation; 0 is the ablation")                            \
+    R(touchdown_min_phase, 0.0f, "", 0.0f, 1.0f, "a contact before this fraction of a swing is a scuff")       \
+    R(pad_thickness_m, 0.01f, "m", 0.0f, 0.05f, "t_pad, the pad the sole presses into")                         \
+    R(tau_max_nm[JOINT_HIP], 60.0f, "N.m", 0.0f, 500.0f, "the hip drive's limit")                               \
+    R(tau_max_nm[JOINT_KNEE], 80.0f, "N.m", 0.0f, 500.0f, "the knee drive's limit")                             \
+    R(tau_max_nm[JOINT_ANKLE], 20.0f, "N.m", 0.0f, 500.0f, "the ankle drive's limit")                           \
+    R(cop_margin_m, 0.005f, "m", 0.0f, 0.05f, "the supporting foot's CoP this far inside its sole")             \
+    R(accept_cop_margin_m, 0.01f, "m", 0.0f, 0.05f, "a landing foot's CoP further in: its pad still settles")   \
+    I(load_shift, 1, "", 0, 1, "a sole that cannot brake hands moment, then weight, to the foot ahead")         \
+    R(load_shift_min_n, 10.0f, "N", 0.0f, 200.0f, "... leaving the supporting foot at least this")              \
+    R(load_shift_deadband_nm, 2.0f, "N.m", 0.0f, 20.0f, "... past twice the nominal walk's largest excess")     \
+    R(leg_det_min_m2, 0.005f, "m2", 1e-6f, 0.1f, "the floor of |det J_leg|: a straight knee is not solved")
+
 typedef struct {
     robot_model_t model;
     real_t dt_s;                 /* control period, for the damping cap */
@@ -134,8 +116,9 @@ typedef struct {
     /* 1: when the sole limit binds, the base's x acceleration gives way
      * (the trunk keeps its pitch); 0: the moment is clipped. */
     int relax_base_x;    /* 0..1 per cycle: the accepting foot's moment share's low pass */
-    /* Base impedance (M0, K0 per axis). */
+    /* Base impedance (M0, K0 per axis); K0 = M0 omega^2 by default. */
     real_t base_mass[WALK_NAX], base_stiffness[WALK_NAX];
+    real_t base_omega_rad_s[WALK_NAX];
     real_t base_zeta;
     int balance;                 /* WALK_BALANCE_* */
     dcm_params_t dcm;            /* WALK_BALANCE_DCM; omega from the gait plan */
@@ -197,6 +180,8 @@ typedef struct {
 } walk_out_t;
 
 void walk_params_default(walk_params_t *p);
+/* Each field of the table within its range; returns 1 if one was clamped. */
+unsigned walk_params_clamp(walk_params_t *p);
 void walk_state_reset(walk_state_t *s);
 
 /* The roles of the legs at this point of the gait, and the accepting leg's
