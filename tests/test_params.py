@@ -32,7 +32,8 @@ def _tables() -> dict:
 
 def _struct_fields(header: str, type_name: str) -> set[str]:
     text = (ROOT / header).read_text()
-    body = re.search(r"typedef struct \{(.*?)\} " + type_name + ";", text, re.S).group(1)
+    end = text.index("} " + type_name + ";")
+    body = text[text.rindex("typedef struct {", 0, end) + len("typedef struct {"):end]
     body = re.sub(r"/\*.*?\*/", "", body, flags=re.S)
     fields = set()
     for decl in body.split(";"):

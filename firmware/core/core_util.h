@@ -1,5 +1,6 @@
 /* What every core module shares: the control period, the other leg, the
- * NaN test and the clamp that reports it clamped (prefix cu_).
+ * NaN test, the clamp that reports it clamped, and the loop that holds a
+ * parameter struct to its table's ranges (prefix cu_).
  *
  * The period is the SYNC's cycle time in protocol/biped.dbc; the core
  * includes no protocol header, so it carries the figure here, and
@@ -8,6 +9,8 @@
  */
 #ifndef BIPED_CORE_CORE_UTIL_H
 #define BIPED_CORE_CORE_UTIL_H
+
+#include <stddef.h>
 
 #include "real.h"
 #include "robot_model.h"
@@ -49,6 +52,26 @@ static inline int cu_clamp_int(int x, int lo, int hi, unsigned *flags)
     }
     return c;
 }
+
+/* A parameter table's range rows, built from the table with offsetof: one
+ * loop clamps every field, where an unrolled clamp per field would cost
+ * the MCU's flash several times over. */
+typedef struct {
+    unsigned short offset;
+    real_t lo, hi;
+} cu_real_range_t;
+
+typedef struct {
+    unsigned short offset;
+    int lo, hi;
+} cu_int_range_t;
+
+#define CU_COUNT(array) ((int)(sizeof(array) / sizeof((array)[0])))
+
+/* Every listed field of *params held within its range (NaN read as 0);
+ * returns flag when any field changed, else 0. */
+unsigned cu_clamp_ranges(void *params, const cu_real_range_t *reals, int n_reals, const cu_int_range_t *ints,
+                         int n_ints, unsigned flag);
 
 #ifdef __cplusplus
 }

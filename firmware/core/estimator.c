@@ -27,15 +27,19 @@ void est_params_default(est_params_t *p)
     robot_model_default(&p->model);
 }
 
+#define EST_RANGE_R(field, def, unit, lo, hi, why) {offsetof(est_params_t, field), R(lo), R(hi)},
+#define EST_RANGE_I(field, def, unit, lo, hi, why) {offsetof(est_params_t, field), lo, hi},
+#define EST_SKIP(field, def, unit, lo, hi, why)
+static const cu_real_range_t est_real_ranges[] = {EST_PARAM_TABLE(EST_RANGE_R, EST_SKIP)};
+static const cu_int_range_t est_int_ranges[] = {EST_PARAM_TABLE(EST_SKIP, EST_RANGE_I)};
+#undef EST_RANGE_R
+#undef EST_RANGE_I
+#undef EST_SKIP
+
 unsigned est_params_clamp(est_params_t *p)
 {
-    unsigned clamped = 0u;
-#define EST_CLAMP_R(field, def, unit, lo, hi, why) p->field = cu_clamp_flag(p->field, R(lo), R(hi), &clamped, 1u);
-#define EST_CLAMP_I(field, def, unit, lo, hi, why) p->field = cu_clamp_int(p->field, lo, hi, &clamped);
-    EST_PARAM_TABLE(EST_CLAMP_R, EST_CLAMP_I)
-#undef EST_CLAMP_R
-#undef EST_CLAMP_I
-    return clamped;
+    return cu_clamp_ranges(p, est_real_ranges, CU_COUNT(est_real_ranges), est_int_ranges, CU_COUNT(est_int_ranges),
+                           1u);
 }
 
 typedef struct {

@@ -66,15 +66,6 @@ static real_t clampf(real_t x, real_t lo, real_t hi, unsigned *flags)
     return cu_clamp_flag(x, lo, hi, flags, GAIT_PLAN_CLAMPED);
 }
 
-static int clampi(int x, int lo, int hi, unsigned *flags)
-{
-    const int c = x < lo ? lo : (x > hi ? hi : x);
-    if (c != x) {
-        *flags |= GAIT_PLAN_CLAMPED;
-    }
-    return c;
-}
-
 /* ------------------------------------------------------------ polynomials */
 
 /* out = a * b; na + nb - 1 coefficients. */
@@ -311,18 +302,26 @@ real_t gait_ss_start_s(const gait_plan_t *plan, int k)
 /* The parameters within the table's ranges, in its order; flags what was
  * clamped. A landing is never planned deeper than the pad. The placement
  * fields are gait_plan_place's to bound. */
+#define GAIT_RANGE_R(field, def, unit, lo, hi, why) {offsetof(gait_params_t, field), R(lo), R(hi)},
+#define GAIT_RANGE_I(field, def, unit, lo, hi, why) {offsetof(gait_params_t, field), lo, hi},
+#define GAIT_RANGE_D(field, unit, lo, hi, why) {offsetof(gait_params_t, field), R(lo), R(hi)},
+#define GAIT_SKIP(field, def, unit, lo, hi, why)
+#define GAIT_SKIP_D(field, unit, lo, hi, why)
+#define GAIT_PLACED(field, def, unit, why)
+static const cu_real_range_t gait_real_ranges[] = {
+    GAIT_PARAM_TABLE(GAIT_RANGE_R, GAIT_SKIP, GAIT_RANGE_D, GAIT_PLACED)};
+static const cu_int_range_t gait_int_ranges[] = {GAIT_PARAM_TABLE(GAIT_SKIP, GAIT_RANGE_I, GAIT_SKIP_D, GAIT_PLACED)};
+#undef GAIT_RANGE_R
+#undef GAIT_RANGE_I
+#undef GAIT_RANGE_D
+#undef GAIT_SKIP
+#undef GAIT_SKIP_D
+#undef GAIT_PLACED
+
 static unsigned clamp_params(gait_params_t *p)
 {
-    unsigned flags = 0;
-#define GAIT_CLAMP_R(field, def, unit, lo, hi, why) p->field = clampf(p->field, R(lo), R(hi), &flags);
-#define GAIT_CLAMP_I(field, def, unit, lo, hi, why) p->field = clampi(p->field, lo, hi, &flags);
-#define GAIT_CLAMP_D(field, unit, lo, hi, why) p->field = clampf(p->field, R(lo), R(hi), &flags);
-#define GAIT_PLACED(field, def, unit, why)
-    GAIT_PARAM_TABLE(GAIT_CLAMP_R, GAIT_CLAMP_I, GAIT_CLAMP_D, GAIT_PLACED)
-#undef GAIT_CLAMP_R
-#undef GAIT_CLAMP_I
-#undef GAIT_CLAMP_D
-#undef GAIT_PLACED
+    unsigned flags = cu_clamp_ranges(p, gait_real_ranges, CU_COUNT(gait_real_ranges), gait_int_ranges,
+                                     CU_COUNT(gait_int_ranges), GAIT_PLAN_CLAMPED);
     p->touchdown_depth_m = clampf(p->touchdown_depth_m, R(0.0f), p->pad_thickness_m, &flags);
     return flags;
 }

@@ -24,15 +24,19 @@ void walk_params_default(walk_params_t *p)
     p->weight_n = total_kg * m->gravity_m_s2;
 }
 
+#define WALK_RANGE_R(field, def, unit, lo, hi, why) {offsetof(walk_params_t, field), R(lo), R(hi)},
+#define WALK_RANGE_I(field, def, unit, lo, hi, why) {offsetof(walk_params_t, field), lo, hi},
+#define WALK_SKIP(field, def, unit, lo, hi, why)
+static const cu_real_range_t walk_real_ranges[] = {WALK_PARAM_TABLE(WALK_RANGE_R, WALK_SKIP)};
+static const cu_int_range_t walk_int_ranges[] = {WALK_PARAM_TABLE(WALK_SKIP, WALK_RANGE_I)};
+#undef WALK_RANGE_R
+#undef WALK_RANGE_I
+#undef WALK_SKIP
+
 unsigned walk_params_clamp(walk_params_t *p)
 {
-    unsigned clamped = 0u;
-#define WALK_CLAMP_R(field, def, unit, lo, hi, why) p->field = cu_clamp_flag(p->field, R(lo), R(hi), &clamped, 1u);
-#define WALK_CLAMP_I(field, def, unit, lo, hi, why) p->field = cu_clamp_int(p->field, lo, hi, &clamped);
-    WALK_PARAM_TABLE(WALK_CLAMP_R, WALK_CLAMP_I)
-#undef WALK_CLAMP_R
-#undef WALK_CLAMP_I
-    return clamped;
+    return cu_clamp_ranges(p, walk_real_ranges, CU_COUNT(walk_real_ranges), walk_int_ranges,
+                           CU_COUNT(walk_int_ranges), 1u);
 }
 
 void walk_state_reset(walk_state_t *s)

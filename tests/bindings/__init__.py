@@ -19,7 +19,7 @@ from biped_hil import paths
 F32P = ctypes.POINTER(ctypes.c_float)
 I32P = ctypes.POINTER(ctypes.c_int)
 _LIBS: dict[bool, ctypes.CDLL] = {}
-_CHECKED: set[tuple[int, str]] = set()
+_CHECKED: set[tuple] = set()
 
 
 class AbiMismatch(RuntimeError):
@@ -39,7 +39,8 @@ def lib(q16: bool = False) -> ctypes.CDLL:
 def check_abi(L: ctypes.CDLL, prefix: str, lengths: dict[str, int]) -> ctypes.CDLL:
     """Raises AbiMismatch unless the shim's PREFIX_abi gives each length
     (checked once per library and shim); returns L."""
-    if (id(L), prefix) in _CHECKED:
+    key = (id(L), prefix, tuple(sorted(lengths.items())))
+    if key in _CHECKED:
         return L
     abi = getattr(L, f"{prefix}_abi")
     abi.restype = ctypes.c_int
@@ -49,7 +50,7 @@ def check_abi(L: ctypes.CDLL, prefix: str, lengths: dict[str, int]) -> ctypes.CD
         detail = ", ".join(f"{name}: Python {py}, C {c}" + (" (unknown to C)" if c < 0 else "")
                            for name, (py, c) in wrong.items())
         raise AbiMismatch(f"{prefix}: the bindings disagree with their shim on {detail}")
-    _CHECKED.add((id(L), prefix))
+    _CHECKED.add(key)
     return L
 
 

@@ -85,7 +85,7 @@ class Stepper:
         adj = zeros(len(REF))
         st = zeros(len(SA_STATE))
         base = floats([base_x, base_xd, float(contact[0]), float(contact[1])])
-        lib().sa_shim_step(self.ptr(_p), self._state, self._plan, ctypes.c_float(t_s),
+        lib().sa_shim_step(ptr(self._p), self._state, self._plan, ctypes.c_float(t_s),
                            ptr(base), ptr(nom), ptr(adj),
                            ptr(st))
         return dict(zip(REF, nom.astype(float))), dict(zip(REF, adj.astype(float))), \
