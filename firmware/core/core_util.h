@@ -73,6 +73,10 @@ typedef struct {
 unsigned cu_clamp_ranges(void *params, const cu_real_range_t *reals, int n_reals, const cu_int_range_t *ints,
                          int n_ints, unsigned flag);
 
+/* The row of the field at offset, or NULL: a CLI or a command that sets a
+ * parameter checks its value against the table, not a copy of its range. */
+const cu_real_range_t *cu_real_range_of(const cu_real_range_t *reals, int n_reals, size_t offset);
+
 #ifdef __cplusplus
 }
 #endif

@@ -30,15 +30,17 @@ void est_params_default(est_params_t *p)
 #define EST_RANGE_R(field, def, unit, lo, hi, why) {offsetof(est_params_t, field), R(lo), R(hi)},
 #define EST_RANGE_I(field, def, unit, lo, hi, why) {offsetof(est_params_t, field), lo, hi},
 #define EST_SKIP(field, def, unit, lo, hi, why)
-static const cu_real_range_t est_real_ranges[] = {EST_PARAM_TABLE(EST_RANGE_R, EST_SKIP)};
-static const cu_int_range_t est_int_ranges[] = {EST_PARAM_TABLE(EST_SKIP, EST_RANGE_I)};
+const cu_real_range_t est_real_ranges[] = {EST_PARAM_TABLE(EST_RANGE_R, EST_SKIP)};
+const cu_int_range_t est_int_ranges[] = {EST_PARAM_TABLE(EST_SKIP, EST_RANGE_I)};
+const int est_real_range_count = CU_COUNT(est_real_ranges);
+const int est_int_range_count = CU_COUNT(est_int_ranges);
 #undef EST_RANGE_R
 #undef EST_RANGE_I
 #undef EST_SKIP
 
 unsigned est_params_clamp(est_params_t *p)
 {
-    return cu_clamp_ranges(p, est_real_ranges, CU_COUNT(est_real_ranges), est_int_ranges, CU_COUNT(est_int_ranges),
+    return cu_clamp_ranges(p, est_real_ranges, est_real_range_count, est_int_ranges, est_int_range_count,
                            1u);
 }
 

@@ -109,6 +109,11 @@ typedef struct {
 } est_t;
 
 void est_params_default(est_params_t *p);
+/* The table's ranges as rows (core_util.h), for cu_real_range_of. */
+extern const cu_real_range_t est_real_ranges[];
+extern const cu_int_range_t est_int_ranges[];
+extern const int est_real_range_count, est_int_range_count;
+
 /* Each field of the table within its range (NaN read as 0); returns 1 if
  * one was clamped. */
 unsigned est_params_clamp(est_params_t *p);

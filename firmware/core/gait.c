@@ -308,9 +308,11 @@ real_t gait_ss_start_s(const gait_plan_t *plan, int k)
 #define GAIT_SKIP(field, def, unit, lo, hi, why)
 #define GAIT_SKIP_D(field, unit, lo, hi, why)
 #define GAIT_PLACED(field, def, unit, why)
-static const cu_real_range_t gait_real_ranges[] = {
+const cu_real_range_t gait_real_ranges[] = {
     GAIT_PARAM_TABLE(GAIT_RANGE_R, GAIT_SKIP, GAIT_RANGE_D, GAIT_PLACED)};
-static const cu_int_range_t gait_int_ranges[] = {GAIT_PARAM_TABLE(GAIT_SKIP, GAIT_RANGE_I, GAIT_SKIP_D, GAIT_PLACED)};
+const cu_int_range_t gait_int_ranges[] = {GAIT_PARAM_TABLE(GAIT_SKIP, GAIT_RANGE_I, GAIT_SKIP_D, GAIT_PLACED)};
+const int gait_real_range_count = CU_COUNT(gait_real_ranges);
+const int gait_int_range_count = CU_COUNT(gait_int_ranges);
 #undef GAIT_RANGE_R
 #undef GAIT_RANGE_I
 #undef GAIT_RANGE_D
@@ -320,8 +322,8 @@ static const cu_int_range_t gait_int_ranges[] = {GAIT_PARAM_TABLE(GAIT_SKIP, GAI
 
 static unsigned clamp_params(gait_params_t *p)
 {
-    unsigned flags = cu_clamp_ranges(p, gait_real_ranges, CU_COUNT(gait_real_ranges), gait_int_ranges,
-                                     CU_COUNT(gait_int_ranges), GAIT_PLAN_CLAMPED);
+    unsigned flags = cu_clamp_ranges(p, gait_real_ranges, gait_real_range_count, gait_int_ranges,
+                                     gait_int_range_count, GAIT_PLAN_CLAMPED);
     p->touchdown_depth_m = clampf(p->touchdown_depth_m, R(0.0f), p->pad_thickness_m, &flags);
     return flags;
 }

@@ -20,6 +20,7 @@
 #ifndef BIPED_CORE_GAIT_H
 #define BIPED_CORE_GAIT_H
 
+#include "core_util.h"
 #include "robot_model.h"
 
 #ifdef __cplusplus
@@ -162,6 +163,11 @@ typedef struct {
     real_t swing_com_xdd_m_s2, swing_com_zdd_m_s2;
     real_t u_m_s2;
 } gait_ref_t;
+
+/* The table's ranges as rows (core_util.h), for cu_real_range_of. */
+extern const cu_real_range_t gait_real_ranges[];
+extern const cu_int_range_t gait_int_ranges[];
+extern const int gait_real_range_count, gait_int_range_count;
 
 void gait_params_default(gait_params_t *p);
 /* Solves the plan; 0, or GAIT_PLAN_* bits. A singular boundary solve

@@ -27,16 +27,18 @@ void walk_params_default(walk_params_t *p)
 #define WALK_RANGE_R(field, def, unit, lo, hi, why) {offsetof(walk_params_t, field), R(lo), R(hi)},
 #define WALK_RANGE_I(field, def, unit, lo, hi, why) {offsetof(walk_params_t, field), lo, hi},
 #define WALK_SKIP(field, def, unit, lo, hi, why)
-static const cu_real_range_t walk_real_ranges[] = {WALK_PARAM_TABLE(WALK_RANGE_R, WALK_SKIP)};
-static const cu_int_range_t walk_int_ranges[] = {WALK_PARAM_TABLE(WALK_SKIP, WALK_RANGE_I)};
+const cu_real_range_t walk_real_ranges[] = {WALK_PARAM_TABLE(WALK_RANGE_R, WALK_SKIP)};
+const cu_int_range_t walk_int_ranges[] = {WALK_PARAM_TABLE(WALK_SKIP, WALK_RANGE_I)};
+const int walk_real_range_count = CU_COUNT(walk_real_ranges);
+const int walk_int_range_count = CU_COUNT(walk_int_ranges);
 #undef WALK_RANGE_R
 #undef WALK_RANGE_I
 #undef WALK_SKIP
 
 unsigned walk_params_clamp(walk_params_t *p)
 {
-    return cu_clamp_ranges(p, walk_real_ranges, CU_COUNT(walk_real_ranges), walk_int_ranges,
-                           CU_COUNT(walk_int_ranges), 1u);
+    return cu_clamp_ranges(p, walk_real_ranges, walk_real_range_count, walk_int_ranges,
+                           walk_int_range_count, 1u);
 }
 
 void walk_state_reset(walk_state_t *s)

@@ -180,6 +180,11 @@ typedef struct {
 } walk_out_t;
 
 void walk_params_default(walk_params_t *p);
+/* The table's ranges as rows (core_util.h), for cu_real_range_of. */
+extern const cu_real_range_t walk_real_ranges[];
+extern const cu_int_range_t walk_int_ranges[];
+extern const int walk_real_range_count, walk_int_range_count;
+
 /* Each field of the table within its range; returns 1 if one was clamped. */
 unsigned walk_params_clamp(walk_params_t *p);
 void walk_state_reset(walk_state_t *s);
