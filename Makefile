@@ -170,10 +170,10 @@ $(BUILD)/obj/tools/bench/walk_cost.o: tools/bench/walk_cost.c $(GEN)/biped.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
 
-# The core's parameter tables as Markdown (make params: build/params.md).
-$(BUILD)/param-table: $(BUILD)/obj/tools/param_table.o $(CORE_OBJ)
+# The parameter tables as Markdown (make params: build/params.md).
+$(BUILD)/param-table: $(BUILD)/obj/tools/param_table.o $(CORE_OBJ) $(APP_OBJ) $(PROTO_OBJ)
 	$(CC) -o $@ $^ -lm
-$(BUILD)/obj/tools/param_table.o: tools/param_table.c
+$(BUILD)/obj/tools/param_table.o: tools/param_table.c $(GEN)/biped.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
 

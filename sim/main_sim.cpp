@@ -54,10 +54,9 @@ public:
                    " mtu 72' ('make vcan' does it)";
         }
         const int on = 1;
-        // In real-time mode a plant slower than the 1 kHz cycle (the
-        // emulated VM) builds a backlog; a deep queue keeps it from dropping
-        // the SYNCs that end the session. FORCE works as root, else the
-        // plain option is capped by net.core.rmem_max.
+        // In real time a plant slower than the cycle (the emulated VM) builds a
+        // backlog; a deep queue keeps it from dropping the SYNCs that end the
+        // session. FORCE works as root, else net.core.rmem_max caps the option.
         const int rcvbuf = 8 << 20;
         if (setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof(rcvbuf)) < 0) {
             setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof(rcvbuf));

@@ -45,10 +45,9 @@ def test_a_pushed_robot_steps_where_it_planned_and_walks_on(tmp_path, built):
     k_ds = next(k for k in range(int(1.8 / 0.001), len(trace)) if trace["segment"][k] == 2)
     planned = float(trace["step_delta"][k_ds - 1])
     assert planned > 0.1
-    # The landed (left) foot settled on its pad 0.1 s after the landing,
-    # against the support (right) foot as it stood at the landing (a long
-    # step lifts it at once), both against the unpushed walk's feet at the
-    # end of its own double support (planned 2.2..2.3 s).
+    # The landed (left) foot settled 0.1 s after landing, against the support
+    # foot at the landing (a long step lifts it at once), both against the
+    # unpushed walk's feet at the end of its own double support.
     after, nominal_k = k_ds + 100, int(round(2.3 / 0.001))
     moved = (pushed["foot_l_x"][after] - nominal["foot_l_x"][nominal_k]) - \
             (pushed["foot_r_x"][k_ds - 1] - nominal["foot_r_x"][nominal_k])

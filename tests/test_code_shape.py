@@ -1,6 +1,8 @@
 """The code's shape: no function in firmware/ or sim/ over 80 lines, the
-parameter tables aside. A longer function hides stages that want names
-(walk_ctrl_step is the model: a sequence of named stage functions)."""
+parameter tables aside (a longer function hides stages that want names;
+walk_ctrl_step is the model: a sequence of named stage functions), code
+comments of three lines at most, headers with a short contract, and no
+reference to a document the repository does not hold."""
 from pathlib import Path
 
 import lizard
@@ -11,9 +13,8 @@ SOURCES = [p for d in ("firmware", "sim") for p in sorted((ROOT / d).rglob("*"))
            if p.suffix in (".c", ".h", ".cpp", ".hpp")]
 # Tables of values, one line per parameter with its reason: long by nature,
 # and split they would read worse.
-PARAMETER_TABLES = {
-    "walk_params_default",
-}
+# None is left: the defaults are set from the modules' table macros.
+PARAMETER_TABLES: set[str] = set()
 
 
 def functions():
@@ -76,3 +77,72 @@ def test_headers_have_a_prefixed_guard_extern_c_and_a_short_contract():
         if contract > 20:
             bad.append(f"{name}: a {contract}-line comment before its guard (20 at most)")
     assert not bad, "\n".join(bad)
+
+
+COMMENTED = [p for d in ("firmware", "sim", "protocol", "tools", "tests/bindings") for p in sorted((ROOT / d).rglob("*"))
+             if p.suffix in (".c", ".h", ".cpp", ".hpp")]
+MAX_COMMENT_LINES = 3
+
+
+def comment_blocks(text: str):
+    """(first line, lines) of each comment block after the file's first
+    (its contract): a /* */ comment, or a run of // lines."""
+    import re
+    blocks = []
+    for m in re.finditer(r"/\*.*?\*/", text, re.S):
+        blocks.append((text.count("\n", 0, m.start()) + 1, m.group(0).count("\n") + 1, m.start()))
+    run = []
+    for i, line in enumerate(text.splitlines() + [""], 1):
+        if line.strip().startswith("//"):
+            run.append(i)
+        elif run:
+            blocks.append((run[0], len(run), sum(len(x) + 1 for x in text.splitlines()[:run[0] - 1])))
+            run = []
+    blocks.sort(key=lambda b: b[2])
+    if blocks and not re.sub(r"#pragma once|\s", "", text[:blocks[0][2]]):
+        blocks = blocks[1:]
+    return [(line, n) for line, n, _ in blocks]
+
+
+def test_code_comments_are_three_lines_at_most():
+    """A comment gives the reason in a few lines; a longer argument is
+    design and belongs in docs/."""
+    long = [f"{p.relative_to(ROOT)}:{line} ({n} lines)" for p in COMMENTED
+            for line, n in comment_blocks(p.read_text()) if n > MAX_COMMENT_LINES]
+    assert not long, "shorten these comments (or move the argument to docs/):\n" + "\n".join(long)
+
+
+def test_no_reference_outside_the_repository():
+    """The repository stands alone: no design document, issue or shared
+    folder of the team's is cited in code or docs."""
+    import re
+    texts = [p for p in sorted(ROOT.rglob("*")) if p.is_file() and p.suffix in
+             (".c", ".h", ".cpp", ".hpp", ".py", ".md", ".toml", ".sh", ".dbc") or p.name == "Makefile"]
+    texts = [p for p in texts if not any(part in (".git", ".venv", "build", "out") for part in p.relative_to(ROOT).parts)]
+    pattern = re.compile(r"DESIGN(\.md)?\s*(§|section)|\bissue\s*#?\d+|\.\./shared")
+    hits = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in texts for m in pattern.finditer(p.read_text(errors="replace"))]
+    hits = [h for h in hits if "test_code_shape.py" not in h]
+    assert not hits, "\n".join(hits)
+
+
+def test_python_comments_are_three_lines_at_most():
+    runs = []
+    for p in [p for d in ("tools", "tests") for p in sorted((ROOT / d).rglob("*.py"))]:
+        run = []
+        for i, line in enumerate(p.read_text().splitlines() + [""], 1):
+            if line.strip().startswith("#") and not line.startswith("#!"):
+                run.append(i)
+                continue
+            if len(run) > MAX_COMMENT_LINES:
+                runs.append(f"{p.relative_to(ROOT)}:{run[0]} ({len(run)} lines)")
+            run = []
+    assert not runs, "shorten these comments (or move the argument to docs/):\n" + "\n".join(runs)
+
+
+MAX_DOC_LINES = 300
+
+
+def test_each_design_doc_reads_in_one_sitting():
+    long = [f"{p.relative_to(ROOT)} ({n} lines)" for p in sorted((ROOT / "docs").glob("*.md"))
+            if (n := len(p.read_text().splitlines())) > MAX_DOC_LINES]
+    assert not long, f"over {MAX_DOC_LINES} lines, split or tighten:\n" + "\n".join(long)

@@ -290,10 +290,9 @@ def test_derivatives_are_derivatives_and_bounded(plan, walk):
     t = r["t"]          # the float32 times the planner saw (9.5e-7 s apart from nominal at 8 s)
     h2 = t[2:] - t[:-2]
     seg = r["segment"]
-    # away from phase changes; across them the jerk steps (up to 86 m/s^3
-    # where a swing starts) and a central difference of the velocity is off
-    # by jerk * dt / 4, and test_base_is_continuous_across_every_boundary
-    # judges them instead
+    # away from phase changes: across them the jerk steps and a central
+    # difference is off by jerk * dt / 4
+    # (test_base_is_continuous_across_every_boundary judges them)
     smooth = (seg[2:] == seg[:-2]) & (seg[1:-1] == seg[:-2])
     worst_v = worst_a = 0.0
     for pre in ("base_", "foot_l_", "foot_r_"):

@@ -9,18 +9,37 @@ from biped_hil.paths import BUILD, ROOT
 # The fields a module's *_params_default derives from its table, or takes
 # from another module's own defaults.
 DERIVED = {"walk_ctrl": {"model", "dcm", "base_stiffness", "contact_z_m", "weight_n"}, "gait": set(),
-           "estimator": {"model"}}
+           "gait_contact": set(), "estimator": {"model"}, "zmp": set(), "stand_ctrl": {"model", "q_ref_rad"},
+           "dcm": set(), "step_adjust": set(), "zmp_comp": set(),
+           # the node's modules' own parameters, and what is not a number
+           "fw_app": {"autostart", "start_state", "dt_s", "stand", "gait", "contact", "walk", "step_adjust", "est",
+                      "zmp", "comp"}}
+# fw_config_t's member -> the module whose table holds its fields.
+MEMBERS = {"gait": "gait", "contact": "gait_contact", "est": "estimator", "walk": "walk_ctrl", "stand": "stand_ctrl",
+           "step_adjust": "step_adjust", "zmp": "zmp", "comp": "zmp_comp"}
 HEADERS = {"walk_ctrl": ("firmware/core/walk_ctrl.h", "walk_params_t"),
            "gait": ("firmware/core/gait.h", "gait_params_t"),
-           "estimator": ("firmware/core/estimator.h", "est_params_t")}
+           "gait_contact": ("firmware/core/gait.h", "gait_contact_params_t"),
+           "estimator": ("firmware/core/estimator.h", "est_params_t"),
+           "zmp": ("firmware/core/zmp.h", "zmp_params_t"),
+           "stand_ctrl": ("firmware/core/stand_ctrl.h", "stand_params_t"),
+           "dcm": ("firmware/core/dcm.h", "dcm_params_t"),
+           "step_adjust": ("firmware/core/step_adjust.h", "sa_params_t"),
+           "zmp_comp": ("firmware/core/zmp_comp.h", "zc_params_t"),
+           "fw_app": ("firmware/app/fw_app.h", "fw_config_t")}
+
+
+def _param_table() -> str:
+    return subprocess.run([str(BUILD / "param-table")], capture_output=True, text=True, check=True).stdout
 
 
 def _tables() -> dict:
     """{module: {field: [(default, lo, hi, why)]}}; a placed field's range is None."""
-    out = subprocess.run([str(BUILD / "param-table")], capture_output=True, text=True, check=True).stdout
     tables, rows = {}, None
-    for line in out.splitlines():
-        if line.startswith("## "):
+    for line in _param_table().splitlines():
+        if line.startswith("## The node's settings"):
+            rows = None
+        elif line.startswith("## "):
             rows = tables.setdefault(re.search(r"`(\w+)`", line).group(1), {})
         m = re.match(r"\| `(\w+)(?:\[\w+\])?` \| ([^|]+) \| [^|]* \| ([^|]+) \| (.+) \|$", line)
         if m and rows is not None:
@@ -65,3 +84,35 @@ def test_every_default_lies_in_its_range_with_a_reason(built):
 def test_param_table_refuses_arguments(built):
     r = subprocess.run([str(BUILD / "param-table"), "--bogus"], capture_output=True, text=True)
     assert r.returncode == 2 and "usage: param-table" in r.stderr
+
+
+# The node's numeric options and the table rows they set: an option's
+# range may narrow its row's (the base height to what the legs reach with
+# the knee bent, the touchdown depth to inside the pad), never widen it.
+OPTIONS = {"--steps": ("gait", "n_steps"), "--touchdown-depth": ("gait", "touchdown_depth_m"),
+           "--step-length": ("gait", "step_len_m"), "--single-support": ("gait", "t_ss_s"),
+           "--double-support": ("gait", "t_ds_s"), "--base-height": ("gait", "base_z_m"),
+           "--base-omega-x": ("walk_ctrl", "base_omega_rad_s"), "--base-zeta": ("walk_ctrl", "base_zeta"),
+           "--dcm-gain": ("dcm", "gain"), "--step-gain": ("step_adjust", "step_gain_ahead")}
+
+
+def test_the_nodes_options_stay_within_their_rows(built):
+    tables = _tables()
+    for option, (module, field) in OPTIONS.items():
+        r = subprocess.run([str(BUILD / "biped-fw"), option, "x"], capture_output=True, text=True)
+        m = re.search(re.escape(option) + r" needs (?:an integer )?([-\d.]+)\.\.([-\d.]+)", r.stderr)
+        assert r.returncode == 2 and m, f"{option}: {r.stderr!r}"
+        lo, hi = float(m.group(1)), float(m.group(2))
+        row_lo, row_hi = tables[module][field][0][1]
+        assert row_lo <= lo <= hi <= row_hi, f"{option} takes {lo}..{hi}, its row {module}.{field} {row_lo}..{row_hi}"
+
+
+def test_the_nodes_settings_lie_in_their_rows(built):
+    """FW_CORE_SETTINGS departs from a module's default, never from its range."""
+    tables, text = _tables(), _param_table()
+    section = text[text.index("## The node's settings"):]
+    settings = re.findall(r"^\| `(\w+)\.(\w+)` \| ([^|]+) \|", section, re.M)
+    assert len(settings) >= 5
+    for member, field, value in settings:
+        (_, (lo, hi), _), = tables[MEMBERS[member]][field]
+        assert lo <= float(value) <= hi, f"{member}.{field} = {value} outside {lo}..{hi}"

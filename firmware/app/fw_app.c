@@ -11,41 +11,23 @@
 
 void fw_config_default(fw_config_t *cfg)
 {
-    /* 10 cycles = 10 ms of missing feedback: long enough to ride over a
-     * single late frame, short enough that a 16 kg robot has not moved far
-     * (at 1 g it falls 0.5 mm in 10 ms). */
-    cfg->watchdog_cycles = 10u;
+#define FW_DEFAULT(field, def, unit, lo, hi, why) cfg->field = (def);
+    FW_CONFIG_TABLE(FW_DEFAULT, FW_DEFAULT)
+#undef FW_DEFAULT
     cfg->autostart = 1;
     cfg->start_state = FW_STATE_STAND;
     cfg->dt_s = R(CU_PERIOD_S);
-    cfg->safe_kd_nms_per_rad = R(5.0f);
-    cfg->zmp_band_m = R(0.07f);
-    cfg->hold_at_s = R(-1.0f);
-    cfg->walk_settle_cycles = 300u;
     stand_params_default(&cfg->stand);
     gait_params_default(&cfg->gait);
-    /* The walk starts after walk_settle_cycles; a shorter initial double
-     * support keeps the paper's push window inside the second single
-     * support in session time (docs/gait.md, "Schedule and numbers"). */
-    cfg->gait.t_init_s = R(0.7f);
     gait_contact_default(&cfg->contact);
-    /* A landing foot that the swing path sets down 2 mm into the pad
-     * loads it by only a few newtons before the weight comes across:
-     * detect touchdown at 8 N (the noise-free plant; raise it with
-     * sensor noise) and lift-off at 3 N. */
-    cfg->contact.on_n = R(8.0f);
-    cfg->contact.off_n = R(3.0f);
     walk_params_default(&cfg->walk);
     sa_params_default(&cfg->step_adjust);
     est_params_default(&cfg->est);
-    /* The estimator models what it can of the pad: its sink under load and
-     * the foot rocking on it (docs/estimation.md). */
-    cfg->est.pad_compliance_m_per_n = R(4.4e-5f);
-    cfg->est.pivot_on_sole = 1;
-    /* Half the velocity from the integrated IMU: the kinematic velocity of
-     * a foot rocking on its pad carries a ripple into the base damping
-     * that the torques repeat (docs/estimation.md, "Settings for walking"). */
-    cfg->est.vel_blend = R(0.5f);
+#define FW_SETTING_R(field, value, unit, why) cfg->field = R(value);
+#define FW_SETTING_I(field, value, unit, why) cfg->field = (value);
+    FW_CORE_SETTINGS(FW_SETTING_R, FW_SETTING_I)
+#undef FW_SETTING_R
+#undef FW_SETTING_I
     cfg->est.dt_s = cfg->dt_s;
     zmp_params_default(&cfg->zmp, &cfg->walk.model);
     zc_params_default(&cfg->comp);
@@ -53,12 +35,33 @@ void fw_config_default(fw_config_t *cfg)
     cfg->comp.dt_s = qr_dt_from_real(cfg->dt_s);
 }
 
+#define FW_RANGE_R(field, def, unit, lo, hi, why) {offsetof(fw_config_t, field), R(lo), R(hi)},
+#define FW_SKIP(field, def, unit, lo, hi, why)
+static const cu_real_range_t fw_real_ranges[] = {FW_CONFIG_TABLE(FW_RANGE_R, FW_SKIP)};
+#undef FW_RANGE_R
+
+static uint32_t clamp_u32(uint32_t x, uint32_t lo, uint32_t hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+/* The node's settings within their table's ranges. */
+static void fw_config_clamp(fw_config_t *cfg)
+{
+    (void)cu_clamp_ranges(cfg, fw_real_ranges, CU_COUNT(fw_real_ranges), NULL, 0, 1u);
+#define FW_CLAMP_U(field, def, unit, lo, hi, why) cfg->field = clamp_u32(cfg->field, lo, hi);
+    FW_CONFIG_TABLE(FW_SKIP, FW_CLAMP_U)
+#undef FW_CLAMP_U
+}
+#undef FW_SKIP
+
 void fw_app_init(fw_app_t *app, const fw_config_t *cfg)
 {
     memset(app, 0, sizeof(*app));
     app->cfg = *cfg;
-    /* The core's last guard: its parameter tables' ranges (the options
-     * that set them refuse a value outside first, with a message). */
+    /* The last guard: the tables' ranges (the options that set them refuse
+     * a value outside first, with a message). */
+    fw_config_clamp(&app->cfg);
     (void)walk_params_clamp(&app->cfg.walk);
     app->state = FW_STATE_STANDBY;
     app->support_leg = -1;
@@ -196,10 +199,9 @@ void fw_app_set_key(fw_app_t *app, const uint8_t key[FW_KEY_LEN])
     app->cmd_key_set = 1;
 }
 
-/* SecOC-style: the MAC first (a forgery learns nothing from the checks
- * behind it), then the freshness: later than the last accepted command
- * (else a replay) and within the window around this cycle (else stale: a
- * frame kept back, or recorded before the node restarted). */
+/* SecOC-style: the MAC first, so a forgery learns nothing from the checks
+ * behind it; then the freshness: after the last accepted (else a replay),
+ * near this cycle (else stale: held back, or recorded before a restart). */
 static int authentic_and_fresh(fw_app_t *app, const fw_frame_t *f, uint32_t freshness)
 {
     uint8_t msg[2u + FW_CMD_AUTH_LEN];
@@ -400,10 +402,9 @@ static int all_devices_seen(const fw_app_t *app)
     return 1;
 }
 
-/* The gait plan solves the whole walk in one call. All but its start runs
- * in the last standing cycle before the walk (the posture controller's,
- * the cheapest kind), so that no cycle pays for the plan and a walking
- * cycle both. */
+/* The whole walk's solve runs in the last standing cycle (the posture
+ * controller's, the cheapest kind), so that no cycle pays for the plan and
+ * a walking cycle both; start_walk only places it. */
 static void plan_walk(fw_app_t *app)
 {
     (void)gait_plan_prepare(&app->plan, &app->cfg.gait);   /* out-of-range values are clamped, never rejected */
@@ -461,11 +462,9 @@ static void gait_reference(fw_app_t *app)
     walk_roles(&app->cfg.walk, &app->ref, &app->roles);
 }
 
-/* A drive whose feedback is missing or rejected this cycle: its angles move
- * on with the last accepted rates (for at most the watchdog's cycles, after
- * which SAFE takes over), instead of standing still while the joint does
- * not: a held angle puts the walking controller's torques off within a few
- * cycles, dead reckoning keeps them in their normal variation. */
+/* A drive whose feedback is missing or rejected: its angles move on with the
+ * last accepted rates until the watchdog trips, because a held angle soon puts
+ * the walking controller's torques off while the joint moves on. */
 static void extrapolate_stale_drives(fw_app_t *app)
 {
     for (int leg = 0; leg < 2; ++leg) {
@@ -494,9 +493,8 @@ static int estimator_started(fw_app_t *app)
 }
 
 /* STAND to WALK: planned one cycle, walking the next. A walk pending from
- * the start is planned in the cycle before walk_settle_cycles and starts
- * at it; one asked for later (FW_CMD WALK) starts a cycle after the
- * request. */
+ * the start begins at walk_settle_cycles, one asked for later (FW_CMD WALK)
+ * a cycle after the request. */
 static void advance_to_walk(fw_app_t *app)
 {
     if (app->walk_pending && app->state == FW_STATE_STAND && app->cycle + 1u >= app->cfg.walk_settle_cycles) {
@@ -603,10 +601,9 @@ static void perceive_and_plan(fw_app_t *app)
     compensate(app, support_x_m);
 }
 
-/* The ZMP compensator, single support only: in a double support the ZMP
- * travels from the rear ankle to the front one by design, and a band
- * around either would call that a fault (docs/balance.md). An offset in
- * progress returns along its cubic. */
+/* Single support only: in a double support the ZMP travels from the rear
+ * ankle to the front one by design, and a band around either would call that
+ * a fault (docs/balance.md). An offset in progress returns along its cubic. */
 static void compensate(fw_app_t *app, real_t support_x_m)
 {
     if (app->state != FW_STATE_WALK) {
@@ -620,12 +617,9 @@ static void compensate(fw_app_t *app, real_t support_x_m)
      * robot onto it) makes it a double support: the ZMP heads for that foot
      * by right, and a band around the rear ankle would call it a fault. */
     const int swing = cu_other_leg(app->support_leg);
-    /* A landing being moved (capture-point stepping), or about to be,
-     * takes the balance over: the step is placed for the ankle on its
-     * sole's edge and the plan's pendulum, and a base lifted or lowered
-     * under it changes both; the compensator's offset returns along its
-     * cubic. Letting it act until the step moved cost up to 3 N of the
-     * push survived at the late onsets of the mode sweep. */
+    /* A landing being moved (capture-point stepping), or about to be, takes
+     * the balance over: the step is placed for the plan's pendulum and the
+     * ankle on its sole's edge, and a base lifted or lowered changes both. */
     const int stepping = sa_moving(&app->cfg.step_adjust, &app->sa);
     /* The DCM law holds a capture point inside the sole by itself; a lift
      * there is paid back by a lowering that brakes less through the next

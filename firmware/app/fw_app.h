@@ -73,6 +73,26 @@ typedef struct {
     uint16_t cmd_mac_short;     /* shorter than the frame with its MAC */
 } fw_counters_t;
 
+/* The node's own settings: field, default, unit, range, reason (R: a real,
+ * U: a count of cycles). fw_config_default sets them, fw_app_init holds
+ * them to the ranges, param-table prints them. */
+#define FW_CONFIG_TABLE(R, U)                                                                                    \
+    U(watchdog_cycles, 10u, "cycles", 1u, 1000u, "rides over a late frame; SAFE before the robot has moved far")  \
+    R(safe_kd_nms_per_rad, 5.0f, "N.m.s/rad", 0.0f, 50.0f, "SAFE's damping of the joints still reporting")      \
+    R(zmp_band_m, 0.07f, "m", 0.0f, 0.5f, "the paper's safety band around the supporting ankle")                 \
+    R(hold_at_s, -1.0f, "s", -1.0f, 1e5f, "test mode: the gait reference frozen at this gait time; < 0: off")    \
+    U(walk_settle_cycles, 300u, "cycles", 0u, 60000u, "standing first: the pads loaded before the walk's torques")
+
+/* Where the node departs from a core module's default: field, value,
+ * unit, reason. fw_config_default applies them after the modules' own. */
+#define FW_CORE_SETTINGS(R, I)                                                                                   \
+    R(gait.t_init_s, 0.7f, "s", "the paper's push window inside the second single support in session time")     \
+    R(contact.on_n, 8.0f, "N", "a landing foot loads the pad lightly before the weight comes across")           \
+    R(contact.off_n, 3.0f, "N", "... both low for the noise-free plant; raise them with sensor noise")          \
+    R(est.pad_compliance_m_per_n, 4.4e-5f, "m/N", "the estimator models the pad's sink under load")             \
+    I(est.pivot_on_sole, 1, "", "... and the foot rocking on it")                                              \
+    R(est.vel_blend, 0.5f, "", "half the velocity from the IMU: a rocking foot's ripple not repeated by the torques")
+
 typedef struct {
     uint32_t watchdog_cycles;   /* consecutive missed cycles that trip SAFE */
     int autostart;              /* enter start_state at cycle 0 without FW_CMD */
@@ -80,13 +100,9 @@ typedef struct {
     real_t dt_s;                /* control period (the SYNC period) */
     real_t safe_kd_nms_per_rad; /* SAFE law: tau = -kd * qd on fresh joints */
     real_t zmp_band_m;          /* the ZMP safety band around the supporting ankle */
-    /* Test mode: the gait's reference frozen at this gait time (at rest,
-     * rates zero), e.g. mid single support to balance on one foot; < 0: off. */
-    real_t hold_at_s;
-    /* Walking starts at this cycle at the earliest, from the posture
-     * controller: the robot starts on unloaded pads and sinks into them
-     * over the first 50-100 ms, while the walking controller's torques
-     * need loaded feet to react against. */
+    real_t hold_at_s;           /* at rest there, rates zero: e.g. balancing on one foot */
+    /* The robot starts on unloaded pads and sinks into them; the walking
+     * controller's torques need loaded feet to react against. */
     uint32_t walk_settle_cycles;
     stand_params_t stand;
     gait_params_t gait;         /* start positions are taken from the estimate */
@@ -148,11 +164,9 @@ void fw_app_set_key(fw_app_t *app, const uint8_t key[FW_KEY_LEN]);
 void fw_app_begin_cycle(fw_app_t *app, fw_frame_t *sync_out);
 void fw_app_rx(fw_app_t *app, const fw_frame_t *frame);
 int fw_app_feedback_complete(const fw_app_t *app);
-/* In SAFE, the cycles every device has been silent for (the least of
- * their missed runs), else 0. A lockstep port ends the run with
- * FW_EXIT_DEVICES_LOST once this reaches twice the watchdog's cycles: SAFE
- * latched at the first watchdog period, zero torque commanded for a second,
- * and nobody is left on the bus to answer (the plant is gone). */
+/* In SAFE, the cycles every device has been silent for (the least of their
+ * missed runs), else 0. A lockstep port exits FW_EXIT_DEVICES_LOST at twice the
+ * watchdog's cycles: SAFE has latched, and nobody is left on the bus to answer. */
 uint32_t fw_app_silent_cycles(const fw_app_t *app);
 #define FW_EXIT_DEVICES_LOST 5
 /* Frames fw_app_end_cycle writes: LEG_CMD_L, LEG_CMD_R, FW_STATUS. */

@@ -32,12 +32,9 @@ const char fw_options_help[] =
     "  --step-timing on|off  with --stepping: a swing lands sooner where the legs cannot reach the\n"
     "                        capture point at its planned landing (default on)\n";
 
-/* A decimal number without the C library's strtod, whose double
- * arithmetic a Cortex-M4F would do in software: up to nine significant
- * digits scaled by one power of ten. For the options' values (up to seven
- * digits, a power of ten up to 10^10, exact in float) that is one
- * correctly rounded division or product; beyond, the power itself rounds
- * and the result can be a few ulps off. */
+/* Without strtod, whose double arithmetic a Cortex-M4F does in software: up to
+ * nine significant digits times one power of ten (exact in float to 10^10), so the
+ * options' values, up to seven digits, round once; longer ones can be ulps off. */
 static int parse_decimal(const char *text, real_t *out)
 {
     const char *c = text;

@@ -17,13 +17,3 @@ unsigned cu_clamp_ranges(void *params, const cu_real_range_t *reals, int n_reals
     }
     return flags;
 }
-
-const cu_real_range_t *cu_real_range_of(const cu_real_range_t *reals, int n_reals, size_t offset)
-{
-    for (int i = 0; i < n_reals; ++i) {
-        if (reals[i].offset == offset) {
-            return &reals[i];
-        }
-    }
-    return NULL;
-}

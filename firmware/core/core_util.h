@@ -73,9 +73,16 @@ typedef struct {
 unsigned cu_clamp_ranges(void *params, const cu_real_range_t *reals, int n_reals, const cu_int_range_t *ints,
                          int n_ints, unsigned flag);
 
-/* The row of the field at offset, or NULL: a CLI or a command that sets a
- * parameter checks its value against the table, not a copy of its range. */
-const cu_real_range_t *cu_real_range_of(const cu_real_range_t *reals, int n_reals, size_t offset);
+/* A table's R(field, default, unit, lo, hi, why), I(...) and derived
+ * D(field, unit, lo, hi, why) rows as defaults (into a local p) and as range
+ * rows (of CU_PARAMS_T, defined around the use); CU_NO_* drops a kind. */
+#define CU_DEFAULT_R(field, def, unit, lo, hi, why) p->field = R(def);
+#define CU_DEFAULT_I(field, def, unit, lo, hi, why) p->field = (def);
+#define CU_RANGE_R(field, def, unit, lo, hi, why) {offsetof(CU_PARAMS_T, field), R(lo), R(hi)},
+#define CU_RANGE_I(field, def, unit, lo, hi, why) {offsetof(CU_PARAMS_T, field), lo, hi},
+#define CU_RANGE_D(field, unit, lo, hi, why) {offsetof(CU_PARAMS_T, field), R(lo), R(hi)},
+#define CU_NO_ROW(field, def, unit, lo, hi, why)
+#define CU_NO_DERIVED(field, unit, lo, hi, why)
 
 #ifdef __cplusplus
 }

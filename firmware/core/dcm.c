@@ -4,17 +4,16 @@
 
 void dcm_params_default(dcm_params_t *p)
 {
-    /* z0 = 0.58 m; the node sets it from its gait plan at each walk's start. */
-    p->omega_rad_s = R(4.11f);
-    /* The DCM error decays at (k - 1) w. With fixed footholds a hard push
-     * is survived only with the CoP on the sole's edge from its first tens
-     * of milliseconds: a high gain puts it there (docs/balance.md). */
-    p->gain = R(5.0f);
-    /* 5 m/s: a 24 cm step crossed in about 50 ms, inside the double
-     * support's 0.1 s; 2 m/s held the CoP back from the front foot that
-     * brakes a hard push. */
-    p->cop_rate_max_m_s = R(5.0f);
-    p->dt_s = R(CU_PERIOD_S);
+    DCM_PARAM_TABLE(CU_DEFAULT_R, CU_DEFAULT_I)
+}
+
+#define CU_PARAMS_T dcm_params_t
+static const cu_real_range_t real_ranges[] = {DCM_PARAM_TABLE(CU_RANGE_R, CU_NO_ROW)};
+#undef CU_PARAMS_T
+
+unsigned dcm_params_clamp(dcm_params_t *p)
+{
+    return cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), NULL, 0, 1u);
 }
 
 void dcm_reset(dcm_state_t *s)
@@ -25,8 +24,10 @@ void dcm_reset(dcm_state_t *s)
 
 void dcm_step(const dcm_params_t *p, dcm_state_t *s, const dcm_input_t *in, dcm_out_t *out)
 {
-    const real_t w = real_clamp(real_sanitize(p->omega_rad_s), R(1.0f), R(10.0f));
-    const real_t k = real_clamp(real_sanitize(p->gain), R(1.0f), R(10.0f));
+    dcm_params_t c = *p;   /* the parameters within the table's ranges */
+    (void)dcm_params_clamp(&c);
+    const real_t w = c.omega_rad_s;
+    const real_t k = c.gain;
     const real_t x = real_sanitize(in->x_m), xr = real_sanitize(in->x_ref_m);
     const real_t u = real_sanitize(in->u_m_s2);
     const real_t inv_w = R(1.0f) / w;
@@ -38,8 +39,7 @@ void dcm_step(const dcm_params_t *p, dcm_state_t *s, const dcm_input_t *in, dcm_
     const real_t hi = real_sanitize(in->cop_hi_m) < lo ? lo : real_sanitize(in->cop_hi_m);
     real_t cop = real_clamp(want, lo, hi);
     if (s->valid) {
-        const real_t step = real_clamp(p->cop_rate_max_m_s, R(0.1f), R(100.0f)) *
-                            real_clamp(p->dt_s, R(1e-4f), R(0.1f));
+        const real_t step = c.cop_rate_max_m_s * c.dt_s;
         cop = real_clamp(real_clamp(cop, s->cop_m - step, s->cop_m + step), lo, hi);
     }
     s->cop_m = cop;

@@ -11,21 +11,32 @@
  * (dcm_state_t keeps the last one): a landing foot widens the CoP's range
  * at once, but its load follows only as fast as the legs move it.
  *
- * Pure, float real_t, one division by a floored w^2.
+ * Parameters: DCM_PARAM_TABLE below, their one home; dcm_step works on a
+ * copy held to its ranges. Pure, float real_t, one division by a floored
+ * w^2.
  */
 #ifndef BIPED_CORE_DCM_H
 #define BIPED_CORE_DCM_H
 
-#include "real.h"
+#include "core_util.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
+/* The parameter table (field, default, unit, range, reason), the one home of
+ * each number: dcm_params_default and dcm_params_clamp read it.
+ * R: a real, I: an int (none yet). */
+#define DCM_PARAM_TABLE(R, I)                                                                                        \
+    R(omega_rad_s, 4.11f, "rad/s", 1.0f, 10.0f, "sqrt(g / z0): the node's start_walk sets the gait plan's")          \
+    R(gain, 5.0f, "", 1.0f, 10.0f, "k: the CoP on the sole's edge early in a hard push (--dcm-gain)")                \
+    R(cop_rate_max_m_s, 5.0f, "m/s", 0.1f, 100.0f, "a landing foot's load follows its CoP as fast as the legs move") \
+    R(dt_s, CU_PERIOD_S, "s", 1e-4f, 0.1f, "the control period, for the rate limit: the node's start_walk sets it")
+
 typedef struct {
-    real_t omega_rad_s;   /* w of the pendulum, 1..10 rad/s (sqrt(g / z0)) */
-    real_t gain;          /* k, 1..10: the DCM error's feedback onto the CoP */
-    real_t cop_rate_max_m_s;  /* the commanded CoP's speed, 0.1..100 m/s */
+    real_t omega_rad_s;   /* w of the pendulum */
+    real_t gain;          /* k: the DCM error's feedback onto the CoP */
+    real_t cop_rate_max_m_s;  /* the commanded CoP's speed, at most */
     real_t dt_s;          /* control period */
 } dcm_params_t;
 
@@ -50,6 +61,9 @@ typedef struct {
 } dcm_out_t;
 
 void dcm_params_default(dcm_params_t *p);
+/* Each field of the table within its range (NaN read as 0); returns 1 if
+ * one was clamped. */
+unsigned dcm_params_clamp(dcm_params_t *p);
 void dcm_reset(dcm_state_t *s);
 void dcm_step(const dcm_params_t *p, dcm_state_t *s, const dcm_input_t *in, dcm_out_t *out);
 

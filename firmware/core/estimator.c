@@ -3,55 +3,42 @@
 #include "core_util.h"
 #include "leg_kin.h"
 
-/* Input ranges beyond which a sample is taken for a sensor fault. They are
- * wider than the bus frames' (the DBC's +-pi, +-30 rad/s, +-300 m/s2), so
- * that a good sample is never rejected, and narrow enough that every
- * product below stays small. */
+/* Beyond these a sample is a sensor fault: no narrower than the bus frames'
+ * ranges (protocol/biped.dbc), so a good sample is never rejected, and narrow
+ * enough that every product below stays small. */
 #define EST_ANGLE_MAX_RAD R(3.2f)
 #define EST_RATE_MAX_RAD_S R(50.0f)
 #define EST_ACCEL_MAX_M_S2 R(300.0f)
 #define EST_FZ_MIN_N R(-500.0f)
 #define EST_FZ_MAX_N R(5000.0f)
-/* Base height range: a standing robot's base is 0.6 m up; anything outside
- * this is an estimate gone wrong, and bounding it keeps it representable. */
+/* A base height outside this is an estimate gone wrong; bounding it keeps
+ * it representable. */
 #define EST_Z_MIN_M R(-1.0f)
 #define EST_Z_MAX_M R(2.0f)
 
 void est_params_default(est_params_t *p)
 {
-#define EST_DEFAULT_R(field, def, unit, lo, hi, why) p->field = R(def);
-#define EST_DEFAULT_I(field, def, unit, lo, hi, why) p->field = (def);
-    EST_PARAM_TABLE(EST_DEFAULT_R, EST_DEFAULT_I)
-#undef EST_DEFAULT_R
-#undef EST_DEFAULT_I
+    EST_PARAM_TABLE(CU_DEFAULT_R, CU_DEFAULT_I)
     robot_model_default(&p->model);
 }
 
-#define EST_RANGE_R(field, def, unit, lo, hi, why) {offsetof(est_params_t, field), R(lo), R(hi)},
-#define EST_RANGE_I(field, def, unit, lo, hi, why) {offsetof(est_params_t, field), lo, hi},
-#define EST_SKIP(field, def, unit, lo, hi, why)
-const cu_real_range_t est_real_ranges[] = {EST_PARAM_TABLE(EST_RANGE_R, EST_SKIP)};
-const cu_int_range_t est_int_ranges[] = {EST_PARAM_TABLE(EST_SKIP, EST_RANGE_I)};
-const int est_real_range_count = CU_COUNT(est_real_ranges);
-const int est_int_range_count = CU_COUNT(est_int_ranges);
-#undef EST_RANGE_R
-#undef EST_RANGE_I
-#undef EST_SKIP
+#define CU_PARAMS_T est_params_t
+static const cu_real_range_t real_ranges[] = {EST_PARAM_TABLE(CU_RANGE_R, CU_NO_ROW)};
+static const cu_int_range_t int_ranges[] = {EST_PARAM_TABLE(CU_NO_ROW, CU_RANGE_I)};
+#undef CU_PARAMS_T
 
 unsigned est_params_clamp(est_params_t *p)
 {
-    return cu_clamp_ranges(p, est_real_ranges, est_real_range_count, est_int_ranges, est_int_range_count,
-                           1u);
+    return cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), int_ranges, CU_COUNT(int_ranges), 1u);
 }
 
 typedef struct {
     real_t x, z;
 } v2_t;
 
-/* One leg relative to the hip (the base CoM), for this pitch, pitch rate
- * and leg joints: the stance point (the ankle, or the sole's centre with
- * pivot_on_sole) and its velocity relative to the base's translation, and
- * the offset from the ankle to that point (zero for the ankle itself). */
+/* One leg relative to the hip (the base CoM): the stance point (the ankle, or
+ * the sole's centre with pivot_on_sole), its velocity relative to the base's
+ * translation, and the ankle-to-point offset. */
 typedef struct {
     v2_t point, point_v, ankle_to_point;
 } leg_rel_t;
@@ -136,10 +123,8 @@ void est_init(est_t *e, const est_params_t *p, const real_t q_rad[ROBOT_NUM_JOIN
     lg->imu_az_m_s2 = g * real_cos(pitch);
     lg->support = EST_SUPPORT_BOTH;
 
-    /* The plant's placement: forward kinematics with the base at the
-     * origin, then lift the robot until its lowest sole point (the heel or
-     * the toe of either foot, the sole ankle_height below the ankle) rests
-     * on the unloaded pad. */
+    /* The plant's placement: the base at the origin, then the robot lifted
+     * until its lowest heel or toe rests on the unloaded pad. */
     real_t lowest = R(0.0f);
     for (int leg = 0; leg < 2; ++leg) {
         leg_kin_forward(m, pitch, &lg->q_rad[leg * ROBOT_LEG_JOINTS], &pose[leg]);
@@ -210,9 +195,8 @@ static unsigned take_inputs(est_t *e, const est_input_t *in, est_sample_t *x)
 }
 
 /* A foot entering support is latched where the base, predicted one cycle
- * on from the last estimate, puts it through this cycle's kinematics; its
- * height is the floor's: the rigid flat sole on the pad's surface, i.e.
- * the ankle one ankle height above it, or the sole's centre on it. */
+ * on, puts it through this cycle's kinematics; its height is the floor's (a
+ * rigid flat sole on the pad's surface). */
 static void latch_stance_points(est_t *e, const est_params_t *p, const est_limits_t *l, const leg_rel_t rel[2],
                                 unsigned support)
 {
@@ -229,9 +213,8 @@ static void latch_stance_points(est_t *e, const est_params_t *p, const est_limit
 }
 
 /* The base's position and kinematic velocity: each stance foot's opinion,
- * weighted by its load in double support (one foot alone has weight 1);
- * the stance point sinks into the pad by the modelled compliance (0:
- * rigid). In flight, the IMU alone from the last estimate. */
+ * weighted by its load, its point sunk into the pad by the modelled
+ * compliance; in flight, the IMU alone from the last estimate. */
 typedef struct {
     real_t x, z, vx_kin, vz_kin;
 } est_base_t;

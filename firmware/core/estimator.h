@@ -53,10 +53,9 @@ typedef struct {
     unsigned support;                    /* EST_SUPPORT_* */
 } est_input_t;
 
-/* The parameter table: field, default, unit, range, reason; the one home
- * of each number. est_params_default sets the defaults, est_update works
- * with the parameters held to the ranges (est_params_clamp), param-table
- * prints it. R: a real, I: an int. */
+/* The parameter table, one home per number: field, default, unit, range,
+ * reason (R: a real, I: an int). est_update works with the parameters held
+ * to the ranges (est_params_clamp). */
 #define EST_PARAM_TABLE(R, I)                                                                                    \
     R(dt_s, CU_PERIOD_S, "s", 1e-4f, 0.1f, "the control period")                                                 \
     R(sole_rest_z_m, 0.01f, "m", 0.0f, 0.1f, "a supporting sole rests on the unloaded pad, t_pad above the floor") \
@@ -75,14 +74,11 @@ typedef struct {
      * unloaded pad surface, t_pad above the floor (z = 0) under it. 0..0.1 m */
     real_t sole_rest_z_m;
     /* Modelled pad sink per newton of foot load, 0 (rigid: the default) to
-     * 1e-4 m/N. The plant's pad is 4.7e-5 m/N at half the weight and
-     * 4.3e-5 at all of it (secant); 4.4e-5 is within 0.3 mm over that range. */
+     * 1e-4 m/N; the fit to the plant's pad is in docs/estimation.md. */
     real_t pad_compliance_m_per_n;
-    /* 0: the stance ankle is the point fixed in the world (the default).
-     * 1: the sole's centre is, and the ankle rides on it at the foot's
-     * pitch (IMU pitch + the leg's joints): a foot rocking on the pad then
-     * moves the ankle by ankle_height * sin(foot pitch), which the default
-     * takes for base motion. */
+    /* 0: the stance ankle is fixed in the world. 1: the sole's centre is, and
+     * the ankle rides on it at the foot's pitch, so a foot rocking on the pad
+     * is not taken for base motion. */
     int pivot_on_sole;
     real_t blend_min_n;            /* floor of a foot's blend weight, 0.1..100 N */
     real_t vel_blend;              /* 0 kinematic velocity .. 0.999 mostly integrated IMU */
@@ -109,11 +105,6 @@ typedef struct {
 } est_t;
 
 void est_params_default(est_params_t *p);
-/* The table's ranges as rows (core_util.h), for cu_real_range_of. */
-extern const cu_real_range_t est_real_ranges[];
-extern const cu_int_range_t est_int_ranges[];
-extern const int est_real_range_count, est_int_range_count;
-
 /* Each field of the table within its range (NaN read as 0); returns 1 if
  * one was clamped. */
 unsigned est_params_clamp(est_params_t *p);

@@ -32,10 +32,9 @@ static v2_t scale(real_t s, v2_t a) { return v2(s * a.x, s * a.z); }
 static v2_t w_cross(real_t w, v2_t r) { return v2(w * r.z, -w * r.x); }
 static real_t moment(v2_t r, v2_t f) { return r.z * f.x - r.x * f.z; }
 
-/* Acceleration of a point at r from an axis of the same body. Linear
- * velocities are never needed: with every quantity in the world frame there
- * is no moving-frame Coriolis term, and the centripetal -w^2 r is all that
- * the motion adds. */
+/* Acceleration of a point at r from an axis of the same body. No linear
+ * velocities: in the world frame there is no Coriolis term, only the
+ * centripetal -w^2 r. */
 static v2_t carry_acc(v2_t a_axis, real_t w, real_t alpha, v2_t r)
 {
     return sub(add(a_axis, w_cross(alpha, r)), scale(w * w, r));
@@ -48,10 +47,8 @@ typedef struct {
     v2_t com_in_body;       /* own CoM from the proximal joint, own frame (fwd, up) */
 } link_geom_t;
 
-/* Where a body's motion is: its angular rate and acceleration, and the
- * accelerations of its CoM and proximal joint (world axes). Positions
- * need no velocities; these are the second pass, over fbd_kin_t, for one
- * (qd, qdd). */
+/* A body's angular rate and acceleration and the accelerations of its CoM and
+ * proximal joint (world axes): the second pass, over fbd_kin_t, for one (qd, qdd). */
 typedef struct {
     real_t w, alpha;
     v2_t a, pa;
@@ -165,11 +162,9 @@ static void motion(const fbd_kin_t *k, const real_t *qd, const real_t *qdd, body
     }
 }
 
-/* d(point x, point z, body pitch)/dqd for a point fixed on `body`: the base
- * translation moves it as is, and every pitch coordinate on the path from
- * the base out to the body turns it about that coordinate's axis. Only the
- * columns of that path and the base are written when `zero_rest` is 0
- * (the mass matrix reads no other). */
+/* d(point x, point z, body pitch)/dqd for a point fixed on `body`. With
+ * `zero_rest` 0 only the base's and the path's columns are written (the mass
+ * matrix reads no other). */
 static void point_jacobian_cols(const fbd_kin_t *k, int body, v2_t pt, int zero_rest, real_t J[3][FBD_NDOF])
 {
     if (zero_rest) {
@@ -249,10 +244,9 @@ void fbd_kin_mass_matrix(const fbd_kin_t *k, real_t H[FBD_NDOF][FBD_NDOF])
             H[r][c] = R(0.0f);
         }
     }
-    /* Kinetic energy sum_i 1/2 (m v_i^2 + I w_i^2) with (v_i, w_i) = J_i qd.
-     * J_i is zero outside the base's coordinates and the joints between
-     * the base and body i, so only those columns are summed: the terms
-     * left out are zeros, and adding a zero changes no sum. */
+    /* Kinetic energy sum_i 1/2 (m v_i^2 + I w_i^2), (v_i, w_i) = J_i qd, over
+     * body i's chain columns only: the terms left out are zeros, so the sums
+     * are bit for bit those of the full product. */
     for (int i = 0; i < FBD_NBODIES; ++i) {
         const link_geom_t g = link_geom(k->model, i);
         point_jacobian_cols(k, i, com_at(&k->b[i]), 0, J);
@@ -304,8 +298,7 @@ void fbd_kin_inverse_dynamics(const fbd_kin_t *k, const real_t qd[FBD_NDOF], con
             const body_motion_t *b = &mo[i];
             const v2_t p = joint_at(&k->b[i]), c = com_at(&k->b[i]);
             const link_geom_t g = link_geom(m, i);
-            /* Newton and Euler about the CoM, solved for the parent's force
-             * f and torque tau on this body at its proximal joint:
+            /* Newton-Euler about the CoM for the parent's f, tau at the joint:
              *   m (a - g) = f - f_child
              *   I alpha   = tau - tau_child + (p - c) x f - (p_child - c) x f_child */
             const v2_t f = add(scale(g.mass_kg, sub(b->a, gravity)), f_child);

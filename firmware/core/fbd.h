@@ -45,10 +45,9 @@ typedef struct {
     real_t fx_n, fz_n, my_nm;
 } fbd_wrench_t;
 
-/* One body after the forward pass of positions, relative to the base CoM
- * (world axes): the dynamics do not depend on where the robot is, and
- * relative positions keep the moment arms exact to float however far it
- * has walked. For the base the proximal joint is its CoM. */
+/* One body after the forward pass, relative to the base CoM (world axes), so
+ * the moment arms stay exact to float however far the robot has walked. For
+ * the base the proximal joint is its CoM. */
 typedef struct {
     real_t th, sin_th, cos_th;   /* pitch */
     real_t r_x, r_z;             /* proximal joint from the parent's CoM */
@@ -57,10 +56,8 @@ typedef struct {
     real_t c_x, c_z;             /* CoM */
 } fbd_body_kin_t;
 
-/* One configuration's forward pass: every sine and cosine of q, once.
- * The fbd_kin_* terms below share it, so a control cycle that needs the
- * feet, H and the inverse dynamics of one q pays the trigonometry once.
- * The model must outlive it. */
+/* One configuration's forward pass, shared by the fbd_kin_* terms so that a
+ * cycle pays the trigonometry of q once. The model must outlive it. */
 typedef struct {
     const robot_model_t *model;
     real_t base_x_m, base_z_m;
@@ -97,10 +94,9 @@ void fbd_bias(const robot_model_t *m, const real_t q[FBD_NDOF], const real_t qd[
 /* g(q) alone: the generalized forces that hold the robot still against gravity. */
 void fbd_gravity(const robot_model_t *m, const real_t q[FBD_NDOF], real_t g[FBD_NDOF]);
 
-/* Recursive Newton-Euler: out = H qdd + b - sum J_foot^T w_foot. out[0..2]
- * is what the base would need from outside (zero for a motion the feet's
- * wrenches make possible), out[3..8] the joint torques. qd or qdd may be
- * NULL for zero, foot_wrench NULL for no contact at all. */
+/* Recursive Newton-Euler: out = H qdd + b - sum J_foot^T w_foot; out[0..2] is
+ * what the base needs from outside (zero for a motion the feet's wrenches make
+ * possible). qd, qdd NULL for zero; foot_wrench NULL for no contact. */
 void fbd_inverse_dynamics(const robot_model_t *m, const real_t q[FBD_NDOF], const real_t qd[FBD_NDOF],
                           const real_t qdd[FBD_NDOF], const fbd_wrench_t *foot_wrench /* [2] or NULL */,
                           real_t out[FBD_NDOF]);

@@ -30,14 +30,8 @@ static const real_t BETA_COEF[BETA_N] = { R(1.0f), R(0.0f), R(-3.0f), R(0.0f), R
 
 void gait_params_default(gait_params_t *p)
 {
-#define GAIT_DEFAULT_R(field, def, unit, lo, hi, why) p->field = R(def);
-#define GAIT_DEFAULT_I(field, def, unit, lo, hi, why) p->field = (def);
-#define GAIT_DERIVED(field, unit, lo, hi, why)
 #define GAIT_DEFAULT_P(field, def, unit, why) p->field = R(def);
-    GAIT_PARAM_TABLE(GAIT_DEFAULT_R, GAIT_DEFAULT_I, GAIT_DERIVED, GAIT_DEFAULT_P)
-#undef GAIT_DEFAULT_R
-#undef GAIT_DEFAULT_I
-#undef GAIT_DERIVED
+    GAIT_PARAM_TABLE(CU_DEFAULT_R, CU_DEFAULT_I, CU_NO_DERIVED, GAIT_DEFAULT_P)
 #undef GAIT_DEFAULT_P
     robot_model_t m;
     robot_model_default(&m);
@@ -51,10 +45,9 @@ void gait_params_default(gait_params_t *p)
      * at the ankle: (1/4 + 3/4 + 1) / 3, weighted by mass. */
     p->swing_com_ratio = (m.thigh_mass_kg * R(0.25f) + m.shank_mass_kg * R(0.75f) + m.foot_mass_kg) / leg_kg;
     p->swing_com_dz_m = -(m.foot_mass_kg * R(0.5f) * m.ankle_height_m) / leg_kg;
-    /* The knee bends forward, off the hip-ankle line by e = sqrt(l1^2 -
-     * (l/2)^2) for equal thigh and shank; their CoMs at the links' middles
-     * are e/2 ahead of the line. Taken at the walking leg's nominal
-     * length: the hip at z0 over an ankle at its foothold. */
+    /* The knee bends forward off the hip-ankle line by e = sqrt(l1^2 - (l/2)^2)
+     * (equal links), so the links' mid CoMs sit e/2 ahead of it; taken at the
+     * walking leg's nominal length, the hip at z0 over an ankle at its foothold. */
     const real_t l = p->base_z_m - (p->ankle_height_m + p->pad_thickness_m - p->touchdown_depth_m);
     const real_t e2 = m.thigh_len_m * m.thigh_len_m - R(0.25f) * l * l;
     const real_t e = e2 > R(0.0f) ? real_sqrt(e2) : R(0.0f);
@@ -302,28 +295,17 @@ real_t gait_ss_start_s(const gait_plan_t *plan, int k)
 /* The parameters within the table's ranges, in its order; flags what was
  * clamped. A landing is never planned deeper than the pad. The placement
  * fields are gait_plan_place's to bound. */
-#define GAIT_RANGE_R(field, def, unit, lo, hi, why) {offsetof(gait_params_t, field), R(lo), R(hi)},
-#define GAIT_RANGE_I(field, def, unit, lo, hi, why) {offsetof(gait_params_t, field), lo, hi},
-#define GAIT_RANGE_D(field, unit, lo, hi, why) {offsetof(gait_params_t, field), R(lo), R(hi)},
-#define GAIT_SKIP(field, def, unit, lo, hi, why)
-#define GAIT_SKIP_D(field, unit, lo, hi, why)
 #define GAIT_PLACED(field, def, unit, why)
-const cu_real_range_t gait_real_ranges[] = {
-    GAIT_PARAM_TABLE(GAIT_RANGE_R, GAIT_SKIP, GAIT_RANGE_D, GAIT_PLACED)};
-const cu_int_range_t gait_int_ranges[] = {GAIT_PARAM_TABLE(GAIT_SKIP, GAIT_RANGE_I, GAIT_SKIP_D, GAIT_PLACED)};
-const int gait_real_range_count = CU_COUNT(gait_real_ranges);
-const int gait_int_range_count = CU_COUNT(gait_int_ranges);
-#undef GAIT_RANGE_R
-#undef GAIT_RANGE_I
-#undef GAIT_RANGE_D
-#undef GAIT_SKIP
-#undef GAIT_SKIP_D
+#define CU_PARAMS_T gait_params_t
+static const cu_real_range_t real_ranges[] = {GAIT_PARAM_TABLE(CU_RANGE_R, CU_NO_ROW, CU_RANGE_D, GAIT_PLACED)};
+static const cu_int_range_t int_ranges[] = {GAIT_PARAM_TABLE(CU_NO_ROW, CU_RANGE_I, CU_NO_DERIVED, GAIT_PLACED)};
+#undef CU_PARAMS_T
 #undef GAIT_PLACED
 
 static unsigned clamp_params(gait_params_t *p)
 {
-    unsigned flags = cu_clamp_ranges(p, gait_real_ranges, gait_real_range_count, gait_int_ranges,
-                                     gait_int_range_count, GAIT_PLAN_CLAMPED);
+    unsigned flags = cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), int_ranges, CU_COUNT(int_ranges),
+                                     GAIT_PLAN_CLAMPED);
     p->touchdown_depth_m = clampf(p->touchdown_depth_m, R(0.0f), p->pad_thickness_m, &flags);
     return flags;
 }
@@ -348,13 +330,9 @@ static void derive_constants(gait_plan_t *plan)
     plan->t_end_s = plan->t_final_start_s + (n > 0 ? p->t_final_s : R(0.0f));
 }
 
-/* Middle step: the two masses' CoM over the ankle at mid step, m0 (x0 - p)
- * + m_s (xs - p) = 0 at c = 0, and the double support to an identical step
- * L further on obeys the rule: k0 . s(+1) + k1 . (s(-1) + (L, 0, 0)) = 0.
- * With the swing mass point on the hip-ankle line U is odd about mid step
- * and this is the base over the ankle; the knee's forward offset adds an
- * even part, and the CoM condition keeps the step symmetric where the
- * base's would leave the double support braking. */
+/* Middle step. The CoM, not the base, over the ankle: the knee's offset gives u
+ * an even part, and the base's condition would leave every double support
+ * braking (docs/gait.md, "Boundary conditions"). */
 static unsigned prepare_middle_step(gait_plan_t *plan, const real_t k0[3], const real_t k1[3])
 {
     const gait_params_t *p = &plan->p;
@@ -364,7 +342,9 @@ static unsigned prepare_middle_step(gait_plan_t *plan, const real_t k0[3], const
     swing_poly_t sp;
     gait_ss_prep_t pr;
     swing_poly(plan, -L, L, &sp);
+    /* The two masses' CoM over the ankle at mid step: m0 (x0 - p) + m_s (xs - p) = 0 at c = 0. */
     cond_one(&cd[0], R(0.0f), pos, -p->swing_mass_kg / p->base_mass_kg * sp.xs[0]);
+    /* The double support to an identical step L on: k0 . s(+1) + k1 . (s(-1) + (L, 0, 0)) = 0. */
     cd[1].n = 2;
     cd[1].c[0] = R(1.0f);
     cd[1].c[1] = R(-1.0f);
@@ -377,13 +357,8 @@ static unsigned prepare_middle_step(gait_plan_t *plan, const real_t k0[3], const
     return solve_ss_finish(plan, &pr, cd[0].rhs, cd[1].rhs, &plan->ss[GAIT_SS_MIDDLE]);
 }
 
-/* First step: from rest at the start offset through the initial double
- * support, k1 . s(-1) = off; then either the final rest (a single step, in
- * place) or the rule towards a middle step's start L further on: k0 .
- * s(+1) = -L - k1 . start_middle. Last step (closing: lands beside the
- * support foot): from the previous step's end L behind, k1 . s(-1) = -L -
- * k0 . end_prev, to the final rest, k0f . s(+1) = -off. The right-hand
- * sides are gait_plan_place's. */
+/* The first and last steps' conditions; their right-hand sides depend on where
+ * the robot stands, so gait_plan_place supplies them. */
 static void prepare_end_steps(gait_plan_t *plan, const real_t k0[3], const real_t k1[3])
 {
     const gait_params_t *p = &plan->p;
@@ -392,14 +367,19 @@ static void prepare_end_steps(gait_plan_t *plan, const real_t k0[3], const real_
     cond_t cd[2];
     ds_rule(p->t_init_s, ki0, ki1);
     ds_rule(p->t_final_s, kf0, kf1);
+    /* First step: from rest at the start offset through the initial double support, ki1 . s(-1) = off. */
     cond_one(&cd[0], R(-1.0f), ki1, R(0.0f));
     if (p->n_steps <= 1) {
+        /* A single step, in place: on to the final rest. */
         cond_one(&cd[1], R(1.0f), kf0, R(0.0f));
         solve_ss_prepare(plan, R(0.0f), R(0.0f), cd, &plan->prep_first);
     } else {
+        /* The rule towards a middle step's start L on: k0 . s(+1) = -L - k1 . start_middle. */
         cond_one(&cd[1], R(1.0f), k0, R(0.0f));
         solve_ss_prepare(plan, R(0.0f), L, cd, &plan->prep_first);
     }
+    /* Last step (closing, beside the support foot): from the previous step's end L behind,
+     * k1 . s(-1) = -L - k0 . end_prev, to the final rest, kf0 . s(+1) = -off. */
     cond_one(&cd[0], R(-1.0f), k1, R(0.0f));
     cond_one(&cd[1], R(1.0f), kf0, R(0.0f));
     solve_ss_prepare(plan, -L, R(0.0f), cd, &plan->prep_last);
@@ -688,14 +668,18 @@ void gait_eval(const gait_plan_t *plan, real_t t_in, gait_ref_t *out)
 
 void gait_contact_default(gait_contact_params_t *p)
 {
-    /* 20 N is about 1 mm of pad compression, clear of sensor noise and of
-     * a swinging foot's inertial readings; 2 samples reject a single
-     * spike. Lift-off at 5 N with no debounce: an unloading foot is
-     * reported at once. */
-    p->on_n = R(20.0f);
-    p->off_n = R(5.0f);
-    p->on_cycles = 2;
-    p->off_cycles = 1;
+    GAIT_CONTACT_PARAM_TABLE(CU_DEFAULT_R, CU_DEFAULT_I)
+}
+
+#define CU_PARAMS_T gait_contact_params_t
+static const cu_real_range_t contact_real_ranges[] = {GAIT_CONTACT_PARAM_TABLE(CU_RANGE_R, CU_NO_ROW)};
+static const cu_int_range_t contact_int_ranges[] = {GAIT_CONTACT_PARAM_TABLE(CU_NO_ROW, CU_RANGE_I)};
+#undef CU_PARAMS_T
+
+unsigned gait_contact_params_clamp(gait_contact_params_t *p)
+{
+    return cu_clamp_ranges(p, contact_real_ranges, CU_COUNT(contact_real_ranges), contact_int_ranges,
+                           CU_COUNT(contact_int_ranges), 1u);
 }
 
 void gait_contact_reset(gait_contact_t *c, int in_contact)
@@ -706,15 +690,15 @@ void gait_contact_reset(gait_contact_t *c, int in_contact)
 
 int gait_contact_update(const gait_contact_params_t *p, gait_contact_t *c, real_t fz_n)
 {
-    const int on_cycles = p->on_cycles < 1 ? 1 : (p->on_cycles > 100 ? 100 : p->on_cycles);
-    const int off_cycles = p->off_cycles < 1 ? 1 : (p->off_cycles > 100 ? 100 : p->off_cycles);
+    gait_contact_params_t l = *p;   /* a copy of four words, held to the ranges */
+    (void)gait_contact_params_clamp(&l);
     if (cu_is_nan(fz_n)) {
         c->count = 0;
         return GAIT_CONTACT_NONE;
     }
     if (!c->in_contact) {
-        if (fz_n > p->on_n) {
-            if (++c->count >= on_cycles) {
+        if (fz_n > l.on_n) {
+            if (++c->count >= l.on_cycles) {
                 c->in_contact = 1;
                 c->count = 0;
                 return GAIT_CONTACT_TOUCHDOWN;
@@ -725,9 +709,9 @@ int gait_contact_update(const gait_contact_params_t *p, gait_contact_t *c, real_
     } else {
         /* With off_n above on_n by mistake, the lower one still gates the
          * lift-off, so the state cannot chatter on one sample. */
-        const real_t off = p->off_n < p->on_n ? p->off_n : p->on_n;
+        const real_t off = l.off_n < l.on_n ? l.off_n : l.on_n;
         if (fz_n < off) {
-            if (++c->count >= off_cycles) {
+            if (++c->count >= l.off_cycles) {
                 c->in_contact = 0;
                 c->count = 0;
                 return GAIT_CONTACT_LIFTOFF;

@@ -53,12 +53,9 @@ enum {
 /* gait_plan's result bits. */
 enum { GAIT_PLAN_CLAMPED = 1, GAIT_PLAN_SINGULAR = 2 };
 
-/* The parameter table: field, default, unit, range, reason; the one home
- * of each number. gait_params_default sets the defaults, gait_plan clamps
- * a plan's parameters to the ranges (and says so: GAIT_PLAN_CLAMPED), in
- * this order; param-table prints it. R: a real, I: an int, D: a real
- * derived from the robot model by gait_params_default (its range only),
- * P: where the robot stands, which gait_plan_place takes as it is. */
+/* The parameter table; gait_plan clamps to its ranges in row order (GAIT_PLAN_CLAMPED).
+ * R: a real, I: an int, D: a real derived from the robot model by gait_params_default
+ * (its range only), P: where the robot stands, which gait_plan_place takes as it is. */
 #define GAIT_PARAM_TABLE(R, I, D, P)                                                                                \
     R(t_init_s, 1.0f, "s", 0.2f, 3.0f, "the initial double support: lowers the base gently to z0")              \
     R(t_ss_s, 0.55f, "s", 0.2f, 1.0f, "a single support: the second holds the paper's 1.8-2.0 s push")          \
@@ -110,10 +107,9 @@ typedef struct {
 
 enum { GAIT_SS_FIRST = 0, GAIT_SS_MIDDLE = 1, GAIT_SS_LAST = 2 };
 
-/* A single support's solve short of its two boundary values (the
- * right-hand sides), which for the first and last steps depend on where
- * the robot stands: the homogeneous series, the forced part, and the
- * conditions applied to each. */
+/* A single support's solve short of its two boundary values, which for the
+ * first and last steps depend on where the robot stands: the homogeneous
+ * series, the forced part, and the conditions applied to each. */
 typedef struct {
     real_t ch[GAIT_NCOEF], sh[GAIT_NCOEF], pz[GAIT_NCOEF];
     real_t a00, a01, a10, a11;       /* the conditions on ch and sh */
@@ -164,24 +160,17 @@ typedef struct {
     real_t u_m_s2;
 } gait_ref_t;
 
-/* The table's ranges as rows (core_util.h), for cu_real_range_of. */
-extern const cu_real_range_t gait_real_ranges[];
-extern const cu_int_range_t gait_int_ranges[];
-extern const int gait_real_range_count, gait_int_range_count;
-
 void gait_params_default(gait_params_t *p);
 /* Solves the plan; 0, or GAIT_PLAN_* bits. A singular boundary solve
  * (never met in range) leaves that step on the plain pendulum through
  * its support ankle. */
 unsigned gait_plan(gait_plan_t *plan, const gait_params_t *p);
-/* The same plan in two parts, the same numbers to the bit: prepare does
- * all that does not depend on where the robot stands (the clamps, the
- * middle step, the first and last steps short of their boundary values;
- * p's start fields are ignored), place the rest from the start pose. A
- * controller runs prepare a cycle ahead, so that no control cycle pays
- * for the whole solve. The plan's bits are the OR of the two results;
- * gait_eval needs both parts done. */
+/* The same plan in two parts, the same numbers to the bit: a controller runs
+ * prepare a cycle ahead, so that no control cycle pays for the whole solve.
+ * The plan's bits are the OR of the two results; gait_eval needs both. */
+/* All that does not depend on where the robot stands (p's start fields are ignored). */
 unsigned gait_plan_prepare(gait_plan_t *plan, const gait_params_t *p);
+/* The rest, from the start pose. */
 unsigned gait_plan_place(gait_plan_t *plan, real_t base_x_start_m, real_t base_z_start_m, real_t foot_x_start_m);
 void gait_eval(const gait_plan_t *plan, real_t t_s, gait_ref_t *out);
 /* Start of single support k (1-based); the schedule's arithmetic. */
@@ -189,25 +178,30 @@ real_t gait_ss_start_s(const gait_plan_t *plan, int k);
 /* Landing x of step k (k = 0: where the feet start). */
 real_t gait_foothold_x(const gait_plan_t *plan, int k);
 
-/* The swing's shape at c in [-1, 1] (c = 2 tau / t_ss - 1): the foot's
- * progress q(c) from its lift-off point (0) to its foothold (1) and the
- * height bump beta(c) (0 -> 1 -> 0, times swing_height above the
- * foothold), with their first and second derivatives in c. For a caller
- * that re-times a swing (step_adjust). */
+/* The swing's shape at c in [-1, 1] (c = 2 tau / t_ss - 1), with its first and
+ * second derivatives in c, for a caller that re-times a swing (step_adjust). */
 typedef struct {
-    real_t q, dq, ddq;
-    real_t beta, dbeta, ddbeta;
+    real_t q, dq, ddq;            /* progress from the lift-off point (0) to the foothold (1) */
+    real_t beta, dbeta, ddbeta;   /* the height bump, 0 -> 1 -> 0, times swing_height above the foothold */
 } gait_swing_shape_t;
 
 void gait_swing_shape(real_t c, gait_swing_shape_t *out);
 
-/* Touchdown detector on one foot's measured vertical force, with
- * hysteresis: contact after on_cycles consecutive samples above on_n, no
- * contact after off_cycles consecutive samples below off_n; in between the
- * state holds. A NaN sample holds the state and restarts the count. */
+/* The touchdown detector's parameter table, one home per number: field,
+ * default, unit, range, reason (R: a real, I: an int). gait_contact_update
+ * works with them held to the ranges (gait_contact_params_clamp). */
+#define GAIT_CONTACT_PARAM_TABLE(R, I)                                                                  \
+    R(on_n, 20.0f, "N", 0.0f, 1000.0f, "contact above this: clear of noise and of a swinging foot")    \
+    R(off_n, 5.0f, "N", 0.0f, 1000.0f, "lift-off below this (below on_n; else on_n gates it)")         \
+    I(on_cycles, 2, "", 1, 100, "consecutive samples above on_n: a single spike is no touchdown")     \
+    I(off_cycles, 1, "", 1, 100, "... below off_n: 1, an unloading foot is reported at once")
+
+/* Touchdown detector on one foot's measured vertical force, with hysteresis
+ * (the fields below); between the thresholds the state holds. A NaN sample
+ * holds the state and restarts the count. */
 typedef struct {
-    real_t on_n, off_n;     /* 0..1000 N, on_n > off_n */
-    int on_cycles, off_cycles;   /* 1..100 */
+    real_t on_n, off_n;     /* contact above on_n, lift-off below off_n */
+    int on_cycles, off_cycles;   /* consecutive samples that change the state */
 } gait_contact_params_t;
 
 typedef struct {
@@ -218,6 +212,9 @@ typedef struct {
 enum { GAIT_CONTACT_LIFTOFF = -1, GAIT_CONTACT_NONE = 0, GAIT_CONTACT_TOUCHDOWN = 1 };
 
 void gait_contact_default(gait_contact_params_t *p);
+/* Each field of the table within its range (NaN read as 0); returns 1 if
+ * one was clamped. on_n above off_n is the detector's own rule. */
+unsigned gait_contact_params_clamp(gait_contact_params_t *p);
 void gait_contact_reset(gait_contact_t *c, int in_contact);
 /* One sample; returns the edge it caused (GAIT_CONTACT_*). */
 int gait_contact_update(const gait_contact_params_t *p, gait_contact_t *c, real_t fz_n);

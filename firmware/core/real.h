@@ -27,7 +27,8 @@ typedef float real_t;
 static inline real_t real_sin(real_t x) { return trig_sin(x); }
 static inline real_t real_cos(real_t x) { return trig_cos(x); }
 static inline real_t real_abs(real_t x) { return fabsf(x); }
-/* Callers pass x >= 0 (the gait planner: g / z0 once per plan). */
+/* No guard: every caller (gait, walk_ctrl) passes x >= 0 itself, via a
+ * ratio of clamped positives, a tested square or real_abs. */
 static inline real_t real_sqrt(real_t x) { return sqrtf(x); }
 
 static inline real_t real_clamp(real_t x, real_t lo, real_t hi)

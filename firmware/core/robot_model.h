@@ -27,10 +27,8 @@ typedef struct {
     real_t foot_mass_kg;
     real_t ankle_height_m;   /* ankle axis above the rigid sole */
     real_t gravity_m_s2;
-    /* Used by the floating-base model (fbd). The base CoM is at the hip
-     * axis; the foot CoM is the centre of a uniform box of the sole's length
-     * and the ankle height, i.e. half the ankle height below the ankle and
-     * (sole_toe_m - sole_heel_m) / 2 ahead of it. */
+    /* For fbd: the base CoM is at the hip axis, the foot's at the centre of a
+     * uniform box of the sole's length and the ankle height. */
     real_t sole_heel_m, sole_toe_m;     /* sole extent behind/ahead of the ankle, 0..0.2 */
     /* Pitch inertias about each body's own CoM, 0..1 kg.m2. Stored rather
      * than derived so that identified values can replace the nominal shapes. */

@@ -1,7 +1,12 @@
 #include "stand_ctrl.h"
 
+#include "core_util.h"
+
 void stand_params_default(stand_params_t *p)
 {
+    STAND_PARAM_TABLE(CU_DEFAULT_R, CU_DEFAULT_I)
+    /* Derived: the robot model, and the reference from its standing
+     * posture (hip, knee, ankle), the same for both legs. */
     static const real_t posture_rad[ROBOT_LEG_JOINTS] = { R(-0.3f), R(0.6f), R(-0.3f) };
     robot_model_default(&p->model);
     for (int leg = 0; leg < 2; ++leg) {
@@ -9,18 +14,39 @@ void stand_params_default(stand_params_t *p)
             p->q_ref_rad[leg * ROBOT_LEG_JOINTS + j] = posture_rad[j];
         }
     }
-    /* A damping gain held over the 1 ms period must stay below 2.I/T of the
-     * lightest link it acts on (about 0.03 kg.m2 for a shank with its foot),
-     * which bounds kd near 60; these keep a factor of 3 or more. */
-    p->kp_nm_per_rad = R(300.0f);
-    p->kd_nms_per_rad = R(5.0f);
-    p->kp_shank_nm_per_rad = R(300.0f);
-    p->kd_shank_nms_per_rad = R(20.0f);
-    p->kp_ankle_free_nm_per_rad = R(20.0f);
-    p->kd_ankle_free_nms_per_rad = R(0.5f);
-    p->inv_full_load_n = R(1.0f / 40.0f);
-    p->tau_max_nm = R(50.0f);
-    p->gravity_comp = 1;
+}
+
+#define CU_PARAMS_T stand_params_t
+static const cu_real_range_t real_ranges[] = {STAND_PARAM_TABLE(CU_RANGE_R, CU_NO_ROW)};
+static const cu_int_range_t int_ranges[] = {STAND_PARAM_TABLE(CU_NO_ROW, CU_RANGE_I)};
+#undef CU_PARAMS_T
+
+unsigned stand_params_clamp(stand_params_t *p)
+{
+    return cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), int_ranges, CU_COUNT(int_ranges), 1u);
+}
+
+/* The table's fields as one cycle uses them, each held to its range: a
+ * copy of these scalars alone, not of the model the parameters carry. */
+#define STAND_FIELD_R(field, def, unit, lo, hi, why) real_t field;
+#define STAND_FIELD_I(field, def, unit, lo, hi, why) int field;
+typedef struct {
+    STAND_PARAM_TABLE(STAND_FIELD_R, STAND_FIELD_I)
+} stand_limits_t;
+#undef STAND_FIELD_R
+#undef STAND_FIELD_I
+
+static stand_limits_t stand_limits(const stand_params_t *p)
+{
+    stand_limits_t l;
+    unsigned clamped = 0u;
+#define STAND_HOLD_R(field, def, unit, lo, hi, why) l.field = cu_clamp_flag(p->field, R(lo), R(hi), &clamped, 1u);
+#define STAND_HOLD_I(field, def, unit, lo, hi, why) l.field = cu_clamp_int(p->field, lo, hi, &clamped);
+    STAND_PARAM_TABLE(STAND_HOLD_R, STAND_HOLD_I)
+#undef STAND_HOLD_R
+#undef STAND_HOLD_I
+    (void)clamped;
+    return l;
 }
 
 /* Moment about +y at `about` of a force f applied at `at`. */
@@ -29,11 +55,9 @@ static real_t moment_y(vec2_t at, vec2_t about, real_t fx_n, real_t fz_n)
     return (at.z_m - about.z_m) * fx_n - (at.x_m - about.x_m) * fz_n;
 }
 
-/* Static hip and knee torques for one leg carrying the vertical load
- * fz_n at its foot. The foot pushes on the shank with that load less the
- * foot's weight; equilibrium of the chain between joint j and the ankle:
- * tau_j + moments of the link weights and of the ankle force about j = 0.
- * The ankle's own static torque is left to its pitch loop. */
+/* Static hip and knee torques for a leg carrying fz_n at its foot: tau_j balances
+ * the moments about j of the link weights and of the ankle force (fz_n less the
+ * foot's weight). The ankle's own static torque is left to its pitch loop. */
 static void leg_static_torques(const robot_model_t *m, const leg_pose_t *pose, real_t fz_n,
                                real_t tau_nm[ROBOT_LEG_JOINTS])
 {
@@ -61,6 +85,7 @@ static real_t total_weight_n(const robot_model_t *m)
 
 void stand_ctrl_step(const stand_params_t *p, const stand_input_t *in, joint_cmd_t *out)
 {
+    const stand_limits_t l = stand_limits(p);
     for (int leg = 0; leg < 2; ++leg) {
         const real_t *q = &in->q_rad[leg * ROBOT_LEG_JOINTS];
         const real_t *qd = &in->qd_rad_s[leg * ROBOT_LEG_JOINTS];
@@ -73,30 +98,30 @@ void stand_ctrl_step(const stand_params_t *p, const stand_input_t *in, joint_cmd
         const real_t shank_pitch_rad = in->base_pitch_rad + q[JOINT_HIP] + q[JOINT_KNEE];
         const real_t shank_rate_rad_s = in->base_pitch_rate_rad_s + qd[JOINT_HIP] + qd[JOINT_KNEE];
         const real_t shank_ref_rad = q_ref[JOINT_HIP] + q_ref[JOINT_KNEE];
-        const real_t tau_world = p->kp_shank_nm_per_rad * (shank_pitch_rad - shank_ref_rad) +
-                                 p->kd_shank_nms_per_rad * shank_rate_rad_s;
+        const real_t tau_world = l.kp_shank_nm_per_rad * (shank_pitch_rad - shank_ref_rad) +
+                                 l.kd_shank_nms_per_rad * shank_rate_rad_s;
         /* An unloaded foot has nothing to push against: the world-pitch law
          * would only spin it. Below full load the ankle blends towards a
          * soft joint-space hold (gains within the foot's 2.I/T bound). */
-        const real_t tau_joint = p->kp_ankle_free_nm_per_rad * (q_ref[JOINT_ANKLE] - q[JOINT_ANKLE]) -
-                                 p->kd_ankle_free_nms_per_rad * qd[JOINT_ANKLE];
-        const real_t load = real_clamp(in->foot_fz_n[leg] * p->inv_full_load_n, R(0.0f), R(1.0f));
+        const real_t tau_joint = l.kp_ankle_free_nm_per_rad * (q_ref[JOINT_ANKLE] - q[JOINT_ANKLE]) -
+                                 l.kd_ankle_free_nms_per_rad * qd[JOINT_ANKLE];
+        const real_t load = real_clamp(in->foot_fz_n[leg] * l.inv_full_load_n, R(0.0f), R(1.0f));
         const real_t tau_ankle = real_clamp(real_sanitize(load * tau_world + (R(1.0f) - load) * tau_joint),
-                                            -p->tau_max_nm, p->tau_max_nm);
+                                            -l.tau_max_nm, l.tau_max_nm);
 
         real_t tau_ff[ROBOT_LEG_JOINTS] = { R(0.0f), R(0.0f), R(0.0f) };
-        if (p->gravity_comp) {
+        if (l.gravity_comp) {
             leg_pose_t pose;
             leg_kin_forward(&p->model, in->base_pitch_rad, q, &pose);
             leg_static_torques(&p->model, &pose, R(0.5f) * total_weight_n(&p->model), tau_ff);
         }
         for (int j = JOINT_HIP; j <= JOINT_KNEE; ++j) {
-            tau[j] = tau_ff[j] + p->kp_nm_per_rad * (q_ref[j] - q[j]) - p->kd_nms_per_rad * qd[j];
+            tau[j] = tau_ff[j] + l.kp_nm_per_rad * (q_ref[j] - q[j]) - l.kd_nms_per_rad * qd[j];
         }
         tau[JOINT_ANKLE] = tau_ankle;
         for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
             out->tau_nm[leg * ROBOT_LEG_JOINTS + j] =
-                real_clamp(real_sanitize(tau[j]), -p->tau_max_nm, p->tau_max_nm);
+                real_clamp(real_sanitize(tau[j]), -l.tau_max_nm, l.tau_max_nm);
         }
     }
 }

@@ -9,66 +9,17 @@
 
 void sa_params_default(sa_params_t *p)
 {
-    p->enabled = 0;
-    p->omega_rad_s = R(4.11f);     /* z0 = 0.58 m; the node sets it from its plan */
-    /* The support CoP's reach: the 5 cm sole less the controller's own
-     * 5 mm margin (walk_params_t.cop_margin_m, dcm_cop_margin_m). */
-    p->sole_ahead_m = R(0.045f);
-    p->sole_behind_m = R(0.045f);
-    /* Below 2 cm of predicted error the footholds stay nominal (under DCM
-     * balance the undisturbed walk's own prediction stays below that); from
-     * 4 cm on the foot lands on the predicted capture point, in between on
-     * a ramp. */
-    p->deadband_m = R(0.02f);
-    /* Onto the predicted capture point ahead; 1.5 times it behind: a step
-     * back lands on a robot that keeps being carried back by its swing
-     * leg's reaction, and 1.0 left each step short (pulls survived rose
-     * by about half with 1.5; pushes fell with it, the front foot braking
-     * after the landing more than the prediction knows). */
-    p->step_gain_ahead = R(1.0f);
-    p->step_gain_behind = R(1.5f);
-    /* From the support ankle. Ahead: at the end of the double support
-     * after a landing the base is still about 9 cm behind the front ankle,
-     * and the rear leg (0.6 m, 0.53 m of hip height) reaches about 0.25 m
-     * behind the hip; 0.32 m keeps the rear knee off its stop. Behind: a
-     * step back (the planar robot's feet pass each other in every step). */
-    p->step_min_m = R(-0.30f);
-    p->step_max_m = R(0.32f);
-    /* A landing moved by more than 10 cm is followed by no double support:
-     * waiting it out, the base ran on until the rear leg, stretched, slid
-     * back instead of lifting (the pushes survived at the late onsets rose
-     * by a few newtons, at the others by up to 15 N without it). */
-    p->long_step_m = R(0.1f);
-    p->swing_speed_max_m_s = R(1.5f);
-    /* The offset's own dynamics: 30 rad/s settles within a tenth of the
-     * swing; 3 m/s and 60 m/s2 are what the swing foot's impedance follows
-     * without loading the support foot beyond its friction. */
-    p->follow_rad_s = R(30.0f);
-    p->rate_max_m_s = R(3.0f);
-    p->acc_max_m_s2 = R(60.0f);
-    /* The last 50 ms: the foot is touching down (about 60 ms before the
-     * planned end, see touchdown_lead_s). 0.1 s froze the target before a
-     * push late in the swing had shown its size. */
-    p->freeze_s = R(0.05f);
-    /* The DCM's velocity part carries the estimator's noise at a hard
-     * landing, which the prediction multiplies by exp(w T): 20 ms. */
-    p->filter_s = R(0.02f);
-    /* The plan sets a foot down into the pad, so the sole meets it before
-     * the planned end and the CoP can brake on it from then: the capture
-     * point is predicted for that moment (docs/gait.md). */
-    p->touchdown_lead_s = R(0.06f);
-    /* Landing sooner, with the gait's clock skipping ahead after it, is
-     * what lets a hard push be caught: a step placed late but in time
-     * leaves the rear leg within reach at its lift-off. Up to 2.5 times
-     * sooner (the plan's swing peaks near 0.8 m/s, the swing impedance
-     * follows about 2 m/s), the rate moving by at most 10 per second so
-     * the swing's reference velocity changes smoothly. */
-    p->timing = 1;
-    p->time_rate_max = R(2.5f);
-    p->time_rate_slew_per_s = R(10.0f);
-    p->swing_height_m = R(0.032f);   /* clearance 3 cm + touchdown 2 mm: the node sets the plan's */
-    p->swing_com_ratio = R(2.0f) / R(3.0f);
-    p->dt_s = R(CU_PERIOD_S);
+    SA_PARAM_TABLE(CU_DEFAULT_R, CU_DEFAULT_I)
+}
+
+#define CU_PARAMS_T sa_params_t
+static const cu_real_range_t real_ranges[] = {SA_PARAM_TABLE(CU_RANGE_R, CU_NO_ROW)};
+static const cu_int_range_t int_ranges[] = {SA_PARAM_TABLE(CU_NO_ROW, CU_RANGE_I)};
+#undef CU_PARAMS_T
+
+unsigned sa_params_clamp(sa_params_t *p)
+{
+    return cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), int_ranges, CU_COUNT(int_ranges), 1u);
 }
 
 void sa_reset(sa_state_t *s)
@@ -106,10 +57,8 @@ static real_t exp_pos(real_t x)
 }
 
 /* The DCM error at the landing, the support CoP held at the sole's edge
- * c where the ankle cannot hold the error (header). The sensed CoP in
- * place of the edge was measured too: it cost pushes and pulls alike at
- * most onsets (the CoP rises to the edge over the first tens of ms, and a
- * prediction from the rising CoP overshoots). */
+ * c where the ankle cannot hold the error (header; why the edge and not
+ * the sensed CoP: docs/balance.md). */
 static real_t predicted_error(const sa_params_t *p, real_t e, real_t remaining_s)
 {
     const real_t c = e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m;
@@ -124,7 +73,7 @@ static real_t predicted_error(const sa_params_t *p, real_t e, real_t remaining_s
 /* The step's gain towards the error's side (header). */
 static real_t step_gain(const sa_params_t *p, real_t e)
 {
-    return real_clamp(e > R(0.0f) ? p->step_gain_ahead : p->step_gain_behind, R(0.5f), R(2.0f));
+    return e > R(0.0f) ? p->step_gain_ahead : p->step_gain_behind;
 }
 
 /* A single support's end puts its swing foot down at its new foothold; the
@@ -145,8 +94,7 @@ static void fold_landing(sa_state_t *s)
  * rate bounded, integrated once per cycle. */
 static void follow_target(const sa_params_t *p, sa_state_t *s)
 {
-    const real_t w = real_clamp(p->follow_rad_s, R(5.0f), R(100.0f));
-    const real_t dt = real_clamp(p->dt_s, R(1e-4f), R(0.1f));
+    const real_t w = p->follow_rad_s, dt = p->dt_s;
     s->delta_acc_m_s2 = real_clamp(w * w * (s->target_m - s->delta_m) - R(2.0f) * w * s->delta_rate_m_s,
                                    -p->acc_max_m_s2, p->acc_max_m_s2);
     s->delta_rate_m_s = real_clamp(s->delta_rate_m_s + s->delta_acc_m_s2 * dt, -p->rate_max_m_s, p->rate_max_m_s);
@@ -219,7 +167,7 @@ static void update_time_rate(const sa_params_t *p, sa_state_t *s, real_t reach_m
     const real_t c = e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m;
     const real_t T = real_clamp(duration_s, R(0.05f), R(10.0f));
     const real_t left_at_1 = (R(1.0f) - s->phase) * T;     /* the landing at the gait's rate */
-    const real_t rmax = real_clamp(p->time_rate_max, R(1.0f), R(4.0f));
+    const real_t rmax = p->time_rate_max;
     if (p->timing && mag > c && s->remaining_s > p->freeze_s &&
         real_abs(predicted_error(p, e, left_at_1)) > reach_m) {
         const real_t t_land = landing_time_for(p, mag, c, reach_m, left_at_1);
@@ -240,7 +188,7 @@ static void update_time_rate(const sa_params_t *p, sa_state_t *s, real_t reach_m
 static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
 {
     const int swing = s->swing_leg, sup = cu_other_leg(swing);
-    const real_t w = real_clamp(real_sanitize(p->omega_rad_s), R(1.0f), R(10.0f));
+    const real_t w = p->omega_rad_s;
     advance_swing_clock(p, s, ref);
     const real_t remaining = s->remaining_s;
     const real_t xi = real_sanitize(in->base_x_m) + real_sanitize(in->base_xd_m_s) / w;
@@ -249,7 +197,7 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
     const real_t a = real_clamp(p->dt_s / real_clamp(p->filter_s + p->dt_s, R(1e-4f), R(1.0f)), R(0.0f), R(1.0f));
     const real_t horizon = real_clamp(remaining - p->touchdown_lead_s, R(0.0f), R(10.0f));
     s->xi_err_land_m += a * (predicted_error(p, s->xi_err_m, horizon) - s->xi_err_land_m);
-    const real_t db = real_clamp(p->deadband_m, R(1e-4f), R(0.05f));
+    const real_t db = p->deadband_m;
     real_t target = s->xi_err_land_m * real_clamp((real_abs(s->xi_err_land_m) - db) / db, R(0.0f), R(1.0f)) *
                     step_gain(p, s->xi_err_land_m);
 
@@ -325,14 +273,18 @@ static void move_swing(const sa_params_t *p, const sa_state_t *s, gait_ref_t *re
 
 void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref_t *ref)
 {
-    if (!p->enabled) {
+    /* The parameters within the table's ranges, once per cycle: the
+     * stages below take this copy. */
+    sa_params_t c = *p;
+    (void)sa_params_clamp(&c);
+    if (!c.enabled) {
         return;
     }
     const int ss = ref->segment == GAIT_SEG_SS;
     if (s->step > 0 && (!ss || ref->step != s->step)) {
         /* After a long step the rear leg is near its reach: its lift-off
          * cannot wait for the double support, which the gait skips. */
-        const int long_step = real_abs(s->delta_m) > p->long_step_m;
+        const int long_step = real_abs(s->delta_m) > c.long_step_m;
         fold_landing(s);
         if (long_step && ref->segment == GAIT_SEG_DS) {
             s->time_skip_s += real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(1.0f));
@@ -345,7 +297,7 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
         s->xi_err_land_m = R(0.0f);
     }
     if (ss && !s->landed) {
-        update_delta(p, s, in, ref);
+        update_delta(&c, s, in, ref);
     } else if (!ss) {
         s->limited = 0;
         s->xi_err_m = R(0.0f);
@@ -364,12 +316,12 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
     }
     ref->base.x_m += s->base_off_m;
     if (ss) {
-        move_swing(p, s, ref);
+        move_swing(&c, s, ref);
         ref->support_x_m += s->off_m[cu_other_leg(s->swing_leg)];
         /* The swing mass point lies on the hip-ankle line: the hip moves
          * with the base, the ankle with the swing foot. */
         const real_t foot_shift = ref->foot[s->swing_leg].x_m - swing_nom_x;
-        ref->swing_com_x_m += s->base_off_m + p->swing_com_ratio * (foot_shift - s->base_off_m);
+        ref->swing_com_x_m += s->base_off_m + c.swing_com_ratio * (foot_shift - s->base_off_m);
     } else {
         const int rear = real_abs(ref->foothold_x_m[LEG_LEFT] - s->off_m[LEG_LEFT] - rear_nom) <=
                          real_abs(ref->foothold_x_m[LEG_RIGHT] - s->off_m[LEG_RIGHT] - rear_nom)
@@ -381,6 +333,8 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
 
 int sa_moving(const sa_params_t *p, const sa_state_t *s)
 {
-    return p->enabled &&
-           (s->warped || real_abs(s->delta_m) > p->deadband_m || real_abs(s->xi_err_land_m) > p->deadband_m);
+    sa_params_t c = *p;   /* the deadband as sa_step holds it */
+    (void)sa_params_clamp(&c);
+    return c.enabled &&
+           (s->warped || real_abs(s->delta_m) > c.deadband_m || real_abs(s->xi_err_land_m) > c.deadband_m);
 }

@@ -13,39 +13,69 @@
  * support: the gait's clock skips the rest (time_skip_s, which the node
  * adds to the gait time).
  *
- * Pure: parameters, state and the nominal reference in; the rewritten
- * reference and the state out. exp by a series, no logarithm, no division
- * by a state-dependent quantity without a floor.
+ * Parameters: SA_PARAM_TABLE below, their one home. Pure: parameters,
+ * state and the nominal reference in; the rewritten reference and the
+ * state out. exp by a series, no logarithm, no division by a
+ * state-dependent quantity without a floor.
  */
 #ifndef BIPED_CORE_STEP_ADJUST_H
 #define BIPED_CORE_STEP_ADJUST_H
 
+#include "core_util.h"
 #include "gait.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
+/* The parameter table (field, default, unit, range, reason), the one home of
+ * each number; sa_step and sa_moving work on a copy sa_params_clamp holds to
+ * its ranges. R: a real, I: an int. */
+#define SA_PARAM_TABLE(R, I)                                                                                         \
+    I(enabled, 0, "", 0, 1, "capture-point stepping, beyond the paper (--stepping on)")                              \
+    R(omega_rad_s, 4.11f, "rad/s", 1.0f, 10.0f, "sqrt(g / z0): the node's start_walk sets the gait plan's")          \
+    R(sole_ahead_m, 0.045f, "m", 0.0f, 0.1f, "c: the support CoP's reach ahead, the sole less its margin")           \
+    R(sole_behind_m, 0.045f, "m", 0.0f, 0.1f, "... and behind the ankle")                                            \
+    R(step_gain_ahead, 1.0f, "", 0.5f, 2.0f, "ahead, onto the predicted capture point (--step-gain)")                \
+    R(step_gain_behind, 1.5f, "", 0.5f, 2.0f, "behind, past it: the swing leg keeps carrying the robot back")        \
+    R(deadband_m, 0.02f, "m", 1e-4f, 0.05f, "none below it, all from twice it: an undisturbed walk keeps its steps") \
+    R(step_min_m, -0.30f, "m", -1.0f, 1.0f, "a landing from the support ankle, at least: a step back")               \
+    R(step_max_m, 0.32f, "m", -1.0f, 1.0f, "... at most: the rear leg's reach, its knee off its stop")               \
+    R(long_step_m, 0.1f, "m", 0.0f, 1.0f, "a landing moved further skips its double support")                        \
+    R(swing_speed_max_m_s, 1.5f, "m/s", 0.1f, 10.0f, "the swing foot's average speed over its swing")                \
+    R(follow_rad_s, 30.0f, "rad/s", 5.0f, 100.0f, "critically damped after its target: settles in a tenth of a swing") \
+    R(rate_max_m_s, 3.0f, "m/s", 0.0f, 20.0f, "... this fast at most: the swing impedance follows, the support holds") \
+    R(acc_max_m_s2, 60.0f, "m/s2", 0.0f, 1000.0f, "... with this acceleration at most")                              \
+    R(freeze_s, 0.05f, "s", 0.0f, 1.0f, "the target held over the swing's last part: the foot is touching down")     \
+    R(filter_s, 0.02f, "s", 0.0f, 1.0f, "low pass of the prediction: the DCM's velocity carries the noise")          \
+    R(touchdown_lead_s, 0.06f, "s", 0.0f, 0.2f, "the sole meets the pad this long before the plan's end (docs/gait.md)") \
+    I(timing, 1, "", 0, 1, "land sooner where the legs cannot reach the capture point (--step-timing)")              \
+    R(time_rate_max, 2.5f, "", 1.0f, 4.0f, "the swing's clock at most this much faster: the impedance follows")      \
+    R(time_rate_slew_per_s, 10.0f, "1/s", 0.0f, 1000.0f, "that rate's change: the swing's velocity stays smooth")    \
+    R(swing_height_m, 0.032f, "m", 0.0f, 0.3f, "the swing bump: the node's start_walk sets the gait plan's")         \
+    R(swing_com_ratio, 2.0f / 3.0f, "", 0.0f, 1.0f, "the swing mass point, hip to ankle: start_walk sets the gait's") \
+    R(dt_s, CU_PERIOD_S, "s", 1e-4f, 0.1f, "the control period: the node's start_walk sets it")
+
 typedef struct {
     int enabled;
-    real_t omega_rad_s;        /* w, 1..10 rad/s: the plan's sqrt(g / z0) */
+    real_t omega_rad_s;        /* w: the plan's sqrt(g / z0) */
     real_t sole_ahead_m;       /* c towards the toe: the support CoP's reach ahead of the ankle */
     real_t sole_behind_m;      /* ... and behind it (towards the heel) */
-    real_t step_gain_ahead;    /* the foothold moves by this times the predicted error ahead, 0.5..2 */
+    real_t step_gain_ahead;    /* the foothold moves by this times the predicted error ahead */
     real_t step_gain_behind;   /* ... and behind */
-    real_t deadband_m;         /* no adjustment below this predicted error, all of it from twice it, 1e-4..0.05 m */
+    real_t deadband_m;         /* no adjustment below this predicted error, all of it from twice it */
     real_t step_min_m;         /* a landing foothold from the support ankle, at least ... */
     real_t step_max_m;         /* ... and at most (the legs' reach) */
     real_t long_step_m;        /* a landing moved by more than this skips its double support */
     real_t swing_speed_max_m_s;    /* the swing foot's average speed over its swing */
-    real_t follow_rad_s;       /* the landing offset follows its target as a critically damped pair, 5..100 */
+    real_t follow_rad_s;       /* the landing offset follows its target as a critically damped pair */
     real_t rate_max_m_s;       /* ... at most this fast */
     real_t acc_max_m_s2;       /* ... with at most this acceleration */
     real_t freeze_s;           /* the target is held over the swing's last freeze_s */
-    real_t filter_s;           /* low pass of the predicted error, 0..1 s */
-    real_t touchdown_lead_s;   /* a swing touches down this long before its planned end, 0..0.2 s */
+    real_t filter_s;           /* low pass of the predicted error */
+    real_t touchdown_lead_s;   /* a swing touches down this long before its planned end */
     int timing;                /* 1: land sooner where the legs cannot reach the capture point */
-    real_t time_rate_max;      /* the swing's clock at most this much faster, 1..4 */
+    real_t time_rate_max;      /* the swing's clock at most this much faster */
     real_t time_rate_slew_per_s;   /* how fast that rate may change */
     real_t swing_height_m;     /* the plan's swing bump (gait_plan_t.swing_height_m) */
     real_t swing_com_ratio;    /* the gait's swing mass point, hip to ankle (gait_params_t) */
@@ -78,6 +108,9 @@ typedef struct {
 } sa_input_t;
 
 void sa_params_default(sa_params_t *p);
+/* Each field of the table within its range (NaN read as 0); returns 1 if
+ * one was clamped. The order of step_min_m and step_max_m is sa_step's. */
+unsigned sa_params_clamp(sa_params_t *p);
 void sa_reset(sa_state_t *s);
 /* Updates the state from the nominal reference of this cycle and rewrites
  * ref into the adjusted one. Disabled, ref is left as it is. */

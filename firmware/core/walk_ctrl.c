@@ -5,11 +5,7 @@
 
 void walk_params_default(walk_params_t *p)
 {
-#define WALK_DEFAULT_R(field, def, unit, lo, hi, why) p->field = R(def);
-#define WALK_DEFAULT_I(field, def, unit, lo, hi, why) p->field = (def);
-    WALK_PARAM_TABLE(WALK_DEFAULT_R, WALK_DEFAULT_I)
-#undef WALK_DEFAULT_R
-#undef WALK_DEFAULT_I
+    WALK_PARAM_TABLE(CU_DEFAULT_R, CU_DEFAULT_I)
     robot_model_default(&p->model);
     dcm_params_default(&p->dcm);
     /* Derived. A push on the base meets (M0, B0, K0) itself with M0 the
@@ -24,21 +20,14 @@ void walk_params_default(walk_params_t *p)
     p->weight_n = total_kg * m->gravity_m_s2;
 }
 
-#define WALK_RANGE_R(field, def, unit, lo, hi, why) {offsetof(walk_params_t, field), R(lo), R(hi)},
-#define WALK_RANGE_I(field, def, unit, lo, hi, why) {offsetof(walk_params_t, field), lo, hi},
-#define WALK_SKIP(field, def, unit, lo, hi, why)
-const cu_real_range_t walk_real_ranges[] = {WALK_PARAM_TABLE(WALK_RANGE_R, WALK_SKIP)};
-const cu_int_range_t walk_int_ranges[] = {WALK_PARAM_TABLE(WALK_SKIP, WALK_RANGE_I)};
-const int walk_real_range_count = CU_COUNT(walk_real_ranges);
-const int walk_int_range_count = CU_COUNT(walk_int_ranges);
-#undef WALK_RANGE_R
-#undef WALK_RANGE_I
-#undef WALK_SKIP
+#define CU_PARAMS_T walk_params_t
+static const cu_real_range_t real_ranges[] = {WALK_PARAM_TABLE(CU_RANGE_R, CU_NO_ROW)};
+static const cu_int_range_t int_ranges[] = {WALK_PARAM_TABLE(CU_NO_ROW, CU_RANGE_I)};
+#undef CU_PARAMS_T
 
 unsigned walk_params_clamp(walk_params_t *p)
 {
-    return cu_clamp_ranges(p, walk_real_ranges, walk_real_range_count, walk_int_ranges,
-                           walk_int_range_count, 1u);
+    return cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), int_ranges, CU_COUNT(int_ranges), 1u);
 }
 
 void walk_state_reset(walk_state_t *s)
@@ -106,10 +95,9 @@ void walk_roles(const walk_params_t *p, const gait_ref_t *ref, walk_roles_t *out
     out->load_n[cu_other_leg(accept)] = R(0.0f);
 }
 
-/* A 3 x 3 inverse as adj(A) / det A, by Cramer's rule; |det A| is floored
- * at det_min (keeping its sign) so that it never divides by zero. Kept
- * apart from its use so that one matrix serves several right-hand sides:
- * each leg's Jacobian block is inverted once a cycle. */
+/* A 3 x 3 inverse as adj(A) / det A; |det A| is floored at det_min (sign
+ * kept) so it never divides by zero. Kept apart from inv3_apply so that one
+ * inverse a cycle serves several right-hand sides. */
 typedef struct {
     real_t adj[3][3];     /* the transposed cofactor matrix */
     real_t inv_det;
@@ -248,12 +236,9 @@ static real_t carried_n(real_t asked_n, real_t measured_n)
     return real_clamp(asked_n < measured_n ? asked_n : measured_n, R(0.0f), R(1e4f));
 }
 
-/* Moves d (N along axis WALK_AX_Z, or N.m about WALK_AX_PITCH) of the
- * ground's wrench onto the other foot, d in [d_lo, d_hi], so that the
- * supporting foot's moment about its ground point comes to per_n times its
- * load. Everything is linear in d: the base rows of the inverse dynamics
- * change by -J_other^T e_axis, the support wrench by J_c,base^-T of that,
- * and the joints' torques by -J_other^T e_axis too. Returns 1 if it moved. */
+/* Moves d in [d_lo, d_hi] (N along WALK_AX_Z, N.m about WALK_AX_PITCH) of the
+ * ground's wrench onto the other foot so that the supporting foot's moment
+ * comes to per_n times its load, in one linear step. Returns 1 if it moved. */
 static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], int axis, real_t d_lo,
                           real_t d_hi, real_t per_n, real_t za, real_t fz_meas, fbd_wrench_t *wc,
                           fbd_wrench_t *other, real_t gen[FBD_NDOF])
@@ -285,11 +270,9 @@ static int shift_to_other(const real_t At[3][3], const real_t Jo[3][FBD_NDOF], i
 }
 
 
-/* Everything in step 4 is linear in the base's x acceleration: one unit of
- * it moves each leg's joints by -J_leg^-1 J_base e_x, the inverse dynamics
- * by H dqdd, the support wrench by J_c,base^-T dgen, and the supporting
- * foot's moment about its ground point by dc. It depends on the cycle's
- * pose alone, so the DCM law's CoP and both steps below share one. */
+/* What one unit of base x acceleration changes (step 4 is linear in it): the
+ * joints, the inverse dynamics, the support wrench and moment (dc). It depends
+ * on the cycle's pose alone, so the DCM law's CoP and the relaxation share one. */
 typedef struct {
     real_t dqdd[FBD_NDOF], dgen[FBD_NDOF], dw[3];
     real_t dc;
@@ -335,7 +318,7 @@ static const base_x_unit_t *base_x_unit(const real_t H[FBD_NDOF][FBD_NDOF],
 static int steer_base_x(const base_x_unit_t *u, real_t c_g, real_t c_target, real_t qdd[FBD_NDOF],
                         real_t gen[FBD_NDOF], fbd_wrench_t *wc)
 {
-    if (!(real_abs(u->dc) > R(0.05f))) {    /* N.m per m/s2: about m z0 = 9 here */
+    if (!(real_abs(u->dc) > R(0.05f))) {    /* dc in N.m per m/s2, of the order of m z0 */
         return 0;
     }
     const real_t t = real_clamp((c_target - c_g) / u->dc, R(-20.0f), R(20.0f));
@@ -349,13 +332,9 @@ static int steer_base_x(const base_x_unit_t *u, real_t c_g, real_t c_target, rea
     return 1;
 }
 
-/* The whole robot's CoM against the reference's, to first order about the
- * measured pose: the base's error, and each leg's joints moved as far as
- * its foot is from its own reference (q_ref - q = A^-1 (dx_foot - J_base
- * dx_base)); row x of H is the robot's momentum per joint rate, so it
- * weighs every body by its mass. A push on the base moves the base and
- * not the swing foot: the CoM's error is the base's times the share of
- * the mass that went along. */
+/* The whole robot's CoM error, to first order about the measured pose: the
+ * legs' joints moved by A^-1 (dx_foot - J_base dx_base), weighed by row x of H
+ * (momentum per joint rate), since a push moves the base and not the swing foot. */
 static void com_error(const real_t H[FBD_NDOF][FBD_NDOF], const real_t J[2][3][FBD_NDOF],
                       const inv3_t leg_inv[2], const fbd_pose_t foot_pose[2], const gait_ref_t *ref,
                       const real_t q[FBD_NDOF], const real_t qd[FBD_NDOF], real_t *e_x_m, real_t *e_xd_m_s)
@@ -410,10 +389,8 @@ static void dcm_sole(const robot_model_t *m, real_t ankle_x_m, real_t margin_m, 
     *toe_m = ankle_x_m + m->sole_toe_m - margin_m;
 }
 
-/* What a cycle derives once from its inputs and shares between the stages:
- * the sanitised state, the one kinematic pass, the inertia, the legs'
- * inverses; and what the stages build up: accelerations, the free feet's
- * wrenches, the generalised forces and the flags. */
+/* Derived once a cycle and shared by the stages (one kinematic pass, one
+ * inverse per leg), then built up by them. */
 typedef struct {
     real_t q[FBD_NDOF], qd[FBD_NDOF];
     fbd_wrench_t meas[2];                /* the foot sensors, sanitised */
@@ -458,10 +435,9 @@ static int dcm_law_input(const walk_params_t *p, const walk_input_t *in, const w
     return !(d->cop_hi_m < d->cop_lo_m);
 }
 
-/* 1. The base's acceleration: the paper's impedance (Eq. 7) on every axis,
- * or on z and pitch only with the x row from the capture point's CoP law,
- * whose CoP may lie under any foot on the ground. Returns 1 where the DCM
- * law commanded a CoP (out->dcm). */
+/* 1. The base's acceleration: Eq. 7 on every axis, or with the DCM law the x
+ * row from its CoP under any foot on the ground. Returns 1 where the law
+ * commanded a CoP (out->dcm). */
 static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_cycle_t *c,
                              walk_out_t *out)
 {
@@ -496,17 +472,9 @@ static int base_acceleration(const walk_params_t *p, walk_state_t *s, const walk
     return 1;
 }
 
-/* The DCM law's CoP on one foot, as the supporting foot's moment about its
- * ground point (c_g now, for this cycle's accelerations). The law's
- * pendulum (the base with the swing leg's planned forcing) is not the
- * robot: the CoP the whole body needs for the plan's own base
- * acceleration (p_plan, linear in it) lies up to 2 cm ahead of the
- * pendulum's in single support, and tracking the plan on the pendulum's
- * CoP left a standing DCM error that used that much of the sole before any
- * push. So the law's feedback p - p_r goes on top of p_plan, scaled by
- * g / (g + z''): a base accelerating up (the compensator's lift) brakes
- * more per centimetre of CoP. Flags a capture point beyond the sole
- * (out->dcm_beyond): the ankle alone cannot bring it back. */
+/* The DCM law's CoP as the supporting foot's moment (c_g now): its feedback
+ * on top of the whole body's CoP for the plan, scaled by g / (g + z''); flags a
+ * capture point beyond the sole (docs/balance.md, "DCM balance"). */
 static real_t dcm_support_moment(const walk_params_t *p, const base_x_unit_t *u, fbd_pose_t ankle, real_t load,
                                  real_t c_g, real_t c_lo, real_t c_hi, real_t xdd_plan_m_s2,
                                  const real_t qdd[FBD_NDOF], walk_out_t *out)
@@ -633,11 +601,9 @@ static void free_foot_acceleration(const walk_params_t *p, const walk_state_t *s
         out->foot_mass[leg][a] = qr_to_real(imp.mass);
         out->foot_damping[leg][a] = qr_to_real(imp.damping);
         if (pressing) {
-            /* On the ground the foot cannot take the impedance's
-             * acceleration; the leg presses with the force that balances
-             * it (ground on foot = -force) and the foot stays put: Eq. 4
-             * at rest. The measured force is not fed back: through the
-             * stiff pad that loop fails at 1 kHz. */
+            /* Eq. 4 at rest: the foot stays put and the leg presses with the
+             * force that balances the impedance (ground on foot = -force). No
+             * measured-force feedback: through the stiff pad that loop diverges. */
             acc[a] = R(0.0f);
             (&c->known[leg].fx_n)[a] = -qr_to_real(imp.force);
             if (a == WALK_AX_Z && c->known[leg].fz_n < R(0.0f)) {
@@ -646,10 +612,9 @@ static void free_foot_acceleration(const walk_params_t *p, const walk_state_t *s
                 c->known[leg].fz_n = R(0.0f);
             }
         } else {
-            /* Eq. 4 solved for the acceleration with M_u = Lambda: damping
-             * and stiffness act per axis in acceleration, only the forces
-             * f0 - f go through Lambda^-1 (added below), so that each axis
-             * answers a force along it as (Lambda_ii, B_ii, K_ii). */
+            /* Eq. 4 with M_u = Lambda: only f0 - f goes through Lambda^-1
+             * (added below), so each axis answers a force along it as
+             * (Lambda_ii, B_ii, K_ii). */
             acc[a] = qr_to_real(imp.acc);
         }
     }
@@ -713,11 +678,9 @@ static void sole_moment_limits(const robot_model_t *m, real_t margin_m, real_t l
     *hi_nm = (m->sole_heel_m - margin_m) * load_n;
 }
 
-/* A pressing foot takes its share of the support's horizontal force and
- * moment in proportion to its load, so that both centres of pressure sit
- * alike under their ankles (a point foot under half the weight would
- * leave the other foot twice the ZMP's offset); its moment stays within
- * its sole. Returns 1 if any foot took a share. */
+/* A pressing foot takes a share of the support's horizontal force and moment
+ * by its load, so both CoPs sit alike under their ankles; its moment stays
+ * within its sole. Returns 1 if any foot took a share. */
 static int share_with_pressing_feet(const walk_params_t *p, walk_cycle_t *c)
 {
     int shared = 0;
@@ -838,10 +801,9 @@ static int pressing_other(const walk_cycle_t *c)
     return other;
 }
 
-/* 4b. Keep the supporting foot's centre of pressure x_a - (my + z_a fx) / fz
- * inside its sole (an ankle torque the ground cannot react spins the light
- * foot instead of moving the base): the DCM law's CoP, then the load
- * shifted ahead, then base x relaxed, and last the moment clipped. */
+/* 4b. The supporting foot's CoP x_a - (my + z_a fx) / fz kept in its sole: an
+ * ankle torque the ground cannot react spins the light foot, not the base
+ * (docs/control.md, "The walking controller"). */
 static void support_sole_limit(const walk_params_t *p, const walk_input_t *in, walk_cycle_t *c, int dcm_cop,
                                walk_out_t *out)
 {
@@ -863,20 +825,16 @@ static void support_sole_limit(const walk_params_t *p, const walk_input_t *in, w
             o.c_g = c->wc.my_nm + o.za * c->wc.fx_n;
         }
     }
-    /* Only ever towards the foot ahead, only when the sole's toe is what
-     * binds: that is a base running ahead (both ways, the nominal weight
-     * transfer was rescheduled at every lift-off, where the rear foot's
-     * limits shrink to nothing with its load). All of the excess moves at
-     * once where the deadband ends. */
+    /* Only towards the foot ahead when the toe binds (a base running ahead):
+     * both ways rescheduled the nominal transfer at every lift-off, where the
+     * rear foot's limits vanish with its load. */
     const int ahead = other >= 0 && c->foot_pose[other].x_m > o.ankle.x_m;
     if (p->load_shift && ahead && o.c_g < o.c_lo - p->load_shift_deadband_nm) {
         shift_load_ahead(p, c, other, &o);
     }
     if (p->relax_base_x && (o.c_g < o.c_lo || o.c_g > o.c_hi)) {
-        /* The sole cannot carry the moment: give up base x rather than
-         * pitch, with the x acceleration that puts the moment on the
-         * sole's edge (clamping the moment took it out of the pitch, and
-         * threw the trunk over under a push). */
+        /* Give up base x rather than pitch: clipping the moment took it out
+         * of the pitch, and a push threw the trunk over. */
         if (steer_base_x(sole_unit(c, &o), o.c_g, o.c_g < o.c_lo ? o.c_lo : o.c_hi, c->qdd, c->gen, &c->wc)) {
             out->base_acc_cmd[FBD_BASE_X] = c->qdd[FBD_BASE_X];
             c->flags |= WALK_FLAG_BASE_X_RELAXED;

@@ -56,11 +56,9 @@ enum {
     WALK_FLAG_LOAD_SHIFTED = 1u << 7    /* moment or weight moved to the pressing foot ahead */
 };
 
-/* The parameter table: field, default, unit, range, reason. It is the one
- * home of each number: walk_params_default sets the defaults from it,
- * walk_params_clamp holds a configuration to its ranges, and the host's
- * param-table program prints it for docs/parameters.md. R: a real, I: an
- * int. The fields it does not list are derived (walk_params_default). */
+/* The parameter table, one home per number: field, default, unit, range,
+ * reason (R: a real, I: an int). walk_params_default and walk_params_clamp
+ * read it; the fields it does not list are derived. */
 #define WALK_PARAM_TABLE(R, I)                                                                                  \
     R(dt_s, CU_PERIOD_S, "s", 1e-4f, 0.1f, "the control period, for the damping cap")                           \
     R(foot_stiffness[WALK_AX_X], 2000.0f, "N/m", 0.0f, 1e5f, "a free foot's K_u in x")                          \
@@ -103,19 +101,16 @@ typedef struct {
      * is the leg's own, see above). */
     real_t foot_stiffness[WALK_NAX];
     real_t foot_zeta;            /* damping ratio in the air */
-    real_t foot_zeta_contact;    /* after touchdown, times critical: 50 */
-    /* Cap of the damping rate B_u / M_u, times 1 / T (1 is dead beat, 2
-     * the stability limit of a lone foot; in the closed chain of a double
-     * support far less holds: 0.1, see walk_params_default). At the
-     * default stiffness this caps the modulated damping at about 1.6 x
-     * critical instead of 50 x. */
+    real_t foot_zeta_contact;    /* after touchdown, times critical */
+    /* Cap of the damping rate B_u / M_u, times 1 / T: 1 is dead beat, 2 a lone
+     * foot's stability limit, and a double support's closed chain holds far less. */
     real_t foot_damping_cap;
-    /* Ankle damping of the supporting foot's rocking on the pad, N.m.s/rad,
-     * 0..5 (the foot's 2 I / T bound is about 4). */
+    /* Ankle damping of the supporting foot's rocking on the pad, N.m.s/rad;
+     * ranged near the foot's explicit-damping bound 2 I / T. */
     real_t support_pitch_damping_nms;
     /* 1: when the sole limit binds, the base's x acceleration gives way
      * (the trunk keeps its pitch); 0: the moment is clipped. */
-    int relax_base_x;    /* 0..1 per cycle: the accepting foot's moment share's low pass */
+    int relax_base_x;
     /* Base impedance (M0, K0 per axis); K0 = M0 omega^2 by default. */
     real_t base_mass[WALK_NAX], base_stiffness[WALK_NAX];
     real_t base_omega_rad_s[WALK_NAX];
@@ -180,21 +175,13 @@ typedef struct {
 } walk_out_t;
 
 void walk_params_default(walk_params_t *p);
-/* The table's ranges as rows (core_util.h), for cu_real_range_of. */
-extern const cu_real_range_t walk_real_ranges[];
-extern const cu_int_range_t walk_int_ranges[];
-extern const int walk_real_range_count, walk_int_range_count;
-
 /* Each field of the table within its range; returns 1 if one was clamped. */
 unsigned walk_params_clamp(walk_params_t *p);
 void walk_state_reset(walk_state_t *s);
 
-/* The roles of the legs at this point of the gait, and the accepting leg's
- * load: in a double support between steps w = weight * s(tau), s rising
- * along a smoothstep from 0 to 1 over the phase; in the initial double
- * support the first swing leg's half of the weight goes to 0 over the
- * phase's second half (the first half lowers the base); in the final one
- * the closing leg takes half of it over the phase. */
+/* The legs' roles at this point of the gait and the accepting leg's load w,
+ * ramped on a smoothstep (the initial double support's first half lowers the
+ * base instead; docs/control.md, "The walking controller"). */
 void walk_roles(const walk_params_t *p, const gait_ref_t *ref, walk_roles_t *out);
 
 void walk_ctrl_step(const walk_params_t *p, walk_state_t *s, const walk_input_t *in, walk_out_t *out);

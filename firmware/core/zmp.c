@@ -5,50 +5,47 @@
 /* The ankle of a foot on the ground is within a leg's length of it; a
  * larger height is a bad estimate, and bounding it bounds z_a * fx. */
 #define ZMP_ANKLE_Z_MAX_M R(1.0f)
-/* Hard floors under the load thresholds, whatever the parameters say: the
- * divisions below are by at least this much. */
-#define ZMP_FOOT_MIN_FLOOR_N R(0.5f)
 
 void zmp_params_default(zmp_params_t *p, const robot_model_t *m)
 {
-    /* 2 N is above the F/T frame's 0.05 N resolution and a realistic
-     * offset of an unloaded sensor, and small against a foot's share of
-     * the 157 N weight: a foot crossing it moves the ZMP by at most
-     * 2 N / fz_total times the distance between the ankles. */
-    p->foot_min_n = R(2.0f);
-    /* 20 N is an eighth of the weight: below it the robot is in flight or
-     * lifting off, and the ZMP would be the ratio of two small numbers. */
-    p->total_min_n = R(20.0f);
+    ZMP_PARAM_TABLE(CU_DEFAULT_R, CU_NO_DERIVED)
+    /* Derived: the sole is the robot model's. */
     p->sole_heel_m = m->sole_heel_m;
     p->sole_toe_m = m->sole_toe_m;
-    /* The plant's CoP is taken on the ground plane, under the sole points:
-     * a horizontal force at the pad moves it slightly past the sole's edge
-     * (fx / fz times the sole's height, a few mm at most). */
-    p->cop_margin_m = R(0.01f);
-    /* FOOT_FT_* ranges: Fx +-1500 N, Fz -500..1500 N, My +-60 N.m. */
-    p->force_max_n = R(1500.0f);
-    p->moment_max_nm = R(60.0f);
-    p->pos_max_m = R(1000.0f);
 }
 
-/* The parameters as one call uses them, each within its range. */
+#define CU_PARAMS_T zmp_params_t
+static const cu_real_range_t real_ranges[] = {ZMP_PARAM_TABLE(CU_RANGE_R, CU_RANGE_D)};
+#undef CU_PARAMS_T
+
+unsigned zmp_params_clamp(zmp_params_t *p)
+{
+    const unsigned flags = cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), NULL, 0, 1u);
+    /* The divisions' floor whatever the table's ranges say (NaN too), and
+     * the total never below one foot's threshold. */
+    const real_t floor_n = R(ZMP_FOOT_MIN_FLOOR_N);
+    const real_t foot_min = p->foot_min_n > floor_n ? p->foot_min_n : floor_n;
+    const real_t total_min = p->total_min_n > foot_min ? p->total_min_n : foot_min;
+    const unsigned held = (foot_min != p->foot_min_n || total_min != p->total_min_n) ? 1u : 0u;
+    p->foot_min_n = foot_min;
+    p->total_min_n = total_min;
+    return flags | held;
+}
+
+/* The parameters as one call uses them: a copy held to the table. */
 typedef struct {
     real_t foot_min, total_min, heel, toe, fmax, mmax, xmax;
 } zmp_limits_t;
 
 static zmp_limits_t zmp_limits(const zmp_params_t *p)
 {
-    zmp_limits_t l;
-    l.foot_min = p->foot_min_n > ZMP_FOOT_MIN_FLOOR_N ? p->foot_min_n : ZMP_FOOT_MIN_FLOOR_N;
-    l.total_min = p->total_min_n > l.foot_min ? p->total_min_n : l.foot_min;
-    l.heel = real_clamp(real_sanitize(p->sole_heel_m), R(0.0f), R(0.2f)) +
-             real_clamp(real_sanitize(p->cop_margin_m), R(0.0f), R(0.1f));
-    l.toe = real_clamp(real_sanitize(p->sole_toe_m), R(0.0f), R(0.2f)) +
-            real_clamp(real_sanitize(p->cop_margin_m), R(0.0f), R(0.1f));
-    l.fmax = real_clamp(real_sanitize(p->force_max_n), R(1.0f), R(5000.0f));
-    l.mmax = real_clamp(real_sanitize(p->moment_max_nm), R(1.0f), R(500.0f));
-    l.xmax = real_clamp(real_sanitize(p->pos_max_m), R(1.0f), R(1000.0f));
-    return l;
+    zmp_params_t c = *p;
+    (void)zmp_params_clamp(&c);
+    return (zmp_limits_t){
+        .foot_min = c.foot_min_n, .total_min = c.total_min_n,
+        .heel = c.sole_heel_m + c.cop_margin_m, .toe = c.sole_toe_m + c.cop_margin_m,
+        .fmax = c.force_max_n, .mmax = c.moment_max_nm, .xmax = c.pos_max_m,
+    };
 }
 
 /* One foot's readings within their ranges. */
@@ -92,10 +89,9 @@ void zmp_sense(const zmp_params_t *p, const zmp_foot_t feet[2], zmp_result_t *ou
     out->bad_input = bad != 0u;
     out->feet = 0u;
 
-    /* Positions are accumulated relative to a contributing ankle, so that
-     * the sums stay small (and float keeps its resolution) however far the
-     * robot has walked: the same reason the fbd model works relative to the
-     * base. */
+    /* Relative to a contributing ankle, the sums stay small (and float keeps
+     * its resolution) however far the robot has walked; fbd works relative
+     * to the base for the same reason. */
     const real_t x_ref = r[LEG_LEFT].use ? r[LEG_LEFT].xa : r[LEG_RIGHT].xa;
     real_t sum_fz = R(0.0f);
     real_t sum_moment = R(0.0f);   /* sum of fz * (cop - x_ref) */

@@ -12,10 +12,13 @@
  * that its CoP stays within its sole (flagged). A NaN drops the foot, a huge
  * value is clamped (flagged): the output is always finite. zmp_band and
  * zmp_relative judge it against the band around the supporting ankle.
+ * Parameters: ZMP_PARAM_TABLE below, their one home; each call works with
+ * them held to its ranges (zmp_params_clamp).
  */
 #ifndef BIPED_CORE_ZMP_H
 #define BIPED_CORE_ZMP_H
 
+#include "core_util.h"
 #include "robot_model.h"
 
 #ifdef __cplusplus
@@ -28,15 +31,32 @@ typedef struct {
     real_t ankle_x_m, ankle_z_m;  /* world; z is the height above the ground */
 } zmp_foot_t;
 
+/* The hard floor under both load thresholds, whatever the parameters say:
+ * zmp_sense divides by at least this much. */
+#define ZMP_FOOT_MIN_FLOOR_N 0.5f
+
+/* The parameter table (field, default, unit, range, reason), the one home of each
+ * number. R: a real, D: a real derived from the robot model by zmp_params_default
+ * (its range only). zmp_params_clamp keeps total_min_n at least foot_min_n. */
+#define ZMP_PARAM_TABLE(R, D)                                                                                     \
+    R(foot_min_n, 2.0f, "N", ZMP_FOOT_MIN_FLOOR_N, 100.0f, "above an unloaded sensor's offset, small beside a foot's load") \
+    R(total_min_n, 20.0f, "N", ZMP_FOOT_MIN_FLOOR_N, 500.0f, "an eighth of the weight: below it, flight or lift-off") \
+    D(sole_heel_m, "m", 0.0f, 0.2f, "the robot model's sole behind the ankle")                                    \
+    D(sole_toe_m, "m", 0.0f, 0.2f, "... and ahead of it")                                                         \
+    R(cop_margin_m, 0.01f, "m", 0.0f, 0.1f, "the plant's CoP, on the ground plane, lies slightly past the sole")  \
+    R(force_max_n, 1500.0f, "N", 1.0f, 5000.0f, "|fx|, |fz| within the F/T frame's range")                        \
+    R(moment_max_nm, 60.0f, "N.m", 1.0f, 500.0f, "|my| within the F/T frame's range")                             \
+    R(pos_max_m, 1000.0f, "m", 1.0f, 1000.0f, "|ankle x| within the workspace")
+
 typedef struct {
-    real_t foot_min_n;      /* a foot contributes above this load: 0.5..100 N */
-    real_t total_min_n;     /* the ZMP is defined above this total: foot_min_n..500 N */
-    real_t sole_heel_m;     /* sole extent behind the ankle, 0..0.2 */
-    real_t sole_toe_m;      /* sole extent ahead of the ankle, 0..0.2 */
-    real_t cop_margin_m;    /* a foot's CoP may lie this far outside its sole, 0..0.1 */
-    real_t force_max_n;     /* |fx|, fz clamp (the sensor's range), 1..5000 N */
-    real_t moment_max_nm;   /* |my| clamp, 1..500 N.m */
-    real_t pos_max_m;       /* |ankle x| clamp (the workspace), 1..1000 m */
+    real_t foot_min_n;      /* a foot contributes above this load */
+    real_t total_min_n;     /* the ZMP is defined above this total */
+    real_t sole_heel_m;     /* sole extent behind the ankle */
+    real_t sole_toe_m;      /* sole extent ahead of the ankle */
+    real_t cop_margin_m;    /* a foot's CoP may lie this far outside its sole */
+    real_t force_max_n;     /* |fx|, fz clamp (the sensor's range) */
+    real_t moment_max_nm;   /* |my| clamp */
+    real_t pos_max_m;       /* |ankle x| clamp (the workspace) */
 } zmp_params_t;
 
 enum { ZMP_FOOT_LEFT = 1u << LEG_LEFT, ZMP_FOOT_RIGHT = 1u << LEG_RIGHT };
@@ -59,9 +79,12 @@ typedef enum {
     ZMP_BAND_UNDEFINED = 2   /* the ZMP is not valid */
 } zmp_band_t;
 
-/* foot_min 2 N, total_min 20 N, the model's sole, margin 1 cm, the F/T
- * frame's ranges. */
+/* The table's defaults; the sole from the robot model m. */
 void zmp_params_default(zmp_params_t *p, const robot_model_t *m);
+/* Each field of the table within its range (NaN read as 0), the load
+ * thresholds over ZMP_FOOT_MIN_FLOOR_N and the total at least the foot's;
+ * returns 1 if one was changed. */
+unsigned zmp_params_clamp(zmp_params_t *p);
 
 void zmp_sense(const zmp_params_t *p, const zmp_foot_t feet[2], zmp_result_t *out);
 

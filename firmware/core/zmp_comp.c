@@ -4,30 +4,53 @@
 
 void zc_params_default(zc_params_t *p)
 {
-    p->enabled = 1;
-    p->form = ZC_FORM_FORCE;
-    p->k_gain = QR(3.0f);
-    p->band_m = QR(0.07f);
-    /* The heel side is watched, not acted on: behind the heel the offset's
-     * acceleration and its later braking pay about the same, and the
-     * braking comes last (docs/balance.md, "The heel side is watched"). */
-    p->act_on_heel = 0;
-    p->m0_kg = QR(13.0f);
-    p->ms_kg = QR(3.0f);
-    p->m_total_kg = QR(16.0f);
-    p->gravity_m_s2 = QR(9.81f);
-    /* 1 cm: the ZMP band's boundary is 3.5 cm from the ankle, the base is
-     * rarely within 1 cm of it while the ZMP is outside. */
-    p->den_min_m = QR(0.01f);
-    /* 0.6 g: the feet keep 40 % of the weight at the most negative command. */
-    p->zdd_max_m_s2 = QR(6.0f);
-    p->fz_min_n = QR(40.0f);
-    /* The base may rise 3 cm (the knee stays bent: hip-ankle 0.57 of 0.6 m
-     * reach at z0 + 3 cm) and sink 6 cm. */
-    p->dz_min_m = QR(-0.06f);
-    p->dz_max_m = QR(0.03f);
-    p->return_s = QR(0.3f);
-    p->dt_s = QR_DT(CU_PERIOD_S);
+#define ZC_DEFAULT_R(field, def, unit, lo, hi, why) p->field = QR(def);
+#define ZC_DEFAULT_T(field, def, unit, lo, hi, why) p->field = QR_DT(def);
+#define ZC_DEFAULT_I(field, def, unit, lo, hi, why) p->field = (def);
+    ZC_PARAM_TABLE(ZC_DEFAULT_R, ZC_DEFAULT_R, ZC_DEFAULT_T, ZC_DEFAULT_I)
+#undef ZC_DEFAULT_R
+#undef ZC_DEFAULT_T
+#undef ZC_DEFAULT_I
+}
+
+/* A qr_t or qr_dt_t row of the table (R, F, T), its bounds in the build's
+ * own format (QR, QR_DT constants). floored: 1 for F and T rows. */
+typedef struct {
+    unsigned short offset;
+    unsigned char floored;
+    qr_t lo, hi;
+} zc_range_t;
+
+/* The bounds fold to constants in either format. A T row's field is a
+ * qr_dt_t, in both builds the type qr_t is, so one loop holds it. */
+#define ZC_RANGE_R(field, def, unit, lo, hi, why) {offsetof(zc_params_t, field), 0, QR(lo), QR(hi)},
+#define ZC_RANGE_F(field, def, unit, lo, hi, why) {offsetof(zc_params_t, field), 1, QR(lo), QR(hi)},
+#define ZC_RANGE_T(field, def, unit, lo, hi, why) {offsetof(zc_params_t, field), 1, QR_DT(lo), QR_DT(hi)},
+#define ZC_RANGE_I(field, def, unit, lo, hi, why) {offsetof(zc_params_t, field), lo, hi},
+#define ZC_SKIP(field, def, unit, lo, hi, why)
+static const zc_range_t qr_ranges[] = {ZC_PARAM_TABLE(ZC_RANGE_R, ZC_RANGE_F, ZC_RANGE_T, ZC_SKIP)};
+static const cu_int_range_t int_ranges[] = {ZC_PARAM_TABLE(ZC_SKIP, ZC_SKIP, ZC_SKIP, ZC_RANGE_I)};
+#undef ZC_RANGE_R
+#undef ZC_RANGE_F
+#undef ZC_RANGE_T
+#undef ZC_RANGE_I
+#undef ZC_SKIP
+
+_Static_assert(_Generic((qr_dt_t)0, qr_t: 1, default: 0), "a T row is held through a qr_t");
+
+unsigned zc_params_clamp(zc_params_t *p)
+{
+    unsigned char *base = (unsigned char *)p;
+    unsigned flags = 0u;
+    for (int i = 0; i < CU_COUNT(qr_ranges); ++i) {
+        const zc_range_t *r = &qr_ranges[i];
+        qr_t *field = (qr_t *)(void *)(base + r->offset);
+        const qr_t x = *field;
+        const qr_t c = qr_clamp(r->floored && !(x > r->lo) ? r->lo : x, r->lo, r->hi);
+        flags |= c != x ? 1u : 0u;
+        *field = c;
+    }
+    return flags | cu_clamp_ranges(p, NULL, 0, int_ranges, CU_COUNT(int_ranges), 1u);
 }
 
 void zc_reset(zc_state_t *s)
@@ -53,10 +76,11 @@ static qr_t feet_load(const zc_input_t *in)
     return qr_clamp(qr_sanitize(in->fz_total_n), QR(0.0f), QR(1e4f));
 }
 
-qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags)
+/* From here on p is a copy held to the table (zc_params_clamp). */
+static qr_t e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags)
 {
-    const qr_t den_min = p->den_min_m > QR(1e-4f) ? p->den_min_m : QR(1e-4f);
-    const qr_t m0 = p->m0_kg > QR(0.1f) ? p->m0_kg : QR(0.1f);
+    const qr_t den_min = p->den_min_m;
+    const qr_t m0 = p->m0_kg;
     const qr_t xb = boundary_rel_m, xz = in->zmp_rel_m, x0 = in->base_rel_m;
     const qr_t d_b = floor_abs(qr_sub(xb, x0), den_min, flags);
     if (p->form == ZC_FORM_FORCE) {
@@ -72,17 +96,16 @@ qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, u
     return qr_div(qr_mul(qr_sub(xb, xz), num), qr_mul(qr_mul(m0, d_b), d_z));
 }
 
-/* The cubic's duration within 0.05..0.99 s: below, its T^3 is a few LSB
- * of Q16.16; above, the return's clock (qr_dt_t, under 1 s) would end
- * before it. */
-static qr_t return_time(const zc_params_t *p)
+qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags)
 {
-    return qr_clamp(p->return_s, QR(0.05f), QR(0.99f));
+    zc_params_t c = *p;
+    (void)zc_params_clamp(&c);
+    return e_acc(&c, in, boundary_rel_m, flags);
 }
 
 static void start_return(const zc_params_t *p, zc_state_t *s)
 {
-    const qr_t T = return_time(p);
+    const qr_t T = p->return_s;
     const qr_t T2 = qr_mul(T, T);
     s->mode = ZC_RETURN;
     s->ret_t_s = QR_DT(0.0f);
@@ -97,7 +120,7 @@ static void start_return(const zc_params_t *p, zc_state_t *s)
  * the velocity may not exceed what zdd_max can stop before it. */
 static qr_t limit_reach(const zc_params_t *p, const zc_state_t *s, qr_t a, unsigned *flags)
 {
-    const qr_dt_t dt = p->dt_s > QR_DT(1e-5f) ? p->dt_s : QR_DT(1e-5f);
+    const qr_dt_t dt = p->dt_s;
     const qr_t two_amax = qr_mul(QR(2.0f), p->zdd_max_m_s2);
     const qr_t up = qr_sub(p->dz_max_m, s->dz_m), down = qr_sub(s->dz_m, p->dz_min_m);
     const qr_t v_up = qr_sqrt(qr_mul(two_amax, up > QR(0.0f) ? up : QR(0.0f)));
@@ -125,7 +148,7 @@ static qr_t act(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_t 
     /* Never unload the feet, F_z + m dz'' >= fz_min: this one is
      * physics, so it comes after the reach limit (the range is then
      * held hard below). */
-    const qr_t m = p->m_total_kg > QR(0.1f) ? p->m_total_kg : QR(0.1f);
+    const qr_t m = p->m_total_kg;
     const qr_t a_unload = qr_div(qr_sub(p->fz_min_n, feet_load(in)), m);
     if (a < a_unload) {
         a = a_unload;
@@ -147,7 +170,7 @@ static qr_t ret(const zc_params_t *p, zc_state_t *s, qr_dt_t dt)
 {
     s->ret_t_s = qr_dt_add(s->ret_t_s, dt);
     const qr_t t = qr_from_dt(s->ret_t_s);
-    if (t >= return_time(p)) {
+    if (t >= p->return_s) {
         zc_reset(s);
         return QR(0.0f);
     }
@@ -157,10 +180,13 @@ static qr_t ret(const zc_params_t *p, zc_state_t *s, qr_dt_t dt)
     return qr_add(qr_mul(QR(2.0f), s->ret_c2), qr_mul(qr_mul(QR(6.0f), s->ret_c3), t));
 }
 
-void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t *out)
+void zc_step(const zc_params_t *params, zc_state_t *s, const zc_input_t *in, zc_out_t *out)
 {
-    const qr_dt_t dt = p->dt_s > QR_DT(1e-5f) ? p->dt_s : QR_DT(1e-5f);
-    const qr_t half = qr_mul(QR(0.5f), qr_clamp(p->band_m, QR(0.0f), QR(0.5f)));
+    zc_params_t c = *params;
+    (void)zc_params_clamp(&c);
+    const zc_params_t *p = &c;
+    const qr_dt_t dt = p->dt_s;
+    const qr_t half = qr_mul(QR(0.5f), p->band_m);
     const qr_t zmp = qr_sanitize(in->zmp_rel_m);
     const int outside = in->zmp_valid && (zmp > half || (p->act_on_heel && zmp < qr_neg(half)));
     unsigned flags = 0;
@@ -173,7 +199,7 @@ void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t
     }
 
     if (s->mode == ZC_ACTIVE) {
-        e = zc_e_acc(p, in, zmp > QR(0.0f) ? half : qr_neg(half), &flags);
+        e = e_acc(p, in, zmp > QR(0.0f) ? half : qr_neg(half), &flags);
         a = act(p, s, in, e, dt, &flags);
     } else if (s->mode == ZC_RETURN) {
         a = ret(p, s, dt);

@@ -12,10 +12,13 @@
  * its height range and the feet keep fz_min_n of load. RETURN: a cubic
  * from (dz, dz') to rest after return_s. An undefined ZMP never activates
  * it. It builds in float or Q16.16 (qreal.h). Pure: structs in and out.
+ * Parameters: ZC_PARAM_TABLE below, their one home; each call works with
+ * them held to its ranges (zc_params_clamp).
  */
 #ifndef BIPED_CORE_ZMP_COMP_H
 #define BIPED_CORE_ZMP_COMP_H
 
+#include "core_util.h"
 #include "qreal.h"   /* float, or Q16.16 with REAL_Q16 */
 
 #ifdef __cplusplus
@@ -33,11 +36,32 @@ enum {
     ZC_FLAG_REACH = 1u << 3          /* held back by the base's height range */
 };
 
+/* The parameter table, float literals in both builds (docs/control.md). R: a qr_t
+ * held by qr_clamp (a float NaN passes); F: a divisor, floored (NaN and anything
+ * below lo read as lo); T: a qr_dt_t (seconds) floored the same way; I: an int. */
+#define ZC_PARAM_TABLE(R, F, T, I)                                                                                \
+    I(enabled, 1, "", 0, 1, "the compensator on; FW_CMD and --comp switch it")                                    \
+    I(form, ZC_FORM_FORCE, "", ZC_FORM_EQ12, ZC_FORM_FORCE, "e_acc from the measured vertical load (ZC_FORM_*)")  \
+    R(k_gain, 3.0f, "", 0.0f, 600.0f, "on the plateau where the command saturates; FW_CMD sets 0..600")           \
+    R(band_m, 0.07f, "m", 0.0f, 0.5f, "the paper's safety band, +-3.5 cm around the supporting ankle")            \
+    I(act_on_heel, 0, "", 0, 1, "behind the heel a lift and its braking pay about the same: watched only")        \
+    F(m0_kg, 13.0f, "kg", 0.1f, 50.0f, "m0 of Eq. 12: the base with the supporting leg")                          \
+    R(ms_kg, 3.0f, "kg", 0.0f, 50.0f, "m_s of Eq. 12: the swing leg")                                             \
+    F(m_total_kg, 16.0f, "kg", 0.1f, 100.0f, "the robot, for the unloading guard")                                \
+    R(gravity_m_s2, 9.81f, "m/s2", 1.0f, 20.0f, "g of Eq. 12")                                                    \
+    F(den_min_m, 0.01f, "m", 1e-4f, 0.1f, "the denominators' floor: the base is rarely this near the band's edge") \
+    R(zdd_max_m_s2, 6.0f, "m/s2", 0.0f, 20.0f, "0.6 g: the feet keep 40 % of the weight at the most negative command") \
+    R(fz_min_n, 40.0f, "N", 0.0f, 500.0f, "the feet stay loaded: F_z + m dz'' never below this")                  \
+    R(dz_min_m, -0.06f, "m", -0.2f, 0.0f, "the base may sink this far; more room is spent braking")               \
+    R(dz_max_m, 0.03f, "m", 0.0f, 0.1f, "... and rise this far, the knee still bent")                             \
+    R(return_s, 0.3f, "s", 0.05f, 0.99f, "the cubic's length: T^3 above a few Q16.16 LSB, within the 1 s clock")  \
+    T(dt_s, CU_PERIOD_S, "s", 1e-5f, 0.1f, "the control period")
+
 typedef struct {
     int enabled;
     int form;                 /* ZC_FORM_* */
-    qr_t k_gain;              /* K_gain, 0..6 */
-    qr_t band_m;              /* the safety band's width around the ankle (7 cm: +-3.5 cm) */
+    qr_t k_gain;              /* K_gain */
+    qr_t band_m;              /* the safety band's width around the ankle */
     int act_on_heel;          /* 1: a ZMP past the band's heel side is acted on too; 0: watched only */
     qr_t m0_kg, ms_kg;        /* base (with the support leg) and swing leg, for Eq. 12 */
     qr_t m_total_kg;          /* the robot, for the unloading guard */
@@ -46,7 +70,7 @@ typedef struct {
     qr_t zdd_max_m_s2;
     qr_t fz_min_n;            /* the feet keep at least this much load */
     qr_t dz_min_m, dz_max_m;  /* the base's height offset range */
-    qr_t return_s;            /* the cubic's duration, 0.05..0.99 s */
+    qr_t return_s;            /* the cubic's duration */
     qr_dt_t dt_s;             /* the control period */
 } zc_params_t;
 
@@ -77,6 +101,9 @@ typedef struct {
 } zc_out_t;
 
 void zc_params_default(zc_params_t *p);
+/* Each field of the table within its range (R, F, T, I above); returns 1
+ * if one was changed (or is a NaN an R row passes). */
+unsigned zc_params_clamp(zc_params_t *p);
 void zc_reset(zc_state_t *s);
 /* e_acc of the chosen form for a ZMP at zmp_rel outside the band on the
  * side of boundary x_b; flags get ZC_FLAG_SINGULAR if a floor was used. */

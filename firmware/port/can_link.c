@@ -43,10 +43,9 @@ can_link_status_t can_link_open(can_link_t *link, const char *iface, char *err, 
         return CAN_LINK_NOT_FD;
     }
     const int on = 1;
-    /* A rogue node's burst (or the fault gateway's floods) must not
-     * overflow the queue and take the cycle's own frames with it: a deep
-     * queue, forced where the process may (root), else capped by
-     * net.core.rmem_max. */
+    /* A deep queue, so a rogue node's burst or the fault gateway's floods do
+     * not take the cycle's own frames with them: forced where the process may
+     * (root), else capped by net.core.rmem_max. */
     const int rcvbuf = CAN_LINK_RCVBUF_BYTES;
     if (setsockopt(link->fd, SOL_SOCKET, SO_RCVBUFFORCE, &rcvbuf, sizeof(rcvbuf)) < 0) {
         (void)setsockopt(link->fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof(rcvbuf));

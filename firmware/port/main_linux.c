@@ -285,10 +285,9 @@ static int exchange(can_link_t *link, fw_app_t *app, const options_t *o, const f
     return collect_feedback(link, app, deadline_ns) != 0 ? HOST_EXIT_IO : 0;
 }
 
-/* Every device silent long enough that the plant is gone: the message,
- * and 1. In real time a plant slower than the clock misses whole cycles
- * by design, so silence has to last a second there; in lockstep every
- * missed cycle already waited the timeout. */
+/* Every device silent long enough that the plant is gone: the message, and 1.
+ * In real time a plant slower than the clock misses whole cycles by design, so
+ * silence must last longer; in lockstep each missed cycle waited the timeout. */
 static int devices_lost(const fw_app_t *app, const options_t *o, long long k)
 {
     const uint32_t lost_after = o->realtime ? SILENT_REALTIME_CYCLES : 2u * app->cfg.watchdog_cycles;

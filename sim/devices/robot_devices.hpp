@@ -41,10 +41,9 @@ public:
     // Returns true when the frame made the plant step one period.
     bool on_frame(const Frame& frame, std::vector<Frame>& out);
 
-    // No SYNC for the plant's idle timeout: the controller is gone. Time
-    // stops with the SYNC in lockstep, so no cycle runs; the drives' own
-    // watchdog (kDriveHoldCycles without a command) has long expired in
-    // the wall time that passed, and each drive cuts its torque.
+    // No SYNC for the idle timeout: the controller is gone. In lockstep time
+    // stops with the SYNC, but in the wall time that passed each drive's own
+    // watchdog (kDriveHoldCycles) has expired, so each cuts its torque.
     void on_bus_silent();
     // The torque each joint's drive applies now, hip/knee/ankle left then right.
     std::array<double, 6> applied_torques_nm() const;

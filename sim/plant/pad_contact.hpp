@@ -8,7 +8,7 @@
 // level foot carries the same load at the same penetration whatever N.
 //
 // Eq. 14 is used as written up to kPadEq14Fraction·t_pad, where its
-// stiffness is already thousands of times k0/N and rising without bound.
+// stiffness is already very large and rising without bound.
 // Deeper, the point has bottomed out and is reported so: that run has left
 // the paper's pad law. The elastic force is then held at its value at the
 // limit, which keeps the rest of such a run integrable (a fallen robot's
@@ -32,13 +32,12 @@ struct PadParams {
     double friction_mu = 0.8;
 };
 
-// Eq. 14 is used as written up to this fraction of t_pad, where a point of
-// the default pad carries over 2 kN and its tangent stiffness is over 7000
-// times k0/N. Deeper, the pad has bottomed out: the elastic force is held
-// at its value there and the run has left the model.
+// Eq. 14 is used as written up to this fraction of t_pad (docs/plant.md,
+// "The pad's limit"); deeper, the pad has bottomed out: the elastic force is
+// held at its value there and the run has left the model.
 constexpr double kPadEq14Fraction = 0.997;
 // Deeper than this the plant integrates finer (plant.cpp, kFineSplit): the
-// tangent stiffness is then over 25 times k0/N and still rising.
+// tangent stiffness outruns the sub-step there.
 constexpr double kPadFineFraction = 0.95;
 
 // The elastic part of Eq. 14 for one of n points (no damping), held beyond

@@ -261,13 +261,9 @@ void Plant::Impl::create_bodies(const std::array<Planar, kNumBodies>& pose,
     }
 }
 
-// Each joint is a ball joint (3 constraint rows) at its anchor, not a
-// hinge (5): the two rows that keep a hinge's axis aligned have nothing
-// to do in a motion that is planar by construction (see below), and the
-// system ODE factors every step shrinks from 30 rows to 18. The stops
-// are a one-axis angular motor per joint, which adds a row only while a
-// stop is engaged. Anchors come from the placed bodies, so this follows
-// placement; the joints are owned by the world.
+// Ball joints (3 rows), not hinges (5): a planar motion needs no axis rows
+// (docs/plant.md, "Planarity"); each stop is a one-axis motor, a row only while
+// engaged. Anchors come from the placed bodies, so this runs after placement.
 void Plant::Impl::create_joints(const std::array<Planar, kNumBodies>& pose) {
     for (int j = 0; j < kNumJoints; ++j) {
         const size_t i = static_cast<size_t>(j);
@@ -283,10 +279,9 @@ void Plant::Impl::create_joints(const std::array<Planar, kNumBodies>& pose) {
         dJointAttach(ball, parent, child);
         dJointSetBallAnchor(ball, a.x(), a.y(), 0);
         if (cfg.joint_limits) {
-            // User mode: the plant tells the motor the joint angle every
-            // sub-step (update_stop_angles). With the axis on ODE +Z and the
-            // parent as body 1 a stop acts on rotZ(parent) - rotZ(child),
-            // which is q (pitch = -rotZ).
+            // User mode: the plant gives the motor the angle every sub-step
+            // (update_stop_angles). Axis ODE +Z, parent as body 1: the stop acts
+            // on rotZ(parent) - rotZ(child) = q (pitch = -rotZ).
             dJointID stop = dJointCreateAMotor(world, nullptr);
             dJointAttach(stop, parent, child);
             dJointSetAMotorMode(stop, dAMotorUser);
@@ -381,9 +376,8 @@ void Plant::Impl::apply_joint_torques() {
 }
 
 // Eq. 14 per sole point plus the anchored horizontal spring-damper, for a
-// sub-step of length h that is `weight` of the period. Adds its share of the
-// ground-on-foot wrench about the ankle, and of sum(x * f_z - z * f_x) for
-// the ZMP on the ground, to sums.
+// sub-step h that is `weight` of the period; adds its share of the ankle
+// wrench and of sum(x f_z - z f_x) (the ZMP) to sums.
 void Plant::Impl::apply_contact(int side, double h, double weight, PeriodSums& sums) {
     const size_t s = static_cast<size_t>(side);
     dBodyID foot = bodies[3 + 3 * s];
@@ -455,10 +449,9 @@ void Plant::Impl::measure_plane_drift() {
     }
 }
 
-// An unstable controller (e.g. a damping gain too high for the 1 kg foot at
-// the control period) makes the state grow geometrically; ODE would then
-// abort the whole process on a NaN quaternion. Stopping while the numbers
-// are still finite lets the caller keep its logs and report the cause.
+// An unstable controller makes the state grow geometrically, and ODE would abort
+// the process on a NaN quaternion; stopping while the numbers are still finite
+// lets the caller keep its logs and report the cause.
 void Plant::Impl::check_diverged(uint64_t substep_index) const {
     for (dBodyID b : bodies) {
         const dReal* v = dBodyGetLinearVel(b);

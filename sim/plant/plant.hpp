@@ -1,7 +1,7 @@
 // Planar biped plant: the paper's robot (Table 1) on a compliant pad (Eq. 14),
 // integrated with ODE's dWorldStep at fixed physics sub-steps.
 //
-// Conventions (used everywhere in the project, see docs/conventions.md):
+// Conventions (used everywhere in the project):
 //   world x forward, z up, pitch positive about +y (a vertical link whose top
 //   moves towards +x has positive pitch). ODE works in its XY plane; the plant
 //   maps robot (x, z, pitch) to ODE (X, Y, -rotZ) internally and nothing
@@ -43,8 +43,8 @@ struct Config {
     PadParams pad;
     int contact_points = 2;
 
-    // Integration: control period = physics_dt_s * substeps. 0.2 ms is the
-    // largest step the convergence study accepts (docs/plant.md).
+    // Integration: control period = physics_dt_s * substeps; the default sub-step is the
+    // largest the convergence study accepts (tests/test_plant_physics.py::test_substep_is_converged).
     double physics_dt_s = 2.0e-4;
     int substeps = 5;
     double gravity_m_s2 = 9.81;
@@ -58,9 +58,8 @@ struct Config {
     std::array<double, kNumJoints> q0_rad{{-0.3, 0.6, -0.3, -0.3, 0.6, -0.3}};
     bool start_on_ground = true;
 
-    // Joint stops (rad), per leg joint (hip, knee, ankle), as hinge stops
-    // in ODE: hip flexion 97 deg / extension 40 deg, knee 0..137 deg with 3 deg
-    // of hyperextension, ankle +-46 deg.
+    // Joint stops (rad), per leg joint (hip, knee, ankle), as ODE stops
+    // (docs/plant.md, "Model and assumptions").
     bool joint_limits = true;
     std::array<double, 3> q_min_rad{{-1.7, -0.05, -0.8}};
     std::array<double, 3> q_max_rad{{0.7, 2.4, 0.8}};
@@ -87,10 +86,9 @@ struct Config {
     double push_force_n = 0.0;
     double push_start_s = 0.0;
     double push_duration_s = 0.0;
-    // Where the push acts: 0 the base CoM (the paper's disturbance), 1 the
-    // left ankle, 2 the right ankle. On a foot it acts below the F/T
-    // sensor, so the sensor reads it (sensed_wrench) while truth's fx/fz/my
-    // stay the ground's alone: the swing-foot impedance test.
+    // Where the push acts: 0 the base CoM (the paper's), 1 / 2 the left / right
+    // ankle, below the F/T sensor, so the sensor reads it (sensed_wrench) while
+    // truth's wrench stays the ground's: the swing-foot impedance test.
     int push_body = 0;
 };
 
@@ -113,12 +111,9 @@ struct FallStatus {
     std::string reason;   // "", "base_low", "base_pitch", "body_contact:<name>", "foot_tipped:<l|r>"
 };
 
-// Whether a run stayed inside the plant's model, judged up to its fall (a
-// fallen robot's flailing is outside any model and decides nothing): no
-// sole point past Eq. 14's range, no joint stop carrying more torque over a
-// control period than a drive's whole range (a crash, not a stop: ODE's
-// stops are rigid), no drift out of the plane. docs/plant.md, "Staying
-// inside the model".
+// Whether a run stayed inside the plant's model up to its fall: the pad within
+// Eq. 14's range, no stop carrying more than a drive can (a crash: ODE's stops
+// are rigid), no drift off the plane (docs/plant.md, "Staying inside the model").
 constexpr double kStopTorqueBound_nm = 100.0;   // the drives' range (LEG_FB / DRIVE frames)
 constexpr double kOutOfPlaneBound_m = 1e-6;
 
@@ -145,24 +140,18 @@ public:
     // Torques held constant over the next control period (saturation is the
     // drive's job, not the plant's).
     void set_joint_torques(const std::array<double, kNumJoints>& tau_nm);
-    // Integrates one control period (substeps physics steps). Throws
-    // std::runtime_error if the state diverges (1000 m/s, 1e4 rad/s), so the
-    // caller can still close its logs; a non-finite torque is refused by
-    // set_joint_torques with std::invalid_argument.
+    // Integrates one control period. Throws std::runtime_error if the state
+    // diverges, so the caller can still close its logs; set_joint_torques
+    // refuses a non-finite torque (std::invalid_argument).
     void step();
     const Config& config() const;
     // A new push force for a window that has not begun (time_s() <=
     // push_start_s); else std::logic_error. For runs forked from one
     // unpushed prefix (biped-inproc --scan).
     void set_push_force(double force_n);
-    // Places every body by the forward kinematics of the given base pose and
-    // joint angles, moving at the given base velocity (world frame, at the
-    // base CoM) and joint rates, and forgets the pad anchors; time, torques,
-    // the last period's outputs and the fall status are kept. For probes
-    // and tests (sim/rig/dyn_probe.cpp); a session never calls it. With
-    // hang_base the base is held at its new pose. Throws
-    // std::invalid_argument for a non-finite value or, with joint_limits,
-    // an angle outside the joint stops.
+    // For probes (sim/rig/dyn_probe.cpp): every body placed and moving by this state
+    // (base velocity world frame, at its CoM; with hang_base held there), pad anchors
+    // forgotten, time kept. std::invalid_argument: a non-finite value, an angle past a stop.
     void set_state(double base_x, double base_z, double base_pitch, const std::array<double, kNumJoints>& q,
                    const std::array<double, kNumJoints>& qd, double base_vx, double base_vz, double base_wy);
 

@@ -61,10 +61,9 @@ void sa_shim_plan_default(void *plan)
     (void)gait_plan((gait_plan_t *)plan, &gp);
 }
 
-/* enabled, omega, sole_ahead, sole_behind, step_gain_ahead, step_gain_behind, deadband, step_min, step_max,
- * long_step,
- * swing_speed_max, follow, rate_max, acc_max, freeze, filter, touchdown_lead, timing, time_rate_max,
- * time_rate_slew, swing_height, swing_com_ratio, dt */
+/* enabled, omega, sole_ahead, sole_behind, step_gain_ahead, step_gain_behind, deadband, step_min,
+ * step_max, long_step, swing_speed_max, follow, rate_max, acc_max, freeze, filter, touchdown_lead,
+ * timing, time_rate_max, time_rate_slew, swing_height, swing_com_ratio, dt */
 void sa_shim_defaults(float out[SA_NPARAM])
 {
     sa_params_t p;

@@ -145,11 +145,9 @@ void shim_fw_cmd_layout(unsigned out[3])
     out[2] = FW_CMD_AUTH_LEN;
 }
 
-/* Runs `cycles` lockstep cycles of the fault layer with the given rules
- * (SYNC, then the five feedback frames of the cycle) and marks in
- * delivered[k] whether frame `id` of cycle k reached the node in cycle k
- * (SYNC: the plant).
- * 0, or -1 if a rule is refused. */
+/* Runs `cycles` lockstep cycles of the fault layer with the given rules (SYNC, then
+ * the cycle's five feedback frames); delivered[k]: frame `id` of cycle k reached the
+ * node (SYNC: the plant) in cycle k. Returns 0, or -1 if a rule is refused. */
 int shim_fault_delivered(const char **rules, int n_rules, uint64_t seed, uint32_t cycles, uint32_t id,
                          uint8_t *delivered)
 {

@@ -39,10 +39,9 @@ void walk_shim_reset(void *state)
     walk_state_reset((walk_state_t *)state);
 }
 
-/* ref_base[9], ref_foot[2][9]: x, z, pitch, their rates and accelerations.
- * wrench[2][3]: fx, fz, my. out: tau[6], base_acc[3], foot_acc[2][3],
- * support wrench[3], support leg, flags, foot_mass[2][3], foot_damping[2][3],
- * free_wrench[2][3] (WALK_SHIM_OUT floats). Returns the count written. */
+/* ref_base[9], ref_foot[2][9]: x, z, pitch, rates, accelerations; wrench[2][3]: fx, fz, my.
+ * out (WALK_SHIM_OUT floats): tau[6], base_acc[3], foot_acc[2][3], support wrench[3], support
+ * leg, flags, foot_mass[2][3], foot_damping[2][3], free_wrench[2][3]. Returns the count written. */
 int walk_shim_step(int modulation, const float *q, const float *qd, const float *wrench, const int *contact,
                     const float *ref_base, const float *ref_foot, const int *roles, const float *load,
                     float base_zdd_extra, void *state, float *out)

@@ -24,11 +24,9 @@ def test_plant_stop_trips_the_watchdog(vcan, tmp_path):
         # python-can, not a recorder: an observer in the emulated VM can
         # fall behind, and the node's last cycles are the point here.
         with open_bus([STATUS, CMD_L, CMD_R]) as bus:
-            # Run until the node has completed some hundreds of cycles, however
-            # slow the (emulated) machine: the bus says how far it got.
-            # Every status read here is kept: the plant may answer its last
-            # cycle just before the kill lands, and that status is the one
-            # the trip is counted from.
+            # Run some hundreds of cycles, however slow the machine (the bus
+            # says how far it got), keeping every status: the last one the
+            # plant answers before the kill is the one the trip counts from.
             deadline = time.monotonic() + 120.0
             while True:
                 statuses.append(protocol.decode(STATUS, wait_for(bus, STATUS).data))

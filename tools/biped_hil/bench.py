@@ -19,6 +19,7 @@ from .bench_mcu import mcu_section
 from .bench_plant import plant_section
 from .bench_speed import speed_section
 from .paths import BUILD, VENV_BIN
+from .stamp import stamp
 
 
 WALK_S = 5.0      # the walking sessions of the transport comparison
@@ -73,6 +74,8 @@ def main(args) -> int:
     where = "the VM (TCG emulation)" if side["where"] == "vm" else "this host"
     md = [
         "# Benchmark report",
+        "",
+        stamp("make bench"),
         "",
         f"Standing session, {duration:g} s of simulated time, lockstep. Real-time factor (RTF) = simulated "
         "time / wall time; above 1 is faster than real time.",

@@ -171,11 +171,9 @@ def mujoco_xml(contact_invweight: float = 1.0) -> str:
     estimate for a sole contact (see _build_mujoco); 1.0 gives a provisional
     model to read it from."""
     k, b, bh = _pad_point_params()
-    # Direct (negative) solref is mass-normalised: MuJoCo turns it into a force
-    # by dividing by its inverse-mass estimate of the contact, so multiply by
-    # that estimate to ask for k N/m and b N*s/m. A small constant impedance d
-    # makes the soft constraint an explicit spring-damper: the force is then
-    # ~ (k*pen - b*v), with only a fraction d of the gravity term blended in.
+    # MuJoCo's direct (negative) solref is mass-normalised: times its
+    # inverse-mass estimate it asks for k N/m and b N*s/m; a small constant
+    # impedance d makes the constraint a spring-damper, k*pen - b*v.
     d = 0.001
     # Elliptic cones let impratio scale the tangential regulariser: friction
     # below the cone limit acts as a viscous damper impratio*b, which is set
@@ -213,12 +211,9 @@ def mujoco_xml(contact_invweight: float = 1.0) -> str:
         </body>
       </body>"""
 
-    # MuJoCo's x-z plane is the sagittal plane; hinges about +y follow the
-    # project's pitch convention (a link whose top moves to +x pitches +).
-    # Only the four sole spheres collide, with the ground plane, as only the
-    # soles touch the pad in the ODE plant; the plane sits at the pad surface
-    # so heights read the same in both models. Sole geoms have priority so
-    # their contact parameters are used unmixed.
+    # The x-z plane is sagittal, hinges about +y pitch as the project's do.
+    # Only the sole spheres collide, with a plane at the pad surface (heights
+    # read as in the ODE plant); their priority keeps their contact unmixed.
     return f"""<mujoco model="biped_planar">
   <compiler angle="radian"/>
   <option timestep="{PHYSICS_DT}" gravity="0 0 {-GRAVITY}" cone="elliptic" impratio="{impratio:.6g}"/>

@@ -4,9 +4,10 @@ as build/fuzz/report.md.
     python -m biped_hil.fuzz_report FUZZ_LOG [FUZZ_LOG ...] REPORT_MD
 """
 import re
-import subprocess
 import sys
 from pathlib import Path
+
+from .stamp import stamp
 
 
 def stats(log_text: str) -> dict:
@@ -35,8 +36,7 @@ def main(argv) -> int:
         if not log.exists():
             print(f"fuzz_report: {log} is missing: run 'make fuzz'", file=sys.stderr)
             return 3
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    md = ["# Fuzz report", "", f"libFuzzer with ASan and UBSan, commit `{commit}`; a harness run in several "
+    md = ["# Fuzz report", "", stamp("make fuzz") + " libFuzzer with ASan and UBSan; a harness run in several "
           "processes (make fuzz FUZZ_JOBS=N) is summed over them.", "",
           "| harness | processes | executions | per second | new inputs kept | peak memory | crashes or sanitizer reports |",
           "|---|---|---|---|---|---|---|"]

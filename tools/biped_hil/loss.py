@@ -11,6 +11,7 @@ from pathlib import Path
 
 from . import executor, paths
 from .faults import rule_ids
+from .stamp import stamp
 
 DEFAULT_RATES = (0.01, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5)
 DURATION_S = 10.0
@@ -50,7 +51,7 @@ def largest_survived(rows: list[dict]) -> float | None:
 
 def report(rows: list[dict], seeds: int) -> list[str]:
     best = largest_survived(rows)
-    md = ["# Feedback loss survived by the walk", "",
+    md = ["# Feedback loss survived by the walk", "", stamp("make loss"), "",
           f"The {DURATION_S:g} s walk (paper mode, compensator on), in-process through the fault layer, every "
           f"feedback frame (LEG_FB_L/R, FOOT_FT_L/R, IMU_DATA) dropped at random at each rate, {seeds} seeds "
           "per rate. Survived: no fall, inside the plant's model (the plant's truth).", "",

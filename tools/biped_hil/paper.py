@@ -17,6 +17,7 @@ from pathlib import Path
 
 from . import gait_metrics, scenario, session, vm
 from .paths import ROOT, VENV_BIN
+from .stamp import stamp
 
 DURATION_S = 6.0          # the push ends at 2.0 s; 6 s leaves room for six steps after it
 
@@ -277,8 +278,7 @@ def summary_table(summaries: dict) -> str:
 
 
 def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
-    md = ["# The paper's simulations as HIL sessions", "",
-          "Written by `make paper` (`biped-hil paper`). Each case is one session of "
+    md = ["# The paper's simulations as HIL sessions", "", stamp("make paper") + " Each case is one session of "
           f"{DURATION_S:g} s; the sensed ZMP is the controller's own (FW_STATUS on the bus), "
           "relative to the supporting ankle, in single support. The band is ±3.5 cm (the paper's 7 cm).", "",
           summary_table(summaries), ""]

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from . import paths
+from .stamp import stamp
 
 DURATION_S = 6.0
 # The paper's five cases (paper.CASES), then the sweep's onset 2.125 s
@@ -133,7 +134,7 @@ def main(args) -> int:
             print(f"biped-hil audit: {e}", file=sys.stderr)
             return 4
     merged = merge(csvs)
-    md = ["# Range audit", "",
+    md = ["# Range audit", "", stamp("make range-audit"), "",
           f"`{binary}`, {len(RUNS)} in-process runs of {DURATION_S:g} s (the paper's five cases and the sweep's "
           "onset 2.125 s), walking cycles inside the plant's model only (up to a fall). Q format: int32 holding the documented bound, else twice the "
           f"range seen. Q16.16: 'no: range' at 2^15, 'coarse' where the mean magnitude is under "

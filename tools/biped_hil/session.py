@@ -30,11 +30,9 @@ VALIDITY_KEYS = ("model_valid", "model_invalid_reasons", "pad_max_penetration_m"
                  "joint_stop_max_torque_nm")
 
 
-# Lockstep's wait for a cycle's feedback. Nothing is lost in a session
-# without faults, so the wait only has to outlast a busy machine (another
-# session beside it, the emulated VM): a late answer counted as missing
-# would make the two transports part. With a fault plan every lost frame
-# costs the wait once, so it is shorter there.
+# Lockstep's wait for a cycle's feedback: without faults it only has to
+# outlast a busy machine (a late answer counted missing would part the
+# transports); with a fault plan each lost frame costs it once, so shorter.
 FB_TIMEOUT_MS = 5000
 FB_TIMEOUT_FAULTS_MS = 1000
 
@@ -392,11 +390,9 @@ def run(req: Request) -> dict:
     summary = summarize(req, interrupted)
     if interrupted:
         return summary
-    # In lockstep the record is the session's evidence: incomplete, nothing
-    # in it can be trusted. In real time a plant slower than the clock drops
-    # cycles by design (docs/protocol.md); the summary counts them.
-    # Frames the fault layer took from the plant are missing by design, and
-    # no more than those may be.
+    # In lockstep an incomplete record is no evidence. In real time a slow
+    # plant drops cycles by design (docs/protocol.md) and the summary counts
+    # them; frames the fault layer took are missing by design, no more.
     allowed = summary["faults"]["to_plant_faulted"] if summary["faults"] else 0
     if not req.realtime and ((summary["bus_frames_missing"] or 0) > allowed or summary["bus_log_bad_lines"]):
         check = busload.check_record(req.out / "bus.log")

@@ -13,6 +13,7 @@ from pathlib import Path
 from . import busload, executor, gait_metrics, scenario, session
 from .faults import FaultPlan, rule_ids
 from .loss import feedback_ids
+from .stamp import stamp
 
 DURATION_S = 3.0
 FILES = ("summary.json", "plant.json", "fw.json", "truth.csv", "bus.log", "faults.json")
@@ -139,7 +140,7 @@ def _run_kept(setup: dict, base: str) -> dict:
 def report(results: list[dict], n: int, seed: int) -> list[str]:
     bad = [r for r in results if r["problems"]]
     ran = [r for r in results if r["fell"] is not None]
-    md = ["# Soak", "",
+    md = ["# Soak", "", stamp("make soak"), "",
           f"{n} in-process sessions of {DURATION_S:g} s (soak seed {seed}), each with random feedback loss, "
           "duplicates, bit flips, delays and reordering, command loss in half of them and a rogue flood in about "
           "a third, a random controller mode and push. Each session's files are checked: truth.csv whole and "

@@ -28,11 +28,9 @@ EXCEPTION_FRAME = 26 * 4 + 4
 # Calls through a pointer, and what they can reach: fw_app_rx dispatches
 # through its route table to the rx_* handlers of fw_app.c.
 INDIRECT = {"fw_app_rx": re.compile(r"^firmware/app/fw_app\.c:rx_")}
-# The C library's functions on the path (newlib's memset, memcpy, strcmp,
-# sqrtf, fabsf; in the Q16.16 build libgcc's 64-bit division) have no
-# compiler figure; each is allowed this many bytes, which covers the
-# deepest of them (the division into __udivmoddi4, sqrtf's wrapper) as
-# their disassembly shows.
+# The C library's functions on the path (newlib's mem*, sqrtf; libgcc's
+# 64-bit division in Q16.16) have no compiler figure: each is allowed this,
+# the deepest of them (__udivmoddi4, sqrtf's wrapper) by their disassembly.
 LIBRARY_LEAF = 64
 ROOT = "Reset_Handler"
 HANDLER = re.compile(r"_Handler$")

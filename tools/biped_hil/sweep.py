@@ -35,6 +35,7 @@ from pathlib import Path
 
 from . import executor
 from .paths import INPROC_BIN
+from .stamp import stamp
 
 # The gait (docs/gait.md, "Schedule and numbers"): single support 0.55 s, double
 # support 0.10 s, two steps to a cycle; the paper's onset is mid single support.
@@ -583,7 +584,7 @@ def main(args) -> int:
         md = modes_markdown(rows, worth, modes, args.max_force)
         doc["table"], doc["comp_worth"] = rows, worth
     (out / "sweep.json").write_text(json.dumps(doc, indent=1) + "\n")
-    (out / "sweep.md").write_text(md)
+    (out / "sweep.md").write_text(f"# Push sweep\n\n{stamp('biped-hil sweep')}\n\n{md}")
     if is_default(modes):
         plot(rows, out / "sweep.png")
     else:

@@ -40,6 +40,7 @@ from pathlib import Path
 from . import executor, gait_metrics
 from .paths import INPROC_BIN
 from .sweep import PAPER_ONSET_S, _check, _session_cmd, outcome
+from .stamp import stamp
 
 PUSH_S = 0.2
 DURATION_S = 6.0
@@ -387,7 +388,7 @@ def main(args) -> int:
            "points": points}
     (out / "tradeoff.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
     md = markdown(points, chosen)
-    (out / "tradeoff.md").write_text(md)
+    (out / "tradeoff.md").write_text(f"# Base impedance trade-off\n\n{stamp('make tradeoff')}\n\n{md}")
     plot(points, chosen, args.omegas, args.zetas, out / "tradeoff.png")
     print(md, end="")
     print(f"files: {out / 'tradeoff.json'}, tradeoff.md, tradeoff.png ({wall:.0f} s)")

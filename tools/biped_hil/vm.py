@@ -141,11 +141,9 @@ def run_in_vm(argv: list[str], rw_dirs: list[Path], timeout_s: float = 3000, sto
           f"{'KVM' if _kvm_usable() else 'TCG emulation, ~30 s boot'})", file=sys.stderr, flush=True)
     # vng calls its sibling virtme-run by name.
     env = dict(os.environ, PATH=f"{VENV_BIN}{os.pathsep}{os.environ.get('PATH', '')}")
-    # QEMU reopens its stdout by path (/proc/self/fd/1): were that a regular
-    # file, it would be truncated and lose everything printed before the
-    # boot. A pipe, copied through here, keeps logs whole.
-    # Its own session: a terminal's Ctrl-C reaches this process alone, which
-    # passes it on through stop_file instead of QEMU dying on it.
+    # QEMU reopens its stdout by path, which would truncate a regular file:
+    # a pipe copied through here keeps the log whole.
+    # Its own session: Ctrl-C reaches this process, which passes it on.
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, env=env, start_new_session=stop_file is not None)
 

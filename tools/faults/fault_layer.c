@@ -290,10 +290,9 @@ static void hold(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *f, int on_next,
     h->release_cycle = release_cycle;
 }
 
-/* Emits, in the order they were held, the held frames of the first n that
- * are due (on_next: those of `dir` waiting for that kind of next frame;
- * FL_AT_SYNC: every frame due by `cycle` and every frame waiting for a next
- * frame), and keeps the rest in order. */
+/* Emits in held order the due frames among the first n (on_next: those of `dir`
+ * waiting for that kind of next frame; FL_AT_SYNC: all due by `cycle` and all
+ * waiting for a next frame), keeping the rest in order. */
 static void release(fl_layer_t *fl, sink_t *s, unsigned n, int on_next, fl_dir_t dir, uint32_t cycle)
 {
     unsigned keep = 0;
@@ -419,10 +418,9 @@ static void apply_rule(fl_layer_t *fl, fl_rule_t *r, sink_t *s, fl_dir_t dir, fw
         return;
     }
     emit(s, dir, &f);
-    /* The copy goes out just ahead of the next frame of its direction (or
-     * at the next SYNC), never last: a copy nobody waits for, sent behind
-     * the frame that completes the node's cycle, would race the node's end
-     * of the cycle over SocketCAN and be counted in one cycle or the next. */
+    /* The copy goes just ahead of the next frame of its direction (or at the
+     * next SYNC), never last: behind the frame that completes the node's cycle
+     * it would race the cycle's end over SocketCAN and count in either cycle. */
     if (dup) {
         ++r->n.duplicated;
         hold(fl, dir, &f, FL_BEFORE_NEXT, 0);

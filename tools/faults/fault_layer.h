@@ -98,9 +98,8 @@ typedef struct {
 #define FL_MAX_OUT (FL_MAX_HELD + FL_MAX_RULES * FL_MAX_FLOOD + 1u)
 
 void fl_init(fl_layer_t *fl, uint64_t seed);
-/* Adds one rule from its text (docs/faults.md; the first rule that names a
- * frame's ID and is active in the cycle takes the frame), e.g.
- * "0x181+0x182:drop=0.01,from=1000" or "flood:n=20,kind=replay,id=0x181".
+/* Adds one rule from its text (docs/faults.md), e.g. "0x181+0x182:drop=0.01":
+ * the first rule active in the cycle that names a frame's ID takes the frame.
  * 0 on success; -1 with a one-line reason in err. */
 int fl_add_rule(fl_layer_t *fl, const char *spec, char *err, size_t err_len);
 /* Passes one frame; writes what leaves the layer to out (at most cap) and

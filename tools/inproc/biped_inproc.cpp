@@ -231,10 +231,9 @@ void write_reports(const devices::PlantSession& session, const fw_app_t& app, Li
     }
 }
 
-// --scan: pushes of 1, 2, ... N newtons, each run forked from one unpushed
-// prefix that ends just before the push window opens. Every run is the
-// plain run of its force to the byte (tests/test_sweep.py): up to the fork
-// nothing depends on the force, and fork() copies all the rest.
+// --scan: pushes of 1, 2, ... N newtons, each forked from one unpushed prefix
+// ending just before the push window: nothing before it depends on the force,
+// so each run is its plain run to the byte (tests/test_sweep.py).
 struct Scan {
     bool comp = true;
     int sign = 1;

@@ -16,10 +16,9 @@ namespace {
 
 constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
 
-// The documented bounds: the estimator's clamps (est_params_default), the
-// torque limits (walk_params_default), the compensator's ranges
-// (zc_params_default), the wire's ranges of what the node reports
-// (protocol/biped.dbc). Elsewhere none is documented.
+// The documented bounds: the estimator's clamps, the torque limits, the
+// compensator's ranges (their params_default) and the wire's (protocol/biped.dbc);
+// nothing else has one.
 #define EST(field, unit, lo, hi) { "est." #field, unit, lo, hi, [](const fw_app_t& a) { return a.est.out.field; } }
 #define REF(expr, name, unit) { "ref." name, unit, kNone, kNone, [](const fw_app_t& a) { return a.ref.expr; } }
 #define OUT(expr, name, unit, lo, hi) { "walk." name, unit, lo, hi, [](const fw_app_t& a) { return a.walk_out.expr; } }

@@ -116,10 +116,9 @@ static int parse_options(int argc, char **argv, options_t *o)
 
 static slink_decoder_t g_link;
 
-/* The cycle's cost meter: the board's ticks inside fw_app, summed over
- * the cycle's begin, every received frame and its end. Waiting for bytes
- * and the link's framing are the port's, and a CAN FD controller would
- * not spend them. */
+/* The cycle's cost: the board's ticks inside fw_app only (begin, every frame,
+ * end); waiting for bytes and the link's framing are the port's, which a CAN FD
+ * controller would not spend. */
 static uint32_t g_cost_ticks;
 
 static void report_cost(long cycle, uint32_t ticks)
