@@ -180,7 +180,9 @@ def test_modes_sweep_tabulates_every_mode(swept_modes):
     rc, out = swept_modes
     assert rc == 0
     md = (out / "out" / "sweep.md").read_text()
-    assert md.startswith("| onset (s) | push, paper+comp (N) | push, dcm+comp (N) |\n|---|---|---|\n| 1.8000 | ")
+    head, table = md.split("\n\n", 2)[1:]
+    assert head.startswith("Written by `biped-hil sweep` at commit `")    # the report's stamp
+    assert table.startswith("| onset (s) | push, paper+comp (N) | push, dcm+comp (N) |\n|---|---|---|\n| 1.8000 | ")
     assert "compensator is worth" not in md, "no walk was swept both without and with compensation"
     doc = json.loads((out / "out" / "sweep.json").read_text())
     assert doc["modes"] == ["paper+comp", "dcm+comp"] and doc["comp_worth"] == []

@@ -11,7 +11,7 @@ import pytest
 
 from biped_hil import paths, protocol
 from conftest import ROOT
-from hilutil import open_bus, wait_for
+from hilutil import open_bus
 from bindings import fwapp
 
 pytestmark = pytest.mark.hil
@@ -41,11 +41,17 @@ def kill_left(*procs):
             p.kill()
 
 
-def run_until_cycle(bus, cycle, timeout_s=180.0):
-    """However slow the (emulated) machine: the bus says how far it got."""
+def run_until_cycle(bus, cycle, timeout_s=300.0, proc=None):
+    """However slow the (emulated, shared) machine, a harness that has to
+    start up in it first included: the bus says how far the session got.
+    A watched process that ends before then fails the wait at once."""
     deadline = time.monotonic() + timeout_s
-    while protocol.decode(0x300, wait_for(bus, 0x300).data)["st_cycle"] < cycle:
+    while True:
+        assert proc is None or proc.poll() is None, f"the session ended before cycle {cycle}"
         assert time.monotonic() < deadline, f"the session did not reach cycle {cycle} in {timeout_s} s"
+        msg = bus.recv(timeout=1.0)
+        if msg is not None and msg.arbitration_id == 0x300 and protocol.decode(0x300, msg.data)["st_cycle"] >= cycle:
+            return
 
 
 def whole_lines(path):
@@ -58,7 +64,7 @@ def test_kill_9_on_the_plant_latches_safe_and_the_node_exits(vcan, tmp_path):
     sim, fw = start(tmp_path)
     try:
         with open_bus([0x300]) as bus:
-            run_until_cycle(bus, 600)          # mid-walk: the first step is under way
+            run_until_cycle(bus, 600, proc=fw)  # mid-walk: the first step is under way
             sim.send_signal(signal.SIGKILL)
             sim.wait()
             statuses = []
@@ -87,7 +93,7 @@ def test_kill_9_on_the_node_the_drives_cut_torque_and_the_plant_exits_4(vcan, tm
     sim, fw = start(tmp_path, sim_args=["--idle-timeout-s", "3"])
     try:
         with open_bus([0x300]) as bus:
-            run_until_cycle(bus, 600)
+            run_until_cycle(bus, 600, proc=fw)
         fw.send_signal(signal.SIGKILL)
         fw.wait()
         rc = sim.wait(timeout=120)
@@ -111,7 +117,7 @@ def test_sigint_to_biped_hil_run_stops_the_children_and_keeps_whole_files(vcan, 
                            stderr=subprocess.PIPE, text=True)
     try:
         with open_bus([0x300]) as bus:
-            run_until_cycle(bus, 400)
+            run_until_cycle(bus, 400, proc=hil)
         hil.send_signal(signal.SIGINT)
         rc = hil.wait(timeout=120)
     finally:
