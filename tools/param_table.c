@@ -45,6 +45,8 @@ static void int_row(const char *field, int value, const char *unit, int lo, int 
 #define ROW_P(field, def, unit, why) printf("| `%s` | %.6g | %s | (placed) | %s |\n", #field, (double)p.field, unit, why);
 #define ROW_Q(field, def, unit, lo, hi, why) \
     real_row(#field, (double)qr_to_real(p.field), "", unit, (double)(lo), (double)(hi), why);
+#define ROW_QD(field, unit, lo, hi, why) \
+    real_row(#field, (double)qr_to_real(p.field), " (derived)", unit, (double)(lo), (double)(hi), why);
 #define ROW_T(field, def, unit, lo, hi, why) \
     real_row(#field, (double)qr_dt_to_real(p.field), "", unit, (double)(lo), (double)(hi), why);
 
@@ -110,9 +112,11 @@ static void tables_of_the_control(void)
     }
     {
         zc_params_t p;
-        zc_params_default(&p);
+        robot_model_t m;
+        robot_model_default(&m);
+        zc_params_default(&p, &m);
         header("zmp_comp", "zc_params_t", "firmware/core/zmp_comp.h");
-        ZC_PARAM_TABLE(ROW_Q, ROW_Q, ROW_T, ROW_I)
+        ZC_PARAM_TABLE(ROW_Q, ROW_Q, ROW_T, ROW_I, ROW_QD, ROW_QD)
     }
 }
 

@@ -30,7 +30,7 @@ void fw_config_default(fw_config_t *cfg)
 #undef FW_SETTING_I
     cfg->est.dt_s = cfg->dt_s;
     zmp_params_default(&cfg->zmp, &cfg->walk.model);
-    zc_params_default(&cfg->comp);
+    zc_params_default(&cfg->comp, &cfg->walk.model);
     cfg->comp.band_m = qr_from_real(cfg->zmp_band_m);
     cfg->comp.dt_s = qr_dt_from_real(cfg->dt_s);
 }

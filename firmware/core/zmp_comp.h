@@ -20,6 +20,7 @@
 
 #include "core_util.h"
 #include "qreal.h"   /* float, or Q16.16 with REAL_Q16 */
+#include "robot_model.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -36,19 +37,19 @@ enum {
     ZC_FLAG_REACH = 1u << 3          /* held back by the base's height range */
 };
 
-/* The parameter table, float literals in both builds (docs/control.md). R: a qr_t
- * held by qr_clamp (a float NaN passes); F: a divisor, floored (NaN and anything
- * below lo read as lo); T: a qr_dt_t (seconds) floored the same way; I: an int. */
-#define ZC_PARAM_TABLE(R, F, T, I)                                                                                \
+/* The parameter table, float literals in both builds (docs/control.md). R: a qr_t held
+ * by qr_clamp (a float NaN passes); F: a divisor, floored (NaN, below lo: lo); T: a qr_dt_t
+ * floored so; I: an int; DR, DF: R and F rows the robot model gives (its range only). */
+#define ZC_PARAM_TABLE(R, F, T, I, DR, DF)                                                                        \
     I(enabled, 1, "", 0, 1, "the compensator on; FW_CMD and --comp switch it")                                    \
     I(form, ZC_FORM_FORCE, "", ZC_FORM_EQ12, ZC_FORM_FORCE, "e_acc from the measured vertical load (ZC_FORM_*)")  \
     R(k_gain, 3.0f, "", 0.0f, 600.0f, "on the plateau where the command saturates; FW_CMD sets 0..600")           \
     R(band_m, 0.07f, "m", 0.0f, 0.5f, "the paper's safety band, +-3.5 cm around the supporting ankle")            \
     I(act_on_heel, 0, "", 0, 1, "behind the heel a lift and its braking pay about the same: watched only")        \
-    F(m0_kg, 13.0f, "kg", 0.1f, 50.0f, "m0 of Eq. 12: the base with the supporting leg")                          \
-    R(ms_kg, 3.0f, "kg", 0.0f, 50.0f, "m_s of Eq. 12: the swing leg")                                             \
-    F(m_total_kg, 16.0f, "kg", 0.1f, 100.0f, "the robot, for the unloading guard")                                \
-    R(gravity_m_s2, 9.81f, "m/s2", 1.0f, 20.0f, "g of Eq. 12")                                                    \
+    DF(m0_kg, "kg", 0.1f, 50.0f, "m0 of Eq. 12: the robot model's base with the supporting leg")                 \
+    DR(ms_kg, "kg", 0.0f, 50.0f, "m_s of Eq. 12: the model's swing leg")                                          \
+    DF(m_total_kg, "kg", 0.1f, 100.0f, "the model's robot, for the unloading guard")                              \
+    DR(gravity_m_s2, "m/s2", 1.0f, 20.0f, "g of Eq. 12, the model's")                                             \
     F(den_min_m, 0.01f, "m", 1e-4f, 0.1f, "the denominators' floor: the base is rarely this near the band's edge") \
     R(zdd_max_m_s2, 6.0f, "m/s2", 0.0f, 20.0f, "0.6 g: the feet keep 40 % of the weight at the most negative command") \
     R(fz_min_n, 40.0f, "N", 0.0f, 500.0f, "the feet stay loaded: F_z + m dz'' never below this")                  \
@@ -100,7 +101,8 @@ typedef struct {
     unsigned flags;                    /* ZC_FLAG_* */
 } zc_out_t;
 
-void zc_params_default(zc_params_t *p);
+/* The table's defaults; the masses and g from the robot model m. */
+void zc_params_default(zc_params_t *p, const robot_model_t *m);
 /* Each field of the table within its range (R, F, T, I above); returns 1
  * if one was changed (or is a NaN an R row passes). */
 unsigned zc_params_clamp(zc_params_t *p);

@@ -1,14 +1,11 @@
 #include "plant/pad_contact.hpp"
+#include "plant/planar.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <utility>
 
 namespace plant {
-
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
 
 double pad_elastic_force(const PadParams& p, int n, double pen_m) {
     const double t = p.thickness_m;

@@ -10,6 +10,8 @@
 
 namespace plant {
 
+constexpr double kPi = 3.14159265358979323846;
+
 using Vec2 = Eigen::Vector2d;   // robot (x, z)
 
 inline Vec2 fwd(double th) { return Vec2(std::cos(th), -std::sin(th)); }

@@ -33,7 +33,10 @@ const char* const kJointNames[kNumJoints] = {"hip_l", "knee_l", "ankle_l",
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+// What the plant calls a fall (check_fall): its own verdict, not the controller's.
+constexpr double kFallBaseLowFraction = 0.6;             // of the nominal base height
+constexpr double kFallBasePitchRad = 30.0 * kPi / 180.0;
+constexpr double kTippedFootLoadN = 20.0, kTippedFootPitchRad = 10.0 * kPi / 180.0;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // A sub-step that starts with a sole point deeper than kPadFineFraction·t_pad
 // is integrated in this many pieces: there Eq. 14's stiffness outruns the
@@ -511,9 +514,9 @@ void Plant::Impl::check_fall() {
     if (fall.fell) return;
     std::string reason;
     const Planar& base = state[0];
-    if (base.c.y() < 0.6 * nominal_z) {
+    if (base.c.y() < kFallBaseLowFraction * nominal_z) {
         reason = "base_low";
-    } else if (std::abs(base.th) > 30.0 * kPi / 180.0) {
+    } else if (std::abs(base.th) > kFallBasePitchRad) {
         reason = "base_pitch";
     } else {
         const double hl = 0.5 * cfg.base_length_m, hh = 0.5 * cfg.base_height_m;
@@ -533,7 +536,7 @@ void Plant::Impl::check_fall() {
         }
         for (int side = 0; side < 2 && reason.empty(); ++side) {
             const double th = state[static_cast<size_t>(3 + 3 * side)].th;
-            if (wrench[static_cast<size_t>(side)].fz_n > 20.0 && std::abs(th) > 10.0 * kPi / 180.0)
+            if (wrench[static_cast<size_t>(side)].fz_n > kTippedFootLoadN && std::abs(th) > kTippedFootPitchRad)
                 reason = side == 0 ? "foot_tipped:l" : "foot_tipped:r";
         }
     }

@@ -36,7 +36,9 @@ void zc_shim_reset(void *state)
 void zc_shim_defaults(float *out)
 {
     zc_params_t p;
-    zc_params_default(&p);
+    robot_model_t m;
+    robot_model_default(&m);
+    zc_params_default(&p, &m);
     out[0] = qr_to_real(p.zdd_max_m_s2);
     out[1] = qr_to_real(p.fz_min_n);
     out[2] = qr_to_real(p.m_total_kg);
@@ -49,7 +51,9 @@ void zc_shim_defaults(float *out)
 
 static void load(zc_params_t *p, int enabled, int form, float k_gain)
 {
-    zc_params_default(p);
+    robot_model_t m;
+    robot_model_default(&m);
+    zc_params_default(p, &m);
     /* enabled bit 1: act on the heel side too (the default watches it only) */
     p->act_on_heel = (enabled & 2) != 0;
     enabled &= 1;
