@@ -58,12 +58,7 @@ static inline qr_t qr_neg(qr_t a) { return -a; }
 static inline qr_t qr_mul(qr_t a, qr_t b) { return qr_sat(qr_round_shift((int64_t)a * b, QR_FRAC)); }
 
 /* n / d rounded to nearest, halves away from zero (d != 0). */
-static inline int64_t qr_div_round(int64_t n, int64_t d)
-{
-    const int64_t q = n / d, r = n % d;
-    const int64_t ar = r < 0 ? -r : r, ad = d < 0 ? -d : d;
-    return 2 * ar >= ad ? q + ((n < 0) != (d < 0) ? -1 : 1) : q;
-}
+int64_t qr_div_round(int64_t n, int64_t d);
 
 static inline qr_t qr_div(qr_t a, qr_t b)
 {
@@ -74,26 +69,7 @@ static inline qr_t qr_div(qr_t a, qr_t b)
 }
 
 /* sqrt(a) for a >= 0 (0 otherwise): the integer root of a * 2^16. */
-static inline qr_t qr_sqrt(qr_t a)
-{
-    if (a <= 0) {
-        return 0;
-    }
-    uint64_t v = (uint64_t)a << QR_FRAC, root = 0, bit = (uint64_t)1 << 62;
-    while (bit > v) {
-        bit >>= 2;
-    }
-    while (bit != 0) {
-        if (v >= root + bit) {
-            v -= root + bit;
-            root = (root >> 1) + bit;
-        } else {
-            root >>= 1;
-        }
-        bit >>= 2;
-    }
-    return (qr_t)(v > root ? root + 1 : root);   /* to nearest */
-}
+qr_t qr_sqrt(qr_t a);
 
 /* x times, or over, the control period. */
 static inline qr_t qr_mul_dt(qr_t x, qr_dt_t dt) { return qr_sat(qr_round_shift((int64_t)x * dt, 31)); }
@@ -108,22 +84,9 @@ static inline qr_dt_t qr_dt_add(qr_dt_t t, qr_dt_t dt)
 }
 static inline qr_t qr_from_dt(qr_dt_t t) { return (qr_t)qr_round_shift(t, 31 - QR_FRAC); }
 
-static inline qr_t qr_from_real(real_t x)
-{
-    if (!(x == x)) {
-        return 0;                      /* NaN: the safe zero, as real_sanitize */
-    }
-    const real_t s = x * R(65536.0f);
-    if (s >= R(2147483520.0f) || s <= R(-2147483520.0f)) {
-        return s > R(0.0f) ? QR_MAX : QR_MIN;
-    }
-    /* From 2^23 on a float is an integer already, and adding a half
-     * would round a second time. */
-    if (real_abs(s) >= R(8388608.0f)) {
-        return (qr_t)s;
-    }
-    return (qr_t)(s < R(0.0f) ? s - R(0.5f) : s + R(0.5f));
-}
+/* x rounded to nearest, saturated; NaN: 0. Out of line, as the two above:
+ * inlined at every call they cost the MCU image flash it does not have. */
+qr_t qr_from_real(real_t x);
 static inline real_t qr_to_real(qr_t x) { return (real_t)x * R(1.0f / 65536.0f); }
 static inline qr_dt_t qr_dt_from_real(real_t x)
 {

@@ -35,6 +35,10 @@ VALIDITY_KEYS = ("model_valid", "model_invalid_reasons", "pad_max_penetration_m"
 # transports); with a fault plan each lost frame costs it once, so shorter.
 FB_TIMEOUT_MS = 5000
 FB_TIMEOUT_FAULTS_MS = 1000
+# The boot handshake's limit in lockstep: the emulated MCU waits in real
+# time while idle, and a machine running two emulated VMs can take longer
+# than the node's 10 s default for the plant's first answer.
+BOOT_TIMEOUT_S = 120
 
 
 EXIT_NOT_INSTALLED = 3        # a tool or build the session needs is missing (the message names the fix)
@@ -248,7 +252,8 @@ def run_socketcan(req: Request) -> None:
             if req.realtime:
                 fw_cmd.append("--realtime")
             else:
-                fw_cmd += ["--fb-timeout-ms", str(FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS)]
+                fw_cmd += ["--fb-timeout-ms", str(FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS),
+                           "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
             fw = _run_with_progress(fw_cmd, "socketcan", req)
         try:
             sim.wait(timeout=30)
@@ -280,7 +285,8 @@ def _run_m4_node(req: Request) -> subprocess.Popen:
     if req.realtime:
         raise SessionError("--node m4 runs in lockstep only (board time is instructions under -icount)", 2)
     node_args = ["--duration", repr(req.duration), "--quiet", *_controller_args(req),
-                 "--fb-timeout-ms", str(FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS)]
+                 "--fb-timeout-ms", str(FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS),
+                 "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
     if not req.scenario.autostart:
         node_args.append("--no-autostart")
     # A short path of its own: a unix socket's path has at most 107 bytes.
