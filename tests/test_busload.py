@@ -113,3 +113,37 @@ def test_a_session_summary_says_its_record_is_complete(tmp_path, built):
     s = session.run(session.Request(scenario=scenario.load("walk"), out=tmp_path / "w", duration_s=1.0,
                                     quiet=True))
     assert s["bus_frames_missing"] == 0 and s["bus_log_bad_lines"] == 0 and s["bus_log_cycles"] == 1000
+
+
+def test_the_figures_take_each_frame_by_the_cycle_it_carries(tmp_path, built):
+    """A record that lacks a FW_STATUS, holds one twice, one out of place and
+    one that will not decode: every other cycle keeps its own figures, the
+    lacking cycle is marked missing, and the bad frame is counted."""
+    import numpy as np
+    from biped_hil import gait_metrics
+    out = tmp_path / "run"
+    out.mkdir()
+    assert run([built.INPROC_BIN, "--out", out, "--duration", "1.5", "--bus-log", out / "bus.log",
+                "--quiet"]).returncode == 0
+    lines = (out / "bus.log").read_text().splitlines()
+    status = [i for i, line in enumerate(lines) if " 300##" in line]
+    gone, twice, moved = status[800], status[900], status[1000]
+    edited = list(lines)
+    edited.insert(moved + 30, edited.pop(moved))         # behind the next cycle's frames
+    edited.insert(twice + 1, lines[twice])
+    edited.insert(twice, lines[twice].split("##")[0] + "##00102")   # 2 bytes of a 32-byte frame
+    del edited[gone]
+    (out / "edited.log").write_text("\n".join(edited) + "\n")
+
+    a, b = gait_metrics.cycles(out / "bus.log"), gait_metrics.cycles(out / "edited.log")
+    assert a["undecodable"] == 0 and b["undecodable"] == 1
+    assert len(a["rows"]) == len(b["rows"]) == 1500
+    lost = [k for k, r in enumerate(b["rows"]) if r is None]
+    assert lost == [800]
+    keep = np.arange(1500) != 800
+    for key in ("support", "phase", "comp_active", "fz_l", "fz_r"):
+        assert np.array_equal(a[key][keep], b[key][keep]), key
+    assert np.array_equal(a["zmp_rel_m"][keep], b["zmp_rel_m"][keep], equal_nan=True)
+    assert np.isnan(b["zmp_rel_m"][800]) and b["support"][800] == 0
+    s = gait_metrics.zmp_from_bus_log(out / "edited.log")
+    assert s.cycles == 1499 and s.undecodable == 1

@@ -40,6 +40,7 @@ class ZmpFigures:
     zmp_undefined_s: float       # single-support cycles without a valid sensed ZMP
     cycles: int                  # FW_STATUS frames read
     compensation_active_s: float = 0.0   # cycles with st_comp_active
+    undecodable: int = 0         # frames of the figures' IDs that failed to decode
 
 
 def load_truth(truth: Path):
@@ -140,8 +141,10 @@ def frames(bus_log: Path, can_id: int) -> list:
 
 
 def statuses(bus_log: Path) -> list[dict]:
-    """Every FW_STATUS of a candump -L log, decoded, one per control cycle."""
-    return [protocol.decode(FW_STATUS_ID, data) for data in frames(bus_log, FW_STATUS_ID)]
+    """Every FW_STATUS of a candump -L log, decoded, one per control cycle
+    in the order of the cycles they carry."""
+    status = frames_by_cycle(bus_log, (FW_STATUS_ID,))[0][FW_STATUS_ID]
+    return [status[k] for k in sorted(status)]
 
 
 def single_support(support, phase, fz_l, fz_r):
@@ -153,25 +156,53 @@ def single_support(support, phase, fz_l, fz_r):
     return (phase == GAIT_SS) & (left | right)
 
 
+def frames_by_cycle(bus_log: Path, can_ids) -> tuple[dict, int]:
+    """{ID: {cycle: decoded signals}} of these IDs in a candump -L log, each
+    frame under the cycle its counter carries (busload.log_frames), never
+    under its place in the log; the first of two frames with one cycle
+    stands (a duplicate, or a frame the fault layer replayed). Also the
+    number of frames that failed to decode: counted, not taken."""
+    from .busload import log_frames
+    out = {i: {} for i in can_ids}
+    undecodable = 0
+    for fr in log_frames(bus_log, {}):
+        if fr.can_id not in out or fr.cycle is None or fr.cycle in out[fr.can_id]:
+            continue
+        try:
+            out[fr.can_id][fr.cycle] = protocol.decode(fr.can_id, fr.data)
+        except Exception:          # cantools raises its own errors for short or odd frames
+            undecodable += 1
+    return out, undecodable
+
+
 def cycles(bus_log: Path) -> dict:
-    """Per control cycle, in the record's order (the plant's record is
-    complete): FW_STATUS's sensed ZMP (NaN where invalid), support, gait
-    phase and compensator flag, and both feet's measured vertical force."""
+    """Per control cycle, from the first FW_STATUS's cycle to the last cycle
+    that has every frame's ID: FW_STATUS's sensed ZMP (NaN where invalid or
+    missing), support, gait phase and compensator flag (0 where missing),
+    and both feet's measured vertical force (NaN where missing). "rows"
+    holds the FW_STATUS of each cycle, None where the record lacks it."""
     import numpy as np
-    raw = frames_by_id(bus_log, (FW_STATUS_ID, *FOOT_FT_IDS.values()))
-    rows = [protocol.decode(FW_STATUS_ID, data) for data in raw[FW_STATUS_ID]]
-    fz = {side: np.array([protocol.decode(i, d)[f"fz_{side}"] for d in raw[i]], dtype=float)
-          for side, i in FOOT_FT_IDS.items()}
-    if not rows:
+    ids = (FW_STATUS_ID, *FOOT_FT_IDS.values())
+    by_id, undecodable = frames_by_cycle(bus_log, ids)
+    status = by_id[FW_STATUS_ID]
+    if not status:
         return {"zmp_rel_m": np.zeros(0), "support": np.zeros(0, int), "phase": np.zeros(0, int),
-                "comp_active": np.zeros(0, int), "fz_l": np.zeros(0), "fz_r": np.zeros(0), "rows": []}
-    n = min(len(rows), len(fz["l"]), len(fz["r"]))
-    rows = rows[:n]
-    return {"zmp_rel_m": np.array([r["st_zmp_rel_x"] if r["st_zmp_valid"] else np.nan for r in rows], dtype=float),
-            "support": np.array([r["st_support"] for r in rows], dtype=int),
-            "phase": np.array([r["st_gait_phase"] for r in rows], dtype=int),
-            "comp_active": np.array([r["st_comp_active"] for r in rows], dtype=int),
-            "fz_l": fz["l"][:n], "fz_r": fz["r"][:n], "rows": rows}
+                "comp_active": np.zeros(0, int), "fz_l": np.zeros(0), "fz_r": np.zeros(0), "rows": [],
+                "undecodable": undecodable}
+    first = min(status)
+    last = min(max(by_id[i], default=first - 1) for i in ids)
+    span = range(first, last + 1)
+    rows = [status.get(k) for k in span]
+
+    def signal(name, default, dtype):
+        return np.array([r[name] if r is not None else default for r in rows], dtype=dtype)
+    fz = {side: np.array([by_id[i][k][f"fz_{side}"] if k in by_id[i] else np.nan for k in span], dtype=float)
+          for side, i in FOOT_FT_IDS.items()}
+    return {"zmp_rel_m": np.array([r["st_zmp_rel_x"] if r is not None and r["st_zmp_valid"] else np.nan
+                                   for r in rows], dtype=float),
+            "support": signal("st_support", 0, int), "phase": signal("st_gait_phase", 0, int),
+            "comp_active": signal("st_comp_active", 0, int),
+            "fz_l": fz["l"], "fz_r": fz["r"], "rows": rows, "undecodable": undecodable}
 
 
 def true_zmp_rel_m(truth, support):
@@ -213,6 +244,7 @@ def zmp_from_bus_log(bus_log: Path, until_s: float | None = None, truth=None) ->
         time_outside_boundary_s=round(int(np.sum(np.abs(rel) > BAND_HALF_M)) * CYCLE_S, 3),
         single_support_s=round(int(np.sum(ss)) * CYCLE_S, 3),
         zmp_undefined_s=round(int(np.sum(np.isnan(sensed))) * CYCLE_S, 3),
-        cycles=len(c["rows"]),
+        cycles=sum(r is not None for r in c["rows"]),
         compensation_active_s=round(int(np.sum(c["comp_active"][:n])) * CYCLE_S, 3),
+        undecodable=c["undecodable"],
     )

@@ -82,8 +82,8 @@ def load_trace(case_dir: Path) -> Trace:
                  support=c["support"], phase=c["phase"],
                  ss=gait_metrics.single_support(c["support"], c["phase"], c["fz_l"], c["fz_r"]),
                  comp_active=c["comp_active"],
-                 zdd_des=np.array([r["st_base_zdd_des"] for r in rows], dtype=float),
-                 dz=np.array([r["st_comp_dz"] for r in rows], dtype=float),
+                 zdd_des=np.array([r["st_base_zdd_des"] if r else np.nan for r in rows], dtype=float),
+                 dz=np.array([r["st_comp_dz"] if r else np.nan for r in rows], dtype=float),
                  truth=truth)
 
 

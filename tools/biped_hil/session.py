@@ -364,6 +364,8 @@ def summarize(req: Request, interrupted: bool = False) -> dict:
         "bus_log_cycles": load.cycles if load else None,
         "bus_frames_missing": record.missing if record else None,
         "bus_log_bad_lines": record.bad_lines if record else None,
+        # Frames of the summary's IDs that would not decode: counted, not taken.
+        "bus_frames_undecodable": zmp.undecodable if zmp else None,
         "realtime_factor": round(sim_time / wall, 3) if wall > 0 else math.inf,
         "controller": fw,
         # The fault layer's counts (docs/faults.md); None without a plan.
