@@ -11,9 +11,10 @@
 
 void fw_config_default(fw_config_t *cfg)
 {
-#define FW_DEFAULT(field, def, unit, lo, hi, why) cfg->field = (def);
-    FW_CONFIG_TABLE(FW_DEFAULT, FW_DEFAULT)
-#undef FW_DEFAULT
+    {
+        fw_config_t *const p = cfg;   /* the name the table's default rows write through */
+        FW_CONFIG_TABLE(CU_DEFAULT_R, CU_DEFAULT_I)
+    }
     cfg->autostart = 1;
     cfg->start_state = FW_STATE_STAND;
     cfg->dt_s = R(CU_PERIOD_S);
@@ -35,10 +36,9 @@ void fw_config_default(fw_config_t *cfg)
     cfg->comp.dt_s = qr_dt_from_real(cfg->dt_s);
 }
 
-#define FW_RANGE_R(field, def, unit, lo, hi, why) {offsetof(fw_config_t, field), R(lo), R(hi)},
-#define FW_SKIP(field, def, unit, lo, hi, why)
-static const cu_real_range_t fw_real_ranges[] = {FW_CONFIG_TABLE(FW_RANGE_R, FW_SKIP)};
-#undef FW_RANGE_R
+#define CU_PARAMS_T fw_config_t
+static const cu_real_range_t fw_real_ranges[] = {FW_CONFIG_TABLE(CU_RANGE_R, CU_NO_ROW)};
+#undef CU_PARAMS_T
 
 static uint32_t clamp_u32(uint32_t x, uint32_t lo, uint32_t hi)
 {
@@ -50,10 +50,9 @@ static void fw_config_clamp(fw_config_t *cfg)
 {
     (void)cu_clamp_ranges(cfg, fw_real_ranges, CU_COUNT(fw_real_ranges), NULL, 0, 1u);
 #define FW_CLAMP_U(field, def, unit, lo, hi, why) cfg->field = clamp_u32(cfg->field, lo, hi);
-    FW_CONFIG_TABLE(FW_SKIP, FW_CLAMP_U)
+    FW_CONFIG_TABLE(CU_NO_ROW, FW_CLAMP_U)
 #undef FW_CLAMP_U
 }
-#undef FW_SKIP
 
 void fw_app_init(fw_app_t *app, const fw_config_t *cfg)
 {

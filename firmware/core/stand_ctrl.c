@@ -26,29 +26,6 @@ unsigned stand_params_clamp(stand_params_t *p)
     return cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), int_ranges, CU_COUNT(int_ranges), 1u);
 }
 
-/* The table's fields as one cycle uses them, each held to its range: a
- * copy of these scalars alone, not of the model the parameters carry. */
-#define STAND_FIELD_R(field, def, unit, lo, hi, why) real_t field;
-#define STAND_FIELD_I(field, def, unit, lo, hi, why) int field;
-typedef struct {
-    STAND_PARAM_TABLE(STAND_FIELD_R, STAND_FIELD_I)
-} stand_limits_t;
-#undef STAND_FIELD_R
-#undef STAND_FIELD_I
-
-static stand_limits_t stand_limits(const stand_params_t *p)
-{
-    stand_limits_t l;
-    unsigned clamped = 0u;
-#define STAND_HOLD_R(field, def, unit, lo, hi, why) l.field = cu_clamp_flag(p->field, R(lo), R(hi), &clamped, 1u);
-#define STAND_HOLD_I(field, def, unit, lo, hi, why) l.field = cu_clamp_int(p->field, lo, hi, &clamped);
-    STAND_PARAM_TABLE(STAND_HOLD_R, STAND_HOLD_I)
-#undef STAND_HOLD_R
-#undef STAND_HOLD_I
-    (void)clamped;
-    return l;
-}
-
 /* Moment about +y at `about` of a force f applied at `at`. */
 static real_t moment_y(vec2_t at, vec2_t about, real_t fx_n, real_t fz_n)
 {
@@ -85,7 +62,8 @@ static real_t total_weight_n(const robot_model_t *m)
 
 void stand_ctrl_step(const stand_params_t *p, const stand_input_t *in, joint_cmd_t *out)
 {
-    const stand_limits_t l = stand_limits(p);
+    stand_params_t l = *p;   /* the parameters within the table's ranges */
+    (void)stand_params_clamp(&l);
     for (int leg = 0; leg < 2; ++leg) {
         const real_t *q = &in->q_rad[leg * ROBOT_LEG_JOINTS];
         const real_t *qd = &in->qd_rad_s[leg * ROBOT_LEG_JOINTS];

@@ -6,13 +6,9 @@ void zc_params_default(zc_params_t *p, const robot_model_t *m)
 {
 #define ZC_DEFAULT_R(field, def, unit, lo, hi, why) p->field = QR(def);
 #define ZC_DEFAULT_T(field, def, unit, lo, hi, why) p->field = QR_DT(def);
-#define ZC_DEFAULT_I(field, def, unit, lo, hi, why) p->field = (def);
-#define ZC_DERIVED(field, unit, lo, hi, why)
-    ZC_PARAM_TABLE(ZC_DEFAULT_R, ZC_DEFAULT_R, ZC_DEFAULT_T, ZC_DEFAULT_I, ZC_DERIVED, ZC_DERIVED)
+    ZC_PARAM_TABLE(ZC_DEFAULT_R, ZC_DEFAULT_R, ZC_DEFAULT_T, CU_DEFAULT_I, CU_NO_DERIVED, CU_NO_DERIVED)
 #undef ZC_DEFAULT_R
 #undef ZC_DEFAULT_T
-#undef ZC_DEFAULT_I
-#undef ZC_DERIVED
     const real_t leg_kg = m->thigh_mass_kg + m->shank_mass_kg + m->foot_mass_kg;
     p->m0_kg = qr_from_real(m->base_mass_kg + leg_kg);
     p->ms_kg = qr_from_real(leg_kg);
@@ -33,22 +29,19 @@ typedef struct {
 #define ZC_RANGE_R(field, def, unit, lo, hi, why) {offsetof(zc_params_t, field), 0, QR(lo), QR(hi)},
 #define ZC_RANGE_F(field, def, unit, lo, hi, why) {offsetof(zc_params_t, field), 1, QR(lo), QR(hi)},
 #define ZC_RANGE_T(field, def, unit, lo, hi, why) {offsetof(zc_params_t, field), 1, QR_DT(lo), QR_DT(hi)},
-#define ZC_RANGE_I(field, def, unit, lo, hi, why) {offsetof(zc_params_t, field), lo, hi},
 #define ZC_RANGE_DR(field, unit, lo, hi, why) {offsetof(zc_params_t, field), 0, QR(lo), QR(hi)},
 #define ZC_RANGE_DF(field, unit, lo, hi, why) {offsetof(zc_params_t, field), 1, QR(lo), QR(hi)},
-#define ZC_SKIP(field, def, unit, lo, hi, why)
-#define ZC_SKIP_D(field, unit, lo, hi, why)
 static const zc_range_t qr_ranges[] = {
-    ZC_PARAM_TABLE(ZC_RANGE_R, ZC_RANGE_F, ZC_RANGE_T, ZC_SKIP, ZC_RANGE_DR, ZC_RANGE_DF)};
-static const cu_int_range_t int_ranges[] = {ZC_PARAM_TABLE(ZC_SKIP, ZC_SKIP, ZC_SKIP, ZC_RANGE_I, ZC_SKIP_D, ZC_SKIP_D)};
+    ZC_PARAM_TABLE(ZC_RANGE_R, ZC_RANGE_F, ZC_RANGE_T, CU_NO_ROW, ZC_RANGE_DR, ZC_RANGE_DF)};
+#define CU_PARAMS_T zc_params_t
+static const cu_int_range_t int_ranges[] = {
+    ZC_PARAM_TABLE(CU_NO_ROW, CU_NO_ROW, CU_NO_ROW, CU_RANGE_I, CU_NO_DERIVED, CU_NO_DERIVED)};
+#undef CU_PARAMS_T
 #undef ZC_RANGE_R
 #undef ZC_RANGE_F
 #undef ZC_RANGE_T
-#undef ZC_RANGE_I
 #undef ZC_RANGE_DR
 #undef ZC_RANGE_DF
-#undef ZC_SKIP
-#undef ZC_SKIP_D
 
 _Static_assert(_Generic((qr_dt_t)0, qr_t: 1, default: 0), "a T row is held through a qr_t");
 
