@@ -55,6 +55,30 @@ def test_the_q16_build_replays_to_the_byte_on_the_mcu(built, elf, tmp_path):
     assert (rep.identical, rep.first_mismatch, rep.dropped) == (rep.cycles, None, 0), rep.detail
 
 
+def _paper_args():
+    """The paper's scenario (its foot, base impedance and planned lift): the
+    plant's and the node's options."""
+    from biped_hil import scenario
+    sc = scenario.load("paper")
+    return sc.plant_args(), [*sc.controller_args(), "--comp", "on"]
+
+
+@pytest.mark.parametrize("q16", [False, True])
+def test_the_paper_foot_15n_push_replays_to_the_byte_on_the_mcu(built, elf, tmp_path, q16):
+    """+15 N on the paper's foot with the planned lift: the node takes the
+    foot at start on the board as on the host, float and Q16.16."""
+    plant, node = _paper_args()
+    build = paths.BUILD / "q16" if q16 else paths.BUILD
+    out = tmp_path / "paper15"
+    out.mkdir()
+    r = run([build / "biped-inproc", "--out", out, "--quiet", "--no-truth", "--duration", "3", "--bus-log",
+             out / "bus.log", "--push", "15", *plant, *node])
+    assert r.returncode == 0, r.stderr
+    rep = m4.replay(out / "bus.log", node, elf=build / "m4" / "biped-fw.elf")
+    assert rep.cycles == 3000
+    assert (rep.identical, rep.first_mismatch, rep.dropped) == (rep.cycles, None, 0), rep.detail
+
+
 def _qemu(tmp_path, *node_args, timeout=120):
     argv = m4.qemu_argv(tmp_path / "link.sock", node_args, icount=True)
     # No bridge: the link is a socket nobody connects to (QEMU need not wait).
@@ -120,6 +144,7 @@ def test_help_names_the_link_and_every_controller_option(elf, tmp_path):
     (["--balance", "zmp"], "--balance needs paper or dcm, got 'zmp'"),
     (["--cycles", "0"], "unknown option or bad value: --cycles"),
     (["--frobnicate"], "unknown option or bad value: --frobnicate"),
+    (["--foot-heel", "0", "--foot-toe", "0.05"], "--foot-heel + --foot-toe needs a sole of 0.06..0.25 m"),
 ])
 def test_bad_arguments_exit_2_with_one_line(elf, tmp_path, args, needle):
     rc, out = _qemu(tmp_path, *args)

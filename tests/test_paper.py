@@ -1,12 +1,13 @@
 """biped-hil paper and biped-hil demo, in-process (make paper and make demo
-run the same code over SocketCAN): the five cases, Figures 4-9 as PNG
-files, a report whose table is the sessions' summaries, and the demo's
-two outcomes with its figure."""
+run the same code over SocketCAN): the paper's cases on the paper's foot,
+Figures 4-9 as PNG files, a report whose tables are the sessions'
+summaries and the figures' claims re-measured from truth.csv, and the
+demo's two outcomes with its figure."""
 import json
 
 import pytest
 
-from biped_hil import cli, paper
+from biped_hil import cli, paper, paper_verdict
 
 FIGS = ("fig4_zmp_walk.png", "fig4b_base_trajectory.png", "fig5_zmp_15n.png", "fig6_zdd_desired_15n.png",
         "fig7_zmp_20n_off.png", "fig8_feet_20n_off.png", "fig9_zmp_20n_on.png")
@@ -34,10 +35,60 @@ def test_paper_writes_the_figures_and_the_report(made):
         s = summaries[c.key]
         assert s["compensation"] == c.comp and s["transport"] == "inprocess"
         assert c.title in report
-    # The table says what the sessions found.
-    assert summaries["push20_off"]["fell"] and not summaries["push20_on"]["fell"]
-    row = next(line for line in report.splitlines() if line.startswith("| +20 N, compensation off"))
-    assert "| yes |" in row and summaries["push20_off"]["fall_reason"] in row
+        assert s["foot"]["name"] == "paper"
+    assert "the paper foot" in report and "## The figures' claims" in report and "## The bound" in report
+    # The claims table is the judge's, one row per claim.
+    judged = json.loads((out / "judged.json").read_text())
+    assert set(judged) == set(summaries)
+    for claim in paper_verdict.claims(paper_verdict.judge_all(out, summaries), _traces(out)):
+        assert f"| {claim.figure} | {claim.claim} | {claim.measured} |" in report
+
+
+def _traces(out):
+    return {k: paper.load_trace(out / k) for k in ("push15_on", "push15_on_eq13")}
+
+
+def _judged(out) -> dict:
+    return {k: paper_verdict.truth_judge.judge(out / k, paper_verdict.PUSH_START_S, paper_verdict.PUSH_S)
+            for k in ("walk", "push15_on", "push15_off", "push20_on", "push20_off")}
+
+
+def test_fig4_the_undisturbed_walk_stays_inside_the_boundary(made):
+    j = _judged(made[1])["walk"]
+    assert not j.fell and j.model_valid
+    assert j.undisturbed_max_m < j.boundary_m
+
+
+def test_fig5_the_push_passes_the_boundary_off_the_toe_and_the_planned_lift_lowers_it(made):
+    """The paper's setting (scenarios/paper.toml) as measured: +15 N passes
+    x_zmp,b either way and stays off the toe; the planned lift lowers the
+    true peak (its 3 mm goal is not met: docs/balance.md, "Against the
+    paper") and both walk on."""
+    j = _judged(made[1])
+    off, on = j["push15_off"], j["push15_on"]
+    assert off.peak_m > off.boundary_m and off.peak_toe_gap_m >= paper_verdict.OFF_TOE_MIN_M
+    assert on.peak_m > on.boundary_m
+    assert off.peak_m - on.peak_m >= 0.0015
+    for v in (on, off):
+        assert not v.fell and v.model_valid and v.steps_after_push >= paper_verdict.STEPS_ON
+
+
+def test_fig6_the_planned_lift_returns_only_after_the_zmp_is_back(made):
+    tr = _traces(made[1])
+    assert paper_verdict.lift_braked_outside(tr["push15_on"]) == 0
+    assert float(tr["push15_on"].zdd_des.max()) > 0.5        # it did lift
+    assert paper_verdict.lift_braked_outside(tr["push15_on_eq13"]) > 0
+
+
+def test_fig7_8_plus_20n_without_compensation_reaches_the_toe_and_tips_the_foot(made):
+    off = _judged(made[1])["push20_off"]
+    assert off.min_toe_point_gap_m <= paper_verdict.AT_TOE_M
+    assert off.fell or off.heel_lifted_s > 0.02
+
+
+def test_fig9_plus_20n_with_compensation_walks_on(made):
+    on = _judged(made[1])["push20_on"]
+    assert not on.fell and on.model_valid and on.steps_after_push >= paper_verdict.STEPS_ON
 
 
 def test_draw_only_redraws_from_the_sessions_and_refuses_an_empty_folder(made, tmp_path, capsys):
@@ -57,9 +108,8 @@ def test_draw_only_redraws_from_the_sessions_and_refuses_an_empty_folder(made, t
 
 
 def test_demo_prints_both_outcomes_and_the_figure(made, capsys):
-    _, out = made
-    # The demo's sessions are the paper's +20 N pair: draw the demo from them.
-    assert cli.main(["demo", "--out", str(out), "--draw-only"]) == 0
+    out = made[1] / "demo"
+    assert cli.main(["demo", "--transport", "inprocess", "--out", str(out), "--quiet"]) == 0
     text = capsys.readouterr().out
     assert "+20 N, compensation on [inprocess]: walked on" in text
     assert "+20 N, compensation off [inprocess]: FELL" in text

@@ -41,7 +41,7 @@ def _tables() -> dict:
             rows = None
         elif line.startswith("## "):
             rows = tables.setdefault(re.search(r"`(\w+)`", line).group(1), {})
-        m = re.match(r"\| `(\w+)(?:\[\w+\])?` \| ([^|]+) \| [^|]* \| ([^|]+) \| (.+) \|$", line)
+        m = re.match(r"\| `(\w+(?:\.\w+)?)(?:\[\w+\])?` \| ([^|]+) \| [^|]* \| ([^|]+) \| (.+) \|$", line)
         if m and rows is not None:
             default = float(m.group(2).split()[0])
             rng = None if m.group(3).strip() == "(placed)" else tuple(float(v) for v in m.group(3).split(".."))
@@ -68,7 +68,8 @@ def test_every_parameter_has_its_one_home(built):
     assert set(tables) == set(HEADERS)
     for module, (header, type_name) in HEADERS.items():
         rows, derived = tables[module], DERIVED[module]
-        missing = _struct_fields(header, type_name) - set(rows) - derived
+        members = {name.split(".")[0] for name in rows}    # foot.heel_m: a row of the member foot
+        missing = _struct_fields(header, type_name) - members - derived
         assert not missing, f"{type_name} fields in no table and not derived: {sorted(missing)}"
         assert not set(rows) & derived
 
@@ -93,7 +94,10 @@ OPTIONS = {"--steps": ("gait", "n_steps"), "--touchdown-depth": ("gait", "touchd
            "--step-length": ("gait", "step_len_m"), "--single-support": ("gait", "t_ss_s"),
            "--double-support": ("gait", "t_ds_s"), "--base-height": ("gait", "base_z_m"),
            "--base-omega-x": ("walk_ctrl", "base_omega_rad_s"), "--base-zeta": ("walk_ctrl", "base_zeta"),
-           "--dcm-gain": ("dcm", "gain"), "--step-gain": ("step_adjust", "step_gain_ahead")}
+           "--dcm-gain": ("dcm", "gain"), "--step-gain": ("step_adjust", "step_gain_ahead"),
+           "--comp-gain": ("zmp_comp", "k_gain"), "--comp-brake": ("zmp_comp", "brake_m_s2"),
+           "--foot-heel": ("fw_app", "foot.heel_m"),
+           "--foot-toe": ("fw_app", "foot.toe_m"), "--foot-boundary": ("fw_app", "foot.boundary_m")}
 
 
 def test_the_nodes_options_stay_within_their_rows(built):

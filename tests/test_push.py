@@ -15,9 +15,10 @@ without the on-line ZMP compensator (docs/balance.md).
 import numpy as np
 import pytest
 
-from biped_hil import gait_metrics, paper, scenario, session
+from biped_hil import foot, gait_metrics, paper, scenario, session
 
 DURATION_S = 6.0
+CENTRED = foot.FEET["centred"]   # the push15 and push20 scenarios' foot
 PUSH_END_S = 2.0
 TOE_M = 0.045                 # the supporting sole's CoP limit: toe 5 cm less the 5 mm margin
 RETURN_S = 0.3                # zc_params_default: the cubic's duration (docs/balance.md)
@@ -43,7 +44,7 @@ def runs(built, tmp_path_factory):
 def _beyond_band_cm_s(trace):
     """The single-support ZMP's excursion past the band, integrated (cm s)."""
     z = np.abs(np.nan_to_num(paper.ss_zmp_cm(trace)))
-    over = np.clip(z - gait_metrics.BAND_HALF_M * 100, 0, None)
+    over = np.clip(z - CENTRED.boundary_m * 100, 0, None)
     return float(np.sum(over) * gait_metrics.CYCLE_S)
 
 
@@ -63,7 +64,7 @@ def test_15n_no_fall_either_way_and_the_compensator_keeps_the_zmp_closer(runs):
     assert not off["fell"], off["fall_reason"]
     # The ZMP leaves the band either way (the paper's Fig. 5) ...
     assert on["time_outside_boundary_s"] > 0.05 and off["time_outside_boundary_s"] > 0.05
-    assert on["zmp_max_m"] > gait_metrics.BAND_HALF_M and off["zmp_max_m"] > gait_metrics.BAND_HALF_M
+    assert on["zmp_max_m"] > CENTRED.boundary_m and off["zmp_max_m"] > CENTRED.boundary_m
     # ... and with the compensator it is back inside sooner and goes less far past the band.
     assert on["time_outside_boundary_s"] < off["time_outside_boundary_s"]
     t_on, t_off = paper.load_trace(on_dir), paper.load_trace(off_dir)

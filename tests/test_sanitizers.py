@@ -1,5 +1,5 @@
 """The binaries of a session built with AddressSanitizer and
-UndefinedBehaviorSanitizer (make sanitize, build/asan/): the paper's five
+UndefinedBehaviorSanitizer (make sanitize, build/asan/): the paper's
 cases and a fault-injection session in-process, with zero reports. The
 same build over SocketCAN, plant, node and gateway, is in
 tests/hil/test_hil_sanitizers.py."""
@@ -36,8 +36,8 @@ def test_the_build_is_instrumented(name):
 
 @pytest.mark.parametrize("case", paper.CASES, ids=lambda c: c.key)
 def test_the_papers_cases_under_sanitizers(tmp_path, sanitized, case):
-    req = session.Request(scenario=scenario.load(case.scenario), out=tmp_path, transport="inprocess",
-                          duration_s=paper.DURATION_S, comp=case.comp, quiet=True)
+    req = session.Request(scenario=paper.case_scenario(case), out=tmp_path, transport="inprocess",
+                          duration_s=paper.DURATION_S, comp=case.comp, push_n=case.push_n, quiet=True)
     s = session.run(req)      # a report would have failed the binary, and the session with it
     assert s["duration_s"] == pytest.approx(paper.DURATION_S) and s["bus_frames_missing"] == 0
 

@@ -113,3 +113,52 @@ def test_heel_side_is_watched_not_acted_on_by_default(lib):
     for _ in range(50):
         t = toe.step(zmp_rel=0.045, base_rel=0.01)
     assert t["mode"] == zc.ACTIVE and t["dz"] > 0.0
+
+
+@pytest.mark.parametrize("q16", [False, True])
+def test_the_planned_lift_never_brakes_while_the_zmp_is_outside(lib, q16):
+    """The planned lift (ZC_LIFT_PLANNED, docs/balance.md): over random
+    excursions past the boundary, loads and gains, no downward command
+    while the ZMP is outside unless the unloading guard raised it, the base
+    inside its stroke; back inside, it brakes and the cubic returns it to
+    rest. The paper's form, on the same inputs, brakes while outside."""
+    d = zc.defaults()
+    rng = np.random.default_rng(7)
+    paper_braked = 0
+    for trial in range(40):
+        k = float(rng.uniform(0.5, 8.0))
+        planned, paper = zc.Compensator(k_gain=k, q16=q16, planned=True), zc.Compensator(k_gain=k, q16=q16)
+        out_cycles = int(rng.integers(50, 600))
+        load = float(rng.uniform(60.0, 250.0))
+        for i in range(out_cycles):
+            z = 0.035 + 0.03 * np.sin(np.pi * i / out_cycles) + 1e-3
+            kw = dict(zmp_rel=z, base_rel=float(rng.uniform(-0.02, 0.02)), fz_total=load)
+            o = planned.step(**kw)
+            assert o["mode"] == zc.ACTIVE
+            assert o["dzdd"] >= 0.0 or o["flags"] & zc.UNLOAD, (trial, i, o)
+            assert d["dz_min"] - 1e-4 <= o["dz"] <= d["dz_max"] + 1e-4
+            paper_braked += paper.step(**kw)["dzdd"] < 0.0
+        back = [planned.step(zmp_rel=0.0, base_rel=0.0) for _ in range(int(3.0 / d["dt"]))]
+        assert back[0]["mode"] == zc.RETURN
+        assert back[-1]["mode"] == zc.IDLE and back[-1]["dz"] == 0.0 and back[-1]["dzd"] == 0.0
+        assert max(b["dz"] for b in back) <= d["dz_max"] + 1e-4
+    assert paper_braked > 0
+
+
+def test_the_planned_lift_stops_its_rise_before_the_cubic(lib):
+    """Back inside with the base still rising: first the braking, then the
+    cubic from rest; the offset never jumps."""
+    d = zc.defaults()
+    c = zc.Compensator(k_gain=3.0, planned=True)
+    for _ in range(60):
+        last = c.step(zmp_rel=0.05, base_rel=0.0)
+    assert last["dzd"] > 0.0
+    prev = last
+    rising_ended = False
+    for _ in range(int(2.0 / d["dt"])):
+        o = c.step(zmp_rel=0.0, base_rel=0.0)
+        assert abs(o["dz"] - prev["dz"]) <= abs(prev["dzd"]) * d["dt"] + 1e-5
+        rising_ended |= o["dzd"] <= 0.0
+        assert not (rising_ended and o["dzd"] > 1e-6)
+        prev = o
+    assert o["mode"] == zc.IDLE

@@ -34,6 +34,19 @@ void fw_config_default(fw_config_t *cfg)
     zc_params_default(&cfg->comp, &cfg->walk.model);
     cfg->comp.band_m = qr_from_real(cfg->zmp_band_m);
     cfg->comp.dt_s = qr_dt_from_real(cfg->dt_s);
+    fw_config_set_foot(cfg, &cfg->foot);
+}
+
+void fw_config_set_foot(fw_config_t *cfg, const fw_foot_t *foot)
+{
+    const fw_foot_t f = *foot;
+    cfg->foot = f;
+    robot_model_set_sole(&cfg->walk.model, f.heel_m, f.toe_m);
+    robot_model_set_sole(&cfg->stand.model, f.heel_m, f.toe_m);
+    robot_model_set_sole(&cfg->est.model, f.heel_m, f.toe_m);
+    cfg->zmp.sole_heel_m = f.heel_m;
+    cfg->zmp.sole_toe_m = f.toe_m;
+    cfg->comp.boundary_m = qr_from_real(f.boundary_m);
 }
 
 #define CU_PARAMS_T fw_config_t

@@ -81,7 +81,22 @@ typedef struct {
     R(safe_kd_nms_per_rad, 5.0f, "N.m.s/rad", 0.0f, 50.0f, "SAFE's damping of the joints still reporting")      \
     R(zmp_band_m, 0.07f, "m", 0.0f, 0.5f, "the paper's safety band around the supporting ankle")                 \
     R(hold_at_s, -1.0f, "s", -1.0f, 1e5f, "test mode: the gait reference frozen at this gait time; < 0: off")    \
-    U(walk_settle_cycles, 300u, "cycles", 0u, 60000u, "standing first: the pads loaded before the walk's torques")
+    U(walk_settle_cycles, 300u, "cycles", 0u, 60000u, "standing first: the pads loaded before the walk's torques") \
+    R(foot.heel_m, 0.05f, "m", FW_FOOT_HEEL_MIN_M, FW_FOOT_HEEL_MAX_M, "the sole behind the ankle (the centred foot)") \
+    R(foot.toe_m, 0.05f, "m", FW_FOOT_TOE_MIN_M, FW_FOOT_TOE_MAX_M, "... and ahead of it")                          \
+    R(foot.boundary_m, 0.035f, "m", FW_FOOT_BOUNDARY_MIN_M, FW_FOOT_TOE_MAX_M, "x_zmp,b ahead of the ankle, on the sole")
+
+/* The foot's rows' bounds, shared with the options that set them; a sole
+ * of heel + toe within FW_FOOT_LEN_*, its boundary FW_FOOT_BOUNDARY_INSET_M
+ * inside the toe (fw_options_finish). */
+#define FW_FOOT_HEEL_MIN_M 0.0f
+#define FW_FOOT_HEEL_MAX_M 0.1f
+#define FW_FOOT_TOE_MIN_M 0.03f
+#define FW_FOOT_TOE_MAX_M 0.2f
+#define FW_FOOT_LEN_MIN_M 0.06f
+#define FW_FOOT_LEN_MAX_M 0.25f
+#define FW_FOOT_BOUNDARY_MIN_M 0.005f
+#define FW_FOOT_BOUNDARY_INSET_M 0.01f
 
 /* Where the node departs from a core module's default: field, value,
  * unit, reason. fw_config_default applies them after the modules' own. */
@@ -92,6 +107,13 @@ typedef struct {
     R(est.pad_compliance_m_per_n, 4.4e-5f, "m/N", "the estimator models the pad's sink under load")             \
     I(est.pivot_on_sole, 1, "", "... and the foot rocking on it")                                              \
     R(est.vel_blend, 0.5f, "", "half the velocity from the IMU: a rocking foot's ripple not repeated by the torques")
+
+/* The foot as one setting of the robot (docs/model.md, "The foot"): the
+ * plant is given the same sole by the harness. */
+typedef struct {
+    real_t heel_m, toe_m;       /* the sole behind and ahead of the ankle */
+    real_t boundary_m;          /* x_zmp,b: the ZMP band's front edge ahead of the ankle */
+} fw_foot_t;
 
 typedef struct {
     uint32_t watchdog_cycles;   /* consecutive missed cycles that trip SAFE */
@@ -104,6 +126,7 @@ typedef struct {
     /* The robot starts on unloaded pads and sinks into them; the walking
      * controller's torques need loaded feet to react against. */
     uint32_t walk_settle_cycles;
+    fw_foot_t foot;
     stand_params_t stand;
     gait_params_t gait;         /* start positions are taken from the estimate */
     gait_contact_params_t contact;
@@ -158,6 +181,9 @@ typedef struct {
 } fw_app_t;
 
 void fw_config_default(fw_config_t *cfg);
+/* The foot into every module that models it: the robot model's copies, the
+ * ZMP sensing's sole and the compensator's boundary. */
+void fw_config_set_foot(fw_config_t *cfg, const fw_foot_t *foot);
 void fw_app_init(fw_app_t *app, const fw_config_t *cfg);
 /* Provisions FW_CMD's AES-128 key (the ports read it from --key FILE). */
 void fw_app_set_key(fw_app_t *app, const uint8_t key[FW_KEY_LEN]);

@@ -30,7 +30,18 @@ const char fw_options_help[] =
     "  --step-gain G         with --stepping: a step ahead moves G times the predicted DCM error,\n"
     "                        0.5..2 (default 1: onto the predicted capture point)\n"
     "  --step-timing on|off  with --stepping: a swing lands sooner where the legs cannot reach the\n"
-    "                        capture point at its planned landing (default on)\n";
+    "                        capture point at its planned landing (default on)\n"
+    "  --comp-lift paper|planned  the compensator's lift: paper (default), Eq. 13 as written;\n"
+    "                        planned keeps it while the ZMP is outside and brakes in the return\n"
+    "  --comp-gain K         K_gain of Eq. 13, 0..600 (default 3; FW_CMD sets it at run time)\n"
+    "  --comp-brake A        planned: the return's braking, 0.1..20 m/s2 (default 6)\n"
+    "  --comp-hold S         planned: the lift kept within its stroke for S more, 0.02..1 s (default 0.15)\n"
+
+    "  --foot-heel M         the sole behind the ankle, 0..0.1 m (default 0.05: the centred foot)\n"
+    "  --foot-toe M          the sole ahead of the ankle, 0.03..0.2 m (default 0.05); heel + toe\n"
+    "                        0.06..0.25 m, the least sole that balances the robot\n"
+    "  --foot-boundary M     x_zmp,b, the ZMP band's front edge ahead of the ankle, 0.005 m up to\n"
+    "                        1 cm inside the toe (default 0.035; the band's width behind it)\n";
 
 /* Without strtod, whose double arithmetic a Cortex-M4F does in software: up to
  * nine significant digits times one power of ten (exact in float to 10^10), so the
@@ -160,6 +171,11 @@ static int apply_choice(fw_config_t *cfg, const char *name, const char *value, c
         if ((w = which_of(value, "paper", "dcm")) >= 0) {
             cfg->walk.balance = w ? WALK_BALANCE_DCM : WALK_BALANCE_PAPER;
         }
+    } else if (strcmp(name, "--comp-lift") == 0) {
+        needs = "paper or planned";
+        if ((w = which_of(value, "paper", "planned")) >= 0) {
+            cfg->comp.lift = w ? ZC_LIFT_PLANNED : ZC_LIFT_PAPER;
+        }
     } else {
         return 0;
     }
@@ -194,7 +210,8 @@ static int apply_switch(fw_config_t *cfg, const char *name, const char *value, c
 /* The numeric options: a range, a message, and where the value goes. */
 enum {
     OPT_STEPS, OPT_HOLD_AT, OPT_TOUCHDOWN_DEPTH, OPT_STEP_LENGTH, OPT_SINGLE_SUPPORT, OPT_DOUBLE_SUPPORT,
-    OPT_BASE_HEIGHT, OPT_BASE_OMEGA_X, OPT_BASE_ZETA, OPT_DCM_GAIN, OPT_STEP_GAIN, OPT_NUMBERS
+    OPT_BASE_HEIGHT, OPT_BASE_OMEGA_X, OPT_BASE_ZETA, OPT_DCM_GAIN, OPT_STEP_GAIN, OPT_FOOT_HEEL, OPT_FOOT_TOE,
+    OPT_FOOT_BOUNDARY, OPT_COMP_GAIN, OPT_COMP_BRAKE, OPT_COMP_HOLD, OPT_NUMBERS
 };
 
 static const struct {
@@ -216,6 +233,12 @@ static const struct {
     [OPT_BASE_ZETA] = { "--base-zeta", R(0.1f), R(5.0f), 0, "0.1..5" },
     [OPT_DCM_GAIN] = { "--dcm-gain", R(1.0f), R(10.0f), 0, "1..10" },
     [OPT_STEP_GAIN] = { "--step-gain", R(0.5f), R(2.0f), 0, "0.5..2" },
+    [OPT_FOOT_HEEL] = { "--foot-heel", FW_FOOT_HEEL_MIN_M, FW_FOOT_HEEL_MAX_M, 0, "0..0.1 m" },
+    [OPT_FOOT_TOE] = { "--foot-toe", FW_FOOT_TOE_MIN_M, FW_FOOT_TOE_MAX_M, 0, "0.03..0.2 m" },
+    [OPT_FOOT_BOUNDARY] = { "--foot-boundary", FW_FOOT_BOUNDARY_MIN_M, FW_FOOT_TOE_MAX_M, 0, "0.005..0.2 m" },
+    [OPT_COMP_GAIN] = { "--comp-gain", R(0.0f), R(600.0f), 0, "0..600" },
+    [OPT_COMP_BRAKE] = { "--comp-brake", R(0.1f), R(20.0f), 0, "0.1..20 m/s2" },
+    [OPT_COMP_HOLD] = { "--comp-hold", R(0.02f), R(1.0f), 0, "0.02..1 s" },
 };
 
 static void set_number(fw_config_t *cfg, int which, real_t v)
@@ -234,6 +257,12 @@ static void set_number(fw_config_t *cfg, int which, real_t v)
         break;
     case OPT_BASE_ZETA: cfg->walk.base_zeta = v; break;
     case OPT_DCM_GAIN: cfg->walk.dcm.gain = v; break;
+    case OPT_FOOT_HEEL: cfg->foot.heel_m = v; break;
+    case OPT_FOOT_TOE: cfg->foot.toe_m = v; break;
+    case OPT_FOOT_BOUNDARY: cfg->foot.boundary_m = v; break;
+    case OPT_COMP_GAIN: cfg->comp.k_gain = qr_from_real(v); break;
+    case OPT_COMP_BRAKE: cfg->comp.brake_m_s2 = qr_from_real(v); break;
+    case OPT_COMP_HOLD: cfg->comp.hold_s = qr_from_real(v); break;
     default: cfg->step_adjust.step_gain_ahead = v; break;
     }
 }
@@ -263,6 +292,39 @@ int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char
         r = apply_switch(cfg, name, value, err, err_len);
     }
     return r != 0 ? r : apply_number(cfg, name, value, err, err_len);
+}
+
+/* The number as the options print it: up to three decimals (no printf). */
+static void format_m(real_t v, char *out)
+{
+    int mm = (int)(v * R(1000.0f) + R(0.5f));
+    out[0] = (char)('0' + mm / 1000);
+    out[1] = '.';
+    for (int i = 4; i >= 2; --i, mm /= 10) {
+        out[i] = (char)('0' + mm % 10);
+    }
+    out[5] = '\0';
+}
+
+int fw_options_finish(fw_config_t *cfg, char *err, size_t err_len)
+{
+    const fw_foot_t *f = &cfg->foot;
+    const real_t len = f->heel_m + f->toe_m;
+    if (len < FW_FOOT_LEN_MIN_M || len > FW_FOOT_LEN_MAX_M) {
+        static const char *const pieces[] = { "--foot-heel + --foot-toe needs a sole of 0.06..0.25 m to carry "
+                                              "the robot" };
+        compose(err, err_len, pieces, 1);
+        return -1;
+    }
+    if (f->boundary_m > f->toe_m - FW_FOOT_BOUNDARY_INSET_M) {
+        char hi[8];
+        format_m(f->toe_m - FW_FOOT_BOUNDARY_INSET_M, hi);
+        const char *const pieces[] = { "--foot-boundary needs 0.005..", hi, " m: on the sole, 1 cm inside its toe" };
+        compose(err, err_len, pieces, sizeof(pieces) / sizeof(pieces[0]));
+        return -1;
+    }
+    fw_config_set_foot(cfg, f);
+    return 0;
 }
 
 static int hex_digit(char c)

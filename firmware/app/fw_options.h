@@ -20,6 +20,11 @@ extern const char fw_options_help[];
  * message naming the option and its accepted values in err. */
 int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len);
 
+/* After the last option: the settings that hold together (the foot: a sole
+ * that carries the robot, its boundary on it) checked and applied. 0, or
+ * -1 with a message naming the option and its range in err. */
+int fw_options_finish(fw_config_t *cfg, char *err, size_t err_len);
+
 /* A key file's text, 32 hex digits and an optional newline, into key:
  * 1, or 0 (key zeroed) for anything else. */
 int fw_options_key_hex(const char *text, size_t len, uint8_t key[FW_KEY_LEN]);

@@ -9,6 +9,11 @@ int64_t qr_div_round(int64_t n, int64_t d)
     return 2 * ar >= ad ? q + ((n < 0) != (d < 0) ? -1 : 1) : q;
 }
 
+qr_t qr_mul(qr_t a, qr_t b)
+{
+    return qr_sat(qr_round_shift((int64_t)a * b, QR_FRAC));
+}
+
 qr_t qr_sqrt(qr_t a)
 {
     if (a <= 0) {

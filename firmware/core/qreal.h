@@ -55,7 +55,8 @@ static inline int64_t qr_round_shift(int64_t v, int shift)
 static inline qr_t qr_add(qr_t a, qr_t b) { return qr_sat((int64_t)a + b); }
 static inline qr_t qr_sub(qr_t a, qr_t b) { return qr_sat((int64_t)a - b); }
 static inline qr_t qr_neg(qr_t a) { return -a; }
-static inline qr_t qr_mul(qr_t a, qr_t b) { return qr_sat(qr_round_shift((int64_t)a * b, QR_FRAC)); }
+/* a b rounded to nearest, saturated; out of line for the MCU image's flash. */
+qr_t qr_mul(qr_t a, qr_t b);
 
 /* n / d rounded to nearest, halves away from zero (d != 0). */
 int64_t qr_div_round(int64_t n, int64_t d);
@@ -84,8 +85,8 @@ static inline qr_dt_t qr_dt_add(qr_dt_t t, qr_dt_t dt)
 }
 static inline qr_t qr_from_dt(qr_dt_t t) { return (qr_t)qr_round_shift(t, 31 - QR_FRAC); }
 
-/* x rounded to nearest, saturated; NaN: 0. Out of line, as the two above:
- * inlined at every call they cost the MCU image flash it does not have. */
+/* x rounded to nearest, saturated; NaN: 0. Out of line, as qr_mul and the
+ * two above: inlined at every call they cost the MCU image flash. */
 qr_t qr_from_real(real_t x);
 static inline real_t qr_to_real(qr_t x) { return (real_t)x * R(1.0f / 65536.0f); }
 static inline qr_dt_t qr_dt_from_real(real_t x)

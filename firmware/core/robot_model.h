@@ -37,6 +37,9 @@ typedef struct {
 } robot_model_t;
 
 void robot_model_default(robot_model_t *m);
+/* The sole behind and ahead of the ankle, and the foot's inertia that
+ * follows from it (a uniform box as long as the sole). */
+void robot_model_set_sole(robot_model_t *m, real_t heel_m, real_t toe_m);
 
 #ifdef __cplusplus
 }

@@ -63,6 +63,8 @@ unsigned zc_params_clamp(zc_params_t *p)
 void zc_reset(zc_state_t *s)
 {
     s->mode = ZC_IDLE;
+    s->braking = 0;
+    s->lift_m_s2 = QR(0.0f);
     s->dz_m = s->dzd_m_s = QR(0.0f);
     s->ret_t_s = QR_DT(0.0f);
     s->ret_c2 = s->ret_c3 = s->ret_dz0 = s->ret_v0 = QR(0.0f);
@@ -110,17 +112,29 @@ qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, u
     return e_acc(&c, in, boundary_rel_m, flags);
 }
 
-static void start_return(const zc_params_t *p, zc_state_t *s)
+static void start_cubic(const zc_params_t *p, zc_state_t *s)
 {
     const qr_t T = p->return_s;
     const qr_t T2 = qr_mul(T, T);
     s->mode = ZC_RETURN;
+    s->braking = 0;
     s->ret_t_s = QR_DT(0.0f);
     s->ret_dz0 = s->dz_m;
     s->ret_v0 = s->dzd_m_s;
     /* dz(T) = 0, dz'(T) = 0 */
     s->ret_c2 = qr_div(qr_sub(qr_mul(QR(-3.0f), s->dz_m), qr_mul(qr_mul(QR(2.0f), s->dzd_m_s), T)), T2);
     s->ret_c3 = qr_div(qr_add(qr_mul(QR(2.0f), s->dz_m), qr_mul(s->dzd_m_s, T)), qr_mul(T2, T));
+}
+
+/* A PLANNED lift still rising brakes at brake_m_s2 first, then returns. */
+static void start_return(const zc_params_t *p, zc_state_t *s)
+{
+    if (p->lift == ZC_LIFT_PLANNED && s->dzd_m_s > QR(0.0f)) {
+        s->mode = ZC_RETURN;
+        s->braking = 1;
+        return;
+    }
+    start_cubic(p, s);
 }
 
 /* The acceleration limits that keep dz in range: moving towards a bound,
@@ -141,6 +155,31 @@ static qr_t limit_reach(const zc_params_t *p, const zc_state_t *s, qr_t a, unsig
     return limited;
 }
 
+/* PLANNED while outside: up or nothing, and no more than a lift held for
+ * hold_s T and then braked at brake_m_s2 b fits in the stroke left S:
+ * a T^2/2 + v T + (v + a T)^2 / (2 b) <= S, scaled by 2 b / T^2 for Q16.16. */
+static qr_t limit_planned(const zc_params_t *p, zc_state_t *s, qr_t a, unsigned *flags)
+{
+    if (a < s->lift_m_s2) {
+        a = s->lift_m_s2;
+    }
+    s->lift_m_s2 = a;
+    const qr_t T = p->hold_s, b = p->brake_m_s2, v = s->dzd_m_s;
+    const qr_t up = qr_sub(p->dz_max_m, s->dz_m);
+    const qr_t v_T = qr_div(v, T);
+    const qr_t B = qr_add(b, qr_mul(QR(2.0f), v_T));
+    const qr_t C = qr_sub(qr_add(qr_mul(qr_mul(QR(2.0f), b), v_T), qr_mul(v_T, v_T)),
+                          qr_div(qr_mul(qr_mul(QR(2.0f), b), up), qr_mul(T, T)));
+    const qr_t disc = qr_sub(qr_mul(B, B), qr_mul(QR(4.0f), C));
+    const qr_t a_hi = disc > QR(0.0f) ? qr_mul(QR(0.5f), qr_sub(qr_sqrt(disc), B)) : QR(0.0f);
+    const qr_t hi = a_hi > QR(0.0f) ? a_hi : QR(0.0f);
+    if (a > hi) {
+        *flags |= ZC_FLAG_REACH;
+        return hi;
+    }
+    return a > QR(0.0f) ? a : QR(0.0f);
+}
+
 /* ACTIVE: this cycle's offset acceleration, limited in the header's order,
  * and the offset integrated. */
 static qr_t act(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_t e, qr_dt_t dt, unsigned *flags)
@@ -151,7 +190,7 @@ static qr_t act(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_t 
         a = qr_clamp(a, qr_neg(amax), amax);
         *flags |= ZC_FLAG_SATURATED;
     }
-    a = limit_reach(p, s, a, flags);
+    a = p->lift == ZC_LIFT_PLANNED ? limit_planned(p, s, a, flags) : limit_reach(p, s, a, flags);
     /* Never unload the feet, F_z + m dz'' >= fz_min: this one is
      * physics, so it comes after the reach limit (the range is then
      * held hard below). */
@@ -168,6 +207,32 @@ static qr_t act(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_t 
         s->dz_m = qr_clamp(s->dz_m, p->dz_min_m, p->dz_max_m);
         s->dzd_m_s = QR(0.0f);
         *flags |= ZC_FLAG_REACH;
+    }
+    return a;
+}
+
+/* RETURN of a PLANNED lift, braking: brake_m_s2 until the rise stops
+ * (the feet kept loaded), then the cubic from rest. */
+static qr_t brake(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_dt_t dt, unsigned *flags)
+{
+    qr_t a = qr_neg(p->brake_m_s2);
+    const qr_t a_stop = qr_neg(qr_div_dt(s->dzd_m_s, dt));
+    a = a < a_stop ? a_stop : a;
+    const qr_t a_unload = qr_div(qr_sub(p->fz_min_n, feet_load(in)), p->m_total_kg);
+    if (a < a_unload) {
+        a = a_unload;
+        *flags |= ZC_FLAG_UNLOAD;
+    }
+    s->dzd_m_s = qr_add(s->dzd_m_s, qr_mul_dt(a, dt));
+    s->dz_m = qr_add(s->dz_m, qr_mul_dt(s->dzd_m_s, dt));
+    if (s->dz_m > p->dz_max_m) {
+        s->dz_m = p->dz_max_m;
+        s->dzd_m_s = QR(0.0f);
+        *flags |= ZC_FLAG_REACH;
+    }
+    if (s->dzd_m_s <= QR(0.0f)) {
+        s->dzd_m_s = QR(0.0f);
+        start_cubic(p, s);
     }
     return a;
 }
@@ -193,23 +258,25 @@ void zc_step(const zc_params_t *params, zc_state_t *s, const zc_input_t *in, zc_
     (void)zc_params_clamp(&c);
     const zc_params_t *p = &c;
     const qr_dt_t dt = p->dt_s;
-    const qr_t half = qr_mul(QR(0.5f), p->band_m);
+    const qr_t front = p->boundary_m, rear = qr_sub(p->boundary_m, p->band_m);
     const qr_t zmp = qr_sanitize(in->zmp_rel_m);
-    const int outside = in->zmp_valid && (zmp > half || (p->act_on_heel && zmp < qr_neg(half)));
+    const int outside = in->zmp_valid && (zmp > front || (p->act_on_heel && zmp < rear));
     unsigned flags = 0;
     qr_t a = QR(0.0f), e = QR(0.0f);
 
     if (p->enabled && outside) {
+        s->lift_m_s2 = s->mode == ZC_ACTIVE ? s->lift_m_s2 : QR(0.0f);
         s->mode = ZC_ACTIVE;
+        s->braking = 0;
     } else if (s->mode == ZC_ACTIVE) {
         start_return(p, s);
     }
 
     if (s->mode == ZC_ACTIVE) {
-        e = e_acc(p, in, zmp > QR(0.0f) ? half : qr_neg(half), &flags);
+        e = e_acc(p, in, zmp > front ? front : rear, &flags);
         a = act(p, s, in, e, dt, &flags);
     } else if (s->mode == ZC_RETURN) {
-        a = ret(p, s, dt);
+        a = s->braking ? brake(p, s, in, dt, &flags) : ret(p, s, dt);
     }
     out->dz_m = s->dz_m;
     out->dzd_m_s = s->dzd_m_s;

@@ -28,6 +28,10 @@ extern "C" {
 
 enum { ZC_FORM_EQ12 = 0, ZC_FORM_FORCE = 1 };
 enum { ZC_IDLE = 0, ZC_ACTIVE = 1, ZC_RETURN = 2 };
+/* How the lift is spent (docs/balance.md, "A lift is worth what it lasts"): PAPER,
+ * Eq. 13 as written, braked wherever the stroke runs out; PLANNED, never braked while
+ * the ZMP is outside, its speed what brake_m_s2 stops in the stroke left. */
+enum { ZC_LIFT_PAPER = 0, ZC_LIFT_PLANNED = 1 };
 
 /* What limited this cycle's command (zc_out_t.flags). */
 enum {
@@ -44,7 +48,8 @@ enum {
     I(enabled, 1, "", 0, 1, "the compensator on; FW_CMD and --comp switch it")                                    \
     I(form, ZC_FORM_FORCE, "", ZC_FORM_EQ12, ZC_FORM_FORCE, "e_acc from the measured vertical load (ZC_FORM_*)")  \
     R(k_gain, 3.0f, "", 0.0f, 600.0f, "on the plateau where the command saturates; FW_CMD sets 0..600")           \
-    R(band_m, 0.07f, "m", 0.0f, 0.5f, "the paper's safety band, +-3.5 cm around the supporting ankle")            \
+    R(band_m, 0.07f, "m", 0.0f, 0.5f, "the paper's safety band's width (its 7 cm)")                               \
+    R(boundary_m, 0.035f, "m", -0.1f, 0.2f, "x_zmp,b: the band's front edge ahead of the supporting ankle (the foot's)") \
     I(act_on_heel, 0, "", 0, 1, "behind the heel a lift and its braking pay about the same: watched only")        \
     DF(m0_kg, "kg", 0.1f, 50.0f, "m0 of Eq. 12: the robot model's base with the supporting leg")                 \
     DR(ms_kg, "kg", 0.0f, 50.0f, "m_s of Eq. 12: the model's swing leg")                                          \
@@ -55,6 +60,9 @@ enum {
     R(fz_min_n, 40.0f, "N", 0.0f, 500.0f, "the feet stay loaded: F_z + m dz'' never below this")                  \
     R(dz_min_m, -0.06f, "m", -0.2f, 0.0f, "the base may sink this far; more room is spent braking")               \
     R(dz_max_m, 0.03f, "m", 0.0f, 0.1f, "... and rise this far, the knee still bent")                             \
+    I(lift, ZC_LIFT_PAPER, "", ZC_LIFT_PAPER, ZC_LIFT_PLANNED, "Eq. 13 as written; PLANNED keeps the lift until the ZMP is back") \
+    R(brake_m_s2, 6.0f, "m/s2", 0.1f, 20.0f, "PLANNED: the return brakes as hard as zdd_max, once the ZMP is back") \
+    F(hold_s, 0.15f, "s", 0.02f, 1.0f, "PLANNED: a lift that can last this long more, and still stop in its stroke") \
     R(return_s, 0.3f, "s", 0.05f, 0.99f, "the cubic's length: T^3 above a few Q16.16 LSB, within the 1 s clock")  \
     T(dt_s, CU_PERIOD_S, "s", 1e-5f, 0.1f, "the control period")
 
@@ -62,7 +70,8 @@ typedef struct {
     int enabled;
     int form;                 /* ZC_FORM_* */
     qr_t k_gain;              /* K_gain */
-    qr_t band_m;              /* the safety band's width around the ankle */
+    qr_t band_m;              /* the safety band's width */
+    qr_t boundary_m;          /* its front edge ahead of the supporting ankle; the rear edge band_m behind */
     int act_on_heel;          /* 1: a ZMP past the band's heel side is acted on too; 0: watched only */
     qr_t m0_kg, ms_kg;        /* base (with the support leg) and swing leg, for Eq. 12 */
     qr_t m_total_kg;          /* the robot, for the unloading guard */
@@ -71,6 +80,9 @@ typedef struct {
     qr_t zdd_max_m_s2;
     qr_t fz_min_n;            /* the feet keep at least this much load */
     qr_t dz_min_m, dz_max_m;  /* the base's height offset range */
+    int lift;                 /* ZC_LIFT_* */
+    qr_t brake_m_s2;          /* PLANNED: the braking rate the lift's speed is capped for */
+    qr_t hold_s;              /* PLANNED: the horizon the lift is kept within its stroke for */
     qr_t return_s;            /* the cubic's duration */
     qr_dt_t dt_s;             /* the control period */
 } zc_params_t;
@@ -89,6 +101,8 @@ typedef struct {
 typedef struct {
     int mode;                 /* ZC_* */
     qr_t dz_m, dzd_m_s;       /* the offset, integrated */
+    int braking;              /* RETURN of a PLANNED lift: still braking its rise, the cubic after */
+    qr_t lift_m_s2;           /* ACTIVE, PLANNED: the lift held since the ZMP left the band */
     qr_dt_t ret_t_s;          /* time into the cubic */
     qr_t ret_c2, ret_c3;      /* the cubic dz(t) = dz0 + v0 t + c2 t^2 + c3 t^3 */
     qr_t ret_dz0, ret_v0;

@@ -32,6 +32,7 @@ typedef struct {
     int autostart;
     const char *stats_path;
     int quiet;
+    int check;                  /* --check: the options checked, nothing run */
     fw_config_t cfg;            /* the controller options (fw_options.h) applied */
     int key_set;
     uint8_t key[FW_KEY_LEN];    /* --key FILE: FW_CMD's AES-128 key */
@@ -54,6 +55,7 @@ static void usage(FILE *out)
             "  --key FILE            FW_CMD's AES-128 key, 32 hex digits, in a file of mode 0600\n"
             "                        (biped-hil keygen FILE); without it no FW_CMD is taken\n"
             "  --quiet               no progress on stderr\n"
+            "  --check               check the options and exit (0: they hold, 2: a message says why)\n"
             "%s"
             "  --help                this text\n\n"
             "exit codes: 0 ran to the end, 1 bus I/O error, 2 bad arguments,\n"
@@ -70,9 +72,9 @@ static int parse_number(const char *text, double *out)
     return errno == 0 && end != text && *end == '\0';
 }
 
-/* Applies every controller option in argv (each takes one value) and
- * removes it, leaving the port's own options in place. 0, or -1 after a
- * message naming the bad option. */
+/* Applies every controller option in argv (each takes one value) and removes
+ * it, leaving the port's own options; then checks the settings that hold
+ * together. 0, or -1 after a message naming the bad option. */
 static int take_controller_options(int *argc, char **argv, fw_config_t *cfg)
 {
     char err[160];
@@ -91,6 +93,10 @@ static int take_controller_options(int *argc, char **argv, fw_config_t *cfg)
     }
     *argc = out;
     argv[out] = NULL;
+    if (fw_options_finish(cfg, err, sizeof(err)) != 0) {
+        fprintf(stderr, "biped-fw: %s\n", err);
+        return -1;
+    }
     return 0;
 }
 
@@ -102,10 +108,10 @@ static int parse_options(int argc, char **argv, options_t *o)
         { "fb-timeout-ms", required_argument, 0, 't' }, { "boot-timeout-s", required_argument, 0, 'b' },
         { "no-autostart", no_argument, 0, 'n' },      { "stats", required_argument, 0, 's' },
         { "quiet", no_argument, 0, 'q' },             { "help", no_argument, 0, 'h' },
-        { "key", required_argument, 0, 'k' },
+        { "key", required_argument, 0, 'k' },         { "check", no_argument, 0, 'C' },
         { 0, 0, 0, 0 },
     };
-    *o = (options_t){ "vcan0", -1, 0, 200, 10.0, 1, NULL, 0, { 0 }, 0, { 0 } };
+    *o = (options_t){ "vcan0", -1, 0, 200, 10.0, 1, NULL, 0, 0, { 0 }, 0, { 0 } };
     fw_config_default(&o->cfg);
     int index = 0;
     int c;
@@ -161,6 +167,7 @@ static int parse_options(int argc, char **argv, options_t *o)
             break;
         }
         case 'h': usage(stdout); exit(0);
+        case 'C': o->check = 1; break;
         default:
             fprintf(stderr, "biped-fw: unknown or incomplete option '%s' (see --help)\n", argv[optind - 1]);
             return -1;
@@ -338,6 +345,9 @@ int main(int argc, char **argv)
     options_t o;
     if (parse_options(argc, argv, &o) != 0) {
         return HOST_EXIT_USAGE;
+    }
+    if (o.check) {
+        return 0;
     }
     host_stop_install();
     can_link_t link;

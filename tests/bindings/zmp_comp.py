@@ -49,8 +49,9 @@ def e_acc(form=FORCE, boundary=0.035, q16=False, **kw):
 
 
 class Compensator:
-    def __init__(self, enabled=True, form=FORCE, k_gain=3.0, heel=False, q16=False):
-        self.enabled, self.form, self.k_gain = int(enabled) | (2 if heel else 0), form, k_gain
+    def __init__(self, enabled=True, form=FORCE, k_gain=3.0, heel=False, q16=False, planned=False):
+        self.enabled = int(enabled) | (2 if heel else 0) | (4 if planned else 0)
+        self.form, self.k_gain = form, k_gain
         self.lib = lib(q16)
         self.state = ctypes.create_string_buffer(self.lib.zc_shim_state_size())
         self.lib.zc_shim_reset(self.state)

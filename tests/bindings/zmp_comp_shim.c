@@ -54,8 +54,10 @@ static void load(zc_params_t *p, int enabled, int form, float k_gain)
     robot_model_t m;
     robot_model_default(&m);
     zc_params_default(p, &m);
-    /* enabled bit 1: act on the heel side too (the default watches it only) */
+    /* enabled bit 1: act on the heel side too (the default watches it only);
+     * bit 2: the planned lift (the default is Eq. 13 as written) */
     p->act_on_heel = (enabled & 2) != 0;
+    p->lift = (enabled & 4) != 0 ? ZC_LIFT_PLANNED : ZC_LIFT_PAPER;
     enabled &= 1;
     p->enabled = enabled;
     p->form = form;

@@ -89,12 +89,12 @@ def send(bus: can.BusABC, can_id: int, data: bytes, fd: bool = True):
                          is_extended_id=False))
 
 
-def both_transports(name: str, base: Path, duration_s: float) -> dict:
+def both_transports(name: str, base: Path, duration_s: float, push_n: float | None = None) -> dict:
     """One scenario over SocketCAN and in-process: {transport: (out dir, summary)}."""
     from biped_hil import scenario, session
     out = {}
     for transport in ("socketcan", "inprocess"):
         req = session.Request(scenario=scenario.load(name), out=base / transport, transport=transport,
-                              duration_s=duration_s, quiet=True)
+                              duration_s=duration_s, push_n=push_n, quiet=True)
         out[transport] = (req.out, session.run(req))
     return out

@@ -8,6 +8,8 @@ frames, the compensator sees the same inputs.
   steps after it, where a fall would come): no fall, the compensator acts.
 - The same push met by DCM balance and capture-point stepping (beyond the
   paper), 3 s: the landing moved, and the bus gives the in-process truth.
+- The paper's +15 N on the paper's foot with the planned lift, 2.5 s: the
+  foot reaches both nodes' models and the plant alike, the lift acts.
 """
 import pytest
 
@@ -65,3 +67,15 @@ def test_push20_with_stepping_over_socketcan_matches_inprocess(stepped):
     truth = np.genfromtxt(stepped["socketcan"][0] / "truth.csv", delimiter=",", names=True)
     k = int(round(2.3 / 0.001))
     assert truth["foot_l_x"][k] - truth["foot_r_x"][k] > 0.12 + 0.1
+
+
+@pytest.fixture(scope="module")
+def paper15(vcan, tmp_path_factory):
+    return both_transports("paper", tmp_path_factory.mktemp("paper15"), 2.5, push_n=15.0)
+
+
+def test_the_paper_foot_15n_over_socketcan_matches_inprocess(paper15):
+    s = assert_same_as_inprocess(paper15)
+    assert s["foot"] == {"name": "paper", "heel_m": 0.0, "toe_m": 0.1, "boundary_m": 0.07}
+    assert not s["fell"] and s["compensation_active_s"] > 0.05
+    assert s["zmp_true_max_m"] > s["foot"]["boundary_m"]

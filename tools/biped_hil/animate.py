@@ -14,7 +14,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import gait_metrics
+from .foot import BAND_M, Foot, of_session
 from .paper import load_trace
 
 FPS = 25
@@ -36,6 +36,7 @@ class Run:
     band_centre_x: "object"   # the supporting ankle in single support proper, else NaN
     comp_active: "object"
     fall_time_s: float | None # the plant's fall, if it fell
+    foot: Foot                # the band's edges relative to that ankle
 
 
 
@@ -61,7 +62,7 @@ def load(run_dir: Path) -> Run:
     ankle = truth["zmp_x_true"] - tr.true_zmp_rel_m[:n]
     return Run(t=tr.t[:n], truth=truth, geometry=geometry, sensed_zmp_x=ankle + tr.zmp_rel_m[:n],
                band_centre_x=np.where(tr.ss[:n], ankle, np.nan), comp_active=tr.comp_active[:n],
-               fall_time_s=plant["fall_time_s"] if plant.get("fell") else None)
+               fall_time_s=plant["fall_time_s"] if plant.get("fell") else None, foot=of_session(run_dir))
 
 
 def _axes_of(pitch):
@@ -119,7 +120,7 @@ class Animator:
         ax.set_title(title, fontsize=9)
         ax.axhspan(Z_RANGE_M[0], 0.0, color="0.8", lw=0)
         ax.axhspan(0.0, run.geometry["pad_thickness_m"], color="tab:olive", alpha=0.6, lw=0, label="pad")
-        self.band = ax.add_patch(Rectangle((0.0, Z_RANGE_M[0]), 2 * gait_metrics.BAND_HALF_M,
+        self.band = ax.add_patch(Rectangle((0.0, Z_RANGE_M[0]), BAND_M,
                                            Z_RANGE_M[1] - Z_RANGE_M[0], color="tab:red", alpha=0.12, lw=0,
                                            label="ZMP band (single support)"))
         # The base, then the left leg's thigh, shank and foot, then the right's:
@@ -178,7 +179,7 @@ class Animator:
         c = r.band_centre_x[k]
         self.band.set_visible(bool(np.isfinite(c)))
         if np.isfinite(c):
-            self.band.set_x(c - gait_metrics.BAND_HALF_M)
+            self.band.set_x(c + r.foot.rear_m)
 
     def close(self) -> None:
         import matplotlib.pyplot as plt

@@ -21,7 +21,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from . import busload, campaign, faults, m4, scenario, session, vm
+from . import busload, campaign, faults, foot, m4, scenario, session, vm
 from .paths import ROOT, VENV_BIN
 
 EXIT_FELL, EXIT_USAGE, EXIT_ENV, EXIT_SESSION = 1, 2, 3, 4
@@ -123,6 +123,9 @@ def _parser() -> argparse.ArgumentParser:
                      "capture point's CoP law, beyond the paper; default: the scenario's, else paper)")
     run.add_argument("--stepping", type=_on_off, help="capture-point stepping on|off (beyond the paper; "
                      "default: the scenario's, else off)")
+    run.add_argument("--foot", choices=tuple(foot.FEET), help="the robot's foot, for the plant and the node: "
+                     "paper (the ankle at the heel, x_zmp,b 7 cm ahead) or centred (the ankle mid-sole, the band "
+                     "+-3.5 cm); default: the scenario's [robot], else centred (docs/model.md)")
 
     bl = sub.add_parser("busload", help="bus load from the DBC schedule or a candump -L log")
     bl.add_argument("--log", type=Path, help="a candump -L log to measure")
@@ -246,10 +249,15 @@ def cmd_run(args, argv) -> int:
             sc.override(assignment)
         sc.override_controller(mode=args.mode, modulation=args.modulation, steps=args.steps,
                                balance=args.balance, stepping=args.stepping)
+        sc.override_foot(args.foot)
         plan = faults.load(args.faults) if args.faults is not None else None
+        session.check_node_options(sc)
     except (scenario.ScenarioError, faults.FaultError) as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return EXIT_USAGE
+    except session.SessionError as e:
+        print(f"biped-hil: {e}", file=sys.stderr)
+        return EXIT_USAGE if e.child_rc == 2 else EXIT_ENV
     if args.duration is not None and not (0 < args.duration <= 1e5):
         print("biped-hil: --duration needs 0 < S <= 100000", file=sys.stderr)
         return EXIT_USAGE

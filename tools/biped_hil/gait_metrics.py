@@ -12,9 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import protocol
+from .foot import FEET, DEFAULT as DEFAULT_FOOT, Foot
 
 CYCLE_S = protocol.CYCLE_S
-BAND_HALF_M = 0.035          # the 7 cm safety band around the supporting ankle (docs/plant.md)
 TOUCHDOWN_N = 20.0           # a foot lands when its true load rises above this ...
 LIFTOFF_N = 5.0              # ... after having been below this
 MIN_AIR_S = 0.02             # for at least this long (a bounce is not a step) ...
@@ -205,25 +205,31 @@ def cycles(bus_log: Path) -> dict:
             "fz_l": fz["l"], "fz_r": fz["r"], "rows": rows, "undecodable": undecodable}
 
 
-def true_zmp_rel_m(truth, support):
+def true_zmp_rel_m(truth, support, foot: Foot | None = None):
     """The plant's true ZMP relative to the supporting ankle (support 1
     left, 2 right; NaN otherwise), from truth.csv rows aligned with the
-    cycles (row k is the state after period k, as FW_STATUS k is)."""
+    cycles (row k is the state after period k, as FW_STATUS k is). The
+    ankle from the foot's CoM: half the ankle height up the foot, and back
+    from the middle of the sole by the foot's own offset."""
     import numpy as np
+    f = foot or FEET[DEFAULT_FOOT]
+    back_m = 0.5 * (f.toe_m - f.heel_m)
     n = min(len(truth), len(support))
     rel = np.full(len(support), np.nan)
     for code, side in ((1, "l"), (2, "r")):
         th = truth[f"foot_{side}_pitch"][:n]
-        ankle = truth[f"foot_{side}_x"][:n] + ANKLE_ABOVE_FOOT_COM_M * np.sin(th)
+        ankle = truth[f"foot_{side}_x"][:n] - back_m * np.cos(th) + ANKLE_ABOVE_FOOT_COM_M * np.sin(th)
         sel = support[:n] == code
         rel[:n][sel] = (truth["zmp_x_true"][:n] - ankle)[sel]
     return rel
 
 
-def zmp_from_bus_log(bus_log: Path, until_s: float | None = None, truth=None) -> ZmpFigures:
+def zmp_from_bus_log(bus_log: Path, until_s: float | None = None, truth=None,
+                     foot: Foot | None = None) -> ZmpFigures:
     """The summary's ZMP figures over single support proper, up to a fall;
-    the true ZMP's too where truth.csv is given."""
+    the true ZMP's too where truth.csv is given. The band is the foot's."""
     import numpy as np
+    band = foot or FEET[DEFAULT_FOOT]
     c = cycles(bus_log)
     n = len(c["rows"])
     if until_s is not None:
@@ -233,7 +239,7 @@ def zmp_from_bus_log(bus_log: Path, until_s: float | None = None, truth=None) ->
     rel = sensed[~np.isnan(sensed)]
     true_rel = None
     if truth is not None:
-        t = true_zmp_rel_m(truth, c["support"][:n])[ss]
+        t = true_zmp_rel_m(truth, c["support"][:n], band)[ss]
         true_rel = t[~np.isnan(t)]
 
     def extreme(v, f):
@@ -241,7 +247,7 @@ def zmp_from_bus_log(bus_log: Path, until_s: float | None = None, truth=None) ->
     return ZmpFigures(
         zmp_max_m=extreme(rel, np.max), zmp_min_m=extreme(rel, np.min),
         zmp_true_max_m=extreme(true_rel, np.max), zmp_true_min_m=extreme(true_rel, np.min),
-        time_outside_boundary_s=round(int(np.sum(np.abs(rel) > BAND_HALF_M)) * CYCLE_S, 3),
+        time_outside_boundary_s=round(int(np.sum((rel > band.boundary_m) | (rel < band.rear_m))) * CYCLE_S, 3),
         single_support_s=round(int(np.sum(ss)) * CYCLE_S, 3),
         zmp_undefined_s=round(int(np.sum(np.isnan(sensed))) * CYCLE_S, 3),
         cycles=sum(r is not None for r in c["rows"]),

@@ -91,43 +91,53 @@ def _first_difference(a: Path, b: Path) -> str:
     return "one file is a prefix of the other"
 
 
-def _run(binary: Path, case: Case, out: Path) -> None:
+def _run(binary: Path, case: Case, out: Path, ref: bool = False) -> bool:
+    """The case's session; False where the reference refused its options
+    (exit 2: a setting newer than the reference)."""
     if out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True)
     r = subprocess.run([str(binary), "--out", str(out), "--quiet", "--bus-log", str(out / "bus.log"), *case.args],
                        capture_output=True, text=True)
+    if ref and r.returncode == 2 and not (out / "truth.csv").exists():
+        return False
     # A fall or the plant's model left ends a session with its own code; the files are what counts.
     if not (out / "truth.csv").exists():
         raise SystemExit(f"biped-hil guard: {binary} wrote no truth.csv for {case.key} (exit {r.returncode}): "
                          f"{r.stderr.strip()[-300:]}")
+    return True
 
 
-def compare(ref_bin: Path, new_bin: Path, label: str) -> list[str]:
-    """The cases' files under both binaries; returns a line per difference."""
-    diffs = []
+def compare(ref_bin: Path, new_bin: Path, label: str) -> tuple[list[str], int]:
+    """The cases' files under both binaries: a line per difference, and how
+    many sessions were compared."""
+    diffs, compared = [], 0
     all_cases = cases()
     for i, case in enumerate(all_cases, 1):
         print(f"[{label} {i}/{len(all_cases)}] {case.key}", file=sys.stderr, flush=True)
         ref_out, new_out = GUARD_DIR / label / "ref" / case.key, GUARD_DIR / label / "new" / case.key
-        _run(ref_bin, case, ref_out)
+        if not _run(ref_bin, case, ref_out, ref=True):
+            print(f"guard: {label} {case.key}: the reference does not take its options (newer); not compared",
+                  file=sys.stderr)
+            continue
         _run(new_bin, case, new_out)
+        compared += 1
         for name in COMPARED:
             a, b = ref_out / name, new_out / name
             if a.read_bytes() != b.read_bytes():
                 diffs.append(f"{label} {case.key}: {name} differs, {_first_difference(a, b)}")
-    return diffs
+    return diffs, compared
 
 
 def main(args) -> int:
     wt = _worktree(args.ref)
     builds = [("float", "build/biped-inproc", False)] + ([("q16", "build/q16/biped-inproc", True)] if args.q16 else [])
-    diffs = []
+    diffs, n = [], 0
     for label, target, q16 in builds:
         _make(wt, [target], q16)
         _make(ROOT, [target], q16)
-        diffs += compare(wt / target, ROOT / target, label)
-    n = len(cases()) * len(builds)
+        d, compared = compare(wt / target, ROOT / target, label)
+        diffs, n = diffs + d, n + compared
     if diffs:
         print("\n".join(diffs))
         print(f"guard: {len(diffs)} file(s) differ from {args.ref} over {n} sessions")

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import gait_metrics, scenario, session, vm
+from .foot import of_session
 from .paths import ROOT, VENV_BIN
 from .stamp import stamp
 
@@ -28,18 +29,36 @@ class Case:
     scenario: str
     comp: bool
     title: str
+    push_n: float | None = None     # None: the scenario's
+    lift: str | None = None         # the compensator's form, None: the scenario's
 
 
+# The paper's cases, all on scenarios/paper.toml (the paper's foot, one base
+# impedance and compensator setting), and the two pushed cases again with
+# the compensator's form as the paper writes Eq. 13 (docs/balance.md).
 CASES = (
-    Case("walk", "walk", True, "no disturbance"),
-    Case("push15_on", "push15", True, "+15 N, compensation on"),
-    Case("push15_off", "push15", False, "+15 N, compensation off"),
+    Case("walk", "paper", True, "no disturbance", 0.0),
+    Case("push15_on", "paper", True, "+15 N, compensation on", 15.0),
+    Case("push15_off", "paper", False, "+15 N, compensation off", 15.0),
+    Case("push20_on", "paper", True, "+20 N, compensation on", 20.0),
+    Case("push20_off", "paper", False, "+20 N, compensation off", 20.0),
+    Case("push15_on_eq13", "paper", True, "+15 N, compensation on, Eq. 13 as written", 15.0, "paper"),
+    Case("push20_on_eq13", "paper", True, "+20 N, compensation on, Eq. 13 as written", 20.0, "paper"),
+)
+
+# The headline over the bus: the project's default robot (the centred foot),
+# where +20 N fells the paper's controller without the compensator.
+DEMO_CASES = (
     Case("push20_on", "push20", True, "+20 N, compensation on"),
     Case("push20_off", "push20", False, "+20 N, compensation off"),
 )
 
 
-DEMO_CASES = tuple(c for c in CASES if c.scenario == "push20")
+def case_scenario(c: Case) -> scenario.Scenario:
+    sc = scenario.load(c.scenario)
+    if c.lift is not None:
+        sc.comp_lift = c.lift
+    return sc
 
 
 def run_cases(out: Path, transport: str, duration_s: float = DURATION_S, quiet: bool = False,
@@ -49,8 +68,8 @@ def run_cases(out: Path, transport: str, duration_s: float = DURATION_S, quiet: 
         if not quiet:
             print(f"[{i}/{len(cases)}] {c.key}: {c.title} ({transport}, {duration_s:g} s)",
                   file=sys.stderr, flush=True)
-        req = session.Request(scenario=scenario.load(c.scenario), out=out / c.key, transport=transport,
-                              duration_s=duration_s, comp=c.comp, quiet=quiet)
+        req = session.Request(scenario=case_scenario(c), out=out / c.key, transport=transport,
+                              duration_s=duration_s, comp=c.comp, push_n=c.push_n, quiet=quiet)
         results[c.key] = session.run(req)
     return results
 
@@ -78,7 +97,8 @@ def load_trace(case_dir: Path) -> Trace:
     # FW_STATUS of cycle k answers SYNC k: the state at the end of period k.
     t = (np.arange(len(rows)) + 1) * gait_metrics.CYCLE_S
     truth = gait_metrics.load_truth(case_dir / "truth.csv")
-    return Trace(t=t, zmp_rel_m=c["zmp_rel_m"], true_zmp_rel_m=gait_metrics.true_zmp_rel_m(truth, c["support"]),
+    true_rel = gait_metrics.true_zmp_rel_m(truth, c["support"], of_session(case_dir))
+    return Trace(t=t, zmp_rel_m=c["zmp_rel_m"], true_zmp_rel_m=true_rel,
                  support=c["support"], phase=c["phase"],
                  ss=gait_metrics.single_support(c["support"], c["phase"], c["fz_l"], c["fz_r"]),
                  comp_active=c["comp_active"],
@@ -98,19 +118,24 @@ def _shade_phases(ax, tr: Trace, t0: float, t1: float):
             ax.axvspan(tr.t[a], tr.t[min(b, len(tr.t) - 1)], color="0.88", lw=0)
 
 
-def _zmp_axes(ax, t0: float, t1: float, push: dict | None):
-    band = gait_metrics.BAND_HALF_M * 100
-    ax.axhline(band, color="tab:red", lw=0.8, ls="--")
-    ax.axhline(-band, color="tab:red", lw=0.8, ls="--")
-    ax.axhline(5.0, color="0.4", lw=0.6, ls=":")
-    ax.axhline(-5.0, color="0.4", lw=0.6, ls=":")
+def _zmp_axes(ax, t0: float, t1: float, push: dict | None, foot):
+    """The band's edges dashed and the sole's ends dotted, in cm from the ankle."""
+    for edge in (foot.boundary_m, foot.rear_m):
+        ax.axhline(edge * 100, color="tab:red", lw=0.8, ls="--")
+    for end in (foot.toe_m, -foot.heel_m):
+        ax.axhline(end * 100, color="0.4", lw=0.6, ls=":")
     if push and push.get("force_n"):
         ax.axvspan(push["start_s"], push["start_s"] + push["duration_s"], color="tab:orange", alpha=0.15, lw=0)
     ax.set_xlim(t0, t1)
-    ax.set_ylim(-8, 8)
+    ax.set_ylim(-foot.heel_m * 100 - 3, foot.toe_m * 100 + 3)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("ZMP − supporting ankle (cm)")
     ax.grid(alpha=0.3)
+
+
+def _foot_words(foot) -> str:
+    return (f"the {foot.name} foot: sole {-foot.heel_m * 100:+.0f}..{foot.toe_m * 100:+.0f} cm, "
+            f"band {foot.rear_m * 100:+.1f}..{foot.boundary_m * 100:+.1f} cm")
 
 
 def ss_zmp_cm(tr: Trace):
@@ -150,9 +175,9 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     tr = {c.key: load_trace(out / c.key) for c in CASES}
+    foot = of_session(out / "walk")
     made = []
 
     def save(fig, name, caption):
@@ -161,18 +186,28 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
         plt.close(fig)
         made.append((name, caption))
 
-    # Fig. 4: the walk without a disturbance, and its base trajectory.
+    _fig4(tr, foot, save)
+    _fig5(tr, foot, summaries, save)
+    _fig6(tr, save)
+    _fig7_9(tr, foot, summaries, save)
+    _fig8(tr, foot, summaries, save, out)
+    return made
+
+
+def _fig4(tr, foot, save):
+    """Fig. 4: the walk without a disturbance, and its base trajectory."""
+    import matplotlib.pyplot as plt
     w = tr["walk"]
     fig, ax = plt.subplots(figsize=(8, 3.6))
     _shade_phases(ax, w, 0.3, DURATION_S)
     ax.plot(w.t, ss_zmp_cm(w), lw=0.9, label="sensed ZMP (single support)")
     ax.plot(w.t, ss_true_zmp_cm(w), lw=0.6, color="0.35", label="true ZMP (plant)")
-    _zmp_axes(ax, 0.3, w.t[-1], None)
-    ax.set_title("Fig. 4: ZMP without disturbance (band ±3.5 cm dashed, sole ±5 cm dotted, double supports grey)")
-    ax.title.set_fontsize(9)
+    _zmp_axes(ax, 0.3, w.t[-1], None, foot)
+    ax.set_title(f"Fig. 4: ZMP without disturbance ({_foot_words(foot)}; band dashed, sole dotted, "
+                 "double supports grey)")
+    ax.title.set_fontsize(8)
     ax.legend(fontsize=8, loc="lower right")
     save(fig, "fig4_zmp_walk.png", "ZMP without disturbance (the paper's Fig. 4).")
-
     curves = [(tr[key].truth, key, style) for key, style in (("walk", "-"), ("push15_on", "-"), ("push15_off", "--"))]
     fig = _two_rows([(d["t"], d["base_x"], style, key) for d, key, style in curves],
                     [(d["t"], d["base_z"] * 100, style, key) for d, key, style in curves],
@@ -180,21 +215,28 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
                     "Base trajectory (truth): no push, and +15 N with and without compensation")
     save(fig, "fig4b_base_trajectory.png", "The base trajectory, x and z (the paper's Fig. 4, lower part).")
 
-    # Fig. 5: +15 N, with and without compensation, a closer view.
+
+def _fig5(tr, foot, summaries, save):
+    """Fig. 5: +15 N, with and without compensation (both forms), a closer view."""
+    import matplotlib.pyplot as plt
     t0, t1 = 1.5, 3.2
     fig, ax = plt.subplots(figsize=(8, 3.6))
     _shade_phases(ax, tr["push15_on"], t0, t1)
-    for key, style, what in (("push15_off", "--", "without"), ("push15_on", "-", "with")):
-        line, = ax.plot(tr[key].t, ss_zmp_cm(tr[key]), style, lw=1.0, label=f"sensed, {what} compensation")
+    for key, style, what in (("push15_off", "--", "without compensation"), ("push15_on", "-", "planned lift"),
+                             ("push15_on_eq13", ":", "Eq. 13 as written")):
+        line, = ax.plot(tr[key].t, ss_zmp_cm(tr[key]), style, lw=1.0, label=f"sensed, {what}")
         ax.plot(tr[key].t, ss_true_zmp_cm(tr[key]), style, lw=0.6, color=line.get_color(), alpha=0.6,
-                label=f"true, {what} compensation")
-    _zmp_axes(ax, t0, t1, summaries["push15_on"]["push"])
-    ax.set_title("Fig. 5: ZMP with +15 N at 1.8-2.0 s (orange), with and without compensation")
+                label=f"true, {what}")
+    _zmp_axes(ax, t0, t1, summaries["push15_on"]["push"], foot)
+    ax.set_title(f"Fig. 5: ZMP with +15 N at 1.8-2.0 s (orange), with and without compensation ({foot.name} foot)")
     ax.title.set_fontsize(9)
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=7, loc="lower left", ncol=2)
     save(fig, "fig5_zmp_15n.png", "ZMP with +15 N, with and without compensation (the paper's Fig. 5).")
 
-    # Fig. 6: the compensator's desired base acceleration.
+
+def _fig6(tr, save):
+    """Fig. 6: the compensator's desired base acceleration and its offset."""
+    import matplotlib.pyplot as plt
     c = tr["push15_on"]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 4.6), sharex=True)
     a1.plot(c.t, c.zdd_des, lw=0.9)
@@ -213,7 +255,10 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
     save(fig, "fig6_zdd_desired_15n.png", "The desired base acceleration from the compensator and the offset it "
          "integrates, +15 N (the paper's Fig. 6).")
 
-    # Fig. 7 and 9: +20 N without and with compensation.
+
+def _fig7_9(tr, foot, summaries, save):
+    """Figs. 7 and 9: +20 N without and with compensation."""
+    import matplotlib.pyplot as plt
     for key, name, num, what in (("push20_off", "fig7_zmp_20n_off.png", 7, "without"),
                                  ("push20_on", "fig9_zmp_20n_on.png", 9, "with")):
         x = tr[key]
@@ -224,13 +269,19 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
         ax.plot(x.t, ss_zmp_cm(x), lw=1.0, label="sensed ZMP")
         ax.plot(x.t, ss_true_zmp_cm(x), lw=0.6, color="0.35", label="true ZMP (plant)")
         ax.legend(fontsize=8, loc="lower left")
-        _zmp_axes(ax, 1.5, max(end, 2.5), s["push"])
+        _zmp_axes(ax, 1.5, max(end, 2.5), s["push"], foot)
         outcome = f"fell at {s['fall_time_s']:.2f} s ({s['fall_reason']})" if s["fell"] else "no fall"
-        ax.set_title(f"Fig. {num}: ZMP with +20 N, {what} compensation: {outcome}")
+        ax.set_title(f"Fig. {num}: ZMP with +20 N, {what} compensation: {outcome} ({foot.name} foot)")
         ax.title.set_fontsize(9)
         save(fig, name, f"ZMP with +20 N, {what} compensation (the paper's Fig. {num}).")
 
-    # Fig. 8: the feet at +20 N without compensation.
+
+def _fig8(tr, foot, summaries, save, out_dir):
+    """Fig. 8: the feet at +20 N without compensation: heights, pitch, and
+    the supporting heel's depth in the pad (tipping: it leaves the pad)."""
+    import json
+    import numpy as np
+    from .truth_judge import support
     d = tr["push20_off"].truth
     s = summaries["push20_off"]
     end = (s["fall_time_s"] + 0.1) if s["fell"] else d["t"][-1]
@@ -239,11 +290,15 @@ def figures(out: Path, summaries: dict) -> list[tuple[str, str]]:
     fig = _two_rows([(d["t"][sel], d[f"foot_{k}_z"][sel] * 100, "-", f"{name} foot") for k, name in sides],
                     [(d["t"][sel], np.degrees(d[f"foot_{k}_pitch"][sel]), "-", f"{name} foot") for k, name in sides],
                     ("foot CoM height (cm)", "foot pitch (deg)"),
-                    "Fig. 8: the feet with +20 N, without compensation (dashed: the 10° tipping limit)",
-                    xlim=(1.5, max(end, 2.5)), push=(1.8, 2.0))
+                    "Fig. 8: the feet with +20 N, without compensation (shaded: the supporting heel unloaded, "
+                    "the toe carrying)", xlim=(1.5, min(max(end, 2.5), 3.5)), push=(1.8, 2.0))
+    pad_m = json.loads((out_dir / "push20_off" / "plant.json").read_text())["geometry"]["pad_thickness_m"]
+    sup = support(d, foot, pad_m)
+    for ax in fig.axes:
+        ax.fill_between(d["t"], 0, 1, where=sup.heel_lifted, transform=ax.get_xaxis_transform(),
+                        color="tab:red", alpha=0.15, lw=0)
     fig.axes[1].axhline(10, color="tab:red", lw=0.8, ls="--")
     save(fig, "fig8_feet_20n_off.png", "The feet with +20 N, without compensation (the paper's Fig. 8).")
-    return made
 
 
 SUMMARY_KEYS = ("fell", "fall_reason", "fall_time_s", "steps", "steps_after_push", "zmp_max_m", "zmp_min_m",
@@ -278,15 +333,34 @@ def summary_table(summaries: dict) -> str:
 
 
 def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
+    from . import lift_tradeoff, paper_verdict as pv
+    foot = of_session(out / "walk")
+    titles = {c.key: c.title for c in CASES}
+    judged = pv.judge_all(out, titles)
+    traces = {k: load_trace(out / k) for k in ("push15_on", "push15_on_eq13")}
     md = ["# The paper's simulations as HIL sessions", "", stamp("make paper") + " Each case is one session of "
-          f"{DURATION_S:g} s; the sensed ZMP is the controller's own (FW_STATUS on the bus), "
-          "relative to the supporting ankle, in single support. The band is ±3.5 cm (the paper's 7 cm).", "",
-          summary_table(summaries), ""]
+          f"{DURATION_S:g} s on scenarios/paper.toml: {_foot_words(foot)} (docs/model.md, \"The foot\"); one base "
+          "impedance and compensator setting for all of them. The summary's sensed ZMP is the controller's own "
+          "(FW_STATUS on the bus), relative to the supporting ankle, in single support.", "",
+          summary_table(summaries), "",
+          "## The figures' claims, judged on the plant's truth", "",
+          "Re-measured from truth.csv alone (tools/biped_hil/truth_judge.py): the true ZMP over true single "
+          "support, the push's step and the next; the toe point is the sole's toe where the foot's pose puts it.",
+          "", pv.claims_table(pv.claims(judged, traces)), "", pv.judge_table(judged, titles), "",
+          "## The bound", "",
+          "The lowest true peak any vertical-base compensator could reach on the uncompensated run's horizontal "
+          "demand, within the compensator's stroke, acceleration and load limits (tools/biped_hil/lift_bound.py; "
+          "docs/balance.md, \"The bound\"); the causal bound starts at the ZMP's first exit and never brakes "
+          "while it is out.", "", pv.bound_table(out, judged), "",
+          "## The knobs", "", "The compensator's form and setting on the paper's robot over a family of pushes "
+          "around the named case (tools/biped_hil/lift_tradeoff.py), in-process.", "",
+          lift_tradeoff.table(lift_tradeoff.run()), ""]
     for name, caption in made:
         md += [f"![{caption}]({name})", "", caption, ""]
     path = out / "report.md"
     path.write_text("\n".join(md))
     (out / "summaries.json").write_text(json.dumps(summaries, indent=1) + "\n")
+    (out / "judged.json").write_text(json.dumps({k: v.as_dict() for k, v in judged.items()}, indent=1) + "\n")
     return path
 
 
@@ -358,7 +432,7 @@ def demo_main(args) -> int:
             z[tr.t > s["fall_time_s"]] = zt[tr.t > s["fall_time_s"]] = float("nan")   # on the ground: no ZMP to judge
         line, = ax.plot(tr.t, z, style, lw=1.0, label=f"{c.title}: {outcome} (sensed)")
         ax.plot(tr.t, zt, style, lw=0.6, color=line.get_color(), alpha=0.6, label=f"{c.title} (true)")
-    _zmp_axes(ax, 1.5, DURATION_S, summaries[DEMO_CASES[0].key]["push"])
+    _zmp_axes(ax, 1.5, DURATION_S, summaries[DEMO_CASES[0].key]["push"], of_session(out / DEMO_CASES[0].key))
     ax.set_title("+20 N at 1.8-2.0 s over SocketCAN: sensed and true ZMP in single support, with and without "
                  "compensation")
     ax.title.set_fontsize(9)

@@ -19,8 +19,9 @@ from . import paths
 from .stamp import stamp
 
 DURATION_S = 6.0
-# The paper's five cases (paper.CASES), then the sweep's onset 2.125 s
-# (mid second single support) in the paper's mode and with every option.
+# The paper's five cases on the centred foot, then the sweep's onset 2.125 s
+# (mid second single support) in the paper's mode and with every option;
+# PAPER_FOOT_RUNS adds make paper's pushes on the paper's foot (the planned lift).
 RUNS = (
     ("walk", ["--mode", "walk"]),
     ("push15_on", ["--mode", "walk", "--push", "15"]),
@@ -34,6 +35,7 @@ RUNS = (
     ("sweep_dcm_step_pull", ["--mode", "walk", "--push", "-40", "--push-start", "2.125", "--balance", "dcm",
                              "--stepping", "on"]),
 )
+PAPER_FOOT_RUNS = (("paper_push15", ["--push", "15"]), ("paper_push20", ["--push", "20"]))
 Q16_FRAC = 16
 # Q16.16 is too coarse where the typical magnitude is under this many of
 # its LSBs: 0.1 % resolution.
@@ -118,6 +120,13 @@ def table(merged: dict) -> list[str]:
     return md
 
 
+def all_runs() -> list[tuple[str, list[str]]]:
+    """RUNS, and the paper's foot's pushes with scenarios/paper.toml's options."""
+    from . import scenario
+    sc = scenario.load("paper")
+    return [*RUNS, *((name, [*sc.plant_args(), *sc.controller_args(), *a]) for name, a in PAPER_FOOT_RUNS)]
+
+
 def main(args) -> int:
     out: Path = args.out.resolve()
     binary = Path(args.binary) if args.binary else paths.INPROC_BIN
@@ -125,9 +134,10 @@ def main(args) -> int:
         print(f"biped-hil audit: {binary} is missing: run 'make'", file=sys.stderr)
         return 3
     csvs = []
-    for i, (name, a) in enumerate(RUNS, 1):
+    runs = all_runs()
+    for i, (name, a) in enumerate(runs, 1):
         if not args.quiet:
-            print(f"[{i}/{len(RUNS)}] {name}", file=sys.stderr, flush=True)
+            print(f"[{i}/{len(runs)}] {name}", file=sys.stderr, flush=True)
         try:
             csvs.append(record(binary, out, name, a))
         except RuntimeError as e:
@@ -135,8 +145,8 @@ def main(args) -> int:
             return 4
     merged = merge(csvs)
     md = ["# Range audit", "", stamp("make range-audit"), "",
-          f"`{binary}`, {len(RUNS)} in-process runs of {DURATION_S:g} s (the paper's five cases and the sweep's "
-          "onset 2.125 s), walking cycles inside the plant's model only (up to a fall). Q format: int32 holding the documented bound, else twice the "
+          f"`{binary}`, {len(runs)} in-process runs of {DURATION_S:g} s (the paper's five cases on the centred "
+          "foot, the sweep's onset 2.125 s and make paper's pushes on the paper's foot), walking cycles inside the plant's model only (up to a fall). Q format: int32 holding the documented bound, else twice the "
           f"range seen. Q16.16: 'no: range' at 2^15, 'coarse' where the mean magnitude is under "
           f"{RESOLUTION_LSB} of its LSBs (worse than 0.1 %).", ""] + table(merged) + [""]
     (out / "range_audit.md").write_text("\n".join(md))

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
+from . import foot as foot_mod
 from .faults import FaultError, FaultPlan, from_table as faults_from_table
 from .paths import SCENARIOS, SIM_BIN
 
@@ -20,7 +21,7 @@ FORMAT = 1
 # Sections that only group plant parameters (names as in --list-params).
 PLANT_SECTIONS = {
     "model": ["base_mass_kg", "thigh_mass_kg", "thigh_len_m", "shank_mass_kg", "shank_len_m", "foot_mass_kg",
-              "sole_heel_m", "sole_toe_m", "ankle_height_m", "base_height_m", "base_length_m", "gravity_m_s2",
+              "ankle_height_m", "base_height_m", "base_length_m", "gravity_m_s2",
               "joint_limits"],
     "pad": ["pad_thickness_m", "pad_k0_n_per_m", "pad_alpha_s_per_m", "pad_kh_n_per_m", "pad_bh_ns_per_m",
             "friction_mu", "contact_points"],
@@ -40,7 +41,9 @@ _SESSION_SCHEMA = {
              "duration_s": (float, 0.0, 1e5)},
     "controller": {"autostart": (bool, None, None), "mode": (str, None, None), "modulation": (bool, None, None),
                    "steps": (int, 0, 1000), "hold_at_s": (float, 0.0, 1e5), "balance": (str, None, None),
-                   "stepping": (bool, None, None)},
+                   "stepping": (bool, None, None), "base_omega_x": (float, 0.5, 20.0),
+                   "comp_lift": (str, None, None), "comp_gain": (float, 0.0, 600.0),
+                   "comp_brake_m_s2": (float, 0.1, 20.0), "comp_hold_s": (float, 0.02, 1.0)},
     # The walk's shape; the ranges are the controller's own (firmware/app/fw_options.c).
     "gait": {"step_length_m": (float, 0.0, 0.3), "single_support_s": (float, 0.2, 1.0),
              "double_support_s": (float, 0.02, 0.5), "base_height_m": (float, 0.45, 0.62)},
@@ -48,6 +51,11 @@ _SESSION_SCHEMA = {
 # Each gait key and the controller option that carries it.
 GAIT_OPTIONS = {"step_length_m": "--step-length", "single_support_s": "--single-support",
                 "double_support_s": "--double-support", "base_height_m": "--base-height"}
+# The base impedance and the compensator's setting: controller key -> option.
+TUNING_OPTIONS = {"base_omega_x": "--base-omega-x", "comp_gain": "--comp-gain",
+                  "comp_brake_m_s2": "--comp-brake", "comp_hold_s": "--comp-hold"}
+# How the compensator spends its lift (firmware/core/zmp_comp.h, ZC_LIFT_*).
+COMP_LIFTS = ("paper", "planned")
 CONTROLLER_MODES = ("stand", "walk")
 # How the walking controller balances the base in x: the paper's impedance,
 # or the capture point's CoP law (beyond the paper; docs/balance.md).
@@ -84,13 +92,24 @@ class Scenario:
     single_support_s: float | None = None
     double_support_s: float | None = None
     base_height_m: float | None = None
+    # The base impedance in x and the compensator's setting (None: the node's default).
+    base_omega_x: float | None = None
+    comp_lift: str | None = None
+    comp_gain: float | None = None
+    comp_brake_m_s2: float | None = None
+    comp_hold_s: float | None = None
     push: Push = field(default_factory=Push)
     params: dict = field(default_factory=dict)   # plant parameter -> value
     faults: FaultPlan | None = None       # [faults]: injected between node and plant (docs/faults.md)
+    # [robot]: the foot, handed to the plant and the node alike (foot.py)
+    foot: foot_mod.Foot = field(default_factory=lambda: foot_mod.FEET[foot_mod.DEFAULT])
 
     def override(self, assignment: str) -> None:
         """A command-line `--param NAME=VALUE`, checked like a file's key."""
         name, sep, value = assignment.partition("=")
+        if name in foot_mod.Foot("", 0, 0, 0).plant_params():
+            raise ScenarioError(f"--param {assignment}: the sole is the foot's, set with --foot or a "
+                                f"scenario's [robot] section (docs/scenarios.md)")
         if not sep or name not in plant_params():
             raise ScenarioError(f"--param {assignment}: unknown parameter (NAME=VALUE, "
                                 f"names from build/biped-sim --list-params)")
@@ -130,9 +149,17 @@ class Scenario:
             _range(where, "--steps", n, *_SESSION_SCHEMA["controller"]["steps"][1:])
             self.steps = n
 
+    def override_foot(self, name: str | None) -> None:
+        """`--foot NAME` over the scenario's [robot] section (None: keep it)."""
+        if name is not None:
+            try:
+                self.foot = foot_mod.named(name)
+            except ValueError as e:
+                raise ScenarioError(str(e)) from None
+
     def controller_args(self) -> list[str]:
         """The controller options (firmware/app/fw_options.c), for biped-fw and biped-inproc alike."""
-        out = ["--mode", self.mode, "--modulation", "on" if self.modulation else "off"]
+        out = ["--mode", self.mode, "--modulation", "on" if self.modulation else "off", *self.foot.node_args()]
         if self.balance != "paper":
             out += ["--balance", self.balance]
         if self.stepping:
@@ -141,14 +168,17 @@ class Scenario:
             out += ["--steps", str(self.steps)]
         if self.hold_at_s is not None:
             out += ["--hold-at", repr(self.hold_at_s)]
-        for key, option in GAIT_OPTIONS.items():
+        for key, option in {**GAIT_OPTIONS, **TUNING_OPTIONS}.items():
             if getattr(self, key) is not None:
                 out += [option, repr(getattr(self, key))]
+        if self.comp_lift is not None:
+            out += ["--comp-lift", self.comp_lift]
         return out
 
     def plant_args(self) -> list[str]:
         out = []
-        for name, value in self.params.items():
+        sole = {} if self.foot == foot_mod.FEET[foot_mod.DEFAULT] else self.foot.plant_params()
+        for name, value in {**self.params, **sole}.items():
             out += ["--param", f"{name}={value!r}"]
         return out
 
@@ -218,7 +248,12 @@ def load(name_or_path: str) -> Scenario:
             continue
         if not isinstance(body, dict):
             raise ScenarioError(f"{path}: unknown key '{section}'")
-        if section in PLANT_SECTIONS:
+        if section == "robot":
+            try:
+                sc.foot = foot_mod.from_table(str(path), body)
+            except ValueError as e:
+                raise ScenarioError(str(e)) from None
+        elif section in PLANT_SECTIONS:
             for key, value in body.items():
                 if key not in PLANT_SECTIONS[section]:
                     raise ScenarioError(f"{path}: unknown key '{section}.{key}'")
@@ -232,6 +267,9 @@ def load(name_or_path: str) -> Scenario:
                 _range(path, f"{section}.{key}", value, lo, hi)
                 if key == "mode" and value not in CONTROLLER_MODES:
                     raise ScenarioError(f"{path}: 'controller.mode' must be one of {', '.join(CONTROLLER_MODES)}, "
+                                        f"got {value!r}")
+                if key == "comp_lift" and value not in COMP_LIFTS:
+                    raise ScenarioError(f"{path}: 'controller.comp_lift' must be one of {', '.join(COMP_LIFTS)}, "
                                         f"got {value!r}")
                 if key == "balance" and value not in BALANCE_MODES:
                     raise ScenarioError(f"{path}: 'controller.balance' must be one of {', '.join(BALANCE_MODES)}, "

@@ -104,6 +104,19 @@ def _controller_args(req: Request) -> list[str]:
     return [*req.scenario.controller_args(), "--comp", "on" if req.compensation else "off"]
 
 
+def check_node_options(sc: Scenario) -> None:
+    """The node's word on the scenario's controller options (the foot's rule
+    among them) before anything starts: `biped-fw --check`."""
+    _require(FW_BIN)
+    r = subprocess.run([str(FW_BIN), "--check", *sc.controller_args()], capture_output=True, text=True)
+    if r.returncode != 0:
+        lines = r.stderr.strip().splitlines()
+        line = lines[-1] if lines else "the node refused its options"
+        for option, key in (("--foot-heel", "heel_m"), ("--foot-toe", "toe_m"), ("--foot-boundary", "boundary_m")):
+            line = line.replace(option, f"robot.{key}")
+        raise SessionError(f"{sc.path}: {line.removeprefix('biped-fw: ')}", r.returncode)
+
+
 # How long a stopped binary has to write its files before it is killed.
 STOP_GRACE_S = 20.0
 
@@ -322,7 +335,8 @@ def summarize(req: Request, interrupted: bool = False) -> dict:
     steps_after_push = sum(1 for t in gait_metrics.step_times(truth)
                            if t > push_end and (fall_t is None or t <= fall_t))
     td = gait_metrics.touchdowns_from_truth(truth if fall_t is None else truth[truth["t"] <= fall_t])
-    zmp = gait_metrics.zmp_from_bus_log(bus_log, fall_t, truth) if bus_log.exists() else None
+    foot = req.scenario.foot
+    zmp = gait_metrics.zmp_from_bus_log(bus_log, fall_t, truth, foot) if bus_log.exists() else None
     summary = {
         "scenario": req.scenario.name,
         "transport": req.transport,
@@ -350,6 +364,8 @@ def summarize(req: Request, interrupted: bool = False) -> dict:
         "touchdown_peak_force_rate_n_s": td.peak_force_rate_n_s,
         "touchdown_rebound_m": td.rebound_m,
         "controller_mode": req.scenario.mode,
+        # The foot the plant and the node ran on (foot.py).
+        "foot": foot.as_dict(),
         "balance": req.scenario.balance,
         "stepping": req.scenario.stepping,
         "modulation": req.scenario.modulation,

@@ -38,13 +38,14 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from . import executor, gait_metrics
+from .foot import FEET
 from .paths import INPROC_BIN
 from .sweep import PAPER_ONSET_S, _check, _session_cmd, outcome
 from .stamp import stamp
 
 PUSH_S = 0.2
 DURATION_S = 6.0
-BAND_M = gait_metrics.BAND_HALF_M
+BAND_M = FEET["centred"].boundary_m   # the trade-off's foot: the centred one (foot.py)
 # The sole's toe is at +5 cm and the controller keeps its CoP 5 mm inside it.
 TOE_M = 0.045
 TIP_RAD = 0.05

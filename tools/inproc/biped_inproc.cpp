@@ -413,6 +413,11 @@ int main(int argc, char** argv) {
         [&](int n, char** v, int& i, std::string& err) { return parse_runner_option(ro, n, v, i, err); },
         usage);
     if (rc >= 0) return rc;
+    char foot_err[160];
+    if (fw_options_finish(&ro.cfg, foot_err, sizeof(foot_err)) != 0) {
+        std::fprintf(stderr, "%s: %s\n", kProg, foot_err);
+        return 2;
+    }
     if (!ro.scans.empty() &&
         (ro.scan_max_n == 0 || !opt.bus_log.empty() || !ro.trace_path.empty() || !ro.audit_path.empty())) {
         std::fprintf(stderr, "%s: --scan needs --scan-max N and takes no --bus-log, --trace or --range-audit "

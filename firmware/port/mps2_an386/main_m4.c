@@ -111,6 +111,10 @@ static int parse_options(int argc, char **argv, options_t *o)
             return -1;
         }
     }
+    if (fw_options_finish(&o->cfg, err, sizeof(err)) != 0) {
+        fail_usage(err, "");
+        return -1;
+    }
     return 0;
 }
 
