@@ -262,9 +262,11 @@ paper: all
 
 sweep: all
 	$(HIL) sweep --modes paper,paper+comp,dcm,dcm+comp,dcm+stepping,dcm+stepping+comp --max-force 60
+	$(HIL) sweep --foot paper --modes paper,paper+comp --max-force 60 --out out/sweep-paper-foot
 
 tradeoff: all
 	$(HIL) tradeoff --out out/tradeoff
+	$(HIL) tradeoff --foot paper --out out/tradeoff-paper-foot
 
 audit: all
 	$(HIL) audit --out out/audit

@@ -273,3 +273,19 @@ def test_modes_table_marks_invalid_runs_and_says_what_the_compensator_is_worth()
     assert "| 1.8000 | 2 | 3 † | 0 | 4 | ≥ 40 | 5 |\n" in md and "left the plant's model" in md
     assert "What the compensator is worth" in md
     assert "| onset (s) | push, dcm | pull, dcm |\n|---|---|---|\n| 1.8000 | 1.5 | 10.0 |\n" in md
+
+
+def test_the_paper_foot_sweep_runs_the_papers_robot(built, tmp_path):
+    """--foot paper: every run gets the paper's sole (plant and node) and its
+    base impedance and compensator setting; the report says which foot."""
+    args = sweep.robot_args("paper")
+    assert "sole_toe_m=0.1" in " ".join(args) and "--foot-boundary" in args and "--comp-lift" in args
+    assert "--mode" not in args and sweep.robot_args("centred") == ()
+    out = tmp_path / "pf"
+    rc = cli.main(["sweep", "--out", str(out), "--onset", "1.8", "--max-force", "6", "--no-pulls",
+                   "--foot", "paper", "--keep-runs", str(tmp_path / "kept")])
+    assert rc == 0
+    assert json.loads((out / "sweep.json").read_text())["foot"] == "paper"
+    assert "the paper's foot" in (out / "sweep.md").read_text()
+    plant = json.loads(next((tmp_path / "kept").rglob("plant.json")).read_text())
+    assert (plant["geometry"]["sole_heel_m"], plant["geometry"]["sole_toe_m"]) == (0.0, 0.1)

@@ -46,6 +46,9 @@ def _add_sweep(sub):
     sw.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: the cores; the cluster's "
                     "threads with --scheduler)")
     sw.add_argument("--no-pulls", action="store_true", help="pushes only")
+    sw.add_argument("--foot", choices=("centred", "paper"), default="centred",
+                    help="the robot: the centred foot (default) or the paper's foot and controller setting "
+                    "(scenarios/paper.toml; docs/model.md)")
     # Parsed by sweep.main, which refuses a bad list in one line (argparse would add its usage).
     sw.add_argument("--modes", metavar="LIST", default="paper,paper+comp",
                     help="the controller modes to sweep, comma-separated, each BALANCE[+stepping][+comp]: "
@@ -86,6 +89,9 @@ def _add_tradeoff(sub):
     tr.add_argument("--jobs", type=int, default=0, help="parallel grid points (default: the cores)")
     tr.add_argument("--quiet", action="store_true", help="no progress output")
     tr.add_argument("--binary", type=Path, help="the biped-inproc to run (default build/biped-inproc)")
+    tr.add_argument("--foot", choices=("centred", "paper"), default="centred",
+                    help="the robot: the centred foot (default) or the paper's foot and controller setting "
+                    "(scenarios/paper.toml), its band and toe for the outcomes")
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -129,6 +129,7 @@ class Series:
     sign: int                 # +1 push (+x), -1 pull
     balance: str = "paper"
     stepping: bool = False
+    robot: tuple = ()         # the robot's options for the plant and the node (robot_args)
 
     @property
     def mode(self) -> str:
@@ -194,10 +195,24 @@ def _variant_args(balance: str, stepping: bool) -> list[str]:
 
 
 def _session_cmd(binary: Path, out: Path, onset_s: float, duration_s: float, push_s: float,
-                 truth: bool, balance: str = "paper", stepping: bool = False) -> list[str]:
+                 truth: bool, balance: str = "paper", stepping: bool = False, robot: tuple = ()) -> list[str]:
     return [str(binary), "--out", str(out), "--duration", repr(duration_s), "--push-start", repr(onset_s),
             "--push-duration", repr(push_s), "--mode", "walk", "--quiet", "--end-on-fall",
-            *([] if truth else ["--no-truth"]), *_variant_args(balance, stepping)]
+            *([] if truth else ["--no-truth"]), *_variant_args(balance, stepping), *robot]
+
+
+FEET = ("centred", "paper")
+
+
+def robot_args(foot: str) -> tuple:
+    """The robot a sweep runs: the centred foot as the binaries have it, or
+    the paper's robot and controller setting (scenarios/paper.toml: its foot,
+    base impedance and compensator), for the plant and the node."""
+    if foot == "centred":
+        return ()
+    from . import scenario
+    sc = scenario.load("paper")
+    return (*sc.plant_args(), *sc.controller_args()[2:])
 
 
 def _check(cmd: list[str], r: subprocess.CompletedProcess, ok=(0,)) -> None:
@@ -207,12 +222,12 @@ def _check(cmd: list[str], r: subprocess.CompletedProcess, ok=(0,)) -> None:
 
 def run_one(force_n: float, onset_s: float, comp: bool, duration_s: float, push_s: float,
             binary: Path = INPROC_BIN, keep: Path | None = None, balance: str = "paper",
-            stepping: bool = False) -> dict:
+            stepping: bool = False, robot: tuple = ()) -> dict:
     """One plain in-process session; its plant.json. No truth.csv unless kept."""
     with tempfile.TemporaryDirectory(prefix="sweep-") as tmp:
         out = keep or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
-        cmd = _session_cmd(binary, out, onset_s, duration_s, push_s, keep is not None, balance, stepping)
+        cmd = _session_cmd(binary, out, onset_s, duration_s, push_s, keep is not None, balance, stepping, robot)
         cmd += ["--push", repr(force_n), "--comp", "on" if comp else "off"]
         r = subprocess.run(cmd, capture_output=True, text=True)
         _check(cmd, r)
@@ -226,7 +241,8 @@ def run_series(s: Series, max_force_n: int, push_s: float, after_s: float,
     reps = []
     for f in range(1, max_force_n + 1):
         kept = keep / _scan_name(s) / str(f) if keep else None
-        reps.append(run_one(s.sign * f, s.onset_s, s.comp, duration, push_s, binary, kept, s.balance, s.stepping))
+        reps.append(run_one(s.sign * f, s.onset_s, s.comp, duration, push_s, binary, kept, s.balance, s.stepping,
+                            s.robot))
         if outcome(reps[-1]) != "survived":
             break
     return series_result(s, reps, max_force_n, forked=False)
@@ -242,16 +258,16 @@ def run_onset(onset_s: float, series: list[Series], max_force_n: int, push_s: fl
     prefix: biped-inproc --scan runs the walk up to the push once and forks
     each run from there. If the compensator acted before the push (no common
     prefix), plain runs."""
-    variants = {(s.balance, s.stepping) for s in series}
+    variants = {(s.balance, s.stepping, s.robot) for s in series}
     if len(variants) != 1:
-        # Balance and stepping act from the walk's start: series that differ in them share no prefix.
-        raise ValueError(f"run_onset: one balance and stepping per call, not {sorted(variants)}")
-    (balance, stepping), = variants
+        # Balance, stepping and the robot act from the walk's start: series that differ in them share no prefix.
+        raise ValueError(f"run_onset: one balance, stepping and robot per call, not {sorted(variants)}")
+    (balance, stepping, robot), = variants
     duration = onset_s + push_s + after_s
     with tempfile.TemporaryDirectory(prefix="sweep-") as tmp:
         out = keep or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
-        cmd = _session_cmd(binary, out, onset_s, duration, push_s, keep is not None, balance, stepping)
+        cmd = _session_cmd(binary, out, onset_s, duration, push_s, keep is not None, balance, stepping, robot)
         cmd += ["--scan", ",".join(_scan_name(s) for s in series), "--scan-max", str(max_force_n)]
         r = subprocess.run(cmd, capture_output=True, text=True)
         _check(cmd, r, ok=(0, NOT_SHAREABLE))
@@ -280,7 +296,7 @@ def onsets(n: int, first_s: float = PAPER_ONSET_S, cycle_s: float = GAIT_CYCLE_S
     return [round(first_s + k * cycle_s / n, 4) for k in range(n)]
 
 
-def tasks(onset_list: list[float], modes: list[Mode], pulls: bool = True) -> list[list[Series]]:
+def tasks(onset_list: list[float], modes: list[Mode], pulls: bool = True, robot: tuple = ()) -> list[list[Series]]:
     """The series, one list per task: per onset, per balance/stepping in the
     order the modes first ask for it, the comp settings those modes need."""
     variants = list(dict.fromkeys(m.variant for m in modes))
@@ -289,14 +305,14 @@ def tasks(onset_list: list[float], modes: list[Mode], pulls: bool = True) -> lis
     for o in onset_list:
         for b, st in variants:
             comps = {m.comp for m in modes if m.variant == (b, st)}
-            out.append([Series(o, c, sg, b, st) for c in (False, True) if c in comps for sg in signs])
+            out.append([Series(o, c, sg, b, st, robot) for c in (False, True) if c in comps for sg in signs])
     return out
 
 
 def sweep(onset_list: list[float], max_force_n: int, push_s: float, after_s: float, jobs: int,
           pulls: bool = True, progress=sys.stderr, binary: Path | None = None,
           pool: executor.Pool | None = None, keep: Path | None = None,
-          modes: list[Mode] | None = None) -> list[SeriesResult]:
+          modes: list[Mode] | None = None, robot: tuple = ()) -> list[SeriesResult]:
     """The series on `pool` (a Dask cluster, say), or on a local pool of
     `jobs`; one task per onset and balance/stepping. `keep`: every run's
     files under it. `modes`: default the paper's, comp off and on."""
@@ -304,8 +320,8 @@ def sweep(onset_list: list[float], max_force_n: int, push_s: float, after_s: flo
     if pool is None:
         with executor.Pool(jobs) as own:
             return sweep(onset_list, max_force_n, push_s, after_s, jobs, pulls, progress, binary, own, keep,
-                         modes)
-    by_task = tasks(onset_list, modes, pulls)
+                         modes, robot)
+    by_task = tasks(onset_list, modes, pulls, robot)
 
     def extra(ser):
         # Without an explicit binary each task finds its own where it runs (a Dask worker's build).
@@ -550,6 +566,8 @@ def main(args) -> int:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     ol = [float(v) for v in args.onset] if args.onset else onsets(args.onsets)
+    foot = getattr(args, "foot", None) or "centred"
+    robot = robot_args(foot)
     n_series = len(ol) * len(modes) * (1 if args.no_pulls else 2)
     n_tasks = len(tasks(ol, modes))
     t0 = time.monotonic()
@@ -557,11 +575,12 @@ def main(args) -> int:
         with executor.Pool(args.jobs, scheduler) as pool:
             print(f"sweep: {len(ol)} onsets x modes {', '.join(m.name for m in modes)} x "
                   f"{'push' if args.no_pulls else 'push/pull'} = {n_series} series in {n_tasks} tasks "
-                  f"(one per onset, balance and stepping), 1..{args.max_force} N, on {pool.describe()}; "
+                  f"(one per onset, balance and stepping), 1..{args.max_force} N, the {foot} foot, "
+                  f"on {pool.describe()}; "
                   f"results in {out}", file=sys.stderr)
             keep = args.keep_runs.resolve() if getattr(args, "keep_runs", None) else None
             results = sweep(ol, args.max_force, args.push_duration, args.after, pool.jobs, not args.no_pulls,
-                            pool=pool, keep=keep, modes=modes)
+                            pool=pool, keep=keep, modes=modes, robot=robot)
     except executor.SchedulerError as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return 4
@@ -571,7 +590,7 @@ def main(args) -> int:
     except KeyboardInterrupt:
         print("biped-hil: sweep interrupted; nothing written", file=sys.stderr)
         return 130
-    doc = {"max_force_n": args.max_force, "push_duration_s": args.push_duration, "after_s": args.after,
+    doc = {"foot": foot, "max_force_n": args.max_force, "push_duration_s": args.push_duration, "after_s": args.after,
            "modes": [m.name for m in modes], "wall_s": round(time.monotonic() - t0, 1),
            "series": [r.to_json() for r in results]}
     if is_default(modes):
@@ -584,7 +603,10 @@ def main(args) -> int:
         md = modes_markdown(rows, worth, modes, args.max_force)
         doc["table"], doc["comp_worth"] = rows, worth
     (out / "sweep.json").write_text(json.dumps(doc, indent=1) + "\n")
-    (out / "sweep.md").write_text(f"# Push sweep\n\n{stamp('biped-hil sweep')}\n\n{md}")
+    robot_words = ("the centred foot, the node's own settings" if foot == "centred" else
+                   "the paper's foot and controller setting (scenarios/paper.toml)")
+    (out / "sweep.md").write_text(f"# Push sweep\n\n{stamp('biped-hil sweep')} The robot: {robot_words} "
+                                  f"(docs/model.md, \"The foot\").\n\n{md}")
     if is_default(modes):
         plot(rows, out / "sweep.png")
     else:

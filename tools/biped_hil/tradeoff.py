@@ -40,14 +40,15 @@ from pathlib import Path
 from . import executor, gait_metrics
 from .foot import FEET
 from .paths import INPROC_BIN
-from .sweep import PAPER_ONSET_S, _check, _session_cmd, outcome
+from .sweep import PAPER_ONSET_S, _check, _session_cmd, outcome, robot_args
 from .stamp import stamp
 
 PUSH_S = 0.2
 DURATION_S = 6.0
-BAND_M = FEET["centred"].boundary_m   # the trade-off's foot: the centred one (foot.py)
-# The sole's toe is at +5 cm and the controller keeps its CoP 5 mm inside it.
-TOE_M = 0.045
+BAND_M = FEET["centred"].boundary_m   # the centred foot's band and toe limit (foot.py), the default
+# The controller keeps the supporting CoP 5 mm inside the toe (walk_ctrl's cop_margin_m).
+COP_MARGIN_M = 0.005
+TOE_M = FEET["centred"].toe_m - COP_MARGIN_M
 TIP_RAD = 0.05
 MIN_STEPS_AFTER = 5
 M0_X_KG = 11.3
@@ -102,12 +103,12 @@ def support_pitch_max(truth, bus_log: Path, until_s: float | None) -> float | No
     return round(float(np.max(np.abs(pitch))), 4) if len(pitch) else None
 
 
-def figures(out: Path, force_n: float, comp: bool, push_end_s: float) -> RunFigures:
+def figures(out: Path, force_n: float, comp: bool, push_end_s: float, foot: str = "centred") -> RunFigures:
     """One finished session's figures from its plant.json, truth.csv and bus.log."""
     rep = json.loads((out / "plant.json").read_text())
     fall_t = rep["fall_time_s"] if rep["fell"] else None
     truth = gait_metrics.load_truth(out / "truth.csv")
-    z = gait_metrics.zmp_from_bus_log(out / "bus.log", fall_t, truth)
+    z = gait_metrics.zmp_from_bus_log(out / "bus.log", fall_t, truth, FEET[foot])
     steps = [t for t in gait_metrics.step_times(truth) if t > push_end_s and (fall_t is None or t <= fall_t)]
     return RunFigures(force_n=force_n, comp=comp, outcome=outcome(rep), fell=bool(rep["fell"]),
                       fall_time_s=fall_t, model_valid=bool(rep.get("model_valid", True)),
@@ -118,15 +119,15 @@ def figures(out: Path, force_n: float, comp: bool, push_end_s: float) -> RunFigu
 
 def run_session(binary: Path, omega: float, zeta: float, force_n: float, comp: bool,
                 onset_s: float = PAPER_ONSET_S, push_s: float = PUSH_S,
-                duration_s: float = DURATION_S) -> RunFigures:
+                duration_s: float = DURATION_S, foot: str = "centred") -> RunFigures:
     with tempfile.TemporaryDirectory(prefix="tradeoff-") as tmp:
         out = Path(tmp)
-        # The sweep's own session, with the base impedance and the record the figures need.
-        cmd = _session_cmd(binary, out, onset_s, duration_s, push_s, truth=True)
+        # The sweep's own session on the foot's robot, then the base impedance (the later option wins).
+        cmd = _session_cmd(binary, out, onset_s, duration_s, push_s, truth=True, robot=robot_args(foot))
         cmd += ["--push", repr(force_n), "--comp", "on" if comp else "off", "--base-omega-x", repr(omega),
                 "--base-zeta", repr(zeta), "--bus-log", str(out / "bus.log")]
         _check(cmd, subprocess.run(cmd, capture_output=True, text=True))
-        return figures(out, force_n, comp, onset_s + push_s)
+        return figures(out, force_n, comp, onset_s + push_s, foot)
 
 
 # ---- the judge -------------------------------------------------------------------
@@ -139,7 +140,13 @@ def _state(r: dict) -> str:
     return "fell" if r["fell"] else ("invalid" if not r["model_valid"] else "survived")
 
 
-def judge(runs: dict[str, dict]) -> dict:
+def limits(foot: str = "centred") -> tuple[float, float]:
+    """The band's front edge and the toe limit of the foot's outcomes."""
+    f = FEET[foot]
+    return f.boundary_m, f.toe_m - COP_MARGIN_M
+
+
+def judge(runs: dict[str, dict], foot: str = "centred") -> dict:
     """The four outcomes from the five runs' figures (RUNS' keys, each a
     RunFigures as a dict). Pure: no files, no sessions.
 
@@ -151,6 +158,7 @@ def judge(runs: dict[str, dict]) -> dict:
     def cm(v):
         return "—" if v is None else f"{v * 100:.2f}"
 
+    BAND_M, TOE_M = limits(foot)
     ok, why = {}, {}
     z6 = zt("6_on")
     # A fall inside the band is no outcome (i): the paper's robot walks on.
@@ -197,10 +205,10 @@ def judge(runs: dict[str, dict]) -> dict:
 
 # ---- the grid --------------------------------------------------------------------
 
-def run_point(omega: float, zeta: float, binary: Path = INPROC_BIN) -> dict:
+def run_point(omega: float, zeta: float, binary: Path = INPROC_BIN, foot: str = "centred") -> dict:
     """One grid point: its five sessions, judged."""
-    runs = {name: asdict(run_session(binary, omega, zeta, f, comp)) for name, (f, comp) in RUNS.items()}
-    j = judge(runs)
+    runs = {name: asdict(run_session(binary, omega, zeta, f, comp, foot=foot)) for name, (f, comp) in RUNS.items()}
+    j = judge(runs, foot)
     return {"omega_x": omega, "zeta": zeta, "k0_n_m": round(k0(omega), 2), "b0_ns_m": round(b0(omega, zeta), 2),
             "met": sum(j["outcomes"].values()), **j, "runs": runs}
 
@@ -210,9 +218,9 @@ def _marks(p: dict) -> str:
 
 
 def grid(omegas: list[float], zetas: list[float], binary: Path = INPROC_BIN, jobs: int = 0,
-         progress=sys.stderr) -> list[dict]:
+         progress=sys.stderr, foot: str = "centred") -> list[dict]:
     """Every (W, Z), one pool task per point; sorted by W then Z."""
-    calls = [(w, z, binary) for w in omegas for z in zetas]
+    calls = [(w, z, binary, foot) for w in omegas for z in zetas]
     points, t0 = [], time.monotonic()
     with executor.Pool(jobs) as pool:
         for done, (_, p) in enumerate(pool.run(run_point, calls), 1):
@@ -257,7 +265,9 @@ def _setting(p: dict) -> str:
             f"B0 = {p['b0_ns_m']:.0f} N·s/m)")
 
 
-def markdown(points: list[dict], chosen: dict) -> str:
+def markdown(points: list[dict], chosen: dict, foot: str = "centred") -> str:
+    BAND_M, TOE_M = limits(foot)
+    f = FEET[foot]
     lines = ["| W (rad/s) | Z | K0 (N/m) | B0 (N·s/m) | (i) 6 N on: true ZMP max (cm) "
              "| (ii) 15 N on / off: true ZMP max (cm) | (iii) 20 N off: true ZMP max (cm) "
              "| (iv) 20 N on: steps after the push | met |",
@@ -276,8 +286,8 @@ def markdown(points: list[dict], chosen: dict) -> str:
         "",
         f"M0 = {M0_X_KG} kg in x: K0 = M0·W², B0 = 2·Z·√(M0·K0). Every run walks (biped-inproc --mode walk, "
         f"{DURATION_S:g} s) and is pushed at {PAPER_ONSET_S} s for {PUSH_S} s. ZMP figures are the plant's true "
-        f"ZMP relative to the supporting ankle, maximum over single support up to a fall; the band is "
-        f"±{BAND_M * 100:.1f} cm, the toe limit {TOE_M * 100:.1f} cm, a tip a support-foot pitch over "
+        f"ZMP relative to the supporting ankle, maximum over single support up to a fall; on the {foot} foot "
+        f"the band is {f.rear_m * 100:+.1f}..{BAND_M * 100:+.1f} cm, the toe limit {TOE_M * 100:.1f} cm, a tip a support-foot pitch over "
         f"{TIP_RAD} rad. \"invalid\": the plant left its model without falling (not survived).",
         "",
         f"Closest to the paper: {_setting(chosen)}, meeting {chosen['met']} of 4 outcomes{miss_text}. "
@@ -371,7 +381,7 @@ def main(args) -> int:
         print(f"tradeoff: {len(args.omegas)} W x {len(args.zetas)} Z = {len(args.omegas) * len(args.zetas)} "
               f"points x {len(RUNS)} sessions, {binary}; results in {out}", file=progress, flush=True)
     try:
-        points = grid(args.omegas, args.zetas, binary, args.jobs, progress)
+        points = grid(args.omegas, args.zetas, binary, args.jobs, progress, args.foot)
     except executor.TaskError as e:
         print(f"biped-hil: tradeoff failed: {e}", file=sys.stderr)
         return EXIT_SESSION
@@ -382,13 +392,13 @@ def main(args) -> int:
     wall = round(time.monotonic() - t0, 1)
     doc = {"binary": str(binary), "omegas": args.omegas, "zetas": args.zetas, "m0_x_kg": M0_X_KG,
            "push_start_s": PAPER_ONSET_S, "push_duration_s": PUSH_S, "duration_s": DURATION_S,
-           "band_m": BAND_M, "toe_m": TOE_M, "tip_rad": TIP_RAD, "min_steps_after": MIN_STEPS_AFTER,
+           "foot": args.foot, "band_m": limits(args.foot)[0], "toe_m": limits(args.foot)[1], "tip_rad": TIP_RAD, "min_steps_after": MIN_STEPS_AFTER,
            "runs": {n: {"force_n": f, "comp": c} for n, (f, c) in RUNS.items()},
            "wall_s": wall, "chosen": {"omega_x": chosen["omega_x"], "zeta": chosen["zeta"],
                                       "met": chosen["met"], "outcomes": chosen["outcomes"]},
            "points": points}
     (out / "tradeoff.json").write_text(json.dumps(doc, indent=1, ensure_ascii=False) + "\n")
-    md = markdown(points, chosen)
+    md = markdown(points, chosen, args.foot)
     (out / "tradeoff.md").write_text(f"# Base impedance trade-off\n\n{stamp('make tradeoff')}\n\n{md}")
     plot(points, chosen, args.omegas, args.zetas, out / "tradeoff.png")
     print(md, end="")
