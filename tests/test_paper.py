@@ -62,8 +62,8 @@ def test_fig4_the_undisturbed_walk_stays_inside_the_boundary(made):
 def test_fig5_the_push_passes_the_boundary_off_the_toe_and_the_planned_lift_lowers_it(made):
     """The paper's setting (scenarios/paper.toml) as measured: +15 N passes
     x_zmp,b either way and stays off the toe; the planned lift lowers the
-    true peak (its 3 mm goal is not met: docs/balance.md, "Against the
-    paper") and both walk on."""
+    true peak (its 3 mm goal is not met: docs/compensator.md, "What takes the
+    lift back") and both walk on."""
     j = _judged(made[1])
     off, on = j["push15_off"], j["push15_on"]
     assert off.peak_m > off.boundary_m and off.peak_toe_gap_m >= paper_verdict.OFF_TOE_MIN_M

@@ -21,7 +21,7 @@ DURATION_S = 6.0
 CENTRED = foot.FEET["centred"]   # the push15 and push20 scenarios' foot
 PUSH_END_S = 2.0
 TOE_M = 0.045                 # the supporting sole's CoP limit: toe 5 cm less the 5 mm margin
-RETURN_S = 0.3                # zc_params_default: the cubic's duration (docs/balance.md)
+RETURN_S = 0.3                # zc_params_default: the cubic's duration (docs/compensator.md)
 
 
 def _run(out, name, comp, duration=DURATION_S):

@@ -101,7 +101,7 @@ def test_inside_the_band_it_stays_idle(lib):
 
 def test_heel_side_is_watched_not_acted_on_by_default(lib):
     """A ZMP past the heel side of the band: idle by default (the sweep's
-    pulls, docs/balance.md), acted on (upwards, the base inside the ZMP)
+    pulls, docs/compensator.md), acted on (upwards, the base inside the ZMP)
     with act_on_heel; the toe side is acted on either way."""
     watch, act = zc.Compensator(), zc.Compensator(heel=True)
     for _ in range(50):
@@ -117,7 +117,7 @@ def test_heel_side_is_watched_not_acted_on_by_default(lib):
 
 @pytest.mark.parametrize("q16", [False, True])
 def test_the_planned_lift_never_brakes_while_the_zmp_is_outside(lib, q16):
-    """The planned lift (ZC_LIFT_PLANNED, docs/balance.md): over random
+    """The planned lift (ZC_LIFT_PLANNED, docs/compensator.md): over random
     excursions past the boundary, loads and gains, no downward command
     while the ZMP is outside unless the unloading guard raised it, the base
     inside its stroke; back inside, it brakes and the cubic returns it to

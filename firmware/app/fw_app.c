@@ -615,7 +615,7 @@ static void perceive_and_plan(fw_app_t *app)
 
 /* Single support only: in a double support the ZMP travels from the rear
  * ankle to the front one by design, and a band around either would call that
- * a fault (docs/balance.md). An offset in progress returns along its cubic. */
+ * a fault (docs/compensator.md). An offset in progress returns along its cubic. */
 static void compensate(fw_app_t *app, real_t support_x_m)
 {
     if (app->state != FW_STATE_WALK) {

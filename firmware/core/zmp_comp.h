@@ -1,5 +1,5 @@
 /* On-line ZMP compensator (the paper's Section 4, Eq. 8-13;
- * docs/balance.md): when the sensed ZMP leaves the safety band, a vertical
+ * docs/compensator.md): when the sensed ZMP leaves the safety band, a vertical
  * base acceleration that moves it back; when it is inside again, a cubic
  * that returns the base to its nominal height.
  *
@@ -28,7 +28,7 @@ extern "C" {
 
 enum { ZC_FORM_EQ12 = 0, ZC_FORM_FORCE = 1 };
 enum { ZC_IDLE = 0, ZC_ACTIVE = 1, ZC_RETURN = 2 };
-/* How the lift is spent (docs/balance.md, "A lift is worth what it lasts"): PAPER,
+/* How the lift is spent (docs/compensator.md, "A lift is worth what it lasts"): PAPER,
  * Eq. 13 as written, braked wherever the stroke runs out; PLANNED, never braked while
  * the ZMP is outside, its speed what brake_m_s2 stops in the stroke left. */
 enum { ZC_LIFT_PAPER = 0, ZC_LIFT_PLANNED = 1 };

@@ -1,4 +1,4 @@
-"""The bound on any vertical-base compensator (docs/balance.md, "The bound").
+"""The bound on any vertical-base compensator (docs/compensator.md, "The bound").
 
 Given a recorded run without compensation, hold its horizontal demand
 fixed (every body's x motion, the ground's horizontal force, the push) and

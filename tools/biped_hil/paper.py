@@ -35,7 +35,7 @@ class Case:
 
 # The paper's cases, all on scenarios/paper.toml (the paper's foot, one base
 # impedance and compensator setting), and the two pushed cases again with
-# the compensator's form as the paper writes Eq. 13 (docs/balance.md).
+# the compensator's form as the paper writes Eq. 13 (docs/compensator.md).
 CASES = (
     Case("walk", "paper", True, "no disturbance", 0.0),
     Case("push15_on", "paper", True, "+15 N, compensation on", 15.0),
@@ -350,7 +350,7 @@ def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
           "## The bound", "",
           "The lowest true peak any vertical-base compensator could reach on the uncompensated run's horizontal "
           "demand, within the compensator's stroke, acceleration and load limits (tools/biped_hil/lift_bound.py; "
-          "docs/balance.md, \"The bound\"); the causal bound starts at the ZMP's first exit and never brakes "
+          "docs/compensator.md, \"The bound\"); the causal bound starts at the ZMP's first exit and never brakes "
           "while it is out.", "", pv.bound_table(out, judged), "",
           "## The knobs", "", "The compensator's form and setting on the paper's robot over a family of pushes "
           "around the named case (tools/biped_hil/lift_tradeoff.py), in-process.", "",

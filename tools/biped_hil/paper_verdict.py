@@ -1,6 +1,6 @@
 """What make paper's figures claim, each claim judged on the plant's truth
 (truth_judge), the compensator's rule from its own status frames, and the
-bound on any vertical-base compensator (lift_bound). docs/balance.md says
+bound on any vertical-base compensator (lift_bound). docs/compensator.md says
 why each threshold is what it is."""
 from __future__ import annotations
 
