@@ -191,6 +191,7 @@ BASE = 'format = 1\nscenario = "walk"\nduration_s = 2.0\n'
     (BASE + 'bogus = 1\n[axes]\npush_n = [1.0]\n', "'bogus'"),
     (BASE + '[axes]\npush_nn = [1.0]\n', "'axes.push_nn'"),
     (BASE + '[axes]\nfrictio_mu = [0.5]\n', "'axes.frictio_mu'"),
+    (BASE + '[axes]\nsole_toe_m = [0.1]\n', "'axes.sole_toe_m': the sole is the foot's"),
     (BASE + '[axes]\npush_n = ["ten"]\n', "'axes.push_n[0]'"),
     (BASE + '[axes]\npush_n = [10.0, 1500.0]\n', "'axes.push_n[1]'"),
     (BASE + '[axes]\nfriction_mu = [11.0]\n', "'axes.friction_mu[0]'"),

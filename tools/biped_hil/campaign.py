@@ -170,6 +170,9 @@ def axis_spec(path: Path, name: str) -> Spec:
         typ, lo, hi = scenario._SESSION_SCHEMA[section][key]
         return Spec(typ, lo, hi, scenario.CONTROLLER_MODES if name == "mode" else ())
     params = scenario.plant_params()
+    if name in ("sole_heel_m", "sole_toe_m"):
+        raise CampaignError(f"{path}: 'axes.{name}': the sole is the foot's, for the plant and the node alike; "
+                            f"set it in the campaign scenario's [robot] section (docs/model.md)")
     if name not in params:
         raise CampaignError(f"{path}: unknown key 'axes.{name}' (an axis is one of {', '.join(SESSION_AXES)} "
                             f"or a plant parameter of build/biped-sim --list-params)")
