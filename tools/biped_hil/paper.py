@@ -432,9 +432,10 @@ def demo_main(args) -> int:
             z[tr.t > s["fall_time_s"]] = zt[tr.t > s["fall_time_s"]] = float("nan")   # on the ground: no ZMP to judge
         line, = ax.plot(tr.t, z, style, lw=1.0, label=f"{c.title}: {outcome} (sensed)")
         ax.plot(tr.t, zt, style, lw=0.6, color=line.get_color(), alpha=0.6, label=f"{c.title} (true)")
-    _zmp_axes(ax, 1.5, DURATION_S, summaries[DEMO_CASES[0].key]["push"], of_session(out / DEMO_CASES[0].key))
+    foot = of_session(out / DEMO_CASES[0].key)
+    _zmp_axes(ax, 1.5, DURATION_S, summaries[DEMO_CASES[0].key]["push"], foot)
     ax.set_title("+20 N at 1.8-2.0 s over SocketCAN: sensed and true ZMP in single support, with and without "
-                 "compensation")
+                 f"compensation ({foot.name} foot)")
     ax.title.set_fontsize(9)
     ax.legend(fontsize=8, loc="lower left")
     fig.tight_layout()
