@@ -48,7 +48,7 @@ DURATION_S = 6.0
 BAND_M = FEET["centred"].boundary_m   # the centred foot's band and toe limit (foot.py), the default
 # The controller keeps the supporting CoP 5 mm inside the toe (walk_ctrl's cop_margin_m).
 COP_MARGIN_M = 0.005
-TOE_M = FEET["centred"].toe_m - COP_MARGIN_M
+TOE_M = round(FEET["centred"].toe_m - COP_MARGIN_M, 6)   # rounded: 0.05 - 0.005 is not 0.045 in binary
 TIP_RAD = 0.05
 MIN_STEPS_AFTER = 5
 M0_X_KG = 11.3
@@ -143,7 +143,7 @@ def _state(r: dict) -> str:
 def limits(foot: str = "centred") -> tuple[float, float]:
     """The band's front edge and the toe limit of the foot's outcomes."""
     f = FEET[foot]
-    return f.boundary_m, f.toe_m - COP_MARGIN_M
+    return f.boundary_m, round(f.toe_m - COP_MARGIN_M, 6)
 
 
 def judge(runs: dict[str, dict], foot: str = "centred") -> dict:
