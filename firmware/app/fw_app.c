@@ -34,13 +34,12 @@ void fw_config_default(fw_config_t *cfg)
     zc_params_default(&cfg->comp, &cfg->walk.model);
     cfg->comp.band_m = qr_from_real(cfg->zmp_band_m);
     cfg->comp.dt_s = qr_dt_from_real(cfg->dt_s);
-    fw_config_set_foot(cfg, &cfg->foot);
+    fw_config_apply_foot(cfg);
 }
 
-void fw_config_set_foot(fw_config_t *cfg, const fw_foot_t *foot)
+void fw_config_apply_foot(fw_config_t *cfg)
 {
-    const fw_foot_t f = *foot;
-    cfg->foot = f;
+    const fw_foot_t f = cfg->foot;
     robot_model_set_sole(&cfg->walk.model, f.heel_m, f.toe_m);
     robot_model_set_sole(&cfg->stand.model, f.heel_m, f.toe_m);
     robot_model_set_sole(&cfg->est.model, f.heel_m, f.toe_m);

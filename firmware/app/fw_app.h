@@ -181,9 +181,9 @@ typedef struct {
 } fw_app_t;
 
 void fw_config_default(fw_config_t *cfg);
-/* The foot into every module that models it: the robot model's copies, the
- * ZMP sensing's sole and the compensator's boundary. */
-void fw_config_set_foot(fw_config_t *cfg, const fw_foot_t *foot);
+/* cfg->foot into every module that models it: the robot model's copies,
+ * the ZMP sensing's sole and the compensator's boundary. */
+void fw_config_apply_foot(fw_config_t *cfg);
 void fw_app_init(fw_app_t *app, const fw_config_t *cfg);
 /* Provisions FW_CMD's AES-128 key (the ports read it from --key FILE). */
 void fw_app_set_key(fw_app_t *app, const uint8_t key[FW_KEY_LEN]);

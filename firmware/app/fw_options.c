@@ -36,7 +36,6 @@ const char fw_options_help[] =
     "  --comp-gain K         K_gain of Eq. 13, 0..600 (default 3; FW_CMD sets it at run time)\n"
     "  --comp-brake A        planned: the return's braking, 0.1..20 m/s2 (default 6)\n"
     "  --comp-hold S         planned: the lift kept within its stroke for S more, 0.02..1 s (default 0.15)\n"
-
     "  --foot-heel M         the sole behind the ankle, 0..0.1 m (default 0.05: the centred foot)\n"
     "  --foot-toe M          the sole ahead of the ankle, 0.03..0.2 m (default 0.05); heel + toe\n"
     "                        0.06..0.25 m, the least sole that balances the robot\n"
@@ -323,7 +322,7 @@ int fw_options_finish(fw_config_t *cfg, char *err, size_t err_len)
         compose(err, err_len, pieces, sizeof(pieces) / sizeof(pieces[0]));
         return -1;
     }
-    fw_config_set_foot(cfg, f);
+    fw_config_apply_foot(cfg);
     return 0;
 }
 

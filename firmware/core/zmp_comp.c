@@ -180,6 +180,30 @@ static qr_t limit_planned(const zc_params_t *p, zc_state_t *s, qr_t a, unsigned 
     return a > QR(0.0f) ? a : QR(0.0f);
 }
 
+/* Never unload the feet, F_z + m dz'' >= fz_min: physics, so it comes
+ * after the range's limits. */
+static qr_t hold_loaded(const zc_params_t *p, const zc_input_t *in, qr_t a, unsigned *flags)
+{
+    const qr_t a_unload = qr_div(qr_sub(p->fz_min_n, feet_load(in)), p->m_total_kg);
+    if (a < a_unload) {
+        *flags |= ZC_FLAG_UNLOAD;
+        return a_unload;
+    }
+    return a;
+}
+
+/* The offset integrated one period at a, held hard in its range. */
+static void integrate(const zc_params_t *p, zc_state_t *s, qr_t a, qr_dt_t dt, unsigned *flags)
+{
+    s->dzd_m_s = qr_add(s->dzd_m_s, qr_mul_dt(a, dt));
+    s->dz_m = qr_add(s->dz_m, qr_mul_dt(s->dzd_m_s, dt));
+    if (s->dz_m > p->dz_max_m || s->dz_m < p->dz_min_m) {
+        s->dz_m = qr_clamp(s->dz_m, p->dz_min_m, p->dz_max_m);
+        s->dzd_m_s = QR(0.0f);
+        *flags |= ZC_FLAG_REACH;
+    }
+}
+
 /* ACTIVE: this cycle's offset acceleration, limited in the header's order,
  * and the offset integrated. */
 static qr_t act(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_t e, qr_dt_t dt, unsigned *flags)
@@ -191,23 +215,8 @@ static qr_t act(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_t 
         *flags |= ZC_FLAG_SATURATED;
     }
     a = p->lift == ZC_LIFT_PLANNED ? limit_planned(p, s, a, flags) : limit_reach(p, s, a, flags);
-    /* Never unload the feet, F_z + m dz'' >= fz_min: this one is
-     * physics, so it comes after the reach limit (the range is then
-     * held hard below). */
-    const qr_t m = p->m_total_kg;
-    const qr_t a_unload = qr_div(qr_sub(p->fz_min_n, feet_load(in)), m);
-    if (a < a_unload) {
-        a = a_unload;
-        *flags |= ZC_FLAG_UNLOAD;
-    }
-    a = qr_clamp(a, qr_neg(amax), amax);
-    s->dzd_m_s = qr_add(s->dzd_m_s, qr_mul_dt(a, dt));
-    s->dz_m = qr_add(s->dz_m, qr_mul_dt(s->dzd_m_s, dt));
-    if (s->dz_m > p->dz_max_m || s->dz_m < p->dz_min_m) {
-        s->dz_m = qr_clamp(s->dz_m, p->dz_min_m, p->dz_max_m);
-        s->dzd_m_s = QR(0.0f);
-        *flags |= ZC_FLAG_REACH;
-    }
+    a = qr_clamp(hold_loaded(p, in, a, flags), qr_neg(amax), amax);
+    integrate(p, s, a, dt, flags);
     return a;
 }
 
@@ -215,21 +224,10 @@ static qr_t act(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_t 
  * (the feet kept loaded), then the cubic from rest. */
 static qr_t brake(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, qr_dt_t dt, unsigned *flags)
 {
-    qr_t a = qr_neg(p->brake_m_s2);
     const qr_t a_stop = qr_neg(qr_div_dt(s->dzd_m_s, dt));
-    a = a < a_stop ? a_stop : a;
-    const qr_t a_unload = qr_div(qr_sub(p->fz_min_n, feet_load(in)), p->m_total_kg);
-    if (a < a_unload) {
-        a = a_unload;
-        *flags |= ZC_FLAG_UNLOAD;
-    }
-    s->dzd_m_s = qr_add(s->dzd_m_s, qr_mul_dt(a, dt));
-    s->dz_m = qr_add(s->dz_m, qr_mul_dt(s->dzd_m_s, dt));
-    if (s->dz_m > p->dz_max_m) {
-        s->dz_m = p->dz_max_m;
-        s->dzd_m_s = QR(0.0f);
-        *flags |= ZC_FLAG_REACH;
-    }
+    qr_t a = qr_neg(p->brake_m_s2);
+    a = hold_loaded(p, in, a < a_stop ? a_stop : a, flags);
+    integrate(p, s, a, dt, flags);   /* still rising: only the top of the range can hold it */
     if (s->dzd_m_s <= QR(0.0f)) {
         s->dzd_m_s = QR(0.0f);
         start_cubic(p, s);
