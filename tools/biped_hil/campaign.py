@@ -28,6 +28,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from . import executor, scenario
+from .foot import SOLE_PARAMS
 from .paths import INPROC_BIN, ROOT
 
 FORMAT = 1
@@ -170,7 +171,7 @@ def axis_spec(path: Path, name: str) -> Spec:
         typ, lo, hi = scenario._SESSION_SCHEMA[section][key]
         return Spec(typ, lo, hi, scenario.CONTROLLER_MODES if name == "mode" else ())
     params = scenario.plant_params()
-    if name in ("sole_heel_m", "sole_toe_m"):
+    if name in SOLE_PARAMS:
         raise CampaignError(f"{path}: 'axes.{name}': the sole is the foot's, for the plant and the node alike; "
                             f"set it in the campaign scenario's [robot] section (docs/model.md)")
     if name not in params:
@@ -290,10 +291,7 @@ def session_args(c: Campaign, point: dict) -> list[str]:
         else:
             sc.params[name] = int(value) if isinstance(value, bool) else value
     # The options as `biped-hil run --transport inprocess` gives them, so the two cannot drift apart.
-    req = session.Request(scenario=sc, out=Path("OUT"), duration_s=c.duration_s)
-    args = [*session._plant_args(req), *session._controller_args(req)]
-    k = args.index("--out")
-    del args[k:k + 2]
+    args = session.inproc_args(session.Request(scenario=sc, out=Path("OUT"), duration_s=c.duration_s))
     return args if sc.autostart else [*args, "--no-autostart"]
 
 

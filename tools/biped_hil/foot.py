@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 BAND_M = 0.07        # the paper's safety band, "set to 7cm" (firmware/core/zmp_comp.h, band_m)
+SOLE_PARAMS = ("sole_heel_m", "sole_toe_m")   # the plant's parameters a foot sets
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,7 @@ class Foot:
         return asdict(self)
 
     def plant_params(self) -> dict:
-        return {"sole_heel_m": self.heel_m, "sole_toe_m": self.toe_m}
+        return dict(zip(SOLE_PARAMS, (self.heel_m, self.toe_m)))
 
     def node_args(self) -> list[str]:
         """The node's options for this foot; none for the node's own default,

@@ -205,20 +205,26 @@ def cycles(bus_log: Path) -> dict:
             "fz_l": fz["l"], "fz_r": fz["r"], "rows": rows, "undecodable": undecodable}
 
 
+def ankle_xz(truth, side: str, foot: Foot):
+    """A foot's ankle (x, z) from its CoM in truth.csv: half the ankle height
+    up the foot, and back from the middle of the sole by the foot's own offset."""
+    import numpy as np
+    th = truth[f"foot_{side}_pitch"]
+    back_m = 0.5 * (foot.toe_m - foot.heel_m)
+    return (truth[f"foot_{side}_x"] - back_m * np.cos(th) + ANKLE_ABOVE_FOOT_COM_M * np.sin(th),
+            truth[f"foot_{side}_z"] + back_m * np.sin(th) + ANKLE_ABOVE_FOOT_COM_M * np.cos(th))
+
+
 def true_zmp_rel_m(truth, support, foot: Foot | None = None):
     """The plant's true ZMP relative to the supporting ankle (support 1
     left, 2 right; NaN otherwise), from truth.csv rows aligned with the
-    cycles (row k is the state after period k, as FW_STATUS k is). The
-    ankle from the foot's CoM: half the ankle height up the foot, and back
-    from the middle of the sole by the foot's own offset."""
+    cycles (row k is the state after period k, as FW_STATUS k is)."""
     import numpy as np
     f = foot or FEET[DEFAULT_FOOT]
-    back_m = 0.5 * (f.toe_m - f.heel_m)
     n = min(len(truth), len(support))
     rel = np.full(len(support), np.nan)
     for code, side in ((1, "l"), (2, "r")):
-        th = truth[f"foot_{side}_pitch"][:n]
-        ankle = truth[f"foot_{side}_x"][:n] - back_m * np.cos(th) + ANKLE_ABOVE_FOOT_COM_M * np.sin(th)
+        ankle = ankle_xz(truth, side, f)[0][:n]
         sel = support[:n] == code
         rel[:n][sel] = (truth["zmp_x_true"][:n] - ankle)[sel]
     return rel

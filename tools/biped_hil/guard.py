@@ -34,10 +34,7 @@ class Case:
 
 def _scenario_case(name: str, comp: bool | None = None, plan: str | None = None) -> Case:
     sc = scenario.load(name)
-    req = session.Request(scenario=sc, out=Path("OUT"), comp=comp)
-    args = [*session._plant_args(req), *session._controller_args(req)]
-    k = args.index("--out")
-    del args[k:k + 2]
+    args = session.inproc_args(session.Request(scenario=sc, out=Path("OUT"), comp=comp))
     if not sc.autostart:
         args.append("--no-autostart")
     key = name + ("" if comp is None else ("_on" if comp else "_off"))

@@ -19,21 +19,18 @@ programme for each trial peak; a bisection finds it. Two versions:
   downward dz'' while it is past the boundary (the planned lift's rule).
 
 Both leave out what the horizontal motion does in reply to a lift, so the
-on-line compensator can only do worse. `replay` puts a recorded
-compensated run's dz(t) through the same formula: the gap between that
-and the run's own peak is the part the closed loop takes back.
+on-line compensator can only do worse.
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 from .foot import of_session
-from .truth_judge import read_truth
+from .gait_metrics import ankle_xz
+from .truth_judge import SWING_UNLOADED_N, read_truth
 
 STEP_S = 0.002          # the profile's sample time
-SWING_UNLOADED_N = 5.0  # single support: the other foot carries less than this
 # The compensator's limits (firmware/core/zmp_comp.h: dz_min_m, dz_max_m, zdd_max_m_s2, fz_min_n).
 LIMITS = {"dz_min_m": -0.06, "dz_max_m": 0.03, "zdd_max_m_s2": 6.0, "fz_min_n": 40.0}
 BODIES = ("base", "thigh_l", "shank_l", "thigh_r", "shank_r", "foot_l", "foot_r")
@@ -52,30 +49,26 @@ class Demand:
     toe_m: float
 
 
-def _truth(run_dir: Path) -> dict:
-    return read_truth(run_dir / "truth.csv")
-
-
-def _masses(plant: dict) -> dict:
-    m = plant.get("masses") or {}
-    return {"base": m.get("base_mass_kg", 10.0), "thigh": m.get("thigh_mass_kg", 1.0),
-            "shank": m.get("shank_mass_kg", 1.0), "foot": m.get("foot_mass_kg", 1.0)}
+def _masses() -> dict:
+    """The bodies' masses, the plant's own (Table 1; biped-sim --list-params)."""
+    from .scenario import plant_params
+    p = plant_params()
+    return {b: p[f"{b}_mass_kg"]["default"] for b in ("base", "thigh", "shank", "foot")}
 
 
 def demand(run_dir: Path, t0: float, t1: float) -> Demand:
-    """The recorded run's demand over its single support within [t0, t1]."""
+    """The recorded run's demand over its single support within [t0, t1]
+    (a run on the plant's own masses)."""
     import numpy as np
-    d = _truth(run_dir)
+    d = read_truth(run_dir / "truth.csv")
     foot = of_session(run_dir)
-    plant = json.loads((run_dir / "plant.json").read_text())
-    mass = _masses(plant)
+    mass = _masses()
     sel = (d["t"] >= t0) & (d["t"] <= t1)
     d = {k: v[sel] for k, v in d.items()}
     side = "l" if np.sum(d["fz_l"] > d["fz_r"]) * 2 > len(d["t"]) else "r"
     other = "r" if side == "l" else "l"
     single = d[f"fz_{other}"] < SWING_UNLOADED_N
-    th = d[f"foot_{side}_pitch"]
-    ankle = d[f"foot_{side}_x"] - 0.5 * (foot.toe_m - foot.heel_m) * np.cos(th) + 0.02 * np.sin(th)
+    ankle = ankle_xz(d, side, foot)[0]
     moving = [b for b in BODIES if b != f"foot_{side}"]
     m = np.array([mass[b.split("_")[0]] for b in moving])
     xu = sum(mi * d[f"{b}_x"] for mi, b in zip(m, moving)) / m.sum() - ankle
@@ -89,11 +82,6 @@ def demand(run_dir: Path, t0: float, t1: float) -> Demand:
                   p0=np.where(ss, at(d["zmp_x_true"] - ankle), np.nan), xu=at(xu),
                   fx=at(d["fx_l"] + d["fx_r"]), mass_u_kg=float(m.sum()),
                   boundary_m=foot.boundary_m, toe_m=foot.toe_m)
-
-
-def zmp_of(dem: Demand, dz, dzdd):
-    """The formula above for a profile dz(t), dz''(t) on dem's grid."""
-    return (dem.n0 * dem.p0 + dem.mass_u_kg * dem.xu * dzdd - dz * dem.fx) / (dem.n0 + dem.mass_u_kg * dzdd)
 
 
 def _second_difference(n: int):
@@ -161,14 +149,3 @@ def bound(dem: Demand, causal: bool = False, limits: dict | None = None, tol_m: 
         else:
             hi, best = mid, x
     return hi, best
-
-
-def replay(dem: Demand, off_dir: Path, on_dir: Path) -> float:
-    """The formula's peak for a compensated run's lift: its base height
-    over the uncompensated run's, as dz(t), on dem's grid."""
-    import numpy as np
-    off, on = _truth(off_dir), _truth(on_dir)
-    n = min(len(off["t"]), len(on["t"]))
-    dz = np.interp(dem.t, off["t"][:n], (on["base_z"] - off["base_z"])[:n])
-    dzdd = np.gradient(np.gradient(dz, STEP_S), STEP_S)
-    return float(np.nanmax(zmp_of(dem, dz, dzdd)))

@@ -50,15 +50,11 @@ def _args(setting, push_n: float, onset_s: float) -> list[str]:
             sc.comp_hold_s = setting[2]
     req = session.Request(scenario=sc, out=Path("OUT"), comp=comp, push_n=push_n, push_start_s=onset_s,
                           push_duration_s=PUSH_S, duration_s=DURATION_S)
-    args = [*session._plant_args(req), *session._controller_args(req)]
-    k = args.index("--out")
-    del args[k:k + 2]
-    return args
+    return session.inproc_args(req)
 
 
 def judge_one(setting, push_n: float, onset_s: float) -> dict:
     """One in-process session of the family, judged on its truth."""
-    import json
     import subprocess
     with tempfile.TemporaryDirectory(prefix="lift-") as tmp:
         out = Path(tmp)
@@ -66,9 +62,7 @@ def judge_one(setting, push_n: float, onset_s: float) -> dict:
         r = subprocess.run(cmd, capture_output=True, text=True)
         if not (out / "truth.csv").exists():
             raise RuntimeError(f"{' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()[-200:]}")
-        summary = {"foot": scenario.load("paper").foot.as_dict()}
-        (out / "summary.json").write_text(json.dumps(summary))
-        return truth_judge.judge(out, onset_s, PUSH_S).as_dict()
+        return truth_judge.judge(out, onset_s, PUSH_S, scenario.load("paper").foot).as_dict()
 
 
 def run(jobs: int = 0) -> list[Row]:

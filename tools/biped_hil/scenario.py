@@ -107,7 +107,7 @@ class Scenario:
     def override(self, assignment: str) -> None:
         """A command-line `--param NAME=VALUE`, checked like a file's key."""
         name, sep, value = assignment.partition("=")
-        if name in foot_mod.Foot("", 0, 0, 0).plant_params():
+        if name in foot_mod.SOLE_PARAMS:
             raise ScenarioError(f"--param {assignment}: the sole is the foot's, set with --foot or a "
                                 f"scenario's [robot] section (docs/scenarios.md)")
         if not sep or name not in plant_params():
@@ -159,7 +159,7 @@ class Scenario:
 
     def controller_args(self) -> list[str]:
         """The controller options (firmware/app/fw_options.c), for biped-fw and biped-inproc alike."""
-        out = ["--mode", self.mode, "--modulation", "on" if self.modulation else "off", *self.foot.node_args()]
+        out = ["--mode", self.mode, "--modulation", "on" if self.modulation else "off"]
         if self.balance != "paper":
             out += ["--balance", self.balance]
         if self.stepping:
@@ -168,7 +168,16 @@ class Scenario:
             out += ["--steps", str(self.steps)]
         if self.hold_at_s is not None:
             out += ["--hold-at", repr(self.hold_at_s)]
-        for key, option in {**GAIT_OPTIONS, **TUNING_OPTIONS}.items():
+        for key, option in GAIT_OPTIONS.items():
+            if getattr(self, key) is not None:
+                out += [option, repr(getattr(self, key))]
+        return out + self.tuning_args()
+
+    def tuning_args(self) -> list[str]:
+        """The node's options for the robot's foot, its base impedance and its
+        compensator: what a study of this scenario's robot (sweep --foot) adds."""
+        out = self.foot.node_args()
+        for key, option in TUNING_OPTIONS.items():
             if getattr(self, key) is not None:
                 out += [option, repr(getattr(self, key))]
         if self.comp_lift is not None:

@@ -104,6 +104,15 @@ def _controller_args(req: Request) -> list[str]:
     return [*req.scenario.controller_args(), "--comp", "on" if req.compensation else "off"]
 
 
+def inproc_args(req: Request) -> list[str]:
+    """biped-inproc's options for the request but --out: what `biped-hil run
+    --transport inprocess` gives it, for the studies that run it themselves."""
+    args = [*_plant_args(req), *_controller_args(req)]
+    k = args.index("--out")
+    del args[k:k + 2]
+    return args
+
+
 def check_node_options(sc: Scenario) -> None:
     """The node's word on the scenario's controller options (the foot's rule
     among them) before anything starts: `biped-fw --check`."""

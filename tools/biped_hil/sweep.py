@@ -212,7 +212,7 @@ def robot_args(foot: str) -> tuple:
         return ()
     from . import scenario
     sc = scenario.load("paper")
-    return (*sc.plant_args(), *sc.controller_args()[2:])
+    return (*sc.plant_args(), *sc.tuning_args())
 
 
 def _check(cmd: list[str], r: subprocess.CompletedProcess, ok=(0,)) -> None:

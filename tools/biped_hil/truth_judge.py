@@ -13,9 +13,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from .foot import Foot, of_session
+from .gait_metrics import ANKLE_ABOVE_FOOT_COM_M, ankle_xz, step_times
 
 SWING_UNLOADED_N = 5.0
-ANKLE_UP_M = 0.02        # the ankle above the foot's CoM along its up axis (half the ankle height, docs/plant.md)
 CARRYING_N = 20.0        # a foot that carries: a heel or toe judged unloaded only under a loaded foot
 # A heel point less than this deep in the pad carries under 10 N of Eq. 14's
 # law at k0/2 (the plant's two sole points): unloaded beside a toe that carries the rest.
@@ -50,14 +50,12 @@ def support(d: dict, foot: Foot, pad_m: float) -> Support:
     gap = np.full(n, np.nan)
     lifted = np.zeros(n, dtype=bool)
     pitch = np.full(n, np.nan)
-    back = 0.5 * (foot.toe_m - foot.heel_m)
     for k, (s, o) in enumerate((("l", "r"), ("r", "l"))):
         sel = (d[f"fz_{s}"] > SWING_UNLOADED_N) & (d[f"fz_{o}"] < SWING_UNLOADED_N)
         th = d[f"foot_{s}_pitch"]
         fwd_x, fwd_z, up_x, up_z = np.cos(th), -np.sin(th), np.sin(th), np.cos(th)
-        ax = d[f"foot_{s}_x"] - back * fwd_x + ANKLE_UP_M * up_x
-        az = d[f"foot_{s}_z"] - back * fwd_z + ANKLE_UP_M * up_z
-        h = 2 * ANKLE_UP_M
+        ax, az = ankle_xz(d, s, foot)
+        h = 2 * ANKLE_ABOVE_FOOT_COM_M
         toe_x = ax + foot.toe_m * fwd_x - h * up_x
         heel_z = az - foot.heel_m * fwd_z - h * up_z
         side[sel] = k
@@ -103,14 +101,13 @@ class Judgement:
         return asdict(self)
 
 
-def judge(run_dir: Path, push_start_s: float, push_s: float) -> Judgement:
+def judge(run_dir: Path, push_start_s: float, push_s: float, foot: Foot | None = None) -> Judgement:
+    """The session in run_dir on its foot (None: the one its summary names)."""
     import numpy as np
-    from .gait_metrics import step_times
     d = read_truth(run_dir / "truth.csv")
     plant = json.loads((run_dir / "plant.json").read_text())
-    foot = of_session(run_dir)
-    pad_m = plant.get("geometry", {}).get("pad_thickness_m", 0.01)
-    sup = support(d, foot, pad_m)
+    foot = foot or of_session(run_dir)
+    sup = support(d, foot, plant["geometry"]["pad_thickness_m"])
     t = d["t"]
     end = plant["fall_time_s"] if plant["fell"] else t[-1]
     segs = [(a, b) for a, b in segments(sup.side) if t[a] <= end]
