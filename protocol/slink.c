@@ -39,12 +39,12 @@ static size_t put_escaped(uint8_t byte, uint8_t *out, size_t at)
     return at;
 }
 
-size_t slink_encode(const fw_frame_t *frame, uint8_t *out, size_t out_len)
+size_t slink_encode(const bus_frame_t *frame, uint8_t *out, size_t out_len)
 {
     if (frame->id > 0x7FFu || !slink_valid_len(frame->len) || out_len < SLINK_MAX_ENCODED) {
         return 0;
     }
-    uint8_t raw[HEADER + FW_FRAME_MAX_LEN + TRAILER];
+    uint8_t raw[HEADER + BUS_FRAME_MAX_LEN + TRAILER];
     raw[0] = (uint8_t)(frame->id & 0xFFu);
     raw[1] = (uint8_t)(frame->id >> 8);
     raw[2] = frame->len;
@@ -67,7 +67,7 @@ void slink_decoder_init(slink_decoder_t *d)
 }
 
 /* The bytes between two flags: a frame, or a counted reason it is not. */
-static int finish(slink_decoder_t *d, fw_frame_t *frame)
+static int finish(slink_decoder_t *d, bus_frame_t *frame)
 {
     if (d->overflow) {
         ++d->overruns;
@@ -98,7 +98,7 @@ static int finish(slink_decoder_t *d, fw_frame_t *frame)
     return 1;
 }
 
-int slink_decode_byte(slink_decoder_t *d, uint8_t byte, fw_frame_t *frame)
+int slink_decode_byte(slink_decoder_t *d, uint8_t byte, bus_frame_t *frame)
 {
     if (byte == FLAG) {
         const int got = finish(d, frame);

@@ -18,17 +18,17 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "fw_frame.h"
+#include "bus_frame.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
 /* The longest encoded frame: both flags and every byte escaped. */
-#define SLINK_MAX_ENCODED (2u + 2u * (2u + 1u + FW_FRAME_MAX_LEN + 2u))
+#define SLINK_MAX_ENCODED (2u + 2u * (2u + 1u + BUS_FRAME_MAX_LEN + 2u))
 
 typedef struct {
-    uint8_t buf[2u + 1u + FW_FRAME_MAX_LEN + 2u];   /* the unescaped bytes since the last flag */
+    uint8_t buf[2u + 1u + BUS_FRAME_MAX_LEN + 2u];   /* the unescaped bytes since the last flag */
     size_t n;
     int escaped;          /* the last byte was 0x7D */
     int overflow;         /* more bytes than a frame holds since the last flag */
@@ -46,12 +46,12 @@ int slink_valid_len(unsigned len);
 
 /* Encodes one frame into out (at least SLINK_MAX_ENCODED bytes); returns
  * the bytes written, 0 for a frame with an invalid id or length. */
-size_t slink_encode(const fw_frame_t *frame, uint8_t *out, size_t out_len);
+size_t slink_encode(const bus_frame_t *frame, uint8_t *out, size_t out_len);
 
 void slink_decoder_init(slink_decoder_t *d);
 /* Feeds one received byte; returns 1 when it completed a good frame
  * (written to *frame), 0 otherwise. */
-int slink_decode_byte(slink_decoder_t *d, uint8_t byte, fw_frame_t *frame);
+int slink_decode_byte(slink_decoder_t *d, uint8_t byte, bus_frame_t *frame);
 
 #ifdef __cplusplus
 }

@@ -2,6 +2,7 @@
 (--balance dcm) and capture-point stepping (--stepping on), judged on the
 plant's truth; and their refusals of bad input."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -96,7 +97,7 @@ def test_the_binaries_refuse_a_bad_balance(tmp_path, built):
     r = run([built.INPROC_BIN, "--out", tmp_path, "--duration", "0.01", "--balance", "lipm"])
     assert r.returncode == 2 and "--balance needs paper or dcm" in r.stderr
     r = run([built.INPROC_BIN, "--out", tmp_path, "--duration", "0.01", "--dcm-gain", "0.5"])
-    assert r.returncode == 2 and "--dcm-gain needs 1..10" in r.stderr
+    assert r.returncode == 2 and "--dcm-gain (dcm.gain) needs 1..10" in r.stderr
 
 
 def test_a_scenario_selects_the_modes(tmp_path, built):
@@ -115,11 +116,12 @@ def test_a_scenario_selects_the_modes(tmp_path, built):
     ("--dcm-gain", "2"), ("--step-length", "0.1"), ("--base-height", "0.56"), ("--base-omega-x", "6"),
 ])
 def test_both_binaries_take_every_controller_option(tmp_path, built, option, value):
-    """The controller's options have one home (fw_options.c): the SocketCAN
+    """The controller's options have one home (fw_options.c, their rows): the SocketCAN
     binary takes each as the in-process one does, and refuses a bad value
     with the same line."""
     for binary in (built.FW_BIN, built.INPROC_BIN):
         ok = run([binary, option, value, "--help"])
         assert ok.returncode == 0, (binary, ok.stderr)
         bad = run([binary, option, "x", "--help"])
-        assert bad.returncode == 2 and f"{option} needs" in bad.stderr, (binary, bad.stderr)
+        assert bad.returncode == 2 and re.search(re.escape(option) + r"( \([\w.]+\))? needs", bad.stderr), \
+            (binary, bad.stderr)

@@ -48,7 +48,7 @@ def test_log_load_matches_the_schedule(tmp_path, built):
     load = busload.log_load(out / "bus.log")
     assert load.cycles == 200
     assert load.bad_lines == 0
-    cyclic = [m for m in protocol.database().messages if m.name != "FW_CMD"]
+    cyclic = [m for m in protocol.database().messages if m.cycle_time == 1]
     bus = busload.BusConfig.from_dbc()
     expected = 100 * sum(bus.frame_time_s(m.length) for m in cyclic) / busload.CYCLE_S
     assert load.max_pct == pytest.approx(expected, rel=1e-9)

@@ -23,10 +23,11 @@ def test_hil_help():
 
 
 @pytest.mark.parametrize("binary,args,needle", [
-    ("biped-fw", ["--bogus"], "unknown or incomplete option '--bogus'"),
-    ("biped-fw", ["--duration", "-1"], "--duration needs seconds > 0"),
-    ("biped-fw", ["--duration", "abc"], "--duration needs seconds > 0, got 'abc'"),
-    ("biped-fw", ["--fb-timeout-ms", "0"], "--fb-timeout-ms needs 1..60000"),
+    ("biped-fw", ["--bogus"], "unknown option '--bogus'"),
+    ("biped-fw", ["--duration", "-1"], "--duration needs seconds 0.001..16000, got '-1'"),
+    ("biped-fw", ["--duration", "abc"], "--duration needs seconds 0.001..16000, got 'abc'"),
+    ("biped-fw", ["--fb-timeout-ms", "0"], "--fb-timeout-ms needs an integer 1..60000"),
+    ("biped-fw", ["--cycles", "2.5"], "--cycles needs an integer 1..16000000, got '2.5'"),
     ("biped-fw", ["extra"], "unexpected argument 'extra'"),
     ("biped-sim", ["--out"], "--out needs a value"),
     ("biped-sim", ["--duration", "5"], "--out DIR is required"),

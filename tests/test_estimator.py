@@ -177,7 +177,7 @@ def test_sensed_zmp_in_the_firmware_pipeline(stand):
     assert np.all(z["valid"][d["t"] > SETTLED])
     xl_true, _ = true_ankle(d, "l")
     rel_true = d["zmp_x_true"] - xl_true
-    rel = np.array([est.zmp_band(x, v, a, 0.07)[1] for x, v, a in zip(z["x"], z["valid"], o["ankle_x_l"])])
+    rel = np.array([est.zmp_relative(x, v, a) for x, v, a in zip(z["x"], z["valid"], o["ankle_x_l"])])
     err_rel = rel[ok] - rel_true[ok]
     err_abs = z["x"][ok] - d["zmp_x_true"][ok]
     print(f"ZMP from the bus and the estimated ankles: relative {np.max(np.abs(err_rel)):.2e} m, "
@@ -187,16 +187,13 @@ def test_sensed_zmp_in_the_firmware_pipeline(stand):
     # displacement, which the estimate does not see).
     assert np.max(np.abs(err_rel)) < 5e-4
     assert np.max(np.abs(err_abs)) < 4e-3
-    # The band check agrees with the truth's wherever the truth is not
-    # within the error of the band's edge: the push takes the ZMP up to
-    # 4.8 cm ahead of the ankles, out of the 7 cm band (+-3.5 cm).
-    sides = np.array([est.zmp_band(x, v, a, 0.07)[0] for x, v, a in zip(z["x"][ok], z["valid"][ok],
-                                                                            o["ankle_x_l"][ok])])
-    true_sides = np.where(rel_true[ok] > 0.035, est.BAND_AHEAD, np.where(rel_true[ok] < -0.035, est.BAND_BEHIND,
-                                                                         est.BAND_INSIDE))
-    clear = np.abs(np.abs(rel_true[ok]) - 0.035) > 5e-4
-    assert np.array_equal(sides[clear], true_sides[clear])
-    assert np.sum(sides == est.BAND_AHEAD) > 50 and np.sum(sides == est.BAND_INSIDE) > 1000
+    # Past the centred foot's boundary (3.5 cm) as the truth is, wherever
+    # the truth is not within the error of it: the push takes the ZMP up to
+    # 4.8 cm ahead of the ankles.
+    past, true_past = rel[ok] > 0.035, rel_true[ok] > 0.035
+    clear = np.abs(rel_true[ok] - 0.035) > 5e-4
+    assert np.array_equal(past[clear], true_past[clear])
+    assert np.sum(past) > 50 and np.sum(~past) > 1000
 
 
 def test_zmp_degenerate_cases_stay_bounded_and_flagged():
@@ -261,21 +258,13 @@ def test_zmp_bad_inputs_stay_bounded():
     assert z["feet"] == 1 and z["bad_input"] and z["x"] == pytest.approx(0.1, abs=1e-7)
 
 
-def test_zmp_band_around_the_support_ankle():
-    band = 0.07   # the paper's 7 cm band, +-3.5 cm around the ankle (docs/estimation.md)
-    for x, side in ((0.0, est.BAND_INSIDE), (0.0349, est.BAND_INSIDE), (-0.0349, est.BAND_INSIDE),
-                    (0.0351, est.BAND_AHEAD), (-0.0351, est.BAND_BEHIND), (0.2, est.BAND_AHEAD)):
-        s, rel = est.zmp_band(1.0 + x, True, 1.0, band)
-        assert s == side and rel == pytest.approx(x, abs=1e-6)
-        assert est.zmp_in_band(1.0 + x, True, 1.0, band) == (side == est.BAND_INSIDE)
-    # Undefined ZMP: neither inside nor outside, and a neutral relative value.
-    assert est.zmp_band(5.0, False, 1.0, band) == (est.BAND_UNDEFINED, 0.0)
-    assert not est.zmp_in_band(1.0, False, 1.0, band)
-    assert est.zmp_band(1.0, True, math.nan, band)[0] == est.BAND_UNDEFINED
-    # A NaN band is no band; a huge one is held at 0.5 m; the relative value at +-1 m.
-    assert est.zmp_band(1.001, True, 1.0, math.nan)[0] == est.BAND_AHEAD
-    assert est.zmp_band(1.3, True, 1.0, 100.0)[0] == est.BAND_AHEAD
-    assert est.zmp_band(50.0, True, 1.0, band)[1] == pytest.approx(1.0)
+def test_zmp_relative_to_the_support_ankle():
+    for x in (0.0, 0.0349, -0.0351, 0.2):
+        assert est.zmp_relative(1.0 + x, True, 1.0) == pytest.approx(x, abs=1e-6)
+    # Undefined ZMP: a neutral relative value; NaN in, a finite value out; held at +-1 m.
+    assert est.zmp_relative(5.0, False, 1.0) == 0.0
+    assert math.isfinite(est.zmp_relative(1.0, True, math.nan))
+    assert est.zmp_relative(50.0, True, 1.0) == pytest.approx(1.0)
 
 
 # ---------------------------------------------------------------- estimator

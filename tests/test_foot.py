@@ -51,7 +51,7 @@ def test_the_sensed_zmp_is_the_true_one_on_either_foot(pushed):
 def test_the_node_takes_the_foot_by_its_own_rule(built):
     ok = run([built.FW_BIN, "--check", *foot.FEET["paper"].node_args()])
     assert ok.returncode == 0, ok.stderr
-    for args, needle in ((["--foot-toe", "0.3"], "--foot-toe needs 0.03..0.2 m"),
+    for args, needle in ((["--foot-toe", "0.3"], "--foot-toe (fw_app.foot.toe_m) needs 0.03..0.2 m"),
                          (["--foot-heel", "0", "--foot-toe", "0.05"], "a sole of 0.06..0.25 m"),
                          (["--foot-heel", "0", "--foot-toe", "0.1", "--foot-boundary", "0.095"],
                           "--foot-boundary needs 0.005..0.090 m")):

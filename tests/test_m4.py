@@ -134,22 +134,28 @@ def test_a_key_file_the_mcu_would_share_is_refused(elf, tmp_path):
         m4.qemu_argv(tmp_path / "s", ["--key", str(key)])
 
 
-def test_help_names_the_link_and_every_controller_option(elf, tmp_path):
+def test_help_names_the_link_and_the_hosts_list_of_options(elf, tmp_path):
+    # The options' help text is the host's (flash); the parser is the same.
     rc, out = _qemu(tmp_path, "--help")
     assert rc == 0
-    assert "slink" in out and "--balance paper|dcm" in out and "--cycles N" in out
+    assert "slink" in out and "--profile" in out and "build/biped-fw --help" in out
 
 
 @pytest.mark.parametrize("args,needle", [
     (["--balance", "zmp"], "--balance needs paper or dcm, got 'zmp'"),
-    (["--cycles", "0"], "unknown option or bad value: --cycles"),
-    (["--frobnicate"], "unknown option or bad value: --frobnicate"),
+    (["--cycles", "0"], "--cycles needs an integer 1..16000000, got '0'"),
+    (["--frobnicate"], "unknown option '--frobnicate'"),
+    (["--set", "zmp_comp.k_gain=700"], "zmp_comp.k_gain needs 0..600, got '700'"),
+    (["--set", "walk_ctrl.dt_s=0.002"], "walk_ctrl.dt_s is derived"),
     (["--foot-heel", "0", "--foot-toe", "0.05"], "--foot-heel + --foot-toe needs a sole of 0.06..0.25 m"),
 ])
-def test_bad_arguments_exit_2_with_one_line(elf, tmp_path, args, needle):
+def test_bad_arguments_exit_2_with_one_line(built, elf, tmp_path, args, needle):
     rc, out = _qemu(tmp_path, *args)
     assert rc == 2
     assert needle in out and out.count("\n") == 1
+    # One parser on every host: the Linux node says the same.
+    host = run([built.FW_BIN, *args])
+    assert host.returncode == 2 and host.stderr.split(": ", 1)[1] == out.split(": ", 1)[1]
 
 
 def test_no_device_on_the_link_exits_4_naming_the_bridge(elf, tmp_path):

@@ -1,8 +1,11 @@
 """The parameter tables: every field of a module's parameters is in its
 table or named as derived, every default lies in its range, and the
 printed table is the code's (build/param-table)."""
+import json
 import re
 import subprocess
+
+import pytest
 
 from biped_hil.paths import BUILD, ROOT
 
@@ -12,8 +15,7 @@ DERIVED = {"walk_ctrl": {"model", "dcm", "base_stiffness", "contact_z_m", "weigh
            "gait_contact": set(), "estimator": {"model"}, "zmp": set(), "stand_ctrl": {"model", "q_ref_rad"},
            "dcm": set(), "step_adjust": set(), "zmp_comp": set(),
            # the node's modules' own parameters, and what is not a number
-           "fw_app": {"autostart", "start_state", "dt_s", "stand", "gait", "contact", "walk", "step_adjust", "est",
-                      "zmp", "comp"}}
+           "fw_app": {"dt_s", "stand", "gait", "contact", "walk", "step_adjust", "est", "zmp", "comp"}}
 # fw_config_t's member -> the module whose table holds its fields.
 MEMBERS = {"gait": "gait", "contact": "gait_contact", "est": "estimator", "walk": "walk_ctrl", "stand": "stand_ctrl",
            "step_adjust": "step_adjust", "zmp": "zmp", "comp": "zmp_comp"}
@@ -87,28 +89,68 @@ def test_param_table_refuses_arguments(built):
     assert r.returncode == 2 and "usage: param-table" in r.stderr
 
 
-# The node's numeric options and the table rows they set: an option's
-# range may narrow its row's (the base height to what the legs reach with
-# the knee bent, the touchdown depth to inside the pad), never widen it.
-OPTIONS = {"--steps": ("gait", "n_steps"), "--touchdown-depth": ("gait", "touchdown_depth_m"),
-           "--step-length": ("gait", "step_len_m"), "--single-support": ("gait", "t_ss_s"),
-           "--double-support": ("gait", "t_ds_s"), "--base-height": ("gait", "base_z_m"),
-           "--base-omega-x": ("walk_ctrl", "base_omega_rad_s"), "--base-zeta": ("walk_ctrl", "base_zeta"),
-           "--dcm-gain": ("dcm", "gain"), "--step-gain": ("step_adjust", "step_gain_ahead"),
-           "--comp-gain": ("zmp_comp", "k_gain"), "--comp-brake": ("zmp_comp", "brake_m_s2"),
-           "--foot-heel": ("fw_app", "foot.heel_m"),
-           "--foot-toe": ("fw_app", "foot.toe_m"), "--foot-boundary": ("fw_app", "foot.boundary_m")}
+def _node_params() -> dict:
+    out = subprocess.run([str(BUILD / "biped-fw"), "--list-params"], capture_output=True, text=True, check=True)
+    return {p["name"]: p for p in json.loads(out.stdout)}
 
 
-def test_the_nodes_options_stay_within_their_rows(built):
-    tables = _tables()
-    for option, (module, field) in OPTIONS.items():
+def _row_name(module: str, field: str) -> str:
+    """param-table's field as the node names it: [WALK_AX_X] -> .x"""
+    return module + "." + re.sub(r"\[(?:\w+_)?(\w+)\]", lambda m: "." + m.group(1).lower(), field)
+
+
+def test_the_nodes_parameters_are_the_tables_rows(built):
+    """Every row but the placed ones, by name, with the table's range and its
+    default (the node's where FW_CORE_SETTINGS departs from the module's)."""
+    listed, seen, module, text = _node_params(), set(), None, _param_table()
+    settings = {f"{MEMBERS[mem]}.{field}": float(v) for mem, field, v in
+                re.findall(r"^\| `(\w+)\.(\w+)` \| ([^|]+) \|", text[text.index("## The node's settings"):], re.M)}
+    for line in text.splitlines():
+        if line.startswith("## The node's settings"):
+            break
+        if line.startswith("## "):
+            module = re.search(r"`(\w+)`", line).group(1)
+        m = re.match(r"\| `([\w.\[\]]+)` \| ([-\d.e+]+)[^|]* \| ([^|]*) \| ([-\d.e+]+) \.\. ([-\d.e+]+) \|", line)
+        if not m:
+            continue
+        name = _row_name(module, m.group(1))
+        p = listed[name]
+        seen.add(name)
+        assert p["unit"] == m.group(3).strip(), name
+        expected = {"default": settings.get(name, float(m.group(2))), "min": float(m.group(4)),
+                    "max": float(m.group(5))}
+        for key, value in expected.items():
+            assert p[key] == pytest.approx(value, rel=1e-5, abs=1e-12), f"{name}.{key}"
+    assert seen == set(listed), f"listed but in no table: {sorted(set(listed) - seen)}"
+
+
+def test_derived_rows_are_listed_but_not_settable(built):
+    listed = _node_params()
+    for name in ("walk_ctrl.dt_s", "zmp_comp.m0_kg", "gait.ankle_height_m", "dcm.omega_rad_s", "zmp_comp.boundary_m"):
+        assert not listed[name]["settable"], name
+        r = subprocess.run([str(BUILD / "biped-fw"), "--check", "--set", f"{name}=0.5"], capture_output=True, text=True)
+        assert r.returncode == 2 and f"{name} is derived" in r.stderr, r.stderr
+    assert sum(p["settable"] for p in listed.values()) >= 100
+
+
+# Each named option and the row it sets.
+ALIASES = {"--steps": "gait.n_steps", "--touchdown-depth": "gait.touchdown_depth_m",
+           "--step-length": "gait.step_len_m", "--single-support": "gait.t_ss_s",
+           "--double-support": "gait.t_ds_s", "--base-height": "gait.base_z_m",
+           "--base-omega-x": "walk_ctrl.base_omega_rad_s.x", "--base-zeta": "walk_ctrl.base_zeta",
+           "--dcm-gain": "dcm.gain", "--step-gain": "step_adjust.step_gain_ahead",
+           "--comp-gain": "zmp_comp.k_gain", "--comp-brake": "zmp_comp.brake_m_s2", "--comp-hold": "zmp_comp.hold_s",
+           "--hold-at": "fw_app.hold_at_s", "--foot-heel": "fw_app.foot.heel_m",
+           "--foot-toe": "fw_app.foot.toe_m", "--foot-boundary": "fw_app.foot.boundary_m"}
+
+
+def test_a_named_option_takes_its_rows_range(built):
+    listed = _node_params()
+    for option, name in ALIASES.items():
         r = subprocess.run([str(BUILD / "biped-fw"), option, "x"], capture_output=True, text=True)
-        m = re.search(re.escape(option) + r" needs (?:an integer )?([-\d.]+)\.\.([-\d.]+)", r.stderr)
+        m = re.search(re.escape(f"{option} ({name}) needs ") + r"(?:an integer )?([-\d.e]+)\.\.([-\d.e]+)", r.stderr)
         assert r.returncode == 2 and m, f"{option}: {r.stderr!r}"
-        lo, hi = float(m.group(1)), float(m.group(2))
-        row_lo, row_hi = tables[module][field][0][1]
-        assert row_lo <= lo <= hi <= row_hi, f"{option} takes {lo}..{hi}, its row {module}.{field} {row_lo}..{row_hi}"
+        assert (float(m.group(1)), float(m.group(2))) == pytest.approx((listed[name]["min"], listed[name]["max"]))
 
 
 def test_the_nodes_settings_lie_in_their_rows(built):

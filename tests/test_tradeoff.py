@@ -186,7 +186,7 @@ def test_missing_binary_exit_3(tmp_path, capsys):
 def test_the_paper_foot_judges_by_its_own_band_and_toe():
     band, toe = tradeoff.limits("paper")
     assert (band, toe) == (0.07, 0.095)
-    assert tradeoff.limits("centred") == (tradeoff.BAND_M, tradeoff.TOE_M)
+    assert tradeoff.limits("centred") == (0.035, 0.045)
     runs = {n: dict(r) for n, r in PAPER.items()}
     # The centred picture's 15 N maxima sit in the paper foot's band: (ii) fails there.
     assert tradeoff.judge(runs)["outcomes"]["ii"] and not tradeoff.judge(runs, "paper")["outcomes"]["ii"]

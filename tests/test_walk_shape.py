@@ -39,7 +39,7 @@ def test_the_gait_section_shapes_the_walk(tmp_path, built):
 
 
 @pytest.mark.parametrize("text,needle", [
-    ("format = 1\n[gait]\nbase_height_m = 0.7\n", "'gait.base_height_m' = 0.7 is outside [0.45, 0.62]"),
+    ("format = 1\n[gait]\nbase_height_m = 0.75\n", "'gait.base_height_m' = 0.75 is outside [0.4, 0.7]"),
     ("format = 1\n[gait]\nstep_length_m = -0.1\n", "'gait.step_length_m' = -0.1 is outside"),
     ("format = 1\n[gait]\nsingle_support_s = 0.1\n", "'gait.single_support_s' = 0.1 is outside"),
     ("format = 1\n[gait]\ndouble_support_s = 1.0\n", "'gait.double_support_s' = 1.0 is outside"),
@@ -55,7 +55,7 @@ def test_bad_gait_keys_exit_2_with_one_line(tmp_path, built, text, needle):
 @pytest.mark.parametrize("args,needle", [
     (["--mode", "run"], "--mode must be one of stand, walk"),
     (["--steps", "2000"], "'--steps' = 2000 is outside [0, 1000]"),
-    (["--steps", "x"], "--steps needs an integer"),
+    (["--steps", "x"], "--steps (gait.n_steps) needs an integer"),
     (["--modulation", "maybe"], "--modulation"),
 ])
 def test_bad_controller_options_exit_2(tmp_path, built, args, needle):
@@ -64,8 +64,8 @@ def test_bad_controller_options_exit_2(tmp_path, built, args, needle):
 
 
 def test_the_binaries_refuse_a_gait_out_of_range(tmp_path, built):
-    r = run([built.INPROC_BIN, "--out", tmp_path, "--duration", "0.01", "--base-height", "0.7"])
-    assert r.returncode == 2 and "--base-height needs 0.45..0.62 m" in r.stderr
+    r = run([built.INPROC_BIN, "--out", tmp_path, "--duration", "0.01", "--base-height", "0.75"])
+    assert r.returncode == 2 and "--base-height (gait.base_z_m) needs 0.4..0.7 m" in r.stderr
 
 
 def test_the_base_impedance_options_name_the_defaults_exactly(tmp_path, built):
@@ -80,4 +80,4 @@ def test_the_base_impedance_options_name_the_defaults_exactly(tmp_path, built):
         outs.append((out / "truth.csv").read_bytes())
     assert outs[0] == outs[1]
     r = run([built.INPROC_BIN, "--out", tmp_path, "--duration", "0.01", "--base-omega-x", "30"])
-    assert r.returncode == 2 and "--base-omega-x needs 0.5..20 rad/s" in r.stderr
+    assert r.returncode == 2 and "--base-omega-x (walk_ctrl.base_omega_rad_s.x) needs 0.5..20 rad/s" in r.stderr

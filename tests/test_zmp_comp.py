@@ -162,3 +162,17 @@ def test_the_planned_lift_stops_its_rise_before_the_cubic(lib):
         assert not (rising_ended and o["dzd"] > 1e-6)
         prev = o
     assert o["mode"] == zc.IDLE
+
+
+@pytest.mark.parametrize("q16", [False, True])
+def test_the_compensator_yields_outside_a_single_support_and_to_the_other_laws(lib, q16):
+    """zc_may_act, the rule the node asks each cycle: a single support of the
+    plan, its swing foot up, no step being moved, and no DCM law holding its
+    capture point inside the sole."""
+    assert zc.may_act(q16=q16)
+    assert not zc.may_act(planned_single=False, q16=q16)
+    assert not zc.may_act(swing_down=True, q16=q16)
+    assert not zc.may_act(stepping=True, q16=q16)
+    assert not zc.may_act(balance_dcm=True, q16=q16)
+    assert zc.may_act(balance_dcm=True, dcm_beyond=True, q16=q16)
+    assert not zc.may_act(balance_dcm=True, dcm_beyond=True, stepping=True, q16=q16)

@@ -159,7 +159,7 @@ static int bridge(int board_fd, can_link_t *can, slink_decoder_t *dec, counts_t 
                  * it: the board's side went away all the same. */
                 return errno == ECONNRESET ? 0 : -1;
             }
-            fw_frame_t f;
+            bus_frame_t f;
             for (ssize_t i = 0; i < n; ++i) {
                 if (slink_decode_byte(dec, buf[i], &f)) {
                     if (can_link_send(can, &f) != 0) {
@@ -170,7 +170,7 @@ static int bridge(int board_fd, can_link_t *can, slink_decoder_t *dec, counts_t 
             }
         }
         if (fds[1].revents & POLLIN) {
-            fw_frame_t f;
+            bus_frame_t f;
             const int r = can_link_recv(can, &f, can_link_now_ns());
             if (r < 0) {
                 return -1;

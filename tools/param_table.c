@@ -130,7 +130,7 @@ static void tables_of_the_node(void)
     fw_config_t p;
     fw_config_default(&p);
     header("fw_app", "fw_config_t", "firmware/app/fw_app.h");
-    FW_CONFIG_TABLE(ROW_R, ROW_U)
+    FW_CONFIG_TABLE(ROW_R, ROW_U, ROW_I)
     printf("\n## The node's settings of the core (`FW_CORE_SETTINGS`, firmware/app/fw_app.h)\n\n"
            "Where the node departs from a module's default above; each lies in its row's range.\n\n"
            "| parameter | value | unit | why |\n|---|---|---|---|\n");

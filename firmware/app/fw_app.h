@@ -16,7 +16,7 @@
 
 #include "cmac.h"
 #include "estimator.h"
-#include "fw_frame.h"
+#include "bus_frame.h"
 #include "gait.h"
 #include "stand_ctrl.h"
 #include "step_adjust.h"
@@ -31,7 +31,7 @@ extern "C" {
 typedef enum {
     FW_STATE_STANDBY = 0,   /* zero torque, waiting for a start */
     FW_STATE_STAND = 1,     /* posture control */
-    FW_STATE_SAFE = 2,      /* latched: damping-only torques, see fw_app.c */
+    FW_STATE_SAFE = 2,      /* latched: damping-only torques, see fw_cycle.c */
     FW_STATE_WALK = 3       /* the paper's walking controller (walk_ctrl) */
 } fw_state_t;
 
@@ -50,6 +50,8 @@ typedef enum {
 #define FW_CMD_MAC_OFFSET 11u
 #define FW_CMD_MAC_LEN 4u
 #define FW_CMD_AUTH_LEN 10u          /* bytes 1..10, which the MAC covers after the 2-byte ID */
+#define FW_PARAM_SET_MAC_OFFSET 12u  /* PARAM_SET: the MAC covers bytes 1..11 */
+#define FW_AUTH_MAX_LEN 11u          /* the longest of the two */
 #define FW_FRESH_PAST_CYCLES 1000u   /* a command may reach the node this late: a busy harness */
 #define FW_FRESH_AHEAD_CYCLES 100u   /* stamps ahead of the cycle: several commands in one cycle */
 
@@ -74,12 +76,13 @@ typedef struct {
 } fw_counters_t;
 
 /* The node's own settings: field, default, unit, range, reason (R: a real,
- * U: a count of cycles). fw_config_default sets them, fw_app_init holds
- * them to the ranges, param-table prints them. */
-#define FW_CONFIG_TABLE(R, U)                                                                                    \
+ * U: a count of cycles, I: an int). fw_config_default sets them, fw_app_init
+ * holds them to the ranges, param-table prints them. */
+#define FW_CONFIG_TABLE(R, U, I)                                                                                 \
     U(watchdog_cycles, 10u, "cycles", 1u, 1000u, "rides over a late frame; SAFE before the robot has moved far")  \
     R(safe_kd_nms_per_rad, 5.0f, "N.m.s/rad", 0.0f, 50.0f, "SAFE's damping of the joints still reporting")      \
-    R(zmp_band_m, 0.07f, "m", 0.0f, 0.5f, "the paper's safety band around the supporting ankle")                 \
+    I(autostart, 1, "", 0, 1, "out of STANDBY at cycle 0 by itself; 0: it waits for FW_CMD (--no-autostart)")    \
+    I(walk_at_start, 0, "", 0, 1, "what it starts: 0 the posture controller, 1 the walk (--mode stand|walk)")    \
     R(hold_at_s, -1.0f, "s", -1.0f, 1e5f, "test mode: the gait reference frozen at this gait time; < 0: off")    \
     U(walk_settle_cycles, 300u, "cycles", 0u, 60000u, "standing first: the pads loaded before the walk's torques") \
     R(foot.heel_m, 0.05f, "m", FW_FOOT_HEEL_MIN_M, FW_FOOT_HEEL_MAX_M, "the sole behind the ankle (the centred foot)") \
@@ -117,11 +120,10 @@ typedef struct {
 
 typedef struct {
     uint32_t watchdog_cycles;   /* consecutive missed cycles that trip SAFE */
-    int autostart;              /* enter start_state at cycle 0 without FW_CMD */
-    fw_state_t start_state;     /* FW_STATE_STAND or FW_STATE_WALK */
+    int autostart;              /* out of STANDBY at cycle 0 without FW_CMD */
+    int walk_at_start;          /* 1: into WALK once settled; 0: STAND */
     real_t dt_s;                /* control period (the SYNC period) */
     real_t safe_kd_nms_per_rad; /* SAFE law: tau = -kd * qd on fresh joints */
-    real_t zmp_band_m;          /* the ZMP safety band around the supporting ankle */
     real_t hold_at_s;           /* at rest there, rates zero: e.g. balancing on one foot */
     /* The robot starts on unloaded pads and sinks into them; the walking
      * controller's torques need loaded feet to react against. */
@@ -137,6 +139,22 @@ typedef struct {
     zc_params_t comp;           /* the ZMP compensator; switched and tuned at run time by FW_CMD */
 } fw_config_t;
 
+/* The parameters over the bus (docs/node.md, "Parameters on the bus"). */
+typedef struct {
+    uint16_t got;               /* PARAM_GET answered */
+    uint16_t set;               /* PARAM_SET taken */
+    uint16_t refused;           /* PARAM_SET refused (its PARAM_VALUE says why) */
+} fw_param_counters_t;
+
+/* The answer goes out at the end of the cycle after its request's: a
+ * cycle carries one sporadic frame at most (docs/protocol.md, bus budget). */
+typedef struct {
+    uint8_t pending;            /* a PARAM_VALUE to send (the latest request's) */
+    uint8_t status;             /* BIPED_PARAM_VALUE_PV_STATUS_* */
+    uint16_t index;
+    uint32_t cycle;             /* of the request */
+} fw_param_reply_t;
+
 typedef struct {
     uint8_t fresh;              /* feedback of the current cycle accepted */
     uint8_t has_last;
@@ -145,7 +163,8 @@ typedef struct {
 } fw_dev_slot_t;
 
 typedef struct {
-    fw_config_t cfg;
+    fw_config_t cfg;               /* what the node was started with: never written after fw_app_init */
+    fw_config_t params;            /* the parameters in force: cfg, then FW_CMD, PARAM_SET, the walk's start */
     uint32_t cycle;
     fw_state_t state;
     uint16_t faults;
@@ -154,8 +173,11 @@ typedef struct {
     uint32_t last_complete_cycle;  /* last cycle with every device fresh */
     uint8_t cmd_has_last;
     uint8_t cmd_last_counter;
-    uint8_t cmd_key_set;           /* without a key, no FW_CMD is taken */
-    uint32_t cmd_last_freshness;   /* of the last accepted FW_CMD */
+    uint8_t cmd_key_set;           /* without a key, no FW_CMD or PARAM_SET is taken */
+    uint8_t auth_has_last;
+    uint32_t auth_last_freshness;  /* of the last accepted FW_CMD or PARAM_SET */
+    fw_param_counters_t param_counters;
+    fw_param_reply_t param_reply;  /* the PARAM_VALUE this cycle's end sends */
     cmac_key_t cmd_key;            /* never reported anywhere */
     stand_input_t sensors;         /* latest accepted values */
     real_t imu_ax_m_s2, imu_az_m_s2;
@@ -184,21 +206,26 @@ void fw_config_default(fw_config_t *cfg);
 /* cfg->foot into every module that models it: the robot model's copies,
  * the ZMP sensing's sole and the compensator's boundary. */
 void fw_config_apply_foot(fw_config_t *cfg);
+/* The foot as a whole: a sole that carries the robot (heel + toe within
+ * FW_FOOT_LEN_*), its boundary FW_FOOT_BOUNDARY_INSET_M inside the toe. */
+enum { FW_FOOT_OK = 0, FW_FOOT_BAD_LENGTH = 1, FW_FOOT_BAD_BOUNDARY = 2 };
+int fw_foot_rule(const fw_foot_t *f);
 void fw_app_init(fw_app_t *app, const fw_config_t *cfg);
 /* Provisions FW_CMD's AES-128 key (the ports read it from --key FILE). */
 void fw_app_set_key(fw_app_t *app, const uint8_t key[FW_KEY_LEN]);
-void fw_app_begin_cycle(fw_app_t *app, fw_frame_t *sync_out);
-void fw_app_rx(fw_app_t *app, const fw_frame_t *frame);
+void fw_app_begin_cycle(fw_app_t *app, bus_frame_t *sync_out);
+void fw_app_rx(fw_app_t *app, const bus_frame_t *frame);
 int fw_app_feedback_complete(const fw_app_t *app);
 /* In SAFE, the cycles every device has been silent for (the least of their
  * missed runs), else 0. A lockstep port exits FW_EXIT_DEVICES_LOST at twice the
  * watchdog's cycles: SAFE has latched, and nobody is left on the bus to answer. */
 uint32_t fw_app_silent_cycles(const fw_app_t *app);
 #define FW_EXIT_DEVICES_LOST 5
-/* Frames fw_app_end_cycle writes: LEG_CMD_L, LEG_CMD_R, FW_STATUS. */
-#define FW_APP_MAX_TX 3u
+/* Frames fw_app_end_cycle writes: LEG_CMD_L, LEG_CMD_R, FW_STATUS, and a
+ * PARAM_VALUE in the cycle after a PARAM_GET or PARAM_SET. */
+#define FW_APP_MAX_TX 4u
 /* Returns the number of frames written to out (0 if max_frames is too small). */
-size_t fw_app_end_cycle(fw_app_t *app, fw_frame_t *out, size_t max_frames);
+size_t fw_app_end_cycle(fw_app_t *app, bus_frame_t *out, size_t max_frames);
 /* The counters and state as JSON object members (no braces), for the
  * host ports' --stats file. Returns what snprintf returns. */
 int fw_app_format_stats(const fw_app_t *app, char *buf, size_t len);

@@ -1,46 +1,9 @@
 #include "fw_options.h"
 
+#include "fw_params.h"
+
 #include <stdint.h>
 #include <string.h>
-
-const char fw_options_help[] =
-    "  --mode stand|walk     what the controller starts (default stand: the posture controller;\n"
-    "                        walk: the paper's walking controller, GCIPM gait)\n"
-    "  --modulation on|off   impedance modulation at touchdown (default on; off: the ablation)\n"
-    "  --comp on|off         the on-line ZMP compensator at start (default on; FW_CMD switches it)\n"
-    "  --steps N             steps of the walk, 0..1000 (default 12; 0: stand under the walking\n"
-    "                        controller's base impedance)\n"
-    "  --hold-at S           freeze the gait reference at gait time S (e.g. 0.975: mid first\n"
-    "                        single support, balancing on the left foot)\n"
-    "  --touchdown-depth M   how far below the pad surface the swing path sets a foot down,\n"
-    "                        0..0.009 m (default 0.002; deeper lands harder)\n"
-    "  --step-length M       the walk's step, 0..0.3 m (default 0.12)\n"
-    "  --single-support S    each single support, 0.2..1 s (default 0.55)\n"
-    "  --double-support S    each double support between steps, 0.02..0.5 s (default 0.10)\n"
-    "  --base-height M       the base's height while walking, 0.45..0.62 m (default 0.58; the legs\n"
-    "                        reach 0.65 m straight)\n"
-    "  --base-omega-x W      the base impedance's natural frequency in x, 0.5..20 rad/s (default 8:\n"
-    "                        K0 = M0 W^2), fixed for the walk as in the paper\n"
-    "  --base-zeta Z         the base impedance's damping ratio, every axis, 0.1..5 (default 1)\n"
-    "  --balance paper|dcm   how the base's x acceleration is chosen (default paper: the base\n"
-    "                        impedance above; dcm: the capture point's CoP law, beyond the paper)\n"
-    "  --dcm-gain K          the DCM law's CoP per DCM error, 1..10 (default 5)\n"
-    "  --stepping on|off     capture-point stepping: each landing re-planned from the measured DCM\n"
-    "                        (default off: the paper's fixed footholds; beyond the paper)\n"
-    "  --step-gain G         with --stepping: a step ahead moves G times the predicted DCM error,\n"
-    "                        0.5..2 (default 1: onto the predicted capture point)\n"
-    "  --step-timing on|off  with --stepping: a swing lands sooner where the legs cannot reach the\n"
-    "                        capture point at its planned landing (default on)\n"
-    "  --comp-lift paper|planned  the compensator's lift: paper (default), Eq. 13 as written;\n"
-    "                        planned keeps it while the ZMP is outside and brakes in the return\n"
-    "  --comp-gain K         K_gain of Eq. 13, 0..600 (default 3; FW_CMD sets it at run time)\n"
-    "  --comp-brake A        planned: the return's braking, 0.1..20 m/s2 (default 6)\n"
-    "  --comp-hold S         planned: the lift kept within its stroke for S more, 0.02..1 s (default 0.15)\n"
-    "  --foot-heel M         the sole behind the ankle, 0..0.1 m (default 0.05: the centred foot)\n"
-    "  --foot-toe M          the sole ahead of the ankle, 0.03..0.2 m (default 0.05); heel + toe\n"
-    "                        0.06..0.25 m, the least sole that balances the robot\n"
-    "  --foot-boundary M     x_zmp,b, the ZMP band's front edge ahead of the ankle, 0.005 m up to\n"
-    "                        1 cm inside the toe (default 0.035; the band's width behind it)\n";
 
 /* Without strtod, whose double arithmetic a Cortex-M4F does in software: up to
  * nine significant digits times one power of ten (exact in float to 10^10), so the
@@ -130,169 +93,222 @@ static void bad_value(char *err, size_t err_len, const char *name, const char *n
     compose(err, err_len, pieces, sizeof(pieces) / sizeof(pieces[0]));
 }
 
-static int on_off(const char *text, int *out)
+/* The named options: each sets one table row (its range, its unit and its
+ * integer check are the row's), by a number or by one of its choices,
+ * which stand for 0, 1, ... in order. */
+typedef struct {
+    const char *option;
+    const char *param;
+    const char *choices;        /* "off|on": the value's names; NULL: a number */
+} fw_alias_t;
+
+static const fw_alias_t k_aliases[] = {
+    { "--mode", "fw_app.walk_at_start", "stand|walk" },
+    { "--comp", "zmp_comp.enabled", "off|on" },
+    { "--modulation", "walk_ctrl.modulation", "off|on" },
+    { "--balance", "walk_ctrl.balance", "paper|dcm" },
+    { "--stepping", "step_adjust.enabled", "off|on" },
+    { "--step-timing", "step_adjust.timing", "off|on" },
+    { "--comp-lift", "zmp_comp.lift", "paper|planned" },
+    { "--steps", "gait.n_steps", NULL },
+    { "--hold-at", "fw_app.hold_at_s", NULL },
+    { "--touchdown-depth", "gait.touchdown_depth_m", NULL },
+    { "--step-length", "gait.step_len_m", NULL },
+    { "--single-support", "gait.t_ss_s", NULL },
+    { "--double-support", "gait.t_ds_s", NULL },
+    { "--base-height", "gait.base_z_m", NULL },
+    { "--base-omega-x", "walk_ctrl.base_omega_rad_s.x", NULL },
+    { "--base-zeta", "walk_ctrl.base_zeta", NULL },
+    { "--dcm-gain", "dcm.gain", NULL },
+    { "--step-gain", "step_adjust.step_gain_ahead", NULL },
+    { "--comp-gain", "zmp_comp.k_gain", NULL },
+    { "--comp-brake", "zmp_comp.brake_m_s2", NULL },
+    { "--comp-hold", "zmp_comp.hold_s", NULL },
+    { "--foot-heel", "fw_app.foot.heel_m", NULL },
+    { "--foot-toe", "fw_app.foot.toe_m", NULL },
+    { "--foot-boundary", "fw_app.foot.boundary_m", NULL },
+};
+
+#define N_ALIASES (sizeof(k_aliases) / sizeof(k_aliases[0]))
+
+/* The index of value among "a|b|c", or -1. */
+static int choice_index(const char *choices, const char *value)
 {
-    if (strcmp(text, "on") == 0) {
-        *out = 1;
-        return 1;
+    int index = 0;
+    const char *c = choices;
+    while (value) {
+        size_t n = 0;
+        while (c[n] && c[n] != '|') {
+            ++n;
+        }
+        if (strncmp(c, value, n) == 0 && value[n] == '\0') {
+            return index;
+        }
+        if (!c[n]) {
+            return -1;
+        }
+        c += n + 1;
+        ++index;
     }
-    if (strcmp(text, "off") == 0) {
-        *out = 0;
-        return 1;
-    }
-    return 0;
+    return -1;
 }
 
-/* Each apply_* returns 1 applied, -1 refused (err says why), 0 not its
- * option. */
-
-/* 0 or 1: which of the two names value is; -1: neither (or no value). */
-static int which_of(const char *value, const char *first, const char *second)
+/* The name of choice `index` of "a|b|c" into buf. */
+static void choice_name(const char *choices, int index, char *buf, size_t len)
 {
-    if (value && strcmp(value, first) == 0) {
-        return 0;
+    const char *c = choices;
+    for (; index > 0 && *c; ++c) {
+        index -= *c == '|';
     }
-    return (value && strcmp(value, second) == 0) ? 1 : -1;
+    size_t n = 0;
+    for (; c[n] && c[n] != '|' && n + 1 < len; ++n) {
+        buf[n] = c[n];
+    }
+    buf[n] = '\0';
 }
 
-/* The options that name one of two values. */
-static int apply_choice(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
+/* "NAME needs ..., got 'VALUE'" for a row set to what it cannot take;
+ * by a named option, "OPTION (NAME) needs ...". */
+static void refuse(const fw_param_t *p, int why, const char *option, const char *value, char *err, size_t err_len)
 {
-    const char *needs;
-    int w;
-    if (strcmp(name, "--mode") == 0) {
-        needs = "stand or walk";
-        if ((w = which_of(value, "stand", "walk")) >= 0) {
-            cfg->start_state = w ? FW_STATE_WALK : FW_STATE_STAND;
-        }
-    } else if (strcmp(name, "--balance") == 0) {
-        needs = "paper or dcm";
-        if ((w = which_of(value, "paper", "dcm")) >= 0) {
-            cfg->walk.balance = w ? WALK_BALANCE_DCM : WALK_BALANCE_PAPER;
-        }
-    } else if (strcmp(name, "--comp-lift") == 0) {
-        needs = "paper or planned";
-        if ((w = which_of(value, "paper", "planned")) >= 0) {
-            cfg->comp.lift = w ? ZC_LIFT_PLANNED : ZC_LIFT_PAPER;
-        }
-    } else {
-        return 0;
-    }
-    if (w < 0) {
-        bad_value(err, err_len, name, needs, value);
+    char name[FW_PARAM_NAME_MAX], range[64];
+    fw_param_name(p, name, sizeof(name));
+    fw_param_range(p, range, sizeof(range));
+    const int derived = why == FW_PARAM_DERIVED;
+    const char *const pieces[] = { option ? option : "", option ? " (" : "", name, option ? ")" : "",
+                                   derived ? " is derived (the node or the robot model sets it), not set by name"
+                                           : " needs ",
+                                   derived ? "" : range, ", got '", value ? value : "", "'" };
+    compose(err, err_len, pieces, sizeof(pieces) / sizeof(pieces[0]));
+}
+
+/* text as p's value: 2 (the option and its value taken), or -1. */
+static int set_row(fw_config_t *cfg, const fw_param_t *p, const char *option, const char *text, char *err,
+                   size_t err_len)
+{
+    real_t v = R(0.0f);
+    const int parsed = text != NULL && parse_decimal(text, &v);
+    const int r = parsed ? fw_param_set(cfg, p, v) : FW_PARAM_RANGE;
+    if (r != FW_PARAM_OK) {
+        refuse(p, r, option, text, err, err_len);
         return -1;
     }
-    return 1;
+    return 2;
 }
 
-/* The switches: on or off, and where the value goes. */
-static int apply_switch(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
+static int apply_alias(fw_config_t *cfg, const fw_alias_t *a, const char *value, char *err, size_t err_len)
 {
-    int *const switches[] = { &cfg->comp.enabled, &cfg->walk.modulation, &cfg->step_adjust.enabled,
-                              &cfg->step_adjust.timing };
-    static const char *const k_switches[] = { "--comp", "--modulation", "--stepping", "--step-timing" };
-    for (size_t i = 0; i < sizeof(k_switches) / sizeof(k_switches[0]); ++i) {
-        if (strcmp(name, k_switches[i]) != 0) {
-            continue;
-        }
-        int b;
-        if (!value || !on_off(value, &b)) {
-            bad_value(err, err_len, name, "on or off", value);
-            return -1;
-        }
-        *switches[i] = b;
-        return 1;
+    fw_param_t row;
+    const fw_param_t *p = &row;
+    (void)fw_param_find(a->param, &row);   /* every alias names a row (tests/test_params.py) */
+    if (!a->choices) {
+        return set_row(cfg, p, a->option, value, err, err_len);
     }
-    return 0;
+    const int w = choice_index(a->choices, value);
+    if (w < 0) {
+        char needs[40];
+        size_t n = 0;
+        for (const char *c = a->choices; *c && n + 5 < sizeof(needs); ++c) {
+            if (*c == '|') {
+                memcpy(&needs[n], " or ", 4);
+                n += 4;
+            } else {
+                needs[n++] = *c;
+            }
+        }
+        needs[n] = '\0';
+        bad_value(err, err_len, a->option, needs, value);
+        return -1;
+    }
+    (void)fw_param_set(cfg, p, (real_t)w);
+    return 2;
 }
 
-/* The numeric options: a range, a message, and where the value goes. */
-enum {
-    OPT_STEPS, OPT_HOLD_AT, OPT_TOUCHDOWN_DEPTH, OPT_STEP_LENGTH, OPT_SINGLE_SUPPORT, OPT_DOUBLE_SUPPORT,
-    OPT_BASE_HEIGHT, OPT_BASE_OMEGA_X, OPT_BASE_ZETA, OPT_DCM_GAIN, OPT_STEP_GAIN, OPT_FOOT_HEEL, OPT_FOOT_TOE,
-    OPT_FOOT_BOUNDARY, OPT_COMP_GAIN, OPT_COMP_BRAKE, OPT_COMP_HOLD, OPT_NUMBERS
-};
-
-static const struct {
-    const char *name;
-    real_t lo, hi;
-    int integer;
-    const char *needs;
-} k_numbers[OPT_NUMBERS] = {
-    [OPT_STEPS] = { "--steps", R(0.0f), R(1000.0f), 1, "an integer 0..1000" },
-    [OPT_HOLD_AT] = { "--hold-at", R(0.0f), R(1.0e5f), 0, "seconds >= 0" },
-    [OPT_TOUCHDOWN_DEPTH] = { "--touchdown-depth", R(0.0f), R(0.009f), 0, "0..0.009 m" },
-    /* The gait planner's own ranges (gait.h), the base height narrowed to
-     * what the legs reach with the knee bent. */
-    [OPT_STEP_LENGTH] = { "--step-length", R(0.0f), R(0.3f), 0, "0..0.3 m" },
-    [OPT_SINGLE_SUPPORT] = { "--single-support", R(0.2f), R(1.0f), 0, "0.2..1 s" },
-    [OPT_DOUBLE_SUPPORT] = { "--double-support", R(0.02f), R(0.5f), 0, "0.02..0.5 s" },
-    [OPT_BASE_HEIGHT] = { "--base-height", R(0.45f), R(0.62f), 0, "0.45..0.62 m" },
-    [OPT_BASE_OMEGA_X] = { "--base-omega-x", R(0.5f), R(20.0f), 0, "0.5..20 rad/s" },
-    [OPT_BASE_ZETA] = { "--base-zeta", R(0.1f), R(5.0f), 0, "0.1..5" },
-    [OPT_DCM_GAIN] = { "--dcm-gain", R(1.0f), R(10.0f), 0, "1..10" },
-    [OPT_STEP_GAIN] = { "--step-gain", R(0.5f), R(2.0f), 0, "0.5..2" },
-    [OPT_FOOT_HEEL] = { "--foot-heel", FW_FOOT_HEEL_MIN_M, FW_FOOT_HEEL_MAX_M, 0, "0..0.1 m" },
-    [OPT_FOOT_TOE] = { "--foot-toe", FW_FOOT_TOE_MIN_M, FW_FOOT_TOE_MAX_M, 0, "0.03..0.2 m" },
-    [OPT_FOOT_BOUNDARY] = { "--foot-boundary", FW_FOOT_BOUNDARY_MIN_M, FW_FOOT_TOE_MAX_M, 0, "0.005..0.2 m" },
-    [OPT_COMP_GAIN] = { "--comp-gain", R(0.0f), R(600.0f), 0, "0..600" },
-    [OPT_COMP_BRAKE] = { "--comp-brake", R(0.1f), R(20.0f), 0, "0.1..20 m/s2" },
-    [OPT_COMP_HOLD] = { "--comp-hold", R(0.02f), R(1.0f), 0, "0.02..1 s" },
-};
-
-static void set_number(fw_config_t *cfg, int which, real_t v)
+/* --set NAME=VALUE. */
+static int apply_set(fw_config_t *cfg, const char *value, char *err, size_t err_len)
 {
-    switch (which) {
-    case OPT_STEPS: cfg->gait.n_steps = (int)v; break;
-    case OPT_HOLD_AT: cfg->hold_at_s = v; break;
-    case OPT_TOUCHDOWN_DEPTH: cfg->gait.touchdown_depth_m = v; break;
-    case OPT_STEP_LENGTH: cfg->gait.step_len_m = v; break;
-    case OPT_SINGLE_SUPPORT: cfg->gait.t_ss_s = v; break;
-    case OPT_DOUBLE_SUPPORT: cfg->gait.t_ds_s = v; break;
-    case OPT_BASE_HEIGHT: cfg->gait.base_z_m = v; break;
-    case OPT_BASE_OMEGA_X:
-        cfg->walk.base_omega_rad_s[WALK_AX_X] = v;
-        cfg->walk.base_stiffness[WALK_AX_X] = cfg->walk.base_mass[WALK_AX_X] * v * v;
-        break;
-    case OPT_BASE_ZETA: cfg->walk.base_zeta = v; break;
-    case OPT_DCM_GAIN: cfg->walk.dcm.gain = v; break;
-    case OPT_FOOT_HEEL: cfg->foot.heel_m = v; break;
-    case OPT_FOOT_TOE: cfg->foot.toe_m = v; break;
-    case OPT_FOOT_BOUNDARY: cfg->foot.boundary_m = v; break;
-    case OPT_COMP_GAIN: cfg->comp.k_gain = qr_from_real(v); break;
-    case OPT_COMP_BRAKE: cfg->comp.brake_m_s2 = qr_from_real(v); break;
-    case OPT_COMP_HOLD: cfg->comp.hold_s = qr_from_real(v); break;
-    default: cfg->step_adjust.step_gain_ahead = v; break;
+    const char *eq = value ? strchr(value, '=') : NULL;
+    char name[FW_PARAM_NAME_MAX];
+    const size_t n = eq ? (size_t)(eq - value) : 0u;
+    if (!eq || n == 0u || n >= sizeof(name)) {
+        bad_value(err, err_len, "--set", "NAME=VALUE", value);
+        return -1;
     }
-}
-
-static int apply_number(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
-{
-    for (int i = 0; i < OPT_NUMBERS; ++i) {
-        if (strcmp(name, k_numbers[i].name) != 0) {
-            continue;
-        }
-        real_t v;
-        if (!fw_options_number(value, k_numbers[i].lo, k_numbers[i].hi, &v) ||
-            (k_numbers[i].integer && v != (real_t)(int)v)) {
-            bad_value(err, err_len, name, k_numbers[i].needs, value);
-            return -1;
-        }
-        set_number(cfg, i, v);
-        return 1;
+    memcpy(name, value, n);
+    name[n] = '\0';
+    fw_param_t p;
+    if (!fw_param_find(name, &p)) {
+        const char *const pieces[] = { "--set: no parameter '", name, "' (--list-params lists them)" };
+        compose(err, err_len, pieces, sizeof(pieces) / sizeof(pieces[0]));
+        return -1;
     }
-    return 0;
+    return set_row(cfg, &p, NULL, eq + 1, err, err_len);
 }
 
 int fw_options_apply(fw_config_t *cfg, const char *name, const char *value, char *err, size_t err_len)
 {
-    int r = apply_choice(cfg, name, value, err, err_len);
-    if (r == 0) {
-        r = apply_switch(cfg, name, value, err, err_len);
+    if (strcmp(name, "--set") == 0) {
+        return apply_set(cfg, value, err, err_len);
     }
-    return r != 0 ? r : apply_number(cfg, name, value, err, err_len);
+    if (strcmp(name, "--no-autostart") == 0) {
+        cfg->autostart = 0;
+        return 1;
+    }
+    for (size_t i = 0; i < N_ALIASES; ++i) {
+        if (strcmp(name, k_aliases[i].option) == 0) {
+            return apply_alias(cfg, &k_aliases[i], value, err, err_len);
+        }
+    }
+    return 0;
 }
 
+/* One help line: the option, padded to the description's column. */
+static void help_line(fw_put_fn put, void *ctx, const char *left, const char *const *right, size_t n)
+{
+    char line[160];
+    size_t at = 0;
+    for (const char *c = left; *c && at < 80; ++c) {
+        line[at++] = *c;
+    }
+    do {
+        line[at++] = ' ';
+    } while (at < 24);
+    for (size_t i = 0; i < n; ++i) {
+        for (const char *c = right[i]; *c && at + 2 < sizeof(line); ++c) {
+            line[at++] = *c;
+        }
+    }
+    line[at++] = '\n';
+    line[at] = '\0';
+    put(ctx, line);
+}
+
+void fw_options_write_help(const fw_config_t *defaults, fw_put_fn put, void *ctx)
+{
+    static const char *const set_text[] = { "any parameter by name (repeatable; --list-params: every name,",
+                                            "unit, range and default). These set one each:" };
+    help_line(put, ctx, "  --set NAME=VALUE", set_text, 1);
+    help_line(put, ctx, "", &set_text[1], 1);
+    for (size_t i = 0; i < N_ALIASES; ++i) {
+        const fw_alias_t *a = &k_aliases[i];
+        fw_param_t row;
+        const fw_param_t *p = &row;
+        (void)fw_param_find(a->param, &row);
+        char left[48], range[64], def[16];
+        const char *const head[] = { "  ", a->option, " ", a->choices ? a->choices : (fw_param_integer(p) ? "N" : "X") };
+        compose(left, sizeof(left), head, 4);
+        fw_param_range(p, range, sizeof(range));
+        fw_format_real(fw_param_get(defaults, p), def, sizeof(def));
+        if (a->choices) {
+            choice_name(a->choices, (int)fw_param_get(defaults, p), def, sizeof(def));
+        }
+        const char *const right[] = { a->param, a->choices ? "" : ": ", a->choices ? "" : range, " (default ", def,
+                                      ")" };
+        help_line(put, ctx, left, right, 6);
+    }
+    static const char *const no_auto[] = { "fw_app.autostart=0: stay in STANDBY until FW_CMD says STAND" };
+    help_line(put, ctx, "  --no-autostart", no_auto, 1);
+}
 /* The number as the options print it: up to three decimals (no printf). */
 static void format_m(real_t v, char *out)
 {
@@ -308,14 +324,14 @@ static void format_m(real_t v, char *out)
 int fw_options_finish(fw_config_t *cfg, char *err, size_t err_len)
 {
     const fw_foot_t *f = &cfg->foot;
-    const real_t len = f->heel_m + f->toe_m;
-    if (len < FW_FOOT_LEN_MIN_M || len > FW_FOOT_LEN_MAX_M) {
+    const int rule = fw_foot_rule(f);
+    if (rule == FW_FOOT_BAD_LENGTH) {
         static const char *const pieces[] = { "--foot-heel + --foot-toe needs a sole of 0.06..0.25 m to carry "
                                               "the robot" };
         compose(err, err_len, pieces, 1);
         return -1;
     }
-    if (f->boundary_m > f->toe_m - FW_FOOT_BOUNDARY_INSET_M) {
+    if (rule == FW_FOOT_BAD_BOUNDARY) {
         char hi[8];
         format_m(f->toe_m - FW_FOOT_BOUNDARY_INSET_M, hi);
         const char *const pieces[] = { "--foot-boundary needs 0.005..", hi, " m: on the sole, 1 cm inside its toe" };
@@ -324,6 +340,13 @@ int fw_options_finish(fw_config_t *cfg, char *err, size_t err_len)
     }
     fw_config_apply_foot(cfg);
     return 0;
+}
+
+void fw_options_defaults(fw_config_t *cfg)
+{
+    char err[8];
+    fw_config_default(cfg);
+    (void)fw_options_finish(cfg, err, sizeof(err));   /* the default foot holds */
 }
 
 static int hex_digit(char c)
@@ -355,4 +378,120 @@ int fw_options_key_hex(const char *text, size_t len, uint8_t key[FW_KEY_LEN])
         memset(key, 0, FW_KEY_LEN);
     }
     return ok;
+}
+
+const char fw_node_options_help[] =
+    "  --cycles N            run N control cycles, 1..16000000, then exit (default: until stopped)\n"
+    "  --duration S          run S seconds of control time, 0.001..16000, then exit\n"
+    "  --fb-timeout-ms N     lockstep: how long to wait for a cycle's feedback, 1..60000 (default 200)\n"
+    "  --boot-timeout-s S    how long to wait for the devices' first answer, 0.001..3600 (default 10)\n"
+    "  --key FILE            FW_CMD's AES-128 key, 32 hex digits, in a file of mode 0600\n"
+    "                        (biped-hil keygen FILE); without it no FW_CMD is taken\n"
+    "  --quiet               no progress\n"
+    "  --check               check the options and exit (0: they hold, 2: a message says why)\n"
+    "  --list-params         every parameter as JSON: name, unit, range, default, settable\n";
+
+/* Whole numbers within float's exact integers (2^24), as the MCU holds them. */
+static int count_in(const char *text, real_t lo, real_t hi, real_t *out)
+{
+    return fw_options_number(text, lo, hi, out) && *out == (real_t)(int32_t)*out;
+}
+
+/* The loop's options that take a value: 2 taken, 0 not one, -1 bad. */
+static int apply_loop_number(fw_loop_opts_t *o, const char *name, const char *value, char *err, size_t err_len)
+{
+    real_t v;
+    const char *needs;
+    if (strcmp(name, "--cycles") == 0) {
+        needs = "an integer 1..16000000";
+        if (count_in(value, R(1.0f), R(16000000.0f), &v)) {
+            o->cycles = (int32_t)v;
+            return 2;
+        }
+    } else if (strcmp(name, "--duration") == 0) {
+        needs = "seconds 0.001..16000";
+        if (fw_options_number(value, R(0.001f), R(16000.0f), &v)) {
+            o->cycles = (int32_t)(v * R(1000.0f) + R(0.5f));
+            return 2;
+        }
+    } else if (strcmp(name, "--fb-timeout-ms") == 0) {
+        needs = "an integer 1..60000";
+        if (count_in(value, R(1.0f), R(60000.0f), &v)) {
+            o->fb_timeout_ms = (uint32_t)v;
+            return 2;
+        }
+    } else if (strcmp(name, "--boot-timeout-s") == 0) {
+        needs = "seconds 0.001..3600";
+        if (fw_options_number(value, R(0.001f), R(3600.0f), &v)) {
+            o->boot_timeout_ms = (uint32_t)(v * R(1000.0f) + R(0.5f));
+            return 2;
+        }
+    } else {
+        return 0;
+    }
+    bad_value(err, err_len, name, needs, value);
+    return -1;
+}
+
+/* The node's flags and --key: 2 or 1 taken, 0 not one, -1 bad. */
+static int apply_node_flag(fw_node_options_t *o, const char *name, const char *value, char *err, size_t err_len)
+{
+    if (strcmp(name, "--key") == 0) {
+        if (!value) {
+            bad_value(err, err_len, name, "a key file", value);
+            return -1;
+        }
+        o->key_path = value;
+        return 2;
+    }
+    int *const flags[] = { &o->quiet, &o->check, &o->list_params };
+    static const char *const k_flags[] = { "--quiet", "--check", "--list-params" };
+    for (size_t i = 0; i < sizeof(k_flags) / sizeof(k_flags[0]); ++i) {
+        if (strcmp(name, k_flags[i]) == 0) {
+            *flags[i] = 1;
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* One option at argv[i]: the arguments it took, or -1. */
+static int apply_node_option(fw_node_options_t *o, const char *name, const char *value, fw_port_option_fn port_option,
+                             void *ctx, char *err, size_t err_len)
+{
+    int r = fw_options_apply(&o->cfg, name, value, err, err_len);
+    if (r != 0) {
+        return r;
+    }
+    if ((r = apply_loop_number(&o->loop, name, value, err, err_len)) != 0 ||
+        (r = apply_node_flag(o, name, value, err, err_len)) != 0) {
+        return r;
+    }
+    r = port_option ? port_option(ctx, name, value, err, err_len) : 0;
+    if (r == 0) {
+        const char *const pieces[] = { name[0] == '-' ? "unknown option '" : "unexpected argument '", name,
+                                       "' (see --help)" };
+        compose(err, err_len, pieces, sizeof(pieces) / sizeof(pieces[0]));
+        return -1;
+    }
+    return r;
+}
+
+int fw_options_parse(fw_node_options_t *o, int argc, char **argv, fw_port_option_fn port_option, void *ctx,
+                     char *err, size_t err_len)
+{
+    memset(o, 0, sizeof(*o));
+    fw_config_default(&o->cfg);
+    fw_loop_opts_default(&o->loop);
+    for (int i = 1; i < argc; ++i) {
+        if (strcmp(argv[i], "--help") == 0) {
+            return 1;
+        }
+        const int r = apply_node_option(o, argv[i], i + 1 < argc ? argv[i + 1] : NULL, port_option, ctx, err, err_len);
+        if (r < 0) {
+            return -1;
+        }
+        i += r - 1;
+    }
+    return fw_options_finish(&o->cfg, err, err_len);
 }

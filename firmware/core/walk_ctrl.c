@@ -8,9 +8,14 @@ void walk_params_default(walk_params_t *p)
     WALK_PARAM_TABLE(CU_DEFAULT_R, CU_DEFAULT_I)
     robot_model_default(&p->model);
     dcm_params_default(&p->dcm);
-    /* Derived. A push on the base meets (M0, B0, K0) itself with M0 the
-     * robot's apparent inertia at the base: the law depends only on the
-     * ratios, the natural frequency and the damping. */
+    walk_params_derive(p);
+}
+
+void walk_params_derive(walk_params_t *p)
+{
+    /* A push on the base meets (M0, B0, K0) itself with M0 the robot's
+     * apparent inertia at the base: the law depends only on the ratios,
+     * the natural frequency and the damping. */
     const robot_model_t *m = &p->model;
     for (int a = 0; a < WALK_NAX; ++a) {
         p->base_stiffness[a] = p->base_mass[a] * (p->base_omega_rad_s[a] * p->base_omega_rad_s[a]);

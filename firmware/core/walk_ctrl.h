@@ -175,6 +175,9 @@ typedef struct {
 } walk_out_t;
 
 void walk_params_default(walk_params_t *p);
+/* The fields that follow from the table's rows and the model: K0 = M0 w^2
+ * per axis, the sole's contact height, the robot's weight. */
+void walk_params_derive(walk_params_t *p);
 /* Each field of the table within its range; returns 1 if one was clamped. */
 unsigned walk_params_clamp(walk_params_t *p);
 void walk_state_reset(walk_state_t *s);

@@ -133,24 +133,3 @@ real_t zmp_relative(const zmp_result_t *z, real_t support_ankle_x_m)
     }
     return real_clamp(real_sanitize(z->x_m - support_ankle_x_m), R(-1.0f), R(1.0f));
 }
-
-zmp_band_t zmp_band(const zmp_result_t *z, real_t support_ankle_x_m, real_t band_m)
-{
-    if (!z->valid || cu_is_nan(support_ankle_x_m)) {
-        return ZMP_BAND_UNDEFINED;
-    }
-    const real_t half = R(0.5f) * real_clamp(real_sanitize(band_m), R(0.0f), R(0.5f));
-    const real_t rel = zmp_relative(z, support_ankle_x_m);
-    if (rel > half) {
-        return ZMP_BAND_AHEAD;
-    }
-    if (rel < -half) {
-        return ZMP_BAND_BEHIND;
-    }
-    return ZMP_BAND_INSIDE;
-}
-
-int zmp_in_band(const zmp_result_t *z, real_t support_ankle_x_m, real_t band_m)
-{
-    return zmp_band(z, support_ankle_x_m, band_m) == ZMP_BAND_INSIDE;
-}

@@ -10,8 +10,9 @@
  * load reaches total_min_n: otherwise x_m is a bounded placeholder (the
  * ankles' midpoint) a consumer must not act on. A foot's moment is held so
  * that its CoP stays within its sole (flagged). A NaN drops the foot, a huge
- * value is clamped (flagged): the output is always finite. zmp_band and
- * zmp_relative judge it against the band around the supporting ankle.
+ * value is clamped (flagged): the output is always finite. zmp_relative
+ * puts it relative to the supporting ankle; the band is the compensator's
+ * (zmp_comp.h), its one home.
  * Parameters: ZMP_PARAM_TABLE below, their one home; each call works with
  * them held to its ranges (zmp_params_clamp).
  */
@@ -71,14 +72,6 @@ typedef struct {
     int bad_input;        /* a NaN dropped a foot, or a value was clamped to its range */
 } zmp_result_t;
 
-/* Where the ZMP lies against a band around a support ankle. */
-typedef enum {
-    ZMP_BAND_BEHIND = -1,    /* x_rel < -band/2 */
-    ZMP_BAND_INSIDE = 0,     /* -band/2 <= x_rel <= band/2 */
-    ZMP_BAND_AHEAD = 1,      /* x_rel > band/2 */
-    ZMP_BAND_UNDEFINED = 2   /* the ZMP is not valid */
-} zmp_band_t;
-
 /* The table's defaults; the sole from the robot model m. */
 void zmp_params_default(zmp_params_t *p, const robot_model_t *m);
 /* Each field of the table within its range (NaN read as 0), the load
@@ -91,14 +84,6 @@ void zmp_sense(const zmp_params_t *p, const zmp_foot_t feet[2], zmp_result_t *ou
 /* x_zmp - support_ankle_x, clamped to +-1 m; 0 (the ankle itself) when the
  * ZMP is not valid. */
 real_t zmp_relative(const zmp_result_t *z, real_t support_ankle_x_m);
-
-/* The band is [-band_m/2, +band_m/2] around the support ankle (the
- * paper's 7 cm read as +-3.5 cm). band_m is clamped to 0..0.5 m, NaN to 0. */
-zmp_band_t zmp_band(const zmp_result_t *z, real_t support_ankle_x_m, real_t band_m);
-
-/* 1 when the ZMP is valid and inside the band, else 0: an undefined ZMP is
- * not "inside", so a caller that needs "outside" must ask zmp_band. */
-int zmp_in_band(const zmp_result_t *z, real_t support_ankle_x_m, real_t band_m);
 
 #ifdef __cplusplus
 }

@@ -283,3 +283,9 @@ void zc_step(const zc_params_t *params, zc_state_t *s, const zc_input_t *in, zc_
     out->mode = s->mode;
     out->flags = flags;
 }
+
+int zc_may_act(const zc_gate_t *g)
+{
+    const int dcm_holds = g->balance_dcm && !g->dcm_beyond;
+    return g->planned_single && !g->swing_down && !g->stepping && !dcm_holds;
+}

@@ -115,6 +115,21 @@ typedef struct {
     unsigned flags;                    /* ZC_FLAG_* */
 } zc_out_t;
 
+/* What decides whether the compensator may act this cycle, beside the
+ * other balance laws (docs/compensator.md, "When it yields"). */
+typedef struct {
+    int planned_single;       /* the gait's single support, with a supporting leg */
+    int swing_down;           /* ... whose swing foot the touchdown detector already has down */
+    int stepping;             /* a landing being moved by capture-point stepping, or about to be */
+    int balance_dcm;          /* the DCM law balances the base in x */
+    int dcm_beyond;           /* ... and its capture point left the sole last cycle */
+} zc_gate_t;
+
+/* 1: a single support the compensator acts in. A swing foot already down
+ * makes it a double support; a step being moved or a DCM law that holds
+ * its capture point inside the sole takes the balance over. */
+int zc_may_act(const zc_gate_t *g);
+
 /* The table's defaults; the masses and g from the robot model m. */
 void zc_params_default(zc_params_t *p, const robot_model_t *m);
 /* Each field of the table within its range (R, F, T, I above); returns 1

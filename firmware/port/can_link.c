@@ -71,7 +71,7 @@ void can_link_close(can_link_t *link)
     }
 }
 
-int can_link_send(can_link_t *link, const fw_frame_t *frame)
+int can_link_send(can_link_t *link, const bus_frame_t *frame)
 {
     struct canfd_frame cf;
     memset(&cf, 0, sizeof(cf));
@@ -94,7 +94,7 @@ int can_link_send(can_link_t *link, const fw_frame_t *frame)
     }
 }
 
-int can_link_recv(can_link_t *link, fw_frame_t *frame, long long deadline_ns)
+int can_link_recv(can_link_t *link, bus_frame_t *frame, long long deadline_ns)
 {
     for (;;) {
         long long left_ns = deadline_ns - can_link_now_ns();
@@ -126,7 +126,7 @@ int can_link_recv(can_link_t *link, fw_frame_t *frame, long long deadline_ns)
             return 1;
         }
         frame->id = cf.can_id & CAN_SFF_MASK;
-        frame->len = cf.len > FW_FRAME_MAX_LEN ? (uint8_t)FW_FRAME_MAX_LEN : cf.len;
+        frame->len = cf.len > BUS_FRAME_MAX_LEN ? (uint8_t)BUS_FRAME_MAX_LEN : cf.len;
         memcpy(frame->data, cf.data, frame->len);
         return 1;
     }

@@ -2,7 +2,7 @@
 #ifndef BIPED_PORT_CAN_LINK_H
 #define BIPED_PORT_CAN_LINK_H
 
-#include "fw_frame.h"
+#include "bus_frame.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -24,10 +24,10 @@ typedef struct {
 
 can_link_status_t can_link_open(can_link_t *link, const char *iface, char *err, unsigned err_len);
 void can_link_close(can_link_t *link);
-int can_link_send(can_link_t *link, const fw_frame_t *frame);
+int can_link_send(can_link_t *link, const bus_frame_t *frame);
 /* Waits until *deadline_ns (CLOCK_MONOTONIC) for one frame: 1 got one,
  * 0 timed out, -1 error. */
-int can_link_recv(can_link_t *link, fw_frame_t *frame, long long deadline_ns);
+int can_link_recv(can_link_t *link, bus_frame_t *frame, long long deadline_ns);
 long long can_link_now_ns(void);
 
 #ifdef __cplusplus

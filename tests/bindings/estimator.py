@@ -13,7 +13,6 @@ from . import lib as _any_lib
 LEFT, RIGHT = 0, 1
 SUPPORT_NONE, SUPPORT_LEFT, SUPPORT_RIGHT, SUPPORT_BOTH = 0, 1, 2, 3
 BAD = {"q": 1, "qd": 2, "pitch": 4, "pitch_rate": 8, "accel": 16, "force": 32, "support": 64}
-BAND_BEHIND, BAND_INSIDE, BAND_AHEAD, BAND_UNDEFINED = -1, 0, 1, 2
 
 ZMP_PARAM_FIELDS = ("foot_min_n", "total_min_n", "sole_heel_m", "sole_toe_m", "cop_margin_m", "force_max_n",
                     "moment_max_nm", "pos_max_m")
@@ -39,8 +38,8 @@ def _lib():
                                             "est_params": len(EST_PARAM_FIELDS), "est_in": len(EST_INPUTS),
                                             "est_out": len(EST_OUTPUTS), "est_flags": EST_FLAGS})
     L.est_shim_size.restype = ctypes.c_size_t
-    L.zmp_shim_band.argtypes = [ctypes.c_float, ctypes.c_int, ctypes.c_float, ctypes.c_float, _F]
-    L.zmp_shim_in_band.argtypes = [ctypes.c_float, ctypes.c_int, ctypes.c_float, ctypes.c_float]
+    L.zmp_shim_relative.argtypes = [ctypes.c_float, ctypes.c_int, ctypes.c_float]
+    L.zmp_shim_relative.restype = ctypes.c_float
     L.est_shim_init.argtypes = [ctypes.c_void_p, _F, _F, ctypes.c_float]
     L.est_shim_contact.argtypes = [ctypes.c_int, ctypes.c_uint, _F, ctypes.c_float, ctypes.c_float, _I]
     return L
@@ -83,15 +82,9 @@ def zmp_sense(feet, **params):
     return {k: v[0] for k, v in r.items()} if single else r
 
 
-def zmp_band(x, valid, ankle_x, band):
-    """(band side, zmp_relative) for a ZMP x with its validity."""
-    rel = ctypes.c_float()
-    side = _lib().zmp_shim_band(float(x), int(bool(valid)), float(ankle_x), float(band), ctypes.byref(rel))
-    return side, rel.value
-
-
-def zmp_in_band(x, valid, ankle_x, band):
-    return bool(_lib().zmp_shim_in_band(float(x), int(bool(valid)), float(ankle_x), float(band)))
+def zmp_relative(x, valid, ankle_x) -> float:
+    """zmp_relative: x minus the ankle, clamped to +-1 m; 0 for an invalid ZMP."""
+    return _lib().zmp_shim_relative(float(x), int(bool(valid)), float(ankle_x))
 
 
 # ---------------------------------------------------------------- estimator

@@ -73,25 +73,14 @@ void zmp_shim_sense(int n, const float *params, const float *feet, float *out, i
     }
 }
 
-/* The band check of a result given as (x, valid): returns a zmp_band_t;
- * *rel gets zmp_relative. */
-int zmp_shim_band(float x, int valid, float ankle_x, float band, float *rel)
+/* zmp_relative of a result given as (x, valid). */
+float zmp_shim_relative(float x, int valid, float ankle_x)
 {
     zmp_result_t r;
     memset(&r, 0, sizeof(r));
     r.x_m = x;
     r.valid = valid;
-    *rel = zmp_relative(&r, ankle_x);
-    return (int)zmp_band(&r, ankle_x, band);
-}
-
-int zmp_shim_in_band(float x, int valid, float ankle_x, float band)
-{
-    zmp_result_t r;
-    memset(&r, 0, sizeof(r));
-    r.x_m = x;
-    r.valid = valid;
-    return zmp_in_band(&r, ankle_x, band);
+    return zmp_relative(&r, ankle_x);
 }
 
 /* ---------------------------------------------------------------- estimator */

@@ -16,7 +16,7 @@ COUNTER_SIGNAL = {"LEG_FB_L": "fb_l_counter", "LEG_FB_R": "fb_r_counter", "FOOT_
                   "FOOT_FT_R": "ft_r_counter", "IMU_DATA": "imu_counter"}
 
 
-TX_FRAMES, FRAME_LEN, KEY_LEN, JOINTS = 3, 64, 16, 6
+TX_FRAMES, FRAME_LEN, KEY_LEN, JOINTS = 4, 64, 16, 6
 
 
 def lib():

@@ -13,7 +13,7 @@
 #define SHIM_COUNTERS 11
 
 static const shim_abi_t k_abi[] = {
-    { "counters", SHIM_COUNTERS }, { "tx_frames", FW_APP_MAX_TX }, { "frame_len", FW_FRAME_MAX_LEN },
+    { "counters", SHIM_COUNTERS }, { "tx_frames", FW_APP_MAX_TX }, { "frame_len", BUS_FRAME_MAX_LEN },
     { "key", FW_KEY_LEN }, { "joints", ROBOT_NUM_JOINTS }, { "fw_cmd_layout", 3 },
 };
 SHIM_ABI(shim, k_abi)
@@ -37,7 +37,7 @@ int shim_init_args(void *app, int autostart, int n, const char **names, const ch
     cfg.autostart = autostart;
     for (int i = 0; i < n; ++i) {
         char err[160];
-        if (fw_options_apply(&cfg, names[i], values[i], err, sizeof(err)) != 1) {
+        if (fw_options_apply(&cfg, names[i], values[i], err, sizeof(err)) < 1) {
             return -1;
         }
     }
@@ -54,7 +54,7 @@ uint32_t shim_watchdog_cycles(void)
 
 int shim_begin(void *app, uint32_t *id, uint8_t *data)
 {
-    fw_frame_t f;
+    bus_frame_t f;
     fw_app_begin_cycle((fw_app_t *)app, &f);
     *id = f.id;
     memcpy(data, f.data, f.len);
@@ -63,23 +63,23 @@ int shim_begin(void *app, uint32_t *id, uint8_t *data)
 
 void shim_rx(void *app, uint32_t id, uint8_t len, const uint8_t *data)
 {
-    fw_frame_t f;
+    bus_frame_t f;
     memset(&f, 0, sizeof(f));
     f.id = id;
-    f.len = len > FW_FRAME_MAX_LEN ? (uint8_t)FW_FRAME_MAX_LEN : len;
+    f.len = len > BUS_FRAME_MAX_LEN ? (uint8_t)BUS_FRAME_MAX_LEN : len;
     memcpy(f.data, data, f.len);
     fw_app_rx((fw_app_t *)app, &f);
 }
 
-/* ids[FW_APP_MAX_TX], lens[FW_APP_MAX_TX], data[FW_APP_MAX_TX * FW_FRAME_MAX_LEN] */
+/* ids[FW_APP_MAX_TX], lens[FW_APP_MAX_TX], data[FW_APP_MAX_TX * BUS_FRAME_MAX_LEN] */
 int shim_end(void *app, uint32_t *ids, uint8_t *lens, uint8_t *data)
 {
-    fw_frame_t out[FW_APP_MAX_TX];
+    bus_frame_t out[FW_APP_MAX_TX];
     const size_t n = fw_app_end_cycle((fw_app_t *)app, out, FW_APP_MAX_TX);
     for (size_t i = 0; i < n; ++i) {
         ids[i] = out[i].id;
         lens[i] = out[i].len;
-        memcpy(&data[i * FW_FRAME_MAX_LEN], out[i].data, out[i].len);
+        memcpy(&data[i * BUS_FRAME_MAX_LEN], out[i].data, out[i].len);
     }
     return (int)n;
 }
@@ -162,7 +162,7 @@ int shim_fault_delivered(const char **rules, int n_rules, uint64_t seed, uint32_
         }
     }
     for (uint32_t k = 0; k < cycles; ++k) {
-        fw_frame_t f;
+        bus_frame_t f;
         memset(&f, 0, sizeof(f));
         f.id = FL_SYNC_ID;
         f.len = 5;

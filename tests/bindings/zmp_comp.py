@@ -77,3 +77,10 @@ def foot_axis(q16=False, **kw) -> dict:
 
 def is_q16(q16: bool) -> bool:
     return bool(lib(q16).zc_shim_q16())
+
+
+def may_act(planned_single=True, swing_down=False, stepping=False, balance_dcm=False, dcm_beyond=False,
+            q16=False) -> bool:
+    """zc_may_act: whether the compensator acts in this cycle (docs/compensator.md)."""
+    return bool(lib(q16).zc_shim_may_act(*(ctypes.c_int(int(v)) for v in (planned_single, swing_down, stepping,
+                                                                           balance_dcm, dcm_beyond))))

@@ -106,3 +106,10 @@ float zc_shim_e_acc(int form, const float *inv, float boundary, unsigned *flags)
     unpack(inv, &in);
     return qr_to_real(zc_e_acc(&p, &in, qr_from_real(boundary), flags));
 }
+
+/* zc_may_act over zc_gate_t's five facts, in its order. */
+int zc_shim_may_act(int planned_single, int swing_down, int stepping, int balance_dcm, int dcm_beyond)
+{
+    const zc_gate_t g = { planned_single, swing_down, stepping, balance_dcm, dcm_beyond };
+    return zc_may_act(&g);
+}

@@ -17,7 +17,7 @@ from biped_hil.session import CANDUMP_RCVBUF
 class Session:
     """biped-sim and biped-fw on vcan0, optionally recorded by candump."""
 
-    def __init__(self, out: Path, duration_s: float = 60.0, fw_args=(), record=False, iface="vcan0"):
+    def __init__(self, out: Path, duration_s: float = 60.0, fw_args=(), record=False, iface="vcan0", sim_args=()):
         self.out = out
         out.mkdir(parents=True, exist_ok=True)
         self.recorder = None
@@ -26,7 +26,8 @@ class Session:
             self.recorder = subprocess.Popen(["candump", "-L", "-r", str(CANDUMP_RCVBUF), iface], stdout=self.log)
             time.sleep(0.3)
         self.sim = subprocess.Popen([str(paths.SIM_BIN), "--iface", iface, "--out", str(out),
-                                     "--duration", str(duration_s), "--quiet"], stderr=subprocess.PIPE, text=True)
+                                     "--duration", str(duration_s), "--quiet", *sim_args], stderr=subprocess.PIPE,
+                                    text=True)
         # The node's first SYNC must find the plant listening: on a machine
         # busy with another emulator the plant takes seconds to bind, and a
         # boot SYNC repeats only after the node's feedback wait.

@@ -25,7 +25,7 @@ static int hexval(int c)
 }
 
 /* "(ts) iface ID##Fdata" or "ID#data"; returns 0 on a line it cannot read. */
-static int parse_line(const char *line, fw_frame_t *f)
+static int parse_line(const char *line, bus_frame_t *f)
 {
     const char *p = strchr(line, ')');
     if (!p) return 0;
@@ -39,7 +39,7 @@ static int parse_line(const char *line, fw_frame_t *f)
     if (*p == '#') p += 2;   /* FD flags */
     memset(f, 0, sizeof(*f));
     f->id = (uint32_t)id;
-    while (hexval(p[0]) >= 0 && hexval(p[1]) >= 0 && f->len < FW_FRAME_MAX_LEN) {
+    while (hexval(p[0]) >= 0 && hexval(p[1]) >= 0 && f->len < BUS_FRAME_MAX_LEN) {
         f->data[f->len++] = (uint8_t)(hexval(p[0]) * 16 + hexval(p[1]));
         p += 2;
     }
@@ -54,7 +54,7 @@ static int is_feedback(uint32_t id)
 /* One control step, its instructions in a profile dump of their own. */
 static void measured_end_cycle(fw_app_t *app)
 {
-    fw_frame_t out[FW_APP_MAX_TX];
+    bus_frame_t out[FW_APP_MAX_TX];
     CALLGRIND_TOGGLE_COLLECT;
     (void)fw_app_end_cycle(app, out, FW_APP_MAX_TX);
     CALLGRIND_TOGGLE_COLLECT;
@@ -88,7 +88,7 @@ int main(int argc, char **argv)
     static fw_app_t app;
     fw_app_init(&app, &cfg);
     char line[512];
-    fw_frame_t f, sync;
+    bus_frame_t f, sync;
     long cycles = 0;
     int open_cycle = 0;
     while (fgets(line, sizeof(line), log)) {

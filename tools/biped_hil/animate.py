@@ -14,7 +14,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from .foot import BAND_M, Foot, of_session
+from .foot import Foot, band_m, of_session
 from .paper import load_trace
 
 FPS = 25
@@ -120,7 +120,7 @@ class Animator:
         ax.set_title(title, fontsize=9)
         ax.axhspan(Z_RANGE_M[0], 0.0, color="0.8", lw=0)
         ax.axhspan(0.0, run.geometry["pad_thickness_m"], color="tab:olive", alpha=0.6, lw=0, label="pad")
-        self.band = ax.add_patch(Rectangle((0.0, Z_RANGE_M[0]), BAND_M,
+        self.band = ax.add_patch(Rectangle((0.0, Z_RANGE_M[0]), band_m(),
                                            Z_RANGE_M[1] - Z_RANGE_M[0], color="tab:red", alpha=0.12, lw=0,
                                            label="ZMP band (single support)"))
         # The base, then the left leg's thigh, shank and foot, then the right's:

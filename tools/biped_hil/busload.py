@@ -71,10 +71,14 @@ class ScheduleRow:
 
 
 def worst_cycle_pct(bus: BusConfig | None = None) -> float:
-    """Load of a cycle in which every frame of the DBC is sent once: the
-    cyclic ones and the sporadic harness command together."""
+    """Load of the worst cycle: every cyclic frame once, and the largest
+    sporadic one. A cycle carries one sporadic frame at most: the harness
+    has one request out at a time (FW_CMD, PARAM_GET or PARAM_SET), and the
+    node answers a parameter request in the cycle after it (PARAM_VALUE)."""
     bus = bus or BusConfig.from_dbc()
-    return 100.0 * sum(bus.frame_time_s(m.length, m.is_fd) for m in database().messages) / CYCLE_S
+    times = [(m.cycle_time == 1, bus.frame_time_s(m.length, m.is_fd)) for m in database().messages]
+    cyclic = sum(t for is_cyclic, t in times if is_cyclic)
+    return 100.0 * (cyclic + max((t for is_cyclic, t in times if not is_cyclic), default=0.0)) / CYCLE_S
 
 
 def schedule_load(bus: BusConfig | None = None) -> tuple[list[ScheduleRow], float]:
@@ -199,6 +203,7 @@ def schedule_table_markdown() -> str:
         out.append(f"| {r.name} | 0x{r.frame_id:03X} | {r.length} | {r.period_ms} | {arb} | {data} "
                    f"| {r.frame_us:.1f} | {r.load_pct:.2f} |")
     out.append(f"| **average** | | | | | | | **{total:.1f}** |")
-    out.append(f"| **worst cycle** (every frame once) | | | | | | | **{worst_cycle_pct(bus):.1f}** "
+    out.append(f"| **worst cycle** (every cyclic frame and one sporadic one) | | | | | | | "
+               f"**{worst_cycle_pct(bus):.1f}** "
                f"(budget {BUDGET_PCT:.0f}) |")
     return "\n".join(out)

@@ -367,16 +367,19 @@ class Table:
             self._file.flush()
 
     def _rewrite(self) -> None:
-        """The whole file again, in campaign order, with the columns seen so far."""
+        """The whole file again, in campaign order, with the columns seen so far;
+        written aside and renamed, so that a Ctrl-C never leaves it half written."""
         self.close()
         self.columns = []
         for i in sorted(self.rows):
             self.columns += [k for k in self.rows[i] if k not in self.columns]
-        self._file = open(self.partial, "w", newline="")
+        aside = self.out / (PARTIAL + ".tmp")
+        self._file = open(aside, "w", newline="")
         self._writer = csv.DictWriter(self._file, self.columns, restval="")
         self._writer.writeheader()
         self._writer.writerows(self.rows[i] for i in sorted(self.rows))
         self._file.flush()
+        os.replace(aside, self.partial)
 
     def finish(self) -> Path:
         self._rewrite()

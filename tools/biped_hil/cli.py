@@ -117,6 +117,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="SocketCAN: candump watches too, into candump.log (bus.log is the plant's own record)")
     run.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                      help="override a plant parameter (repeatable; build/biped-sim --list-params)")
+    run.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                     help="set a controller parameter by name, on any node (repeatable; "
+                          "build/biped-fw --list-params)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.add_argument("--faults", type=Path, metavar="FILE.toml",
                      help="inject the faults of FILE's [faults] section between node and plant (docs/faults.md; "
@@ -169,6 +172,14 @@ def _parser() -> argparse.ArgumentParser:
                     "build/q16/biped-inproc for the Q16.16 build)")
     au.add_argument("--quiet", action="store_true", help="no progress output")
 
+    pm = sub.add_parser("param", help="the node's parameters by name on a live session: list, get NAME, "
+                                      "set NAME VALUE (PARAM_GET / PARAM_SET; set needs --key, in STANDBY)")
+    pm.add_argument("action", choices=("list", "get", "set"))
+    pm.add_argument("name", nargs="?", help="module.row, as build/biped-fw --list-params names it")
+    pm.add_argument("value", nargs="?", help="set: the new value, in the row's unit")
+    pm.add_argument("--iface", default="vcan0", help="CAN FD interface of the session (default vcan0)")
+    pm.add_argument("--key", type=Path, help="the node's key file (set only)")
+    pm.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the answer (default 10)")
     kg = sub.add_parser("keygen", help="a new random FW_CMD key in a new file of mode 0600 (biped-fw --key FILE)")
     kg.add_argument("file", type=Path)
 
@@ -253,6 +264,8 @@ def cmd_run(args, argv) -> int:
         sc = scenario.load(args.scenario)
         for assignment in args.param:
             sc.override(assignment)
+        for assignment in args.set:
+            sc.override_set(assignment)
         sc.override_controller(mode=args.mode, modulation=args.modulation, steps=args.steps,
                                balance=args.balance, stepping=args.stepping)
         sc.override_foot(args.foot)
@@ -421,6 +434,12 @@ def main(argv=None) -> int:
     if args.cmd == "audit":
         from . import range_audit
         return range_audit.main(args)
+    if args.cmd == "param":
+        from . import params_bus
+        if (args.action != "list" and not args.name) or (args.action == "set") != (args.value is not None):
+            print("biped-hil param: list | get NAME | set NAME VALUE --key FILE (see --help)", file=sys.stderr)
+            return 2
+        return params_bus.main(args)
     if args.cmd == "keygen":
         from . import secoc
         try:

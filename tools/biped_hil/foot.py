@@ -1,7 +1,8 @@
 """The foot as one setting of the robot (docs/model.md, "The foot").
 
 A foot is the sole behind and ahead of the ankle and x_zmp,b, the ZMP
-band's front edge ahead of the ankle; the band is BAND_M wide behind it.
+band's front edge ahead of the ankle; the band is the compensator's
+band_m wide behind it (the node's row, band_m()).
 The harness hands the same foot to the plant (its sole) and to the node
 (its model, its ZMP sensing and its compensator), so both read it from one
 place: `biped-hil run --foot NAME` or a scenario's `[robot]` section. The
@@ -14,8 +15,13 @@ import json
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-BAND_M = 0.07        # the paper's safety band, "set to 7cm" (firmware/core/zmp_comp.h, band_m)
 SOLE_PARAMS = ("sole_heel_m", "sole_toe_m")   # the plant's parameters a foot sets
+
+
+def band_m() -> float:
+    """The paper's safety band, "set to 7cm": the node's zmp_comp.band_m."""
+    from .scenario import node_params
+    return node_params()["zmp_comp.band_m"]["default"]
 
 
 @dataclass(frozen=True)
@@ -28,7 +34,7 @@ class Foot:
     @property
     def rear_m(self) -> float:
         """The band's rear edge, relative to the ankle."""
-        return self.boundary_m - BAND_M
+        return self.boundary_m - band_m()
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -31,8 +31,10 @@ from .gait_metrics import ankle_xz
 from .truth_judge import SWING_UNLOADED_N, read_truth
 
 STEP_S = 0.002          # the profile's sample time
-# The compensator's limits (firmware/core/zmp_comp.h: dz_min_m, dz_max_m, zdd_max_m_s2, fz_min_n).
-LIMITS = {"dz_min_m": -0.06, "dz_max_m": 0.03, "zdd_max_m_s2": 6.0, "fz_min_n": 40.0}
+def node_limits() -> dict:
+    """The compensator's limits, its rows' defaults (build/biped-fw --list-params)."""
+    from .scenario import node_params
+    return {k: node_params()[f"zmp_comp.{k}"]["default"] for k in ("dz_min_m", "dz_max_m", "zdd_max_m_s2", "fz_min_n")}
 BODIES = ("base", "thigh_l", "shank_l", "thigh_r", "shank_r", "foot_l", "foot_r")
 
 
@@ -137,7 +139,7 @@ def _feasible(dem: Demand, peak: float, causal: bool, limits: dict):
 def bound(dem: Demand, causal: bool = False, limits: dict | None = None, tol_m: float = 1e-4):
     """(lowest peak, its profile dz) by bisection on the peak."""
     import numpy as np
-    lim = {**LIMITS, **(limits or {})}
+    lim = {**node_limits(), **(limits or {})}
     hi = float(np.nanmax(dem.p0))
     lo = hi - 0.05
     best = np.zeros(len(dem.t))

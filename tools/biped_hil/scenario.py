@@ -14,7 +14,7 @@ from pathlib import Path
 
 from . import foot as foot_mod
 from .faults import FaultError, FaultPlan, from_table as faults_from_table
-from .paths import SCENARIOS, SIM_BIN
+from .paths import FW_BIN, SCENARIOS, SIM_BIN
 
 FORMAT = 1
 
@@ -39,15 +39,21 @@ _SESSION_SCHEMA = {
                 "substeps": (int, 1, 1000)},
     "push": {"force_n": (float, -1000.0, 1000.0), "start_s": (float, 0.0, 1e5),
              "duration_s": (float, 0.0, 1e5)},
+    # The controller's and the gait's numbers take their rows' ranges (NODE_ROWS).
     "controller": {"autostart": (bool, None, None), "mode": (str, None, None), "modulation": (bool, None, None),
-                   "steps": (int, 0, 1000), "hold_at_s": (float, 0.0, 1e5), "balance": (str, None, None),
-                   "stepping": (bool, None, None), "base_omega_x": (float, 0.5, 20.0),
-                   "comp_lift": (str, None, None), "comp_gain": (float, 0.0, 600.0),
-                   "comp_brake_m_s2": (float, 0.1, 20.0), "comp_hold_s": (float, 0.02, 1.0)},
-    # The walk's shape; the ranges are the controller's own (firmware/app/fw_options.c).
-    "gait": {"step_length_m": (float, 0.0, 0.3), "single_support_s": (float, 0.2, 1.0),
-             "double_support_s": (float, 0.02, 0.5), "base_height_m": (float, 0.45, 0.62)},
+                   "steps": (int, None, None), "hold_at_s": (float, None, None), "balance": (str, None, None),
+                   "stepping": (bool, None, None), "base_omega_x": (float, None, None),
+                   "comp_lift": (str, None, None), "comp_gain": (float, None, None),
+                   "comp_brake_m_s2": (float, None, None), "comp_hold_s": (float, None, None)},
+    "gait": {"step_length_m": (float, None, None), "single_support_s": (float, None, None),
+             "double_support_s": (float, None, None), "base_height_m": (float, None, None)},
 }
+# A controller or gait key -> the node's row it sets, whose range it takes
+# (build/biped-fw --list-params; docs/node.md, "Parameters by name").
+NODE_ROWS = {"steps": "gait.n_steps", "hold_at_s": "fw_app.hold_at_s", "base_omega_x": "walk_ctrl.base_omega_rad_s.x",
+             "comp_gain": "zmp_comp.k_gain", "comp_brake_m_s2": "zmp_comp.brake_m_s2", "comp_hold_s": "zmp_comp.hold_s",
+             "step_length_m": "gait.step_len_m", "single_support_s": "gait.t_ss_s", "double_support_s": "gait.t_ds_s",
+             "base_height_m": "gait.base_z_m"}
 # Each gait key and the controller option that carries it.
 GAIT_OPTIONS = {"step_length_m": "--step-length", "single_support_s": "--single-support",
                 "double_support_s": "--double-support", "base_height_m": "--base-height"}
@@ -100,6 +106,7 @@ class Scenario:
     comp_hold_s: float | None = None
     push: Push = field(default_factory=Push)
     params: dict = field(default_factory=dict)   # plant parameter -> value
+    sets: dict = field(default_factory=dict)     # [controller.set]: the node's row by name -> value
     faults: FaultPlan | None = None       # [faults]: injected between node and plant (docs/faults.md)
     # [robot]: the foot, handed to the plant and the node alike (foot.py)
     foot: foot_mod.Foot = field(default_factory=lambda: foot_mod.FEET[foot_mod.DEFAULT])
@@ -142,12 +149,25 @@ class Scenario:
         if stepping is not None:
             self.stepping = stepping
         if steps is not None:
+            row = node_params()[NODE_ROWS["steps"]]
             try:
                 n = int(steps)
             except ValueError:
-                raise ScenarioError(f"--steps needs an integer 0..1000, got {steps!r}") from None
-            _range(where, "--steps", n, *_SESSION_SCHEMA["controller"]["steps"][1:])
+                raise ScenarioError(f"--steps ({NODE_ROWS['steps']}) needs an integer {row['min']:g}..{row['max']:g}, "
+                                    f"got {steps!r}") from None
+            _range(where, "--steps", n, row["min"], row["max"])
             self.steps = n
+
+    def override_set(self, assignment: str) -> None:
+        """A command-line `--set NAME=VALUE`: a node's row by name, checked as [controller.set] is."""
+        name, sep, value = assignment.partition("=")
+        if not sep:
+            raise ScenarioError(f"--set {assignment}: needs NAME=VALUE (names from build/biped-fw --list-params)")
+        try:
+            parsed = float(value)
+        except ValueError:
+            raise ScenarioError(f"--set {assignment}: needs a number") from None
+        self.sets[name] = _node_value(Path("--set"), name, int(parsed) if parsed == int(parsed) else parsed)
 
     def override_foot(self, name: str | None) -> None:
         """`--foot NAME` over the scenario's [robot] section (None: keep it)."""
@@ -171,7 +191,10 @@ class Scenario:
         for key, option in GAIT_OPTIONS.items():
             if getattr(self, key) is not None:
                 out += [option, repr(getattr(self, key))]
-        return out + self.tuning_args()
+        out += self.tuning_args()
+        for name, value in self.sets.items():   # last: a row set by name wins over a key
+            out += ["--set", f"{name}={value!r}"]
+        return out
 
     def tuning_args(self) -> list[str]:
         """The node's options for the robot's foot, its base impedance and its
@@ -192,12 +215,47 @@ class Scenario:
         return out
 
 
+def _listed(binary: Path) -> dict:
+    """A binary's own parameter list (--list-params), by name."""
+    if not binary.exists():
+        raise ScenarioError(f"{binary} is missing; run 'make'")
+    out = subprocess.run([str(binary), "--list-params"], capture_output=True, text=True, check=True).stdout
+    return {p["name"]: p for p in json.loads(out)}
+
+
 @lru_cache(maxsize=1)
 def plant_params() -> dict:
-    if not SIM_BIN.exists():
-        raise ScenarioError(f"{SIM_BIN} is missing; run 'make'")
-    out = subprocess.run([str(SIM_BIN), "--list-params"], capture_output=True, text=True, check=True).stdout
-    return {p["name"]: p for p in json.loads(out)}
+    return _listed(SIM_BIN)
+
+
+@lru_cache(maxsize=1)
+def node_params() -> dict:
+    """The controller's rows by name, from the node itself."""
+    return _listed(FW_BIN)
+
+
+def _node_value(path: Path, name: str, value):
+    """A value for the node's row `name`, checked against the row."""
+    spec = node_params().get(name)
+    where = f"controller.set.{name}"
+    if spec is None:
+        raise ScenarioError(f"{path}: '{where}': no such parameter (names from build/biped-fw --list-params)")
+    if not spec["settable"]:
+        raise ScenarioError(f"{path}: '{where}': derived by the node, not set by name")
+    value = _typed(path, where, value, int if spec["integer"] else float)
+    _range(path, where, value, spec["min"], spec["max"])
+    return value
+
+
+def _flatten(table: dict, prefix: str = "") -> dict:
+    """TOML's dotted keys (zmp_comp.k_gain = 3 is {'zmp_comp': {'k_gain': 3}}) back to names."""
+    out = {}
+    for key, value in table.items():
+        if isinstance(value, dict):
+            out.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
 
 
 def available() -> list[str]:
@@ -269,10 +327,15 @@ def load(name_or_path: str) -> Scenario:
                 sc.params[key] = _plant_value(path, section, key, value)
         elif section in _SESSION_SCHEMA:
             for key, value in body.items():
+                if section == "controller" and key == "set" and isinstance(value, dict):
+                    sc.sets = {name: _node_value(path, name, v) for name, v in _flatten(value).items()}
+                    continue
                 if key not in _SESSION_SCHEMA[section]:
                     raise ScenarioError(f"{path}: unknown key '{section}.{key}'")
                 typ, lo, hi = _SESSION_SCHEMA[section][key]
                 value = _typed(path, f"{section}.{key}", value, typ)
+                if key in NODE_ROWS:
+                    lo, hi = node_params()[NODE_ROWS[key]]["min"], node_params()[NODE_ROWS[key]]["max"]
                 _range(path, f"{section}.{key}", value, lo, hi)
                 if key == "mode" and value not in CONTROLLER_MODES:
                     raise ScenarioError(f"{path}: 'controller.mode' must be one of {', '.join(CONTROLLER_MODES)}, "

@@ -18,12 +18,15 @@ from . import protocol
 
 KEY_LEN = 16
 FW_CMD = "FW_CMD"
+PARAM_SET = "PARAM_SET"   # signed alike, with the same key and freshness
 
 
-def _mac_field() -> tuple[int, int]:
-    """fc_mac's bytes in FW_CMD, from the DBC (the node's FW_CMD_MAC_OFFSET
-    and FW_CMD_MAC_LEN are checked against them by tests/test_secoc.py)."""
-    sig = protocol.database().get_message_by_name(FW_CMD).get_signal_by_name("fc_mac")
+def _mac_field(message: str = FW_CMD) -> tuple[int, int]:
+    """The MAC's bytes in an authenticated frame, from the DBC (the node's
+    FW_CMD_MAC_OFFSET, FW_PARAM_SET_MAC_OFFSET and FW_CMD_MAC_LEN are checked
+    against them by tests/test_secoc.py)."""
+    msg = protocol.database().get_message_by_name(message)
+    sig = next(s for s in msg.signals if s.name.endswith("_mac"))
     return sig.start // 8, sig.length // 8
 
 
@@ -72,17 +75,20 @@ def cmac(key: bytes, message: bytes) -> bytes:
     return c.finalize()
 
 
-def mac_input(can_id: int, data: bytes) -> bytes:
-    return bytes([can_id & 0xFF, can_id >> 8]) + data[AUTH_FIRST:AUTH_END]
+def mac_input(can_id: int, data: bytes, mac_offset: int = MAC_OFFSET) -> bytes:
+    return bytes([can_id & 0xFF, can_id >> 8]) + data[AUTH_FIRST:mac_offset]
 
 
-def sign(key: bytes, values: dict, freshness: int, strict: bool = True) -> tuple[int, bytes]:
-    """FW_CMD with `values` (fc_counter, fc_command, ...), stamped with
-    `freshness` and authenticated: (CAN ID, 16 bytes). strict=False lets a
-    test sign an out-of-range command on purpose."""
-    can_id, data = protocol.encode(FW_CMD, {**values, "fc_freshness": freshness, "fc_mac": 0}, strict=strict)
+def sign(key: bytes, values: dict, freshness: int, strict: bool = True, message: str = FW_CMD) -> tuple[int, bytes]:
+    """FW_CMD (or PARAM_SET) with `values` (fc_counter, fc_command, ...),
+    stamped with `freshness` and authenticated: (CAN ID, 16 bytes).
+    strict=False lets a test sign an out-of-range command on purpose."""
+    prefix = "fc" if message == FW_CMD else "ps"
+    offset, length = _mac_field(message)
+    can_id, data = protocol.encode(message, {**values, f"{prefix}_freshness": freshness, f"{prefix}_mac": 0},
+                                   strict=strict)
     data = bytearray(data)
-    data[MAC_OFFSET:MAC_OFFSET + MAC_LEN] = cmac(key, mac_input(can_id, bytes(data)))[:MAC_LEN]
+    data[offset:offset + length] = cmac(key, mac_input(can_id, bytes(data), offset))[:length]
     return can_id, protocol.seal(can_id, bytes(data))
 
 

@@ -122,7 +122,7 @@ def check_node_options(sc: Scenario) -> None:
         lines = r.stderr.strip().splitlines()
         line = lines[-1] if lines else "the node refused its options"
         for option, key in (("--foot-heel", "heel_m"), ("--foot-toe", "toe_m"), ("--foot-boundary", "boundary_m")):
-            line = line.replace(option, f"robot.{key}")
+            line = line.replace(f"{option} (fw_app.foot.{key})", f"robot.{key}").replace(option, f"robot.{key}")
         raise SessionError(f"{sc.path}: {line.removeprefix('biped-fw: ')}", r.returncode)
 
 

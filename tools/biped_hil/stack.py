@@ -25,9 +25,12 @@ RAM_BUDGET = 16 * 1024       # bytes
 # The hardware's exception frame with the FP context (ARMv7-M: 26 words,
 # aligned to 8 bytes), bytes.
 EXCEPTION_FRAME = 26 * 4 + 4
-# Calls through a pointer, and what they can reach: fw_app_rx dispatches
-# through its route table to the rx_* handlers of fw_app.c.
-INDIRECT = {"fw_app_rx": re.compile(r"^firmware/app/fw_app\.c:rx_")}
+# Calls through a pointer, and what they can reach: fw_app_rx, its rx_*
+# handlers; the loop (fw_loop.c) and the options' parser, main_m4.c's port_*.
+_M4_PORT = re.compile(r"^firmware/port/mps2_an386/main_m4\.c:port_")
+INDIRECT = {"fw_app_rx": re.compile(r"^firmware/app/fw_rx\.c:rx_"), "fw_loop_run": _M4_PORT,
+            "fw_options_parse": _M4_PORT}
+INDIRECT_FILES = {"firmware/app/fw_loop.c:": _M4_PORT, "firmware/app/fw_options.c:": _M4_PORT}
 # The C library's functions on the path (newlib's mem*, sqrtf; libgcc's
 # 64-bit division in Q16.16) have no compiler figure: each is allowed this,
 # the deepest of them (__udivmoddi4, sqrtf's wrapper) by their disassembly.
@@ -74,7 +77,7 @@ def _callees(g: Graph, title: str) -> set:
     out = set(g.calls.get(title, ()))
     if "__indirect_call" in out:
         out.discard("__indirect_call")
-        pat = INDIRECT.get(title)
+        pat = INDIRECT.get(title) or next((p for f, p in INDIRECT_FILES.items() if title.startswith(f)), None)
         if pat is None:
             raise StackError(f"{title} calls through a pointer that biped_hil.stack.INDIRECT does not name")
         out |= {t for t in g.frame if pat.match(t) and g.frame[t] is not None}

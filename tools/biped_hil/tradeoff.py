@@ -41,18 +41,13 @@ from . import executor, gait_metrics
 from .foot import FEET
 from .paths import INPROC_BIN
 from .sweep import PAPER_ONSET_S, _check, _session_cmd, outcome, robot_args
+from .scenario import node_params
 from .stamp import stamp
 
 PUSH_S = 0.2
 DURATION_S = 6.0
-BAND_M = FEET["centred"].boundary_m   # the centred foot's band and toe limit (foot.py), the default
-# The controller keeps the supporting CoP 5 mm inside the toe (walk_ctrl's cop_margin_m).
-COP_MARGIN_M = 0.005
-TOE_M = round(FEET["centred"].toe_m - COP_MARGIN_M, 6)   # rounded: 0.05 - 0.005 is not 0.045 in binary
 TIP_RAD = 0.05
 MIN_STEPS_AFTER = 5
-M0_X_KG = 11.3
-DEFAULT_OMEGA, DEFAULT_ZETA = 8.0, 1.0
 OMEGA_RANGE, ZETA_RANGE = (0.5, 20.0), (0.1, 5.0)   # biped-inproc's own ranges
 DEFAULT_OMEGAS = (3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0)
 DEFAULT_ZETAS = (0.5, 1.0, 2.0, 3.0)
@@ -78,12 +73,21 @@ class RunFigures:
     support_pitch_max_rad: float | None   # the support foot's largest |pitch| in single support, before a fall
 
 
+def _row(name: str) -> float:
+    """A node row's default (build/biped-fw --list-params), never a copy."""
+    return node_params()[name]["default"]
+
+
+def m0_x_kg() -> float:
+    return _row("walk_ctrl.base_mass.x")
+
+
 def k0(omega: float) -> float:
-    return M0_X_KG * omega ** 2
+    return m0_x_kg() * omega ** 2
 
 
 def b0(omega: float, zeta: float) -> float:
-    return 2.0 * zeta * math.sqrt(M0_X_KG * k0(omega))
+    return 2.0 * zeta * math.sqrt(m0_x_kg() * k0(omega))
 
 
 # ---- one session -----------------------------------------------------------------
@@ -143,7 +147,9 @@ def _state(r: dict) -> str:
 def limits(foot: str = "centred") -> tuple[float, float]:
     """The band's front edge and the toe limit of the foot's outcomes."""
     f = FEET[foot]
-    return f.boundary_m, round(f.toe_m - COP_MARGIN_M, 6)
+    # The controller keeps the supporting CoP cop_margin_m inside the toe;
+    # rounded: 0.05 - 0.005 is not 0.045 in binary.
+    return f.boundary_m, round(f.toe_m - _row("walk_ctrl.cop_margin_m"), 6)
 
 
 def judge(runs: dict[str, dict], foot: str = "centred") -> dict:
@@ -232,7 +238,8 @@ def grid(omegas: list[float], zetas: list[float], binary: Path = INPROC_BIN, job
 
 
 def distance_to_default(omega: float, zeta: float) -> float:
-    return math.hypot(math.log(omega / DEFAULT_OMEGA), math.log(zeta / DEFAULT_ZETA))
+    return math.hypot(math.log(omega / _row("walk_ctrl.base_omega_rad_s.x")),
+                      math.log(zeta / _row("walk_ctrl.base_zeta")))
 
 
 def choose(points: list[dict]) -> dict:
@@ -284,7 +291,7 @@ def markdown(points: list[dict], chosen: dict, foot: str = "centred") -> str:
         miss_text = "; it meets all four"
     lines += [
         "",
-        f"M0 = {M0_X_KG} kg in x: K0 = M0·W², B0 = 2·Z·√(M0·K0). Every run walks (biped-inproc --mode walk, "
+        f"M0 = {m0_x_kg():g} kg in x: K0 = M0·W², B0 = 2·Z·√(M0·K0). Every run walks (biped-inproc --mode walk, "
         f"{DURATION_S:g} s) and is pushed at {PAPER_ONSET_S} s for {PUSH_S} s. ZMP figures are the plant's true "
         f"ZMP relative to the supporting ankle, maximum over single support up to a fall; on the {foot} foot "
         f"the band is {f.rear_m * 100:+.1f}..{BAND_M * 100:+.1f} cm, the toe limit {TOE_M * 100:.1f} cm, a tip a support-foot pitch over "
@@ -292,8 +299,8 @@ def markdown(points: list[dict], chosen: dict, foot: str = "centred") -> str:
         "",
         f"Closest to the paper: {_setting(chosen)}, meeting {chosen['met']} of 4 outcomes{miss_text}. "
         f"Chosen as the setting meeting the most outcomes; among those meeting as many, the one nearest the "
-        f"default W = {DEFAULT_OMEGA:g} rad/s, Z = {DEFAULT_ZETA:g} by sqrt(ln(W/{DEFAULT_OMEGA:g})² + "
-        f"ln(Z/{DEFAULT_ZETA:g})²).",
+        f"default W = {_row('walk_ctrl.base_omega_rad_s.x'):g} rad/s, Z = {_row('walk_ctrl.base_zeta'):g} by "
+        f"sqrt(ln(W/W0)² + ln(Z/Z0)²).",
     ]
     return "\n".join(lines) + "\n"
 
@@ -390,7 +397,7 @@ def main(args) -> int:
         return 130
     chosen = choose(points)
     wall = round(time.monotonic() - t0, 1)
-    doc = {"binary": str(binary), "omegas": args.omegas, "zetas": args.zetas, "m0_x_kg": M0_X_KG,
+    doc = {"binary": str(binary), "omegas": args.omegas, "zetas": args.zetas, "m0_x_kg": m0_x_kg(),
            "push_start_s": PAPER_ONSET_S, "push_duration_s": PUSH_S, "duration_s": DURATION_S,
            "foot": args.foot, "band_m": limits(args.foot)[0], "toe_m": limits(args.foot)[1], "tip_rad": TIP_RAD, "min_steps_after": MIN_STEPS_AFTER,
            "runs": {n: {"force_n": f, "comp": c} for n, (f, c) in RUNS.items()},

@@ -114,7 +114,7 @@ static int open_link(can_link_t *link, const char *iface)
 }
 
 /* One frame in from `dir`'s source side, its outputs onto their sides. */
-static int forward(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *f, can_link_t links[2])
+static int forward(fl_layer_t *fl, fl_dir_t dir, const bus_frame_t *f, can_link_t links[2])
 {
     static fl_out_t out[FL_MAX_OUT];
     const size_t n = fl_pass(fl, dir, f, out, FL_MAX_OUT);
@@ -145,7 +145,7 @@ static int run(fl_layer_t *fl, can_link_t links[2], unsigned long *frames)
             }
             const fl_dir_t dir = side == 0 ? FL_TO_PLANT : FL_TO_NODE;
             can_link_t *from = &links[side == 0 ? FL_TO_NODE : FL_TO_PLANT];
-            fw_frame_t f;
+            bus_frame_t f;
             const int r = can_link_recv(from, &f, can_link_now_ns());
             if (r < 0) {
                 return -1;

@@ -266,7 +266,7 @@ typedef struct {
     fl_layer_t *fl;
 } sink_t;
 
-static void emit(sink_t *s, fl_dir_t dir, const fw_frame_t *f)
+static void emit(sink_t *s, fl_dir_t dir, const bus_frame_t *f)
 {
     if (s->n >= s->cap) {
         ++s->fl->held_overflow;
@@ -277,7 +277,7 @@ static void emit(sink_t *s, fl_dir_t dir, const fw_frame_t *f)
     ++s->n;
 }
 
-static void hold(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *f, int on_next, uint32_t release_cycle)
+static void hold(fl_layer_t *fl, fl_dir_t dir, const bus_frame_t *f, int on_next, uint32_t release_cycle)
 {
     if (fl->n_held >= FL_MAX_HELD) {
         ++fl->held_overflow;
@@ -320,7 +320,7 @@ static int active(const fl_rule_t *r, uint32_t cycle)
 static void flood(fl_rule_t *r, sink_t *s)
 {
     for (uint32_t i = 0; i < r->flood_n; ++i) {
-        fw_frame_t f;
+        bus_frame_t f;
         if (r->flood == FL_FLOOD_REPLAY) {
             if (!r->have_last) {
                 return;
@@ -373,7 +373,7 @@ static fl_rule_t *rule_for(fl_layer_t *fl, uint32_t id)
     return NULL;
 }
 
-static void remember_for_replay(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *f)
+static void remember_for_replay(fl_layer_t *fl, fl_dir_t dir, const bus_frame_t *f)
 {
     for (unsigned i = 0; dir == FL_TO_NODE && i < fl->n_rules; ++i) {
         fl_rule_t *r = &fl->rules[i];
@@ -386,7 +386,7 @@ static void remember_for_replay(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *
 
 /* One frame through its rule: every draw is made whatever the outcome,
  * so the sequence of one fault does not depend on the others. */
-static void apply_rule(fl_layer_t *fl, fl_rule_t *r, sink_t *s, fl_dir_t dir, fw_frame_t f)
+static void apply_rule(fl_layer_t *fl, fl_rule_t *r, sink_t *s, fl_dir_t dir, bus_frame_t f)
 {
     const int drop = next_unit(&r->rng) < r->p_drop;
     const int flip = next_unit(&r->rng) < r->p_flip;
@@ -427,7 +427,7 @@ static void apply_rule(fl_layer_t *fl, fl_rule_t *r, sink_t *s, fl_dir_t dir, fw
     }
 }
 
-size_t fl_pass(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *in, fl_out_t *out, size_t cap)
+size_t fl_pass(fl_layer_t *fl, fl_dir_t dir, const bus_frame_t *in, fl_out_t *out, size_t cap)
 {
     sink_t s = { out, cap, 0, fl };
     if (dir == FL_TO_PLANT && in->id == FL_SYNC_ID && in->len >= 5u) {

@@ -20,7 +20,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "fw_frame.h"
+#include "bus_frame.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -53,7 +53,7 @@ typedef struct {
     fl_flood_t flood;
     uint32_t flood_n;
     uint32_t flood_id;          /* junk: the rogue's ID; replay: the ID whose last frame is repeated */
-    fw_frame_t last;            /* replay: the newest frame of flood_id towards the node */
+    bus_frame_t last;            /* replay: the newest frame of flood_id towards the node */
     int have_last;
     uint64_t rng;
     fl_counts_t n;
@@ -69,7 +69,7 @@ enum {
 };
 
 typedef struct {
-    fw_frame_t frame;
+    bus_frame_t frame;
     uint8_t dir;
     uint8_t on_next;            /* FL_AT_SYNC, or out just before or after the next frame of its direction */
     uint32_t release_cycle;     /* delay: out at the SYNC of this cycle */
@@ -89,7 +89,7 @@ typedef struct {
 } fl_layer_t;
 
 typedef struct {
-    fw_frame_t frame;
+    bus_frame_t frame;
     uint8_t dir;
 } fl_out_t;
 
@@ -104,7 +104,7 @@ void fl_init(fl_layer_t *fl, uint64_t seed);
 int fl_add_rule(fl_layer_t *fl, const char *spec, char *err, size_t err_len);
 /* Passes one frame; writes what leaves the layer to out (at most cap) and
  * returns how many. Outputs beyond cap are dropped and counted as overflow. */
-size_t fl_pass(fl_layer_t *fl, fl_dir_t dir, const fw_frame_t *in, fl_out_t *out, size_t cap);
+size_t fl_pass(fl_layer_t *fl, fl_dir_t dir, const bus_frame_t *in, fl_out_t *out, size_t cap);
 /* The counters as JSON members (seed, held_overflow, held_at_end: frames
  * still held, never delivered; to_plant_faulted; rules: [...]), no braces. */
 int fl_format_stats(const fl_layer_t *fl, char *buf, size_t len);

@@ -59,7 +59,7 @@ static void fuzz_rules(char **s, size_t n)
     /* The rules at work: SYNCs and every feedback ID, a few cycles. */
     static const uint32_t ids[] = { 0x181, 0x182, 0x191, 0x192, 0x1A0, 0x101, 0x102, 0x300 };
     for (uint32_t cycle = 0; cycle < 6; ++cycle) {
-        fw_frame_t f;
+        bus_frame_t f;
         memset(&f, 0, sizeof(f));
         f.id = FL_SYNC_ID;
         f.len = 5;
@@ -92,7 +92,7 @@ static void fuzz_options(char **s, size_t n)
     }
     fw_app_init(&app, &cfg);
     for (int k = 0; k < 3; ++k) {
-        fw_frame_t sync, tx[FW_APP_MAX_TX];
+        bus_frame_t sync, tx[FW_APP_MAX_TX];
         fw_app_begin_cycle(&app, &sync);
         (void)fw_app_end_cycle(&app, tx, FW_APP_MAX_TX);
     }

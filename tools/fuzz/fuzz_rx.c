@@ -32,7 +32,7 @@ static const uint8_t k_key[FW_KEY_LEN] = { 0x10, 0x11, 0x12, 0x13, 0x14, 0x15, 0
 
 /* FW_CMD as an authentic sender makes it: freshness, then the MAC over
  * the ID and bytes 1..10 (docs/protocol.md). */
-static void sign_cmd(fw_frame_t *f)
+static void sign_cmd(bus_frame_t *f)
 {
     static cmac_key_t key;
     static int ready;
@@ -53,10 +53,10 @@ static void sign_cmd(fw_frame_t *f)
 /* Every torque the node commands must be a finite number within its
  * frame's range: the decoders and controllers never let a frame's
  * content through as NaN or beyond the wire. */
-static void check_outputs(const fw_frame_t *out, size_t n)
+static void check_outputs(const bus_frame_t *out, size_t n)
 {
     for (size_t i = 0; i < n; ++i) {
-        if (out[i].len > FW_FRAME_MAX_LEN) {
+        if (out[i].len > BUS_FRAME_MAX_LEN) {
             abort();
         }
     }
@@ -70,7 +70,7 @@ static void check_outputs(const fw_frame_t *out, size_t n)
 
 static void end_and_begin(void)
 {
-    fw_frame_t out[FW_APP_MAX_TX], sync;
+    bus_frame_t out[FW_APP_MAX_TX], sync;
     const size_t n = fw_app_end_cycle(&g_app, out, FW_APP_MAX_TX);
     check_outputs(out, n);
     fw_app_begin_cycle(&g_app, &sync);
@@ -81,20 +81,20 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fw_config_t cfg;
     fw_config_default(&cfg);
     if (size > 0 && (data[0] & 1u)) {
-        cfg.start_state = FW_STATE_WALK;
+        cfg.walk_at_start = 1;
         cfg.walk_settle_cycles = 2u;       /* walk within the input's few cycles */
     }
     fw_app_init(&g_app, &cfg);
     fw_app_set_key(&g_app, k_key);
-    fw_frame_t sync;
+    bus_frame_t sync;
     fw_app_begin_cycle(&g_app, &sync);
     size_t i = 1;
     while (i + 4 <= size) {
         const uint8_t ctl = data[i];
-        fw_frame_t f;
+        bus_frame_t f;
         memset(&f, 0, sizeof(f));
         f.id = (uint32_t)data[i + 1] | ((uint32_t)(data[i + 2] & 0x07u) << 8);
-        f.len = (uint8_t)(data[i + 3] % (FW_FRAME_MAX_LEN + 1u));
+        f.len = (uint8_t)(data[i + 3] % (BUS_FRAME_MAX_LEN + 1u));
         i += 4;
         const size_t avail = size - i < f.len ? size - i : f.len;
         memcpy(f.data, data + i, avail);

@@ -8,9 +8,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <memory>
 #include <cstdio>
@@ -27,7 +29,9 @@ extern "C" {
 #include "biped_limits.h"
 #include "fault_layer.h"
 #include "fw_app.h"
+#include "fw_loop.h"
 #include "fw_options.h"
+#include "fw_params.h"
 }
 
 namespace {
@@ -44,7 +48,7 @@ void on_signal(int) { g_stop = 1; }
 // starves the node ends the same on both transports.
 bool g_devices_lost = false;
 
-devices::Frame to_device(const fw_frame_t& f) {
+devices::Frame to_device(const bus_frame_t& f) {
     devices::Frame d;
     d.id = f.id;
     d.len = f.len;
@@ -52,8 +56,8 @@ devices::Frame to_device(const fw_frame_t& f) {
     return d;
 }
 
-fw_frame_t to_fw(const devices::Frame& d) {
-    fw_frame_t f;
+bus_frame_t to_fw(const devices::Frame& d) {
+    bus_frame_t f;
     std::memset(&f, 0, sizeof(f));
     f.id = d.id;
     f.len = d.len;
@@ -115,7 +119,6 @@ void usage(std::FILE* out) {
                  "                        estimate, commanded accelerations, support wrench, flags, torques)\n"
                  "  --range-audit FILE    min, max and mean magnitude of the core's state and outputs over the\n"
                  "                        walking cycles, as CSV (docs/fixed_point.md)\n"
-                 "  --no-autostart        the controller stays in STANDBY (zero torque)\n"
                  "  --scan LIST           pushes of 1, 2, ... N (--scan-max) newtons per item of LIST (on+, on-,\n"
                  "                        off+, off-: compensation, push or pull), each forked from one prefix run\n"
                  "                        up to the push window; a scan stops at its first fall or invalid run.\n"
@@ -126,20 +129,25 @@ void usage(std::FILE* out) {
                  "                        IDS:key=value,... (drop, flip, dup, delay, delay_cycles, reorder,\n"
                  "                        from, to) or flood:n=N,kind=junk|replay,id=ID; counts in DIR/faults.json\n"
                  "  --fault-seed N        the faults' seed (default 1)\n"
-                 "  --quiet               no progress on stderr\n"
-                 "%s"
+                 "  --quiet               no progress on stderr\n",
+                 devices::session_options_help());
+    fw_config_t defaults;
+    fw_config_default(&defaults);
+    fw_options_write_help(&defaults, [](void* f, const char* text) { std::fputs(text, static_cast<std::FILE*>(f)); },
+                          out);
+    std::fprintf(out,
                  "  --help                this text\n\n"
                  "exit codes: 0 session complete, 1 file error, 2 bad arguments, 5 every device went silent\n"
-                 "            (SAFE latched, as biped-fw) or (--scan) no common prefix\n",
-                 devices::session_options_help(), fw_options_help);
+                 "            (SAFE latched, as biped-fw) or (--scan) no common prefix\n");
 }
 
 
 // The path between the node and the plant: straight through, or through
-// the fault layer (--fault), the gateway's very code (tools/faults/).
+// the fault layer (--fault), the gateway's very code (tools/faults/). What
+// reaches the node waits in its receive queue, in order, as on the bus.
 class Link {
 public:
-    Link(devices::PlantSession& session, fw_app_t& app) : session_(session), app_(app) {}
+    explicit Link(devices::PlantSession& session) : session_(session) {}
     fl_layer_t* faults() { return faults_.get(); }
     void enable_faults(uint64_t seed) {
         faults_.reset(new fl_layer_t);
@@ -148,21 +156,18 @@ public:
         out_node_.resize(FL_MAX_OUT);
     }
     // A frame the node sent, to the plant; what the plant answers, to the node.
-    void to_plant(const fw_frame_t& f) {
+    void to_plant(const bus_frame_t& f) {
         if (!faults_) {
             answers_.clear();
             session_.on_frame(to_device(f), answers_);
-            for (const devices::Frame& d : answers_) {
-                const fw_frame_t a = to_fw(d);
-                fw_app_rx(&app_, &a);
-            }
+            for (const devices::Frame& d : answers_) rx_.push_back(to_fw(d));
             return;
         }
         const size_t n = fl_pass(faults_.get(), FL_TO_PLANT, &f, out_plant_.data(), out_plant_.size());
         for (size_t i = 0; i < n; ++i) {
             const fl_out_t& o = out_plant_[i];
             if (o.dir == FL_TO_NODE) {
-                fw_app_rx(&app_, &o.frame);
+                rx_.push_back(o.frame);
                 continue;
             }
             answers_.clear();
@@ -172,45 +177,76 @@ public:
             for (const devices::Frame& d : answers) to_node(to_fw(d));
         }
     }
+    // The node's receive: the next frame that reached it, if any.
+    bool next(bus_frame_t& f) {
+        if (rx_.empty()) return false;
+        f = rx_.front();
+        rx_.pop_front();
+        return true;
+    }
 
 private:
-    void to_node(const fw_frame_t& f) {
+    void to_node(const bus_frame_t& f) {
         const size_t n = fl_pass(faults_.get(), FL_TO_NODE, &f, out_node_.data(), out_node_.size());
         for (size_t i = 0; i < n; ++i) {
             // Towards the plant only a SYNC releases frames, and this is none.
-            if (out_node_[i].dir == FL_TO_NODE) fw_app_rx(&app_, &out_node_[i].frame);
+            if (out_node_[i].dir == FL_TO_NODE) rx_.push_back(out_node_[i].frame);
         }
     }
     devices::PlantSession& session_;
-    fw_app_t& app_;
     std::unique_ptr<fl_layer_t> faults_;
     std::vector<fl_out_t> out_plant_, out_node_;
     std::vector<devices::Frame> answers_;
+    std::deque<bus_frame_t> rx_;
 };
 
-// One lockstep cycle per iteration, from cycle k until the session is done
-// or cycle `stop` is next; returns the next cycle.
-long long run_cycles(devices::PlantSession& session, fw_app_t& app, Link& link, Trace& trace,
-                     audit::RangeAudit& ranges, bool quiet, long long k, long long stop) {
-    fw_frame_t sync;
-    fw_frame_t out[8];
-    for (; !session.done() && k < stop && !g_stop; ++k) {
-        fw_app_begin_cycle(&app, &sync);
-        link.to_plant(sync);
-        const size_t n = fw_app_end_cycle(&app, out, sizeof(out) / sizeof(out[0]));
-        for (size_t i = 0; i < n; ++i) link.to_plant(out[i]);
-        trace.row(k, app);
-        if (fw_app_silent_cycles(&app) >= 2u * app.cfg.watchdog_cycles) {
-            std::fprintf(stderr, "%s: every device silent for %u cycles (cycle %lld): SAFE latched after %u, "
-                                 "exiting\n", kProg, 2u * app.cfg.watchdog_cycles, k, app.cfg.watchdog_cycles);
-            g_devices_lost = true;
-            ++k;
-            break;
-        }
-        ranges.observe(app, !session.plant().fall().fell && session.plant().validity().valid());
-        if (!quiet && k % 1000 == 999) std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (static_cast<double>(k) + 1.0) * BIPED_CONTROL_PERIOD_S);
+// The in-process host of fw_loop: the link in memory, a clock that moves
+// only when the node waits for a frame that cannot come, and per cycle the
+// trace, the range audit, the progress and the session's end.
+struct InprocPort {
+    devices::PlantSession& session;
+    Link& link;
+    Trace* trace;
+    audit::RangeAudit* ranges;
+    bool quiet;
+    int64_t clock_us = 0;
+
+    static int send(void* ctx, const bus_frame_t* f) {
+        static_cast<InprocPort*>(ctx)->link.to_plant(*f);
+        return 0;
     }
-    return k;
+    static int recv(void* ctx, bus_frame_t* f, int64_t deadline_us) {
+        InprocPort* p = static_cast<InprocPort*>(ctx);
+        if (p->link.next(*f)) return 1;
+        p->clock_us = std::max(p->clock_us, deadline_us);
+        return 0;
+    }
+    static int64_t now_us(void* ctx) { return static_cast<InprocPort*>(ctx)->clock_us; }
+    static int idle(void* ctx, const fw_loop_t* loop) {
+        InprocPort* p = static_cast<InprocPort*>(ctx);
+        const long long k = loop->k;
+        p->trace->row(k, *loop->app);
+        const bool lost = fw_app_silent_cycles(loop->app) >= loop->lost_after;
+        if (!lost) p->ranges->observe(*loop->app, !p->session.plant().fall().fell && p->session.plant().validity().valid());
+        if (!p->quiet && k % 1000 == 999)
+            std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (static_cast<double>(k) + 1.0) * BIPED_CONTROL_PERIOD_S);
+        return p->session.done() || g_stop ? FW_LOOP_STOP : FW_LOOP_GO;
+    }
+    fw_port_t port() { return fw_port_t{this, send, recv, now_us, idle, nullptr}; }
+};
+
+// Cycles from the loop's next until the session is done or cycle `stop`
+// is next: the loop's exit code.
+int run_cycles(fw_loop_t& loop, long long stop) {
+    loop.opts.cycles = stop;
+    const int rc = fw_loop_run(&loop);
+    if (rc == FW_EXIT_DEVICES_LOST) {
+        std::fprintf(stderr, "%s: every device silent for %u cycles (cycle %lld): SAFE latched after %u, "
+                             "exiting\n", kProg, loop.lost_after, static_cast<long long>(loop.k - 1),
+                     loop.app->cfg.watchdog_cycles);
+        g_devices_lost = true;
+    }
+    return rc;
 }
 
 void write_reports(const devices::PlantSession& session, const fw_app_t& app, Link& link,
@@ -225,8 +261,12 @@ void write_reports(const devices::PlantSession& session, const fw_app_t& app, Li
     std::FILE* fw = std::fopen((out_dir + "/fw.json").c_str(), "w");
     if (fw) {
         char members[512];
+        static char params[8192];
+        fw_config_t defaults;
+        fw_options_defaults(&defaults);
         fw_app_format_stats(&app, members, sizeof(members));
-        std::fprintf(fw, "{%s}\n", members);
+        fw_params_format_changed(&app.params, &defaults, params, sizeof(params));
+        std::fprintf(fw, "{%s, %s}\n", members, params);
         std::fclose(fw);
     }
 }
@@ -243,16 +283,20 @@ constexpr int kExitScanFell = 10;        // a scan's run: the robot fell
 constexpr int kExitScanInvalid = 11;     // ... or left the plant's model
 constexpr int kExitNotShareable = 5;     // the compensator acted before the push: no common prefix
 
-int run_scan_child(devices::PlantSession& session, fw_app_t& app, Link& link, const Scan& scan, int force_n,
-                   const std::string& dir, long long k) {
+int run_scan_child(InprocPort& port, fw_loop_t& loop, const Scan& scan, int force_n, const std::string& dir) {
+    devices::PlantSession& session = port.session;
     session.move_outputs(dir);
     session.set_push_force(scan.sign * force_n);
-    app.cfg.comp.enabled = scan.comp ? 1 : 0;
+    loop.app->params.comp.enabled = scan.comp ? 1 : 0;
     Trace no_trace("");
     audit::RangeAudit no_audit("");
+    port.trace = &no_trace;
+    port.ranges = &no_audit;
+    port.quiet = true;
     const auto t0 = std::chrono::steady_clock::now();
-    run_cycles(session, app, link, no_trace, no_audit, true, k, std::numeric_limits<long long>::max());
-    write_reports(session, app, link, dir, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    run_cycles(loop, -1);
+    write_reports(session, *loop.app, port.link, dir,
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     session.flush();
     // A fall ends the scan whatever the model said before it (a collapsing
     // robot crashes its stops); a run that stood but left the model is no
@@ -263,8 +307,8 @@ int run_scan_child(devices::PlantSession& session, fw_app_t& app, Link& link, co
 
 // One scan: forces 1..max_n until the first fall or invalid run. Each run's
 // plant.json lands in OUT/<on|off><+|->/<force>/.
-int run_scan(devices::PlantSession& session, fw_app_t& app, Link& link, const Scan& scan, int max_n,
-             const std::string& out_dir, long long k) {
+int run_scan(InprocPort& port, fw_loop_t& loop, const Scan& scan, int max_n, const std::string& out_dir) {
+    devices::PlantSession& session = port.session;
     const std::string scan_dir = out_dir + "/" + (scan.comp ? "on" : "off") + (scan.sign > 0 ? "+" : "-");
     mkdir(scan_dir.c_str(), 0777);
     for (int f = 1; f <= max_n; ++f) {
@@ -277,7 +321,7 @@ int run_scan(devices::PlantSession& session, fw_app_t& app, Link& link, const Sc
         if (pid == 0) {
             int rc = 1;
             try {
-                rc = run_scan_child(session, app, link, scan, f, dir, k);
+                rc = run_scan_child(port, loop, scan, f, dir);
             } catch (const std::exception& e) {
                 std::fprintf(stderr, "%s: %s\n", kProg, e.what());
             }
@@ -317,7 +361,6 @@ bool parse_scans(const std::string& text, std::vector<Scan>& scans) {
 // The runner's own options, beside the plant's and the controller's.
 struct RunnerOptions {
     std::string trace_path, audit_path;
-    bool autostart = true;
     std::vector<Scan> scans;
     int scan_max_n = 0;
     std::vector<std::string> fault_rules;
@@ -384,16 +427,12 @@ int parse_scan_option(RunnerOptions& o, int n, char** v, int& i, std::string& er
 // their one home), then the runner's own.
 int parse_runner_option(RunnerOptions& o, int n, char** v, int& i, std::string& err) {
     const std::string a = v[i];
-    if (a == "--no-autostart") {
-        o.autostart = false;
-        return 1;
-    }
     char msg[160] = "";
     const int r = fw_options_apply(&o.cfg, v[i], i + 1 < n ? v[i + 1] : nullptr, msg, sizeof(msg));
+    if (r < 0) err = msg;
     if (r != 0) {
-        if (r < 0) err = msg;
-        else ++i;
-        return r;
+        i += r - 1;
+        return r < 0 ? -1 : 1;
     }
     int taken = parse_fault_option(o, n, v, i, err);
     if (taken == 0) taken = parse_scan_option(o, n, v, i, err);
@@ -429,11 +468,10 @@ int main(int argc, char** argv) {
         devices::PlantSession session(opt);
         Trace trace(ro.trace_path);
         audit::RangeAudit ranges(ro.audit_path);
-        ro.cfg.autostart = ro.autostart;
         static fw_app_t app;
         if (!ro.scans.empty()) ro.cfg.comp.enabled = 1;   // the prefix must show whether the compensator acts
         fw_app_init(&app, &ro.cfg);
-        Link link(session, app);
+        Link link(session);
         if (!ro.fault_rules.empty()) {
             link.enable_faults(ro.fault_seed);
             char msg[200];
@@ -441,6 +479,12 @@ int main(int argc, char** argv) {
                 if (fl_add_rule(link.faults(), r.c_str(), msg, sizeof(msg)) != 0)
                     throw std::invalid_argument(std::string("--fault: ") + msg);
         }
+        InprocPort port{session, link, &trace, &ranges, opt.quiet};
+        const fw_port_t fw_port = port.port();
+        fw_loop_opts_t lo;
+        fw_loop_opts_default(&lo);
+        fw_loop_t loop;
+        fw_loop_init(&loop, &app, &fw_port, &lo);
 
         std::signal(SIGINT, on_signal);
         std::signal(SIGTERM, on_signal);
@@ -448,15 +492,15 @@ int main(int argc, char** argv) {
         if (!ro.scans.empty()) {
             // The last cycle whose sub-steps all precede the push window.
             const long long fork_k = static_cast<long long>(std::floor(opt.plant.push_start_s / BIPED_CONTROL_PERIOD_S + 1e-9));
-            const long long k = run_cycles(session, app, link, trace, ranges, opt.quiet, 0, fork_k);
+            run_cycles(loop, fork_k);
             if (app.zc.mode != ZC_IDLE || app.zc.dz_m != QR(0.0f) || app.zc.dzd_m_s != QR(0.0f)) {
                 std::fprintf(stderr, "%s: the compensator acted before the push: the runs share no prefix\n", kProg);
                 return kExitNotShareable;
             }
-            for (const Scan& s : ro.scans) run_scan(session, app, link, s, ro.scan_max_n, opt.out_dir, k);
+            for (const Scan& s : ro.scans) run_scan(port, loop, s, ro.scan_max_n, opt.out_dir);
             return 0;
         }
-        run_cycles(session, app, link, trace, ranges, opt.quiet, 0, std::numeric_limits<long long>::max());
+        run_cycles(loop, -1);
         ranges.write();
         if (g_stop) session.set_exit_reason("signal");
         write_reports(session, app, link, opt.out_dir,
