@@ -158,6 +158,12 @@ def test_bad_arguments_exit_2_with_one_line(built, elf, tmp_path, args, needle):
     assert host.returncode == 2 and host.stderr.split(": ", 1)[1] == out.split(": ", 1)[1]
 
 
+def test_check_takes_the_options_and_runs_nothing(elf, tmp_path):
+    rc, out = _qemu(tmp_path, "--check", "--quiet", "--set", "zmp_comp.k_gain=5", "--foot-heel", "0", "--foot-toe",
+                    "0.1", "--foot-boundary", "0.07")
+    assert rc == 0 and out.strip() == ""
+
+
 def test_no_device_on_the_link_exits_4_naming_the_bridge(elf, tmp_path):
     rc, out = _qemu(tmp_path, "--boot-timeout-s", "0.3")
     assert rc == 4

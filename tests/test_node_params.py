@@ -112,3 +112,19 @@ def test_the_bus_ranges_of_the_compensators_setting_are_its_rows(built):
                                  ("FW_STATUS", "st_k_gain", "zmp_comp.k_gain"), ("FW_STATUS", "st_band", "zmp_comp.band_m")):
         s = db.get_message_by_name(message).get_signal_by_name(signal)
         assert (s.minimum, s.maximum) == pytest.approx((rows[row]["min"], rows[row]["max"])), (signal, row)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["run", "--scenario", "walk", "--transport", "inprocess", "--out", "OUT", "--set", "zmp_comp.k_gain=inf"],
+     "needs a finite number"),
+    (["param", "set", "zmp_comp.k_gain", "inf", "--key", "KEY"], "VALUE needs a finite number"),
+    (["param", "set", "zmp_comp.k_gain", "1e31", "--key", "KEY"], "VALUE needs a finite number"),
+    (["param", "get"], "list | get NAME | set NAME VALUE"),
+    (["param", "set", "zmp_comp.k_gain", "5"], "PARAM_SET needs the node's key"),
+])
+def test_the_harness_refuses_a_bad_row_value_in_one_line(built, tmp_path, args, needle):
+    from biped_hil import secoc
+    secoc.keygen(tmp_path / "key")
+    args = [str(tmp_path / "out") if a == "OUT" else str(tmp_path / "key") if a == "KEY" else a for a in args]
+    r = run([HIL, *args])
+    assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr

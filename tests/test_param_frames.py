@@ -121,3 +121,32 @@ def test_a_short_set_is_counted_and_two_requests_in_a_cycle_get_the_latest_answe
     assert STATUS[_set(app, "zmp_comp.k_gain", 4.0)["pv_status"]] == "OK"
     app.sender.counter -= 1
     assert STATUS[_set(app, "zmp_comp.k_gain", 4.5)["pv_status"]] == "OK"
+
+
+def test_an_authentic_sets_answer_outranks_a_get_and_a_forgery_in_its_cycle(built):
+    app = fwapp.App(autostart=False)
+    app.step()
+    app.begin()
+    app.feedback()
+    index = NAMES.index("zmp_comp.k_gain")
+    app.sender.counter += 1
+    app.rx(*secoc.sign(fwapp.TEST_KEY, {"ps_counter": app.sender.counter, "ps_index": index, "ps_value": 6.0},
+                       app.cycle, message=secoc.PARAM_SET))
+    app.rx(*protocol.encode("PARAM_GET", {"pg_counter": 1, "pg_index": 0}))
+    app.rx(*secoc.sign(bytes(16), {"ps_counter": 99, "ps_index": index, "ps_value": 1.0}, app.cycle + 1,
+                       message=secoc.PARAM_SET))
+    reply = _answer(app, index, app.end())
+    assert STATUS[reply["pv_status"]] == "OK" and reply["pv_value"] == pytest.approx(6.0)
+
+
+def test_a_request_every_cycle_gets_an_answer_every_cycle(built):
+    app = fwapp.App(autostart=False)
+    app.step()
+    answers = []
+    for k in range(6):
+        app.begin()
+        app.feedback()
+        app.rx(*protocol.encode("PARAM_GET", {"pg_counter": k, "pg_index": k}))
+        out = app.end()
+        answers.append(out[VALUE]["pv_index"] if VALUE in out else None)
+    assert answers == [None, 0, 1, 2, 3, 4]

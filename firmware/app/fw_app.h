@@ -141,19 +141,21 @@ typedef struct {
 
 /* The parameters over the bus (docs/node.md, "Parameters on the bus"). */
 typedef struct {
-    uint16_t got;               /* PARAM_GET answered */
+    uint16_t got;               /* PARAM_GET taken */
     uint16_t set;               /* PARAM_SET taken */
     uint16_t refused;           /* PARAM_SET refused (its PARAM_VALUE says why) */
 } fw_param_counters_t;
 
-/* The answer goes out at the end of the cycle after its request's: a
- * cycle carries one sporadic frame at most (docs/protocol.md, bus budget). */
+/* An answer to send. A cycle's requests leave one (an authentic SET's
+ * before a GET's, a GET's before a forgery's, else the latest), sent at the
+ * end of the next cycle: one sporadic frame a cycle (docs/protocol.md). */
 typedef struct {
-    uint8_t pending;            /* a PARAM_VALUE to send (the latest request's) */
+    uint8_t pending;
+    uint8_t rank;               /* FW_REPLY_RANK_* */
     uint8_t status;             /* BIPED_PARAM_VALUE_PV_STATUS_* */
     uint16_t index;
-    uint32_t cycle;             /* of the request */
 } fw_param_reply_t;
+enum { FW_REPLY_RANK_UNAUTHENTIC = 0, FW_REPLY_RANK_GET = 1, FW_REPLY_RANK_SET = 2 };
 
 typedef struct {
     uint8_t fresh;              /* feedback of the current cycle accepted */
@@ -177,7 +179,8 @@ typedef struct {
     uint8_t auth_has_last;
     uint32_t auth_last_freshness;  /* of the last accepted FW_CMD or PARAM_SET */
     fw_param_counters_t param_counters;
-    fw_param_reply_t param_reply;  /* the PARAM_VALUE this cycle's end sends */
+    fw_param_reply_t param_next;   /* the answer this cycle's requests leave */
+    fw_param_reply_t param_due;    /* ... and the one this cycle's end sends */
     cmac_key_t cmd_key;            /* never reported anywhere */
     stand_input_t sensors;         /* latest accepted values */
     real_t imu_ax_m_s2, imu_az_m_s2;

@@ -29,7 +29,8 @@ void fw_state_command(fw_app_t *app, unsigned command);
 void fw_state_watchdog(fw_app_t *app);
 int fw_state_all_devices_seen(const fw_app_t *app);
 void fw_state_advance_to_walk(fw_app_t *app);
-/* PARAM_SET's row `index` to v, in STANDBY only; each ends in a reply. */
+/* PARAM_SET's row `index` to v, in STANDBY only; a GET's answer; a
+ * refusal (counted). Each leaves this cycle's answer (fw_param_reply_t). */
 void fw_state_param_set(fw_app_t *app, uint16_t index, real_t v);
 void fw_state_param_refused(fw_app_t *app, uint16_t index, uint8_t status);
 void fw_state_param_reply(fw_app_t *app, uint16_t index, uint8_t status);

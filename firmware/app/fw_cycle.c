@@ -309,10 +309,11 @@ size_t fw_app_end_cycle(fw_app_t *app, bus_frame_t *out, size_t max_frames)
     if (max_frames >= FW_APP_MAX_TX) {
         n += fw_tx_commands(app, &out[n]);
         fw_tx_status(app, &out[n++]);
-        if (app->param_reply.pending && app->param_reply.cycle != app->cycle) {
+        if (app->param_due.pending) {
             fw_tx_param_value(app, &out[n++]);
-            app->param_reply.pending = 0u;
         }
+        app->param_due = app->param_next;
+        app->param_next.pending = 0u;
     }
     ++app->cycle;
     return n;

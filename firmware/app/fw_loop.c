@@ -4,6 +4,8 @@
 
 /* SYNC(0) is repeated at least this often until the devices answer. */
 #define FW_BOOT_REPEAT_MS 100u
+/* Frames a complete cycle still takes without waiting. */
+#define FW_LOOP_DRAIN_MAX 64u
 /* In real time a plant slower than the clock misses whole cycles by design,
  * so the silence that ends the run is one second of them, not the watchdog's. */
 #define FW_REALTIME_SILENCE_S R(1.0f)
@@ -23,9 +25,13 @@ void fw_loop_init(fw_loop_t *loop, fw_app_t *app, const fw_port_t *port, const f
     loop->opts = *opts;
     loop->k = 0;
     loop->cost_ticks = 0u;
-    loop->lost_after = opts->realtime ? (uint32_t)(FW_REALTIME_SILENCE_S / app->cfg.dt_s + R(0.5f))
-                                      : 2u * app->cfg.watchdog_cycles;
+    loop->lost_after = opts->realtime ? (uint32_t)(FW_REALTIME_SILENCE_S / app->cfg.dt_s + R(0.5f)) : 0u;
     loop->stopping = 0;
+}
+
+uint32_t fw_loop_lost_after(const fw_loop_t *l)
+{
+    return l->lost_after != 0u ? l->lost_after : 2u * l->app->params.watchdog_cycles;
 }
 
 static uint32_t ticks(const fw_loop_t *l)
@@ -57,15 +63,16 @@ static void take(fw_loop_t *l, const bus_frame_t *f)
 }
 
 /* Frames until every device answered or the deadline passed, then what has
- * already arrived besides (a cycle takes every frame there when it ends).
- * 0, or -1: the bus failed. */
+ * already arrived besides, up to FW_LOOP_DRAIN_MAX (a flood cannot stretch
+ * the cycle). 0, or -1: the bus failed. */
 static int collect(fw_loop_t *l, int64_t deadline_us)
 {
     bus_frame_t f;
     int64_t until = deadline_us;
-    for (;;) {
+    for (unsigned drained = 0; drained <= FW_LOOP_DRAIN_MAX;) {
         if (fw_app_feedback_complete(l->app)) {
             until = now_us(l) - 1;
+            ++drained;
         }
         const int r = l->port->recv(l->port->ctx, &f, until);
         if (r == FW_PORT_ERROR) {
@@ -80,6 +87,7 @@ static int collect(fw_loop_t *l, int64_t deadline_us)
         }
         take(l, &f);
     }
+    return 0;
 }
 
 /* Cycle 0 doubles as the boot handshake: SYNC(0) again until every device
@@ -149,7 +157,7 @@ int fw_loop_run(fw_loop_t *l)
         }
         const int go = l->port->idle(l->port->ctx, l);
         ++l->k;
-        if (fw_app_silent_cycles(l->app) >= l->lost_after) {
+        if (fw_app_silent_cycles(l->app) >= fw_loop_lost_after(l)) {
             return FW_EXIT_DEVICES_LOST;
         }
         if (go != FW_LOOP_GO || l->stopping) {

@@ -63,11 +63,14 @@ typedef struct fw_loop {
     fw_loop_opts_t opts;
     int64_t k;                  /* the next cycle to run */
     uint32_t cost_ticks;        /* port->ticks spent in fw_app during the last cycle */
-    uint32_t lost_after;        /* silent cycles that end the run (FW_EXIT_DEVICES_LOST) */
+    uint32_t lost_after;        /* real time: the silent cycles that end the run; else 0 (fw_loop_lost_after) */
     int stopping;               /* the port asked to stop: this cycle is the last */
 } fw_loop_t;
 
 void fw_loop_opts_default(fw_loop_opts_t *o);
+/* The silent cycles that end the run (FW_EXIT_DEVICES_LOST): twice the
+ * watchdog's in force in lockstep, one second's in real time. */
+uint32_t fw_loop_lost_after(const fw_loop_t *loop);
 void fw_loop_init(fw_loop_t *loop, fw_app_t *app, const fw_port_t *port, const fw_loop_opts_t *opts);
 /* Cycles from loop->k until opts.cycles, the port's stop or a reason to
  * end: the exit code. It may be called again to go on from loop->k. */

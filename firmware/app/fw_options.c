@@ -52,7 +52,7 @@ static int parse_decimal(const char *text, real_t *out)
         }
         exp10 += eneg ? -e : e;
     }
-    if (*c != '\0' || exp10 > 38 || exp10 < -45) {
+    if (*c != '\0' || exp10 > 38 || exp10 < -38) {
         return 0;
     }
     real_t p10 = R(1.0f);
@@ -200,7 +200,10 @@ static int apply_alias(fw_config_t *cfg, const fw_alias_t *a, const char *value,
 {
     fw_param_t row;
     const fw_param_t *p = &row;
-    (void)fw_param_find(a->param, &row);   /* every alias names a row (tests/test_params.py) */
+    if (!fw_param_find(a->param, &row)) {   /* every alias names a row (tests/test_params.py) */
+        bad_value(err, err_len, a->option, "a row that this build has", a->param);
+        return -1;
+    }
     if (!a->choices) {
         return set_row(cfg, p, a->option, value, err, err_len);
     }
@@ -293,7 +296,9 @@ void fw_options_write_help(const fw_config_t *defaults, fw_put_fn put, void *ctx
         const fw_alias_t *a = &k_aliases[i];
         fw_param_t row;
         const fw_param_t *p = &row;
-        (void)fw_param_find(a->param, &row);
+        if (!fw_param_find(a->param, &row)) {
+            continue;
+        }
         char left[48], range[64], def[16];
         const char *const head[] = { "  ", a->option, " ", a->choices ? a->choices : (fw_param_integer(p) ? "N" : "X") };
         compose(left, sizeof(left), head, 4);

@@ -271,6 +271,9 @@ void fw_format_real(real_t v, char *buf, size_t len)
         tmp[n++] = '-';
         v = -v;
     }
+    if (!(v < R(4e9f))) {
+        v = R(4e9f);    /* NaN and what uint32 cannot hold: the tables hold neither */
+    }
     uint32_t whole = (uint32_t)v;
     uint32_t frac = (uint32_t)((v - (real_t)whole) * R(1e6f) + R(0.5f));
     if (frac >= 1000000u) {

@@ -155,26 +155,30 @@ void fw_state_advance_to_walk(fw_app_t *app)
     }
 }
 
-static void reply(fw_app_t *app, uint16_t index, uint8_t status)
+/* This cycle's answer, unless one that outranks it is already there. */
+static void reply(fw_app_t *app, uint16_t index, uint8_t status, uint8_t rank)
 {
-    app->param_reply.pending = 1u;
-    app->param_reply.index = index;
-    app->param_reply.status = status;
-    app->param_reply.cycle = app->cycle;
+    fw_param_reply_t *r = &app->param_next;
+    if (r->pending && r->rank > rank) {
+        return;
+    }
+    r->pending = 1u;
+    r->rank = rank;
+    r->index = index;
+    r->status = status;
 }
 
 void fw_state_param_reply(fw_app_t *app, uint16_t index, uint8_t status)
 {
-    reply(app, index, status);
-    if (status == BIPED_PARAM_VALUE_PV_STATUS_OK_CHOICE) {
-        fw_count(&app->param_counters.got);
-    }
+    reply(app, index, status, FW_REPLY_RANK_GET);
+    fw_count(&app->param_counters.got);
 }
 
 void fw_state_param_refused(fw_app_t *app, uint16_t index, uint8_t status)
 {
     fw_count(&app->param_counters.refused);
-    reply(app, index, status);
+    reply(app, index, status,
+          status == BIPED_PARAM_VALUE_PV_STATUS_UNAUTHENTIC_CHOICE ? FW_REPLY_RANK_UNAUTHENTIC : FW_REPLY_RANK_SET);
 }
 
 /* v into the parameters in force, and what follows from it: the foot
@@ -212,5 +216,5 @@ void fw_state_param_set(fw_app_t *app, uint16_t index, real_t v)
         return;
     }
     fw_count(&app->param_counters.set);
-    reply(app, index, status);
+    reply(app, index, status, FW_REPLY_RANK_SET);
 }

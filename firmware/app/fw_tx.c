@@ -126,10 +126,10 @@ void fw_tx_param_value(const fw_app_t *app, bus_frame_t *out)
     fw_param_t p;
     biped_param_value_init(&v);
     v.pv_counter = (uint8_t)(app->cycle & 0xFFu);
-    v.pv_index = app->param_reply.index;
+    v.pv_index = app->param_due.index;
     v.pv_count = (uint16_t)fw_params_count();
-    v.pv_status = app->param_reply.status;
-    if (fw_param_at(app->param_reply.index, &p)) {
+    v.pv_status = app->param_due.status;
+    if (fw_param_at(app->param_due.index, &p)) {
         v.pv_settable = (uint8_t)fw_param_settable(&p);
         v.pv_integer = (uint8_t)fw_param_integer(&p);
         v.pv_name_hash = fw_param_hash(&p);

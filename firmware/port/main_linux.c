@@ -146,8 +146,8 @@ static int report_end(const linux_port_t *p, const fw_loop_t *loop, int rc, cons
                         "same interface?\n", (double)o->boot_timeout_ms * 1e-3, p->iface);
     } else if (rc == FW_EXIT_DEVICES_LOST) {
         fprintf(stderr, "biped-fw: every device silent for %u cycles (cycle %lld): SAFE latched after %u, "
-                        "exiting; is biped-sim still running on '%s'?\n", (unsigned)loop->lost_after,
-                (long long)loop->k - 1, (unsigned)loop->app->cfg.watchdog_cycles, p->iface);
+                        "exiting; is biped-sim still running on '%s'?\n", (unsigned)fw_loop_lost_after(loop),
+                (long long)loop->k - 1, (unsigned)loop->app->params.watchdog_cycles, p->iface);
     } else if (rc == FW_EXIT_IO) {
         fprintf(stderr, "biped-fw: bus I/O error on '%s': %s\n", p->iface, strerror(errno));
     }

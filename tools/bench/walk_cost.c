@@ -72,13 +72,19 @@ int main(int argc, char **argv)
         return argc < 2 ? 2 : 0;
     }
     fw_config_t cfg;
+    char err[160] = "";
     fw_config_default(&cfg);
-    for (int i = 2; i + 1 < argc; i += 2) {
-        char err[160];
-        if (fw_options_apply(&cfg, argv[i], argv[i + 1], err, sizeof(err)) != 1) {
-            fprintf(stderr, "walk-cost: %s\n", err[0] ? err : "unknown option");
+    for (int i = 2; i < argc;) {
+        const int r = fw_options_apply(&cfg, argv[i], i + 1 < argc ? argv[i + 1] : NULL, err, sizeof(err));
+        if (r <= 0) {
+            fprintf(stderr, "walk-cost: %s\n", r < 0 ? err : "unknown controller option (see biped-fw --help)");
             return 2;
         }
+        i += r;
+    }
+    if (fw_options_finish(&cfg, err, sizeof(err)) != 0) {
+        fprintf(stderr, "walk-cost: %s\n", err);
+        return 2;
     }
     FILE *log = fopen(argv[1], "r");
     if (!log) {

@@ -9,6 +9,7 @@ tables is caught, never misread. PARAM_SET is signed as FW_CMD is
 (secoc.py) and taken only in STANDBY; a refusal comes back with its
 reason."""
 import json
+import math
 import subprocess
 import sys
 import time
@@ -19,6 +20,8 @@ from .paths import FW_BIN
 
 STATUS_ID = protocol.database().get_message_by_name("FW_STATUS").frame_id
 VALUE_ID = protocol.database().get_message_by_name("PARAM_VALUE").frame_id
+# ps_value's range, from the DBC.
+VALUE_MAX = protocol.database().get_message_by_name("PARAM_SET").get_signal_by_name("ps_value").maximum
 # pv_status's names, from the DBC's value table.
 STATUS = {int(k): str(v) for k, v in
           protocol.database().get_message_by_name("PARAM_VALUE").get_signal_by_name("pv_status").choices.items()}
@@ -39,8 +42,12 @@ def rows() -> list[dict]:
     """The node's rows, in the order the bus numbers them."""
     if not FW_BIN.exists():
         raise ParamError(f"{FW_BIN} is missing; run 'make'")
-    out = subprocess.run([str(FW_BIN), "--list-params"], capture_output=True, text=True, check=True).stdout
-    return json.loads(out)
+    r = subprocess.run([str(FW_BIN), "--list-params"], capture_output=True, text=True)
+    try:
+        return json.loads(r.stdout) if r.returncode == 0 else None
+    except json.JSONDecodeError:
+        pass
+    raise ParamError(f"{FW_BIN} --list-params failed (exit {r.returncode}); run 'make'")
 
 
 @dataclass
@@ -55,11 +62,10 @@ class Client:
     """One asker on the bus: an alive counter per frame kind, and (for SET)
     the key and the node's cycle for the freshness."""
 
-    def __init__(self, bus, key: bytes | None = None, timeout_s: float = 10.0):
-        self.bus, self.timeout_s = bus, timeout_s
+    def __init__(self, bus, names: list[str], key: bytes | None = None, timeout_s: float = 10.0):
+        self.bus, self.names, self.timeout_s = bus, names, timeout_s
         self.sender = secoc.Sender(key) if key else None
         self.counter = 0
-        self.names = [r["name"] for r in rows()]
 
     def index(self, name: str) -> int:
         try:
@@ -71,7 +77,10 @@ class Client:
         self.bus.send(_message(*protocol.encode(name, values)))
 
     def _cycle(self) -> int:
-        """The node's cycle, from its next FW_STATUS."""
+        """The node's cycle, from a FW_STATUS sent after this asks (the
+        socket's queue may hold old ones: a stale freshness is refused)."""
+        while self.bus.recv(timeout=0) is not None:
+            pass
         deadline = time.monotonic() + self.timeout_s
         while time.monotonic() < deadline:
             msg = self.bus.recv(timeout=0.5)
@@ -130,6 +139,9 @@ def main(args) -> int:
             if key is None:
                 raise ParamError("PARAM_SET needs the node's key: --key FILE")
             value = float(args.value)
+            if not (math.isfinite(value) and abs(value) <= VALUE_MAX):
+                raise ParamError(f"set: VALUE needs a finite number within +-{VALUE_MAX:g}, got {args.value!r}")
+        names = [r["name"] for r in rows()]
     except (secoc.KeyFileError, ParamError, ValueError) as e:
         print(f"biped-hil param: {e}", file=sys.stderr)
         return 2
@@ -141,7 +153,7 @@ def main(args) -> int:
         return 3
     with bus:
         try:
-            client = Client(bus, key, args.timeout)
+            client = Client(bus, names, key, args.timeout)
             if args.action == "list":
                 for name in client.names:
                     v = client.get(name)

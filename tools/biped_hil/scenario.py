@@ -6,6 +6,7 @@ the binaries accept. Every key is checked here: anything unknown, of the
 wrong type or out of range is an error that names the key and the file.
 """
 import json
+import math
 import subprocess
 import tomllib
 from dataclasses import dataclass, field
@@ -166,7 +167,9 @@ class Scenario:
         try:
             parsed = float(value)
         except ValueError:
-            raise ScenarioError(f"--set {assignment}: needs a number") from None
+            parsed = math.nan
+        if not math.isfinite(parsed):
+            raise ScenarioError(f"--set {assignment}: needs a finite number")
         self.sets[name] = _node_value(Path("--set"), name, int(parsed) if parsed == int(parsed) else parsed)
 
     def override_foot(self, name: str | None) -> None:
@@ -177,8 +180,9 @@ class Scenario:
             except ValueError as e:
                 raise ScenarioError(str(e)) from None
 
-    def controller_args(self) -> list[str]:
-        """The controller options (firmware/app/fw_options.c), for biped-fw and biped-inproc alike."""
+    def controller_args(self, compensation: bool | None = None) -> list[str]:
+        """The controller options (firmware/app/fw_options.c), for biped-fw and biped-inproc alike;
+        compensation: --comp on|off, before the rows set by name, which come last."""
         out = ["--mode", self.mode, "--modulation", "on" if self.modulation else "off"]
         if self.balance != "paper":
             out += ["--balance", self.balance]
@@ -192,6 +196,8 @@ class Scenario:
             if getattr(self, key) is not None:
                 out += [option, repr(getattr(self, key))]
         out += self.tuning_args()
+        if compensation is not None:
+            out += ["--comp", "on" if compensation else "off"]
         for name, value in self.sets.items():   # last: a row set by name wins over a key
             out += ["--set", f"{name}={value!r}"]
         return out

@@ -101,7 +101,7 @@ def _plant_args(req: Request) -> list[str]:
 
 
 def _controller_args(req: Request) -> list[str]:
-    return [*req.scenario.controller_args(), "--comp", "on" if req.compensation else "off"]
+    return req.scenario.controller_args(compensation=req.compensation)
 
 
 def inproc_args(req: Request) -> list[str]:

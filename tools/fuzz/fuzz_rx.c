@@ -32,6 +32,8 @@ static const uint8_t k_key[FW_KEY_LEN] = { 0x10, 0x11, 0x12, 0x13, 0x14, 0x15, 0
 
 /* FW_CMD as an authentic sender makes it: freshness, then the MAC over
  * the ID and bytes 1..10 (docs/protocol.md). */
+/* FW_CMD or PARAM_SET signed with the node's key, stamped with its cycle:
+ * the fuzzer reaches what lies behind the authentication. */
 static void sign_cmd(bus_frame_t *f)
 {
     static cmac_key_t key;
@@ -40,14 +42,16 @@ static void sign_cmd(bus_frame_t *f)
         cmac_init(&key, k_key);
         ready = 1;
     }
+    const int set = f->id == BIPED_PARAM_SET_FRAME_ID;
+    const size_t mac_at = set ? FW_PARAM_SET_MAC_OFFSET : FW_CMD_MAC_OFFSET;
     const uint32_t fresh = g_app.cycle;
-    memcpy(&f->data[7], &fresh, sizeof(fresh));
-    uint8_t msg[2u + FW_CMD_AUTH_LEN], tag[CMAC_TAG_LEN];
+    memcpy(&f->data[set ? 8 : 7], &fresh, sizeof(fresh));
+    uint8_t msg[2u + FW_AUTH_MAX_LEN], tag[CMAC_TAG_LEN];
     msg[0] = (uint8_t)(f->id & 0xFFu);
     msg[1] = (uint8_t)(f->id >> 8);
-    memcpy(&msg[2], &f->data[1], FW_CMD_AUTH_LEN);
-    cmac_compute(&key, msg, sizeof(msg), tag);
-    memcpy(&f->data[FW_CMD_MAC_OFFSET], tag, FW_CMD_MAC_LEN);
+    memcpy(&msg[2], &f->data[1], mac_at - 1u);
+    cmac_compute(&key, msg, 2u + mac_at - 1u, tag);
+    memcpy(&f->data[mac_at], tag, FW_CMD_MAC_LEN);
 }
 
 /* Every torque the node commands must be a finite number within its
@@ -102,7 +106,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (ctl & 1u) {
             end_and_begin();
         }
-        if ((ctl & 4u) && f.id == BIPED_FW_CMD_FRAME_ID && f.len == BIPED_FW_CMD_LENGTH) {
+        if ((ctl & 4u) && ((f.id == BIPED_FW_CMD_FRAME_ID && f.len == BIPED_FW_CMD_LENGTH) ||
+                           (f.id == BIPED_PARAM_SET_FRAME_ID && f.len == BIPED_PARAM_SET_LENGTH))) {
             sign_cmd(&f);
         }
         if ((ctl & 2u) && f.len > 0) {

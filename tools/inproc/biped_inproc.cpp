@@ -226,7 +226,7 @@ struct InprocPort {
         InprocPort* p = static_cast<InprocPort*>(ctx);
         const long long k = loop->k;
         p->trace->row(k, *loop->app);
-        const bool lost = fw_app_silent_cycles(loop->app) >= loop->lost_after;
+        const bool lost = fw_app_silent_cycles(loop->app) >= fw_loop_lost_after(loop);
         if (!lost) p->ranges->observe(*loop->app, !p->session.plant().fall().fell && p->session.plant().validity().valid());
         if (!p->quiet && k % 1000 == 999)
             std::fprintf(stderr, "biped-inproc: t=%.1f s\n", (static_cast<double>(k) + 1.0) * BIPED_CONTROL_PERIOD_S);
@@ -242,8 +242,8 @@ int run_cycles(fw_loop_t& loop, long long stop) {
     const int rc = fw_loop_run(&loop);
     if (rc == FW_EXIT_DEVICES_LOST) {
         std::fprintf(stderr, "%s: every device silent for %u cycles (cycle %lld): SAFE latched after %u, "
-                             "exiting\n", kProg, loop.lost_after, static_cast<long long>(loop.k - 1),
-                     loop.app->cfg.watchdog_cycles);
+                             "exiting\n", kProg, fw_loop_lost_after(&loop), static_cast<long long>(loop.k - 1),
+                     loop.app->params.watchdog_cycles);
         g_devices_lost = true;
     }
     return rc;

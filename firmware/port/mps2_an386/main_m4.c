@@ -146,6 +146,9 @@ int main(void)
     if (set_up(argc, argv, &p, &o, key) != 0) {
         return FW_EXIT_USAGE;
     }
+    if (o.check) {
+        return FW_EXIT_OK;
+    }
     board_init();
     slink_decoder_init(&p.link);
     fw_app_init(&app, &o.cfg);
