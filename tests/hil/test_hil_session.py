@@ -92,7 +92,16 @@ def test_an_independent_candump_sees_nothing_the_record_lacks(vcan, tmp_path):
     # An observer in the emulated VM falls behind (a quarter of the frames
     # lost is common): which is why the record is the plant's.
     assert len(record) == 500 * 9 and len(seen) > 100
-    # candump's frames in the record's order (it may have missed some).
-    it = iter(record)
-    missing = [f for f in seen if f not in it]
-    assert missing == []
+    # candump's frames in the record's cycles, in order (it may miss some);
+    # within a cycle two senders' frames may reach a third socket either way
+    # round: vcan delivers a send socket by socket, and the node answers fast.
+    cycles = []
+    for f in record:
+        if f[0] == "080":
+            cycles.append([])
+        cycles[-1].append(f)
+    c = 0
+    for f in seen:
+        c = next((i for i in range(c, len(cycles)) if f in cycles[i]), None)
+        assert c is not None, f"candump saw {f}, which the record lacks in that cycle or any later one"
+        cycles[c].remove(f)
