@@ -40,7 +40,7 @@ CFLAGS_GEN    := -std=c11 $(OPT) $(DEPFLAGS) -Wall
 CXXFLAGS      := -std=c++17 $(OPT) $(DEPFLAGS) -Wall -Wextra -Werror $(shell pkg-config --cflags ode eigen3 2>/dev/null)
 LDLIBS_SIM    := $(shell pkg-config --libs ode 2>/dev/null) -lm
 
-INC := -Iprotocol -I$(GEN) -Ifirmware/core -Ifirmware/app -Ifirmware/port -Itools/faults
+INC := -Iprotocol -I$(GEN) -Ifirmware/core -Ifirmware/app -Ifirmware/port -Itools/hil
 
 CORE_SRC := $(wildcard firmware/core/*.c)
 APP_SRC  := $(wildcard firmware/app/*.c)
@@ -97,10 +97,10 @@ vcan:
 $(PY):
 	@echo "missing $(VENV): run 'make setup' first" >&2; exit 1
 
-$(GEN)/biped.c $(GEN)/biped.h $(GEN)/biped_limits.h: $(DBC) tools/gen_codec_table.py | $(PY)
+$(GEN)/biped.c $(GEN)/biped.h $(GEN)/biped_limits.h: $(DBC) tools/codegen/gen_codec_table.py | $(PY)
 	@mkdir -p $(GEN)
 	$(PY) -m cantools generate_c_source --use-round --database-name biped -o $(GEN) $(DBC)
-	$(PY) tools/gen_codec_table.py $(DBC) $(GEN)
+	$(PY) tools/codegen/gen_codec_table.py $(DBC) $(GEN)
 
 $(GEN)/codec_table.c: $(GEN)/biped.c
 
@@ -110,7 +110,7 @@ $(BUILD)/obj/gen/biped.o: $(GEN)/biped.c
 
 $(BUILD)/obj/gen/codec_table.o: $(GEN)/codec_table.c $(GEN)/biped.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_GEN) -I$(GEN) -Iprotocol -Itools -c $< -o $@
+	$(CC) $(CFLAGS_GEN) -I$(GEN) -Iprotocol -Itools/codegen -c $< -o $@
 
 $(BUILD)/obj/protocol/%.o: protocol/%.c
 	@mkdir -p $(dir $@)
@@ -152,15 +152,15 @@ $(BUILD)/biped-sim: $(SIM_MAIN_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 
 # The fault layer (docs/faults.md): one C module behind the gateway on the
 # live bus and the in-process runner's --fault.
-FAULT_OBJ := $(BUILD)/obj/tools/faults/fault_layer.o
-$(BUILD)/obj/tools/faults/%.o: tools/faults/%.c $(GEN)/biped.h
+FAULT_OBJ := $(BUILD)/obj/tools/hil/fault_layer.o
+$(BUILD)/obj/tools/hil/%.o: tools/hil/%.c $(GEN)/biped.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_COMMON) -Wconversion -Wshadow $(INC) -c $< -o $@
-$(BUILD)/biped-gateway: $(BUILD)/obj/tools/faults/can_gateway.o $(FAULT_OBJ) $(BUILD)/obj/firmware/port/can_link.o \
+$(BUILD)/biped-gateway: $(BUILD)/obj/tools/hil/can_gateway.o $(FAULT_OBJ) $(BUILD)/obj/firmware/port/can_link.o \
                         $(BUILD)/obj/firmware/port/host_main.o
 	$(CC) -o $@ $^
 
-$(BUILD)/biped-inproc: $(BUILD)/obj/tools/inproc/biped_inproc.o $(BUILD)/obj/tools/inproc/range_audit.o $(FAULT_OBJ) $(CORE_OBJ) $(APP_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
+$(BUILD)/biped-inproc: $(BUILD)/obj/tools/hil/biped_inproc.o $(BUILD)/obj/tools/hil/range_audit.o $(FAULT_OBJ) $(CORE_OBJ) $(APP_OBJ) $(PLANT_OBJ) $(DEV_OBJ) $(PROTO_OBJ)
 	$(CXX) -o $@ $^ $(LDLIBS_SIM)
 
 $(BUILD)/walk-cost: $(BUILD)/obj/tools/bench/walk_cost.o $(CORE_OBJ) $(APP_OBJ) $(PROTO_OBJ)
@@ -171,34 +171,31 @@ $(BUILD)/obj/tools/bench/walk_cost.o: tools/bench/walk_cost.c $(GEN)/biped.h
 	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
 
 # The parameter tables as Markdown (make params: build/params.md).
-$(BUILD)/param-table: $(BUILD)/obj/tools/param_table.o $(CORE_OBJ) $(APP_OBJ) $(PROTO_OBJ)
+$(BUILD)/param-table: $(BUILD)/obj/tools/probes/param_table.o $(CORE_OBJ) $(APP_OBJ) $(PROTO_OBJ)
 	$(CC) -o $@ $^ -lm
-$(BUILD)/obj/tools/param_table.o: tools/param_table.c $(GEN)/biped.h
+$(BUILD)/obj/tools/probes/param_table.o: tools/probes/param_table.c $(GEN)/biped.h
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
 
-$(BUILD)/can-uart-bridge: $(BUILD)/obj/tools/can_uart_bridge.o $(BUILD)/obj/firmware/port/can_link.o \
+$(BUILD)/can-uart-bridge: $(BUILD)/obj/tools/hil/can_uart_bridge.o $(BUILD)/obj/firmware/port/can_link.o \
                           $(BUILD)/obj/firmware/port/host_main.o $(BUILD)/obj/protocol/slink.o
 	$(CC) -o $@ $^
-$(BUILD)/obj/tools/can_uart_bridge.o: tools/can_uart_bridge.c $(GEN)/biped.h
-	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_COMMON) $(INC) -c $< -o $@
 
-$(BUILD)/format-check: $(BUILD)/obj/tools/format_check.o
+$(BUILD)/format-check: $(BUILD)/obj/tools/probes/format_check.o
 	$(CXX) -o $@ $^
 
-$(BUILD)/codec-check: $(BUILD)/obj/tools/codec_check.o $(BUILD)/obj/gen/codec_table.o $(PROTO_OBJ)
+$(BUILD)/codec-check: $(BUILD)/obj/tools/probes/codec_check.o $(BUILD)/obj/gen/codec_table.o $(PROTO_OBJ)
 	$(CC) -o $@ $^ -lm
 
-$(BUILD)/obj/tools/codec_check.o: tools/codec_check.c $(GEN)/biped.h
+$(BUILD)/obj/tools/probes/codec_check.o: tools/probes/codec_check.c $(GEN)/biped.h
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_COMMON) -I$(GEN) -Iprotocol -Itools -c $< -o $@
+	$(CC) $(CFLAGS_COMMON) -I$(GEN) -Iprotocol -Itools/codegen -c $< -o $@
 
 # The node logic and core as a shared library for the pytest bindings
 # (tests/bindings/, the C shims beside their Python halves): position-independent
 # copies of the same sources.
 SHIM_SRC := $(wildcard tests/bindings/*_shim.c)
-PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c protocol/slink.c tools/faults/fault_layer.c $(SHIM_SRC)
+PIC_SRC := $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c protocol/slink.c tools/hil/fault_layer.c $(SHIM_SRC)
 PIC_OBJ := $(patsubst %.c,$(BUILD)/pic/%.o,$(PIC_SRC)) $(BUILD)/pic/gen/biped.o
 $(BUILD)/pic/firmware/core/%.o: firmware/core/%.c
 	@mkdir -p $(dir $@)
@@ -280,7 +277,7 @@ SECONDS   ?= 60
 # The parsers' input space is small: a minute finds what a long run would.
 PARSE_SECONDS ?= 60
 FUZZ_SRC  := tools/fuzz/fuzz_rx.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c protocol/cmac.c $(GEN)/biped.c
-FUZZ_PARSE_SRC := tools/fuzz/fuzz_parse.c tools/faults/fault_layer.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c \
+FUZZ_PARSE_SRC := tools/fuzz/fuzz_parse.c tools/hil/fault_layer.c $(CORE_SRC) $(APP_SRC) protocol/e2e.c \
                   protocol/cmac.c $(GEN)/biped.c
 FUZZ_CC   := clang -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
 .PHONY: fuzz-build
@@ -317,7 +314,7 @@ fuzz: fuzz-build
 	fi
 	$(FUZZ)/fuzz-parse -max_total_time=$(PARSE_SECONDS) -print_final_stats=1 -artifact_prefix=$(FUZZ)/parse- \
 	    $(FUZZ)/parse-found $(FUZZ)/parse-corpus 2>&1 | tee $(FUZZ)/fuzz-parse.log | grep -E "^(Done|stat::)"
-	$(PY) -m biped_hil.fuzz_report $(FUZZ)/jobs/fuzz-*.log $(FUZZ)/fuzz-parse.log $(FUZZ)/report.md
+	$(PY) -m biped_hil.report.fuzz_report $(FUZZ)/jobs/fuzz-*.log $(FUZZ)/fuzz-parse.log $(FUZZ)/report.md
 
 # MuJoCo is the benchmark's reference only: installed here, not by setup.
 bench: all
@@ -370,4 +367,4 @@ $(M4)/size.txt: $(M4)/biped-fw.elf
 # the sections and the compiler's frame and call-graph files; over budget
 # fails the build.
 $(M4)/budget.txt: $(M4)/size.txt | $(PY)
-	@$(PY) -m biped_hil.stack $(M4) > $@.tmp; rc=$$?; cat $@.tmp; [ $$rc -eq 0 ] && mv $@.tmp $@
+	@$(PY) -m biped_hil.mcu.stack $(M4) > $@.tmp; rc=$$?; cat $@.tmp; [ $$rc -eq 0 ] && mv $@.tmp $@

@@ -7,7 +7,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 
-from biped_hil import paths, vm  # noqa: E402
+from biped_hil import paths  # noqa: E402
+from biped_hil.run import vm  # noqa: E402
 
 
 def pytest_configure(config):

@@ -10,7 +10,9 @@ import sys
 import numpy as np
 import pytest
 
-from biped_hil import animate, scenario, session
+from biped_hil.report import animate
+from biped_hil.config import scenario
+from biped_hil.run import session
 from biped_hil.paths import ROOT
 
 PUSH_RED = (214, 39, 40)       # matplotlib's tab:red, the arrow's colour

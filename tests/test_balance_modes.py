@@ -53,7 +53,7 @@ def test_a_pushed_robot_steps_where_it_planned_and_walks_on(tmp_path, built):
     moved = (pushed["foot_l_x"][after] - nominal["foot_l_x"][nominal_k]) - \
             (pushed["foot_r_x"][k_ds - 1] - nominal["foot_r_x"][nominal_k])
     assert moved == pytest.approx(planned, abs=0.015)
-    from biped_hil import gait_metrics
+    from biped_hil.judge import gait_metrics
     steps_after = [t for t in gait_metrics.step_times(pushed) if t > 2.0]
     assert len(steps_after) >= 5
 

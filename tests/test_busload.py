@@ -4,7 +4,7 @@ import subprocess
 
 import pytest
 
-from biped_hil import busload, protocol
+from biped_hil.bus import busload, protocol
 
 from conftest import ROOT, run
 
@@ -109,7 +109,8 @@ def test_the_record_is_checked_against_the_cycle_counters(tmp_path, built):
 
 
 def test_a_session_summary_says_its_record_is_complete(tmp_path, built):
-    from biped_hil import scenario, session
+    from biped_hil.config import scenario
+    from biped_hil.run import session
     s = session.run(session.Request(scenario=scenario.load("walk"), out=tmp_path / "w", duration_s=1.0,
                                     quiet=True))
     assert s["bus_frames_missing"] == 0 and s["bus_log_bad_lines"] == 0 and s["bus_log_cycles"] == 1000
@@ -120,7 +121,7 @@ def test_the_figures_take_each_frame_by_the_cycle_it_carries(tmp_path, built):
     one that will not decode: every other cycle keeps its own figures, the
     lacking cycle is marked missing, and the bad frame is counted."""
     import numpy as np
-    from biped_hil import gait_metrics
+    from biped_hil.judge import gait_metrics
     out = tmp_path / "run"
     out.mkdir()
     assert run([built.INPROC_BIN, "--out", out, "--duration", "1.5", "--bus-log", out / "bus.log",

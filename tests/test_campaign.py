@@ -15,7 +15,8 @@ import time
 import distributed
 import pytest
 
-from biped_hil import campaign, cli
+from biped_hil.studies import campaign
+from biped_hil import cli
 
 from conftest import ROOT, run
 

@@ -2,7 +2,7 @@
 clear one-line error and an exit code that means something."""
 import pytest
 
-from biped_hil import vm
+from biped_hil.run import vm
 
 from conftest import ROOT, run
 

@@ -1,16 +1,18 @@
-"""The code's shape: no function in firmware/ or sim/ over 80 lines, the
-parameter tables aside (a longer function hides stages that want names;
+"""The code's shape: no function in firmware/, sim/ or tools/ over 80
+lines, the parameter tables aside (a longer function hides stages that want names;
 walk_ctrl_step is the model: a sequence of named stage functions), code
 comments of three lines at most, headers with a short contract, and no
-reference to a document the repository does not hold."""
+reference to a document the repository does not hold; the harness's
+subpackages in layers, each importing only the ones below it."""
 from pathlib import Path
 
 import lizard
 
 ROOT = Path(__file__).resolve().parents[1]
 MAX_LINES = 80
-SOURCES = [p for d in ("firmware", "sim") for p in sorted((ROOT / d).rglob("*"))
-           if p.suffix in (".c", ".h", ".cpp", ".hpp")]
+SOURCES = [p for d in ("firmware", "sim", "tools") for p in sorted((ROOT / d).rglob("*"))
+           if p.suffix in (".c", ".h", ".cpp", ".hpp") and "egg-info" not in p.parts[-2]]
+PYTHON = [p for p in sorted((ROOT / "tools").rglob("*.py")) if ".egg-info" not in str(p)]
 # Tables of values, one line per parameter with its reason: long by nature,
 # and split they would read worse.
 # None is left: the defaults are set from the modules' table macros.
@@ -18,14 +20,15 @@ PARAMETER_TABLES: set[str] = set()
 
 
 def functions():
-    for path in SOURCES:
+    for path in [*SOURCES, *PYTHON]:
         for f in lizard.analyze_file(str(path)).function_list:
             yield path.relative_to(ROOT), f
 
 
 def test_the_sources_are_found():
     names = {f.name for _, f in functions()}
-    assert len(SOURCES) > 40 and "walk_ctrl_step" in names and "main" in names
+    assert len(SOURCES) > 40 and len(PYTHON) > 40
+    assert {"walk_ctrl_step", "main", "summarize", "fw_loop_run"} <= names
 
 
 def test_no_function_is_over_80_lines():
@@ -44,7 +47,7 @@ def test_the_core_period_is_the_bus_period():
     """The pure core includes no protocol header and carries the control
     period itself; it must be the SYNC's cycle time in the DBC."""
     import re
-    from biped_hil import protocol
+    from biped_hil.bus import protocol
     text = (ROOT / "firmware" / "core" / "core_util.h").read_text()
     core_s = float(re.search(r"#define CU_PERIOD_S ([0-9.e+-]+)f", text).group(1))
     assert core_s == protocol.CYCLE_S
@@ -146,3 +149,59 @@ def test_each_design_doc_reads_in_one_sitting():
     long = [f"{p.relative_to(ROOT)} ({n} lines)" for p in sorted((ROOT / "docs").glob("*.md"))
             if (n := len(p.read_text().splitlines())) > MAX_DOC_LINES]
     assert not long, f"over {MAX_DOC_LINES} lines, split or tighten:\n" + "\n".join(long)
+
+
+# The harness's subpackages, lowest first: a module imports from its own
+# package and the ones before it, never after (the front door, cli, last).
+LAYERS = ("paths", "stamp", "bus", "config", "judge", "mcu", "run", "studies", "report", "bench", "cli")
+
+
+def _imports(path: Path, pkg: list[str]) -> set[str]:
+    """The biped_hil modules and packages a module imports, anywhere in it."""
+    import ast
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("biped_hil")):
+            base = ".".join(pkg[:len(pkg) - node.level + 1] + [node.module] if node.module else
+                            pkg[:len(pkg) - node.level + 1]) if node.level else node.module
+            out |= {f"{base}.{a.name}" for a in node.names} | {base}
+    return out
+
+
+def _harness_modules() -> dict[str, set[str]]:
+    tools = ROOT / "tools"
+    mods = {}
+    for p in PYTHON:
+        parts = list(p.relative_to(tools).with_suffix("").parts)
+        if parts[0] != "biped_hil" or parts[-1] == "__init__":
+            continue
+        mods[".".join(parts)] = _imports(p, parts[:-1])
+    return {m: {t for t in ts if t in mods and t != m} for m, ts in mods.items()}
+
+
+def _layer(module: str) -> int:
+    return LAYERS.index(module.split(".")[1])
+
+
+def test_the_harness_is_layered():
+    mods = _harness_modules()
+    assert len(mods) > 30 and all(m.split(".")[1] in LAYERS for m in mods), sorted(mods)
+    up = [f"{m} imports {t}" for m, ts in mods.items() for t in ts if _layer(t) > _layer(m)]
+    assert not up, "a lower layer imports a higher one:\n" + "\n".join(up)
+
+
+def test_the_harness_has_no_import_cycle():
+    mods, state, cycles = _harness_modules(), {}, []
+
+    def visit(m, path):
+        state[m] = "open"
+        for t in sorted(mods[m]):
+            if state.get(t) == "open":
+                cycles.append(" -> ".join(path[path.index(t):] + [t]))
+            elif t not in state:
+                visit(t, path + [t])
+        state[m] = "done"
+    for m in sorted(mods):
+        if m not in state:
+            visit(m, [m])
+    assert not cycles, "\n".join(cycles)

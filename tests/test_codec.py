@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from biped_hil import protocol
+from biped_hil.bus import protocol
 
 from conftest import ROOT
 

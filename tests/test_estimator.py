@@ -53,7 +53,7 @@ def _bus_sensors(path):
     """The decoded feedback frames of each cycle (candump -L lines, one
     block per SYNC): block k carries the samples taken after the plant
     integrated cycle k, i.e. truth row k."""
-    from biped_hil import protocol
+    from biped_hil.bus import protocol
     blocks = []
     for line in open(path):
         frame = line.split()[2]

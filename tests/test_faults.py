@@ -1,4 +1,4 @@
-"""The fault layer, in-process (the gateway's very code: tools/faults/), and
+"""The fault layer, in-process (the gateway's very code: tools/hil/), and
 the node's reaction to each class of fault (docs/faults.md), judged on the
 plant's truth and the node's own counters."""
 import json
@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from biped_hil import busload, faults, protocol
+from biped_hil.bus import busload, protocol
+from biped_hil.config import faults
 from conftest import ROOT, run
 
 INPROC = ROOT / "build" / "biped-inproc"

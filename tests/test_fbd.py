@@ -343,7 +343,7 @@ def test_forward_dynamics_matches_ode(built, lib, rng, torques):
 def test_firmware_nominal_model_matches_the_plant_table(lib):
     """The two sides of the HIL setup keep their own copies of the robot's
     parameters; this holds them to the plant's own table (--list-params)."""
-    from biped_hil.scenario import plant_params
+    from biped_hil.config.programs import plant_params
     table = plant_params()
     m = lib.model()
     shared = [k for k in m if k in table]

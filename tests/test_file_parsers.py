@@ -9,9 +9,9 @@ import json
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from biped_hil import faults, scenario
-from biped_hil.faults import GROUPS
-from biped_hil.scenario import PLANT_SECTIONS, _SESSION_SCHEMA
+from biped_hil.config import faults, scenario
+from biped_hil.config.faults import GROUPS
+from biped_hil.config.scenario import PLANT_SECTIONS, _SESSION_SCHEMA
 from bindings import fwapp
 
 EXAMPLES = 1000

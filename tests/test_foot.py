@@ -7,7 +7,11 @@ import json
 import numpy as np
 import pytest
 
-from biped_hil import cli, foot, paper, scenario, session
+from biped_hil.judge import trace
+from biped_hil import cli
+from biped_hil.config import foot, scenario
+from biped_hil.report import paper
+from biped_hil.run import session
 
 from conftest import run
 
@@ -37,7 +41,7 @@ def test_the_plant_and_the_node_run_on_the_same_foot(pushed):
 
 def test_the_sensed_zmp_is_the_true_one_on_either_foot(pushed):
     name, out, s = pushed
-    tr = paper.load_trace(out)
+    tr = trace.load_trace(out)
     n = min(len(tr.t), len(tr.truth))
     ok = tr.ss[:n] & ~np.isnan(tr.zmp_rel_m[:n]) & ~np.isnan(tr.true_zmp_rel_m[:n])
     err = tr.zmp_rel_m[:n][ok] - tr.true_zmp_rel_m[:n][ok]

@@ -9,7 +9,8 @@ import subprocess
 
 import pytest
 
-from biped_hil import fuzz_report, paths
+from biped_hil.report import fuzz_report
+from biped_hil import paths
 
 FUZZ = paths.BUILD / "fuzz"
 RUNS = 200_000

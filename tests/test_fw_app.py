@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from biped_hil import protocol, secoc
+from biped_hil.bus import protocol, secoc
 
 from bindings import fwapp
 from bindings.fwapp import App, stand_torques, watchdog_cycles

@@ -8,7 +8,7 @@ import subprocess
 import time
 
 import cantools.logreader
-from biped_hil import vm
+from biped_hil.run import vm
 from conftest import ROOT
 
 HIL = ROOT / ".venv" / "bin" / "biped-hil"

@@ -7,7 +7,8 @@ import subprocess
 
 import pytest
 
-from biped_hil import m4, paths
+from biped_hil.mcu import m4
+from biped_hil import paths
 
 from conftest import run
 
@@ -58,7 +59,7 @@ def test_the_q16_build_replays_to_the_byte_on_the_mcu(built, elf, tmp_path):
 def _paper_args():
     """The paper's scenario (its foot, base impedance and planned lift): the
     plant's and the node's options."""
-    from biped_hil import scenario
+    from biped_hil.config import scenario
     sc = scenario.load("paper")
     return sc.plant_args(), [*sc.controller_args(), "--comp", "on"]
 
@@ -94,7 +95,7 @@ def _qemu(tmp_path, *node_args, timeout=120):
 def test_the_mcu_node_authenticates_commands(built, elf, tmp_path):
     """--key read through semihosting: a forged SAFE is counted and ignored,
     an authentic one taken in its cycle, as on the host."""
-    from biped_hil import protocol, secoc
+    from biped_hil.bus import protocol, secoc
     secoc.keygen(tmp_path / "key")
     key = secoc.load_key(tmp_path / "key")
     log = _record(built, tmp_path / "stand", duration="0.2")
@@ -126,7 +127,7 @@ def test_the_mcu_node_authenticates_commands(built, elf, tmp_path):
 
 
 def test_a_key_file_the_mcu_would_share_is_refused(elf, tmp_path):
-    from biped_hil import secoc
+    from biped_hil.bus import secoc
     key = tmp_path / "key"
     key.write_text("00" * 16 + "\n")
     key.chmod(0o644)

@@ -1,13 +1,14 @@
 """The node's budget on the Cortex-M4F (make firmware; docs/mcu.md): flash,
 static RAM and the worst-case stack of the control path, from the ELF's
 sections and the compiler's own frame and call-graph figures
-(biped_hil.stack). Also that the stack analysis refuses what it cannot
+(biped_hil.mcu.stack). Also that the stack analysis refuses what it cannot
 bound, so that a figure within budget means something."""
 import re
 
 import pytest
 
-from biped_hil import m4, paths, stack
+from biped_hil.mcu import m4, stack
+from biped_hil import paths
 
 # The float build (make firmware) and the Q16.16 one (make q16).
 BUILDS = [paths.M4_ELF.parent, paths.BUILD / "q16" / "m4"]

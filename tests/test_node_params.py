@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from biped_hil import scenario, session
+from biped_hil.config import scenario
+from biped_hil.run import session
 from biped_hil.paths import BUILD, ROOT
 
 from conftest import run
@@ -104,7 +105,7 @@ def test_the_bus_ranges_of_the_compensators_setting_are_its_rows(built):
     """FW_CMD sets, and FW_STATUS reports, K_gain and the band: the DBC's
     ranges of those signals are the rows', so what the node takes by name it
     can take and report on the bus (the DBC is the protocol's own source)."""
-    from biped_hil import protocol
+    from biped_hil.bus import protocol
     listed = json.loads(run([BUILD / "biped-fw", "--list-params"]).stdout)
     rows = {p["name"]: p for p in listed}
     db = protocol.database()
@@ -123,7 +124,7 @@ def test_the_bus_ranges_of_the_compensators_setting_are_its_rows(built):
     (["param", "set", "zmp_comp.k_gain", "5"], "PARAM_SET needs the node's key"),
 ])
 def test_the_harness_refuses_a_bad_row_value_in_one_line(built, tmp_path, args, needle):
-    from biped_hil import secoc
+    from biped_hil.bus import secoc
     secoc.keygen(tmp_path / "key")
     args = [str(tmp_path / "out") if a == "OUT" else str(tmp_path / "key") if a == "KEY" else a for a in args]
     r = run([HIL, *args])

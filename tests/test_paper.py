@@ -7,7 +7,9 @@ import json
 
 import pytest
 
-from biped_hil import cli, paper, paper_verdict
+from biped_hil.judge import trace
+from biped_hil import cli
+from biped_hil.report import paper, paper_verdict
 
 FIGS = ("fig4_zmp_walk.png", "fig4b_base_trajectory.png", "fig5_zmp_15n.png", "fig6_zdd_desired_15n.png",
         "fig7_zmp_20n_off.png", "fig8_feet_20n_off.png", "fig9_zmp_20n_on.png")
@@ -45,7 +47,7 @@ def test_paper_writes_the_figures_and_the_report(made):
 
 
 def _traces(out):
-    return {k: paper.load_trace(out / k) for k in ("push15_on", "push15_on_eq13")}
+    return {k: trace.load_trace(out / k) for k in ("push15_on", "push15_on_eq13")}
 
 
 def _judged(out) -> dict:

@@ -4,7 +4,7 @@ bindings), with the encoded frames the bus carries (docs/node.md,
 with the key only, every refusal answered with its reason and counted."""
 import pytest
 
-from biped_hil import params_bus, protocol, secoc
+from biped_hil.bus import params_bus, protocol, secoc
 
 from bindings import fwapp
 

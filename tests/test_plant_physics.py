@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from biped_hil import convergence
+from biped_hil.studies import convergence
 from conftest import ROOT, run
 
 HIL = ROOT / ".venv" / "bin" / "biped-hil"

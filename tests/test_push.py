@@ -15,7 +15,11 @@ without the on-line ZMP compensator (docs/balance.md).
 import numpy as np
 import pytest
 
-from biped_hil import foot, gait_metrics, paper, scenario, session
+from biped_hil.judge import trace
+from biped_hil.config import foot, scenario
+from biped_hil.judge import gait_metrics
+from biped_hil.report import paper
+from biped_hil.run import session
 
 DURATION_S = 6.0
 CENTRED = foot.FEET["centred"]   # the push15 and push20 scenarios' foot
@@ -67,13 +71,13 @@ def test_15n_no_fall_either_way_and_the_compensator_keeps_the_zmp_closer(runs):
     assert on["zmp_max_m"] > CENTRED.boundary_m and off["zmp_max_m"] > CENTRED.boundary_m
     # ... and with the compensator it is back inside sooner and goes less far past the band.
     assert on["time_outside_boundary_s"] < off["time_outside_boundary_s"]
-    t_on, t_off = paper.load_trace(on_dir), paper.load_trace(off_dir)
+    t_on, t_off = trace.load_trace(on_dir), trace.load_trace(off_dir)
     assert _beyond_band_cm_s(t_on) < 0.8 * _beyond_band_cm_s(t_off)
 
 
 def test_15n_compensator_acts_during_and_after_the_push_and_the_base_returns(runs):
     (on, on_dir), (walk, walk_dir) = runs["p15_on"], runs["walk_on"]
-    tr = paper.load_trace(on_dir)
+    tr = trace.load_trace(on_dir)
     active = tr.comp_active > 0
     assert active[(tr.t >= 1.8) & (tr.t < PUSH_END_S)].any()
     assert active[(tr.t >= PUSH_END_S) & (tr.t < 3.0)].any()    # Fig. 6: it goes on after the push
@@ -95,7 +99,7 @@ def test_20n_without_compensation_zmp_stays_at_the_toe_and_the_robot_falls(runs)
     s, out = runs["p20_off"]
     assert s["fell"], "the paper's Fig. 7-8: without compensation +20 N is a fall"
     assert s["fall_reason"].startswith(("foot_tipped", "base_pitch", "base_low", "body_contact"))
-    tr = paper.load_trace(out)
+    tr = trace.load_trace(out)
     zmp_cm = np.where(tr.t < s["fall_time_s"], paper.ss_zmp_cm(tr), np.nan)
     at_toe = np.nan_to_num(zmp_cm) >= (TOE_M - 0.0005) * 100
     # It reaches the toe and stays there: the longest run of cycles at the toe.

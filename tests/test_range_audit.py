@@ -10,7 +10,8 @@ import re
 
 import pytest
 
-from biped_hil import paths, range_audit
+from biped_hil import paths
+from biped_hil.studies import range_audit
 
 from conftest import run
 

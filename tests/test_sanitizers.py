@@ -7,7 +7,9 @@ import subprocess
 
 import pytest
 
-from biped_hil import faults, paper, scenario, session
+from biped_hil.config import faults, scenario
+from biped_hil.report import paper
+from biped_hil.run import session
 from conftest import ROOT
 
 ASAN = ROOT / "build" / "asan"

@@ -7,7 +7,7 @@ import random
 
 import pytest
 
-from biped_hil import busload, protocol, secoc
+from biped_hil.bus import busload, protocol, secoc
 from conftest import ROOT, run
 from bindings import fwapp
 

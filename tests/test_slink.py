@@ -1,6 +1,6 @@
 """slink, the CAN FD frame link over a UART between the emulated MCU and
 the host bridge (protocol/slink.h), through build/libfwapp.so, against the
-harness's Python slink (biped_hil.m4) written from the format:
+harness's Python slink (biped_hil.mcu.m4) written from the format:
 0x7E-delimited, 0x7D escapes, CRC-16/CCITT-FALSE (binascii.crc_hqx with
 0xFFFF), each side decoding the other's frames. Torn,
 corrupt, overlong and malformed frames are dropped and counted, never
@@ -11,7 +11,7 @@ import random
 
 import pytest
 
-from biped_hil import m4
+from biped_hil.mcu import m4
 from bindings.fwapp import lib
 
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
@@ -35,7 +35,7 @@ def _lib():
     return lib_
 
 
-# The reference encoder is the harness's own (biped_hil.m4, which drives
+# The reference encoder is the harness's own (biped_hil.mcu.m4, which drives
 # the emulated MCU's link), written from the format: one Python slink,
 # checked here against the C one both ways.
 reference_encode = m4.encode

@@ -3,7 +3,7 @@ make target with a report, not a test): sessions with random faults run,
 and the checks catch files that disagree."""
 import json
 
-from biped_hil import soak
+from biped_hil.studies import soak
 from conftest import ROOT, run
 
 HIL = ROOT / ".venv" / "bin" / "biped-hil"

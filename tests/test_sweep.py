@@ -18,7 +18,8 @@ import subprocess
 
 import pytest
 
-from biped_hil import cli, sweep
+from biped_hil import cli
+from biped_hil.studies import sweep
 
 
 @pytest.fixture(scope="module")

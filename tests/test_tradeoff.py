@@ -14,7 +14,8 @@ import json
 
 import pytest
 
-from biped_hil import cli, tradeoff
+from biped_hil import cli
+from biped_hil.studies import tradeoff
 
 
 def _run(true_max, fell=False, valid=True, steps=6, pitch=0.03, fall_t=None):

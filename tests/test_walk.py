@@ -20,7 +20,8 @@ import pytest
 
 from bindings import fbd
 from bindings import walk
-from biped_hil import scenario, session
+from biped_hil.config import scenario
+from biped_hil.run import session
 
 Q_STAND = [-0.3, 0.6, -0.3, -0.3, 0.6, -0.3]
 TAU_MAX = np.array([60.0, 80.0, 20.0] * 2)    # hip, knee, ankle: walk_params_default

@@ -23,7 +23,9 @@ import numpy as np
 import pytest
 
 from bindings import fwapp
-from biped_hil import protocol, scenario, session
+from biped_hil.bus import protocol
+from biped_hil.config import scenario
+from biped_hil.run import session
 
 FEEDBACK_IDS = {0x181, 0x182, 0x191, 0x192, 0x1A0}
 OUTPUT_IDS = (0x101, 0x102, 0x300)

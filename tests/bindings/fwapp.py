@@ -2,7 +2,7 @@
 fw_app driven from pytest with frames encoded by cantools, as on the bus."""
 import ctypes
 
-from biped_hil import protocol, secoc
+from biped_hil.bus import protocol, secoc
 
 from . import check_abi
 from . import lib as _any_lib

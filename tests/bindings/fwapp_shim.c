@@ -127,7 +127,7 @@ void shim_stand(const float *q, const float *qd, float pitch, float pitch_rate, 
     memcpy(tau, out.tau_nm, sizeof(out.tau_nm));
 }
 
-/* The fault layer's rule parser (tools/faults/): 0 if `spec` is a rule,
+/* The fault layer's rule parser (tools/hil/): 0 if `spec` is a rule,
  * else -1 with the reason in err. */
 int shim_fault_rule(const char *spec, char *err, size_t err_len)
 {

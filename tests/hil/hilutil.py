@@ -11,7 +11,7 @@ from pathlib import Path
 import can
 
 from biped_hil import paths
-from biped_hil.session import CANDUMP_RCVBUF
+from biped_hil.run.session import CANDUMP_RCVBUF
 
 
 class Session:
@@ -92,7 +92,8 @@ def send(bus: can.BusABC, can_id: int, data: bytes, fd: bool = True):
 
 def both_transports(name: str, base: Path, duration_s: float, push_n: float | None = None) -> dict:
     """One scenario over SocketCAN and in-process: {transport: (out dir, summary)}."""
-    from biped_hil import scenario, session
+    from biped_hil.config import scenario
+    from biped_hil.run import session
     out = {}
     for transport in ("socketcan", "inprocess"):
         req = session.Request(scenario=scenario.load(name), out=base / transport, transport=transport,

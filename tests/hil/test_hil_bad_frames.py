@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from biped_hil import protocol, secoc
+from biped_hil.bus import protocol, secoc
 
 from hilutil import Session, open_bus, send, wait_for
 

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from biped_hil import m4, paths
+from biped_hil.mcu import m4
+from biped_hil import paths
 
 from hilutil import open_bus
 

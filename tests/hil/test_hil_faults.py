@@ -1,10 +1,12 @@
 """Faults on the live bus: the node on vcan0, the plant on vcan1, the C
-gateway between them (tools/faults/can_gateway.c). Its faults are the
+gateway between them (tools/hil/can_gateway.c). Its faults are the
 in-process runner's, frame for frame, so the two sessions agree to the
 byte, and the reactions are those the in-process tests establish."""
 import pytest
 
-from biped_hil import faults, protocol, scenario, session
+from biped_hil.config import faults, scenario
+from biped_hil.bus import protocol
+from biped_hil.run import session
 from conftest import ROOT
 
 pytestmark = pytest.mark.hil

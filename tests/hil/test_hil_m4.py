@@ -5,7 +5,8 @@ through the push and a step after it gives the plant the same truth.csv,
 to the byte, as the host build of the node over the same bus."""
 import pytest
 
-from biped_hil import scenario, session
+from biped_hil.config import scenario
+from biped_hil.run import session
 
 pytestmark = pytest.mark.hil
 
@@ -38,7 +39,8 @@ def test_with_the_mcu_gone_the_plant_sees_no_sync_and_exits_4(vcan, tmp_path):
     import time
     from pathlib import Path
 
-    from biped_hil import m4, paths
+    from biped_hil.mcu import m4
+    from biped_hil import paths
 
     from hilutil import open_bus
 

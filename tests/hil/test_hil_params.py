@@ -7,7 +7,8 @@ import subprocess
 
 import pytest
 
-from biped_hil import paths, protocol, secoc
+from biped_hil import paths
+from biped_hil.bus import protocol, secoc
 
 from hilutil import Session, open_bus, send, wait_for
 

@@ -9,7 +9,8 @@ import time
 import cantools.logreader
 import pytest
 
-from biped_hil import paths, protocol
+from biped_hil import paths
+from biped_hil.bus import protocol
 from conftest import ROOT
 from hilutil import open_bus
 from bindings import fwapp

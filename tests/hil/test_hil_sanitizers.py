@@ -4,7 +4,8 @@ with zero reports (any report fails its binary, and the session), and the
 same bytes as the sanitized in-process run."""
 import pytest
 
-from biped_hil import faults, scenario, session
+from biped_hil.config import faults, scenario
+from biped_hil.run import session
 from conftest import ROOT
 from test_sanitizers import ASAN, SAN_ENV
 

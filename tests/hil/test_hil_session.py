@@ -7,7 +7,9 @@ import subprocess
 
 import pytest
 
-from biped_hil import busload, protocol, scenario, session
+from biped_hil.bus import busload, protocol
+from biped_hil.config import scenario
+from biped_hil.run import session
 
 from conftest import ROOT
 from hilutil import both_transports

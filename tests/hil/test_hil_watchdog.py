@@ -5,7 +5,7 @@ import time
 
 import pytest
 
-from biped_hil import protocol
+from biped_hil.bus import protocol
 
 from bindings import fwapp
 from hilutil import Session, open_bus, wait_for

@@ -9,7 +9,7 @@
 //
 // The wall clock (steady_clock) is read only around the stepping loop, to
 // report speed (docs/protocol.md, "The cycle"); the simulation itself never sees it. The
-// result is one JSON line on stdout, so tools/biped_hil/bench_plant.py can
+// result is one JSON line on stdout, so tools/biped_hil/bench/plant.py can
 // parse it without scraping text.
 #include <array>
 #include <chrono>

@@ -21,7 +21,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-from . import busload, campaign, faults, foot, m4, scenario, session, vm
+from .bus import busload
+from .studies import campaign
+from .config import faults, foot, scenario
+from .mcu import m4
+from .run import session, vm
 from .paths import ROOT, VENV_BIN
 
 EXIT_FELL, EXIT_USAGE, EXIT_ENV, EXIT_SESSION = 1, 2, 3, 4
@@ -78,7 +82,7 @@ def _add_campaign(sub):
 
 
 def _add_tradeoff(sub):
-    from .tradeoff import DEFAULT_OMEGAS, DEFAULT_ZETAS
+    from .studies.tradeoff import DEFAULT_OMEGAS, DEFAULT_ZETAS
     tr = sub.add_parser("tradeoff", help="the paper's four push outcomes over a grid of the walking controller's "
                         "base impedance in x (in-process, parallel)")
     tr.add_argument("--omega", default=",".join(f"{w:g}" for w in DEFAULT_OMEGAS), metavar="W,W,...",
@@ -94,10 +98,8 @@ def _add_tradeoff(sub):
                     "(scenarios/paper.toml), its band and toe for the outcomes")
 
 
-def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="biped-hil", description=__doc__.split("\n\n")[0])
-    sub = ap.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
-
+def _add_run(sub):
+    """biped-hil run: one session."""
     run = sub.add_parser("run", help="run one session")
     run.add_argument("--scenario", required=True, help=f"name in scenarios/ or a .toml path "
                      f"({', '.join(scenario.available())})")
@@ -136,16 +138,18 @@ def _parser() -> argparse.ArgumentParser:
                      "paper (the ankle at the heel, x_zmp,b 7 cm ahead) or centred (the ankle mid-sole, the band "
                      "+-3.5 cm); default: the scenario's [robot], else centred (docs/model.md)")
 
+
+def _add_bus(sub):
+    """The bus's own commands: its load, the HIL tests over it."""
     bl = sub.add_parser("busload", help="bus load from the DBC schedule or a candump -L log")
     bl.add_argument("--log", type=Path, help="a candump -L log to measure")
 
     ht = sub.add_parser("hil-tests", help="run the HIL tests (pytest -m hil) over vcan")
     ht.add_argument("pytest_args", nargs="*", help="extra pytest arguments (after --)")
 
-    _add_sweep(sub)
-    _add_campaign(sub)
-    _add_tradeoff(sub)
 
+def _add_paper(sub):
+    """The paper's cases and the headline demo."""
     pp = sub.add_parser("paper", help="the paper's cases over the bus, Figures 4-9 and a report (out/paper)")
     pp.add_argument("--out", type=Path, default=ROOT / "out" / "paper", help="output folder (default out/paper)")
     pp.add_argument("--transport", choices=("socketcan", "inprocess"), default="socketcan")
@@ -161,6 +165,9 @@ def _parser() -> argparse.ArgumentParser:
     dm.add_argument("--draw-only", action="store_true", help="the figure from sessions already run")
     dm.add_argument("--quiet", action="store_true", help="no progress output")
 
+
+def _add_bench(sub):
+    """The benchmark report and the range audit."""
     bn = sub.add_parser("bench", help="benchmark report")
     bn.add_argument("--out", type=Path, default=ROOT / "build" / "bench")
     bn.add_argument("--duration", type=float, default=10.0)
@@ -172,6 +179,9 @@ def _parser() -> argparse.ArgumentParser:
                     "build/q16/biped-inproc for the Q16.16 build)")
     au.add_argument("--quiet", action="store_true", help="no progress output")
 
+
+def _add_param(sub):
+    """The node's parameters on a live session, and its key."""
     pm = sub.add_parser("param", help="the node's parameters by name on a live session: list, get NAME, "
                                       "set NAME VALUE (PARAM_GET / PARAM_SET; set needs --key, in STANDBY)")
     pm.add_argument("action", choices=("list", "get", "set"))
@@ -183,6 +193,9 @@ def _parser() -> argparse.ArgumentParser:
     kg = sub.add_parser("keygen", help="a new random FW_CMD key in a new file of mode 0600 (biped-fw --key FILE)")
     kg.add_argument("file", type=Path)
 
+
+def _add_robustness(sub):
+    """The loss study and the soak."""
     ls = sub.add_parser("loss", help="the largest random feedback loss the 10 s walk survives, in-process "
                         "through the fault layer (out/loss/report.md)")
     ls.add_argument("--out", type=Path, default=ROOT / "out" / "loss", help="output folder (default out/loss)")
@@ -199,6 +212,9 @@ def _parser() -> argparse.ArgumentParser:
     sk.add_argument("--jobs", type=int, default=0, help="parallel sessions (default: one per core)")
     sk.add_argument("--quiet", action="store_true", help="no progress output")
 
+
+def _add_views(sub):
+    """The animation, the refactoring guard and the bench's VM part."""
     an = sub.add_parser("animate", help="the session in DIR as a stick figure from truth.csv and the bus record: "
                         "an MP4 (with ffmpeg) or a GIF")
     an.add_argument("dir", type=Path, help="a session's folder (biped-hil run --out DIR)")
@@ -218,8 +234,15 @@ def _parser() -> argparse.ArgumentParser:
     bh = sub.add_parser("bench-here")
     bh.add_argument("--out", type=Path, required=True)
     bh.add_argument("--duration", type=float, default=10.0)
-    return ap
 
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="biped-hil", description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
+    for add in (_add_run, _add_bus, _add_sweep, _add_campaign, _add_tradeoff, _add_paper, _add_bench,
+                _add_param, _add_robustness, _add_views):
+        add(sub)
+    return ap
 
 def _print_outcome(s: dict, out: Path):
     if s["fell"]:
@@ -358,7 +381,7 @@ def cmd_hil_tests(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from . import paper
+    from .report import paper
     if args.runs_only and args.draw_only:
         print("biped-hil: --runs-only and --draw-only exclude each other", file=sys.stderr)
         return EXIT_USAGE
@@ -387,7 +410,7 @@ def _sweep_usage(args) -> str | None:
 
 
 def _scheduler_usage(args) -> str | None:
-    from . import executor
+    from .run import executor
     return executor.check_address(args.scheduler) if args.scheduler is not None else None
 
 
@@ -414,13 +437,13 @@ def main(argv=None) -> int:
     if args.cmd == "demo":
         return cmd_demo(args)
     if args.cmd == "paper":
-        from . import paper
+        from .report import paper
         if args.runs_only and args.draw_only:
             print("biped-hil: --runs-only and --draw-only exclude each other", file=sys.stderr)
             return EXIT_USAGE
         return paper.main(args)
     if args.cmd == "sweep":
-        from . import sweep
+        from .studies import sweep
         bad = _sweep_usage(args)
         if bad:
             print(f"biped-hil: {bad}", file=sys.stderr)
@@ -429,19 +452,19 @@ def main(argv=None) -> int:
     if args.cmd == "campaign":
         return cmd_campaign(args)
     if args.cmd == "tradeoff":
-        from . import tradeoff
+        from .studies import tradeoff
         return tradeoff.main(args)
     if args.cmd == "audit":
-        from . import range_audit
+        from .studies import range_audit
         return range_audit.main(args)
     if args.cmd == "param":
-        from . import params_bus
+        from .bus import params_bus
         if (args.action != "list" and not args.name) or (args.action == "set") != (args.value is not None):
             print("biped-hil param: list | get NAME | set NAME VALUE --key FILE (see --help)", file=sys.stderr)
             return 2
         return params_bus.main(args)
     if args.cmd == "keygen":
-        from . import secoc
+        from .bus import secoc
         try:
             secoc.keygen(args.file)
         except FileExistsError:
@@ -454,19 +477,19 @@ def main(argv=None) -> int:
         print(f"biped-hil keygen: a new key in {args.file} (mode 0600)")
         return 0
     if args.cmd == "loss":
-        from . import loss
+        from .studies import loss
         return loss.main(args)
     if args.cmd == "soak":
-        from . import soak
+        from .studies import soak
         return soak.main(args)
     if args.cmd == "animate":
-        from . import animate
+        from .report import animate
         return animate.main(args)
     if args.cmd == "guard":
-        from . import guard
+        from .studies import guard
         return guard.main(args)
     if args.cmd in ("bench", "bench-here"):
-        from . import bench
+        from .bench import report as bench
         if args.cmd == "bench-here":
             bench.measure_here(args.out, args.duration)
             return 0

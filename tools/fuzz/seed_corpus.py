@@ -7,8 +7,8 @@ harness's input format (tools/fuzz/fuzz_rx.c), a few cycles per seed.
 import sys
 from pathlib import Path
 
-from biped_hil import protocol
-from biped_hil.m4 import NODE_IDS, SYNC_ID, read_record
+from biped_hil.bus import protocol
+from biped_hil.mcu.m4 import NODE_IDS, SYNC_ID, read_record
 
 CYCLES_PER_SEED = 4
 MAX_SEEDS = 400

@@ -7,7 +7,7 @@ every scenario, in the harness's input format.
 import sys
 from pathlib import Path
 
-from biped_hil import faults, scenario
+from biped_hil.config import faults, scenario
 from biped_hil.paths import SCENARIOS
 
 

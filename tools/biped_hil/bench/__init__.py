@@ -1,0 +1,2 @@
+"""The benchmark report (make bench): controller, MCU, plant and speed
+sections."""

@@ -1,0 +1,2 @@
+"""Studies over many sessions: sweep, campaign, tradeoff, lift, soak, loss,
+convergence, the range audit and the refactoring guard."""
