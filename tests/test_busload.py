@@ -138,8 +138,8 @@ def test_the_figures_take_each_frame_by_the_cycle_it_carries(tmp_path, built):
 
     a, b = gait_metrics.cycles(out / "bus.log"), gait_metrics.cycles(out / "edited.log")
     assert a["undecodable"] == 0 and b["undecodable"] == 1
-    assert len(a["rows"]) == len(b["rows"]) == 1500
-    lost = [k for k, r in enumerate(b["rows"]) if r is None]
+    assert len(a["present"]) == len(b["present"]) == 1500
+    lost = [int(k) for k in np.flatnonzero(~b["present"])]
     assert lost == [800]
     keep = np.arange(1500) != 800
     for key in ("support", "phase", "comp_active", "fz_l", "fz_r"):

@@ -61,7 +61,7 @@ def on_pool(built, tmp_path_factory):
 def test_campaign_on_a_dask_cluster_writes_one_row_per_session(on_dask):
     r, out = on_dask
     assert r.returncode == 0, r.stderr
-    assert "on the Dask cluster at tcp://127.0.0.1:" in r.stderr and "[16/16]" in r.stderr
+    assert "on the Dask cluster at tcp://127.0.0.1:" in r.stderr and "16/16 sessions" in r.stderr
     rows = _rows(out / "results.csv")
     assert [int(x["session"]) for x in rows] == list(range(16))
     assert list(rows[0])[:7] == ["session", "push_n", "push_start_s", "comp", "fell", "fall_reason", "fall_time_s"]

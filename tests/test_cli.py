@@ -1,5 +1,7 @@
 """Bad arguments, missing files and a host without CAN: each binary gives a
 clear one-line error and an exit code that means something."""
+import json
+
 import pytest
 
 from biped_hil.run import vm
@@ -33,7 +35,7 @@ def test_hil_help():
     ("biped-sim", ["--duration", "5"], "--out DIR is required"),
     ("biped-sim", ["--out", "/tmp", "--push", "x"], "--push needs a number, got 'x'"),
     ("biped-sim", ["--out", "/tmp", "--substeps", "2.5"], "--substeps needs an integer"),
-    ("biped-inproc", ["--out", "/tmp", "--duration", "0"], "--duration needs 0 < S"),
+    ("biped-inproc", ["--out", "/tmp", "--duration", "0"], "--duration needs a value in 0.001..100000 s, got 0"),
     ("biped-inproc", ["--frobnicate"], "unknown or incomplete option '--frobnicate'"),
 ])
 def test_bad_arguments(built, binary, args, needle):
@@ -66,13 +68,13 @@ def test_missing_can_names_the_fix(built):
     (["run", "--scenario", "stand", "--out", "x", "--transport", "can9"], "invalid choice"),
     (["run", "--scenario", "stand", "--out", "x", "--comp", "maybe"], "must be 'on' or 'off'"),
     (["run", "--scenario", "stand", "--out", "x", "--duration", "-3", "--transport", "inprocess"],
-     "--duration needs 0 < S"),
+     "--duration needs 0.001..100000 s, got -3"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_hil_bad_arguments(args, needle):
     r = run([HIL, *args])
     assert r.returncode == 2
-    assert needle in r.stderr
+    assert needle in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize("text,needle", [
@@ -100,8 +102,31 @@ def test_run_into_a_file_is_one_line_and_exit_2(tmp_path, built):
     assert target.read_text() == "x"
 
 
-def test_a_refused_push_says_why(tmp_path, built):
-    """The binary's own reason reaches the user, and a refused argument is exit 2."""
-    r = run([HIL, "run", "--scenario", "stand", "--out", tmp_path / "o", "--transport", "inprocess",
-             "--duration", "0.1", "--push", "1e9", "--quiet"])
-    assert r.returncode == 2 and "--push needs |N| <= 1000" in r.stderr and "Traceback" not in r.stderr
+@pytest.mark.parametrize("extra,needle", [
+    (["--push", "1e9"], "--push needs -1000..1000 N, got 1e+09"),
+    (["--push", "nan"], "--push needs -1000..1000 N, got nan"),
+    (["--push-start", "-1", "--push", "10"], "--push-start needs 0..100000 s, got -1"),
+    (["--duration", "0.0004"], "--duration needs 0.001..100000 s, got 0.0004"),
+    (["--push", "10", "--push-duration", "0"], "the push of 10 N lasts 0 s"),
+    (["--push", "10", "--push-start", "100", "--duration", "3"], "the push starts at 100 s, at or after"),
+    (["--push-start", "100", "--duration", "3"], "there is no force: add --push N"),
+    (["--push-duration", "0"], "there is no force: add --push N"),
+])
+def test_run_options_are_held_to_the_programs_ranges_before_anything_starts(tmp_path, built, extra, needle):
+    """The ranges are the plant's own (biped-sim --list-options); a push
+    that cannot act is refused, not run without it."""
+    r = run([HIL, "run", "--scenario", "stand", "--out", tmp_path / "o", "--transport", "inprocess", "--quiet",
+             *extra])
+    assert r.returncode == 2 and needle in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
+
+
+def test_the_plant_publishes_its_options_and_holds_to_them(built):
+    rows = {o["name"]: o for o in json.loads(run([built.SIM_BIN, "--list-options"]).stdout)}
+    assert rows["--push"]["min"] == -1000 and rows["--duration"]["min"] == 0.001 and rows["--substeps"]["integer"]
+    for binary in (built.SIM_BIN, built.INPROC_BIN):
+        assert json.loads(run([binary, "--list-options"]).stdout) == list(rows.values())
+        r = run([binary, "--out", "/tmp", "--push-duration", "1e6"])
+        assert r.returncode == 2 and "--push-duration needs a value in 0..100000 s, got 1000000" in r.stderr
+
+

@@ -53,16 +53,13 @@ def _bus_sensors(path):
     """The decoded feedback frames of each cycle (candump -L lines, one
     block per SYNC): block k carries the samples taken after the plant
     integrated cycle k, i.e. truth row k."""
-    from biped_hil.bus import protocol
+    from biped_hil.bus import candump, protocol
     blocks = []
-    for line in open(path):
-        frame = line.split()[2]
-        cid, rest = frame.split("##")
-        cid = int(cid, 16)
+    for cid, data in candump.read(path).frames():
         if cid == 0x80:
             blocks.append({})
         elif cid in BUS_IDS:
-            blocks[-1].update(protocol.decode(cid, bytes.fromhex(rest[1:])))
+            blocks[-1].update(protocol.decode(cid, data))
     return {k: np.array([b[k] for b in blocks], dtype=float) for k in blocks[0]}
 
 

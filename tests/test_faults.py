@@ -8,6 +8,7 @@ import pytest
 
 from biped_hil.bus import busload, protocol
 from biped_hil.config import faults
+from biped_hil.judge import gait_metrics
 from conftest import ROOT, run
 
 INPROC = ROOT / "build" / "biped-inproc"
@@ -31,11 +32,8 @@ def rule(stats, i=0):
 
 def status_states(bus_log: Path) -> dict[int, int]:
     """FW_STATUS's st_state by the cycle the frame carries."""
-    out = {}
-    for fr in busload.log_frames(bus_log, {}):
-        if fr.can_id == 0x300 and fr.cycle is not None:
-            out[fr.cycle] = protocol.decode(fr.can_id, fr.data)["st_state"]
-    return out
+    st = gait_metrics.by_cycle(bus_log, 0x300)
+    return dict(zip(st.cycle.tolist(), st.signals["st_state"].astype(int).tolist()))
 
 
 @pytest.fixture(scope="module")

@@ -7,6 +7,7 @@ import subprocess
 
 import pytest
 
+from biped_hil.bus import candump
 from biped_hil.mcu import m4
 from biped_hil import paths
 
@@ -102,7 +103,7 @@ def test_the_mcu_node_authenticates_commands(built, elf, tmp_path):
     board = m4.Board(["--quiet", "--fb-timeout-ms", "60000", "--key", str(tmp_path / "key")])
     states, forged, cycle = {}, None, -1
     try:
-        for can_id, data in m4.read_record(log):
+        for can_id, data in candump.read(log).frames():
             if can_id not in m4.NODE_IDS:
                 board.send(can_id, data)
                 continue

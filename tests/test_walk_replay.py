@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 from bindings import fwapp
-from biped_hil.bus import protocol
+from biped_hil.bus import candump, protocol
 from biped_hil.config import scenario
 from biped_hil.run import session
 
@@ -37,11 +37,7 @@ TAU_MAX = np.array([60.0, 80.0, 20.0] * 2)
 def read_cycles(bus_log):
     """[(feedback frames [(id, bytes)], outputs {id: bytes})] per cycle."""
     cycles = []
-    for line in open(bus_log):
-        _, _, frame = line.split()
-        cid_text, body = frame.split("#", 1)
-        cid = int(cid_text, 16)
-        payload = bytes.fromhex(body[2:] if body.startswith("#") else body)
+    for cid, payload in candump.read(bus_log).frames():
         if cid == SYNC_ID:
             cycles.append(([], {}))
         elif cid in FEEDBACK_IDS:

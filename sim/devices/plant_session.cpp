@@ -13,6 +13,74 @@
 
 namespace devices {
 
+// The session's numeric options, the one home of their ranges: the parser
+// holds each value to its row, and --list-options publishes the rows, so
+// the harness checks its own options against these before it starts.
+struct SessionOption {
+    const char* flag;
+    const char* unit;
+    double lo, hi;
+    bool integer;
+};
+const SessionOption kSessionOptions[] = {
+    {"--duration", "s", 0.001, 1.0e5, false},        // one control period at least
+    {"--push", "N", -1000.0, 1000.0, false},         // negative pulls
+    {"--push-start", "s", 0.0, 1.0e5, false},
+    {"--push-duration", "s", 0.0, 1.0e5, false},
+    {"--substeps", "", 1.0, 1000.0, true},           // physics sub-steps per control period
+};
+
+namespace {
+
+double option_default(const std::string& flag) {
+    const SessionOptions d;
+    if (flag == "--duration") return static_cast<double>(d.cycles) * BIPED_CONTROL_PERIOD_S;
+    if (flag == "--push") return d.plant.push_force_n;
+    if (flag == "--push-start") return d.plant.push_start_s;
+    if (flag == "--push-duration") return d.plant.push_duration_s;
+    return d.plant.substeps;
+}
+
+std::string options_json() {
+    std::string out = "[";
+    for (const SessionOption& o : kSessionOptions)
+        out += plant::json_row(out.size() == 1, o.flag, o.unit, o.lo, o.hi, o.integer, option_default(o.flag));
+    return out + "]";
+}
+
+const SessionOption* find_option(const std::string& flag) {
+    for (const SessionOption& o : kSessionOptions)
+        if (flag == o.flag) return &o;
+    return nullptr;
+}
+
+// Sets the option's value, held to its row first.
+bool set_numeric(const SessionOption& o, double v, SessionOptions& opt, std::string& err) {
+    if (v < o.lo || v > o.hi || (o.integer && v != std::floor(v))) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "%s needs %s %.10g..%.10g%s%s, got %.10g", o.flag,
+                      o.integer ? "an integer" : "a value in", o.lo, o.hi, *o.unit ? " " : "", o.unit, v);
+        err = buf;
+        return false;
+    }
+    const std::string flag = o.flag;
+    if (flag == "--duration") {
+        opt.cycles = std::llround(v / BIPED_CONTROL_PERIOD_S);
+    } else if (flag == "--push") {
+        opt.plant.push_force_n = v;
+    } else if (flag == "--push-start") {
+        opt.plant.push_start_s = v;
+    } else if (flag == "--push-duration") {
+        opt.plant.push_duration_s = v;
+    } else {
+        opt.plant.substeps = static_cast<int>(v);
+        opt.plant.physics_dt_s = BIPED_CONTROL_PERIOD_S / v;
+    }
+    return true;
+}
+
+}  // namespace
+
 const char* session_options_help() {
     return "  --out DIR             write truth.csv and plant.json into DIR (required)\n"
            "  --duration S          session length in seconds of simulated time (default 10)\n"
@@ -22,6 +90,7 @@ const char* session_options_help() {
            "  --substeps N          physics sub-steps per 1 ms control period (default 5)\n"
            "  --param NAME=VALUE    set a plant parameter (repeatable; --list-params shows them all)\n"
            "  --list-params         print the parameters with units, ranges and defaults as JSON\n"
+           "  --list-options        print the numeric options above with units, ranges and defaults as JSON\n"
            "  --end-on-fall         end the session 0.1 s after a fall (plant.json says when)\n"
            "  --no-truth            write no truth.csv (plant.json only)\n"
            "  --bus-log FILE        the session's record of the bus: every frame the plant handles, candump -L,\n"
@@ -30,15 +99,12 @@ const char* session_options_help() {
 
 int parse_session_option(int argc, char** argv, int& i, SessionOptions& opt, std::string& err) {
     const std::string name = argv[i];
-    if (name == "--list-params") {
-        std::printf("%s\n", plant::params_json().c_str());
+    if (name == "--list-params" || name == "--list-options") {
+        std::printf("%s\n", name == "--list-params" ? plant::params_json().c_str() : options_json().c_str());
         std::exit(0);
     }
-    static const char* const names[] = {"--out", "--duration", "--push", "--push-start",
-                                        "--push-duration", "--substeps", "--param", "--bus-log"};
-    bool known = false;
-    for (const char* n : names) known = known || name == n;
-    if (!known) return 0;
+    const SessionOption* numeric = find_option(name);
+    if (!numeric && name != "--out" && name != "--param" && name != "--bus-log") return 0;
     if (i + 1 >= argc) {
         err = name + " needs a value";
         return -1;
@@ -61,39 +127,7 @@ int parse_session_option(int argc, char** argv, int& i, SessionOptions& opt, std
         err = name + " needs a number, got '" + value + "'";
         return -1;
     }
-    if (name == "--duration") {
-        if (v <= 0.0 || v > 1.0e5) {
-            err = "--duration needs 0 < S <= 100000";
-            return -1;
-        }
-        opt.cycles = std::llround(v / BIPED_CONTROL_PERIOD_S);
-    } else if (name == "--push") {
-        if (std::fabs(v) > 1000.0) {
-            err = "--push needs |N| <= 1000";
-            return -1;
-        }
-        opt.plant.push_force_n = v;
-    } else if (name == "--push-start") {
-        if (v < 0.0) {
-            err = "--push-start needs S >= 0";
-            return -1;
-        }
-        opt.plant.push_start_s = v;
-    } else if (name == "--push-duration") {
-        if (v < 0.0) {
-            err = "--push-duration needs S >= 0";
-            return -1;
-        }
-        opt.plant.push_duration_s = v;
-    } else {
-        if (v < 1.0 || v > 1000.0 || v != std::floor(v)) {
-            err = "--substeps needs an integer 1..1000";
-            return -1;
-        }
-        opt.plant.substeps = static_cast<int>(v);
-        opt.plant.physics_dt_s = BIPED_CONTROL_PERIOD_S / v;
-    }
-    return 1;
+    return set_numeric(*numeric, v, opt, err) ? 1 : -1;
 }
 
 int parse_session_args(const char* prog, int argc, char** argv, SessionOptions& opt,

@@ -135,17 +135,20 @@ std::string set_param(Config& cfg, const std::string& assignment) {
     return "unknown parameter '" + name + "' (biped-sim --list-params shows them)";
 }
 
+std::string json_row(bool first, const char* name, const char* unit, double lo, double hi, bool integer,
+                     double def) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%s{\"name\": \"%s\", \"unit\": \"%s\", \"min\": %.17g, \"max\": %.17g, "
+                  "\"integer\": %s, \"default\": %.17g}",
+                  first ? "" : ",\n ", name, unit, lo, hi, integer ? "true" : "false", def);
+    return buf;
+}
+
 std::string params_json() {
     const Config defaults;
     std::string out = "[";
-    char buf[256];
-    for (const ParamSpec& p : kParams) {
-        std::snprintf(buf, sizeof buf, "%s{\"name\": \"%s\", \"unit\": \"%s\", \"min\": %.17g, \"max\": %.17g, "
-                      "\"integer\": %s, \"default\": %.17g}",
-                      out.size() > 1 ? ",\n " : "", p.name, p.unit, p.lo, p.hi, p.integer ? "true" : "false",
-                      p.get(defaults));
-        out += buf;
-    }
+    for (const ParamSpec& p : kParams)
+        out += json_row(out.size() == 1, p.name, p.unit, p.lo, p.hi, p.integer, p.get(defaults));
     return out + "]";
 }
 

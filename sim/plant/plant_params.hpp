@@ -23,5 +23,9 @@ const ParamSpec* param_table(int* count);
 std::string set_param(Config& cfg, const std::string& assignment);
 // The table as JSON: [{"name":..., "unit":..., "min":..., "max":..., "integer":..., "default":...}, ...]
 std::string params_json();
+// One row of such a list, as --list-params and --list-options print it;
+// `first` leaves out the separator.
+std::string json_row(bool first, const char* name, const char* unit, double lo, double hi, bool integer,
+                     double def);
 
 }  // namespace plant

@@ -5,6 +5,7 @@ bus sees nothing the record lacks."""
 import json
 import subprocess
 
+import can
 import pytest
 
 from biped_hil.bus import busload, protocol
@@ -84,12 +85,9 @@ def test_an_independent_candump_sees_nothing_the_record_lacks(vcan, tmp_path):
     session.run(req)
 
     def frames(path):
-        # ID and data; candump's flags digit follows the kernel (FDF since 6.x), the record's is BRS.
-        out = []
-        for line in path.read_text().splitlines():
-            can_id, payload = line.split(" ", 2)[2].split("##")
-            out.append((can_id, payload[1:]))
-        return out
+        # ID and data, by python-can's own reader: an outside check of the
+        # record. candump's flags digit follows the kernel (FDF since 6.x), the record's is BRS.
+        return [(m.arbitration_id, bytes(m.data)) for m in can.CanutilsLogReader(str(path))]
     record, seen = frames(req.out / "bus.log"), frames(req.out / "candump.log")
     # An observer in the emulated VM falls behind (a quarter of the frames
     # lost is common): which is why the record is the plant's.
@@ -99,7 +97,7 @@ def test_an_independent_candump_sees_nothing_the_record_lacks(vcan, tmp_path):
     # round: vcan delivers a send socket by socket, and the node answers fast.
     cycles = []
     for f in record:
-        if f[0] == "080":
+        if f[0] == 0x080:
             cycles.append([])
         cycles[-1].append(f)
     c = 0

@@ -21,15 +21,20 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .bus import busload
-from .studies import campaign
-from .config import faults, foot, scenario
+from .config import faults, foot, programs, scenario
 from .mcu import m4
 from .run import session, vm
 from .paths import ROOT, VENV_BIN
 
 EXIT_FELL, EXIT_USAGE, EXIT_ENV, EXIT_SESSION = 1, 2, 3, 4
 EXIT_INTERRUPTED = 130     # SIGINT, as a shell reports it
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a bad argument in one line and the way to the help, exit 2."""
+
+    def error(self, message):
+        self.exit(EXIT_USAGE, f"{self.prog}: {message} (see {self.prog} --help)\n")
+
 
 def _on_off(text: str) -> bool:
     if text not in ("on", "off"):
@@ -69,10 +74,24 @@ def _add_sweep(sub):
                     "(docs/campaign.md, 'On a cluster')")
 
 
+class _CampaignHelp(argparse.Action):
+    """campaign --help: its long text (the file format) read from the module only then."""
+
+    def __init__(self, option_strings, dest, **kw):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help="show this help and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .studies import campaign
+        parser.description, parser.epilog = campaign.HELP, campaign.EPILOG
+        parser.print_help()
+        parser.exit()
+
+
 def _add_campaign(sub):
     cp = sub.add_parser("campaign", help="many in-process sessions over a grid or a random sample of "
-                        "scenario overrides (docs/campaign.md)", description=campaign.HELP,
-                        epilog=campaign.EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+                        "scenario overrides (docs/campaign.md)", add_help=False,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    cp.add_argument("-h", "--help", action=_CampaignHelp)
     cp.add_argument("file", type=Path, metavar="FILE.toml", help="the campaign (e.g. scenarios/campaigns/example.toml)")
     cp.add_argument("--out", type=Path, help="output folder (default out/campaign/NAME, NAME the file's stem)")
     cp.add_argument("--jobs", type=int, default=0, help="parallel sessions on the local pool (default: the cores; "
@@ -237,7 +256,7 @@ def _add_views(sub):
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="biped-hil", description=__doc__.split("\n\n")[0])
+    ap = _Parser(prog="biped-hil", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
     for add in (_add_run, _add_bus, _add_sweep, _add_campaign, _add_tradeoff, _add_paper, _add_bench,
                 _add_param, _add_robustness, _add_views):
@@ -293,16 +312,18 @@ def cmd_run(args, argv) -> int:
                                balance=args.balance, stepping=args.stepping)
         sc.override_foot(args.foot)
         plan = faults.load(args.faults) if args.faults is not None else None
-        session.check_node_options(sc)
-    except (scenario.ScenarioError, faults.FaultError) as e:
+        req = session.Request(scenario=sc, out=args.out.resolve(), transport=args.transport, iface=args.iface,
+                              realtime=args.realtime, duration_s=args.duration, push_n=args.push,
+                              push_start_s=args.push_start, push_duration_s=args.push_duration,
+                              comp=args.comp, quiet=args.quiet, candump=args.candump, node=args.node, faults=plan)
+        session.check_request(req)
+        session.check_node_options(sc, req.duration if args.transport == "socketcan" else None)
+    except (scenario.ScenarioError, faults.FaultError, programs.ProgramError) as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return EXIT_USAGE
     except session.SessionError as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return EXIT_USAGE if e.child_rc == 2 else EXIT_ENV
-    if args.duration is not None and not (0 < args.duration <= 1e5):
-        print("biped-hil: --duration needs 0 < S <= 100000", file=sys.stderr)
-        return EXIT_USAGE
     if args.node == "m4":
         if args.transport != "socketcan":
             print("biped-hil: --node m4 runs over SocketCAN (--transport socketcan); the in-process runner "
@@ -334,10 +355,6 @@ def cmd_run(args, argv) -> int:
         # path; a SIGINT here reaches the session in the VM through a file there.
         return _reexec_in_vm(_with_option(argv, "--out", str(out)), [out], stop_file=out / vm.STOP_FILE)
     vm.watch_stop_file()
-    req = session.Request(scenario=sc, out=out, transport=args.transport, iface=args.iface,
-                          realtime=args.realtime, duration_s=args.duration, push_n=args.push,
-                          push_start_s=args.push_start, push_duration_s=args.push_duration,
-                          comp=args.comp, quiet=args.quiet, candump=args.candump, node=args.node, faults=plan)
     try:
         s = session.run(req)
     except session.SessionError as e:
@@ -355,6 +372,7 @@ def cmd_run(args, argv) -> int:
 
 
 def cmd_busload(args) -> int:
+    from .bus import busload
     if args.log is None:
         print(busload.schedule_table_markdown())
         return 0
@@ -419,6 +437,7 @@ def cmd_campaign(args) -> int:
     if bad:
         print(f"biped-hil: {bad}", file=sys.stderr)
         return EXIT_USAGE
+    from .studies import campaign
     return campaign.main(args)
 
 

@@ -8,7 +8,8 @@ import sys
 from pathlib import Path
 
 from biped_hil.bus import protocol
-from biped_hil.mcu.m4 import NODE_IDS, SYNC_ID, read_record
+from biped_hil.bus import candump
+from biped_hil.mcu.m4 import NODE_IDS, SYNC_ID
 
 CYCLES_PER_SEED = 4
 MAX_SEEDS = 400
@@ -26,7 +27,7 @@ def main(argv) -> int:
     out.mkdir(parents=True, exist_ok=True)
     seed, cycles, n = bytearray([1 if walk else 0]), 0, 0
     new_cycle = False
-    for can_id, data in read_record(log):
+    for can_id, data in candump.read(log).frames():
         if can_id == SYNC_ID:                 # the node's next cycle
             new_cycle = True
             cycles += 1

@@ -65,7 +65,7 @@ def _profile(valgrind: str, out: Path, name: str, duration_s: float) -> dict:
             counts[int(part.group(1)) - 1] = int(summ.group(1))   # part 1 is cycle 0
     shutil.rmtree(dumps)
     statuses = gait_metrics.statuses(rec / "bus.log")
-    walking = [k for k in sorted(counts) if k < len(statuses) and statuses[k]["st_state"] == FW_STATE_WALK]
+    walking = [k for k in sorted(counts) if k < len(statuses["cycle"]) and statuses["st_state"][k] == FW_STATE_WALK]
     return {"counts": counts, "walking": walking, "statuses": statuses, "rec": rec, "fell": s["fell"]}
 
 
@@ -94,7 +94,7 @@ def controller_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], 
     td = [counts[k] for k in walking if k in touch]
     td_worst = max(td) if td else None
     share = _share
-    seg = SEGMENTS.get(statuses[worst_k]["st_gait_phase"], "?")
+    seg = SEGMENTS.get(int(statuses["st_gait_phase"][worst_k]), "?")
     figs = {"cycles": len(walking), "median_ir": median, "p99_ir": ir[int(0.99 * (len(ir) - 1))],
             "worst_ir": counts[worst_k], "worst_cycle": worst_k, "worst_segment": seg,
             "start_cycle_ir": counts[start_k], "m4_start_pct": round(share(counts[start_k]), 1),

@@ -50,7 +50,7 @@ def _measure(out: Path, name: str, duration_s: float) -> dict:
         # A count of a run that went elsewhere than the host node's is no count.
         raise RuntimeError(f"bench: the {name} replay left the host node's bytes: {r.detail}")
     statuses = gait_metrics.statuses(rec / "bus.log")
-    walking = [k for k in sorted(r.cost) if k < len(statuses) and statuses[k]["st_state"] == FW_STATE_WALK]
+    walking = [k for k in sorted(r.cost) if k < len(statuses["cycle"]) and statuses["st_state"][k] == FW_STATE_WALK]
     vals = sorted(r.cost[k] for k in walking)
     if not vals:
         raise RuntimeError(f"bench: the {name} replay has no walking cycle")

@@ -16,6 +16,7 @@ from pathlib import Path
 from ..config import scenario
 from ..run import session, vm
 from .ctrl import controller_section
+from .harness import harness_section
 from .mcu import mcu_section
 from .plant import plant_section
 from .speed import speed_section
@@ -45,35 +46,10 @@ def measure_here(out: Path, duration: float) -> dict:
     return res
 
 
-def main(args) -> int:
-    out: Path = args.out.resolve()
-    out.mkdir(parents=True, exist_ok=True)
-    duration = args.duration
-    t0 = time.monotonic()
-    host_inproc = _session(out / "host", "inprocess", duration)
-    host_walk = _session(out / "host", "inprocess", WALK_S, "walk")
-    if vm.host_can_run():
-        side = measure_here(out / "side", duration)
-    else:
-        rc = vm.run_in_vm([str(VENV_BIN / "biped-hil"), "bench-here", "--out", str(out / "side"),
-                           "--duration", str(duration)], [out])
-        if rc != 0:
-            print(f"biped-hil bench: the VM run failed ({rc})", file=sys.stderr)
-            return 4
-        side = json.loads((out / "side" / "here.json").read_text())
-    ratio = side["inprocess"]["realtime_factor"] / side["socketcan"]["realtime_factor"]
-    report = {
-        "session": f"stand, {duration:g} s, lockstep",
-        "host": platform.processor() or platform.machine(),
-        "inprocess_host_rtf": host_inproc["realtime_factor"],
-        f"inprocess_{side['where']}_rtf": side["inprocess"]["realtime_factor"],
-        f"socketcan_{side['where']}_rtf": side["socketcan"]["realtime_factor"],
-        "inprocess_over_socketcan": round(ratio, 2),
-        "bus_load_max_pct": side["socketcan"]["bus_load_max_pct"],
-        "bench_wall_s": round(time.monotonic() - t0, 1),
-    }
+def _transport_md(duration: float, host_inproc: dict, host_walk: dict, side: dict, ratio: float) -> list[str]:
+    """The report's head: both transports, standing and walking, side by side."""
     where = "the VM (TCG emulation)" if side["where"] == "vm" else "this host"
-    md = [
+    return [
         "# Benchmark report",
         "",
         stamp("make bench"),
@@ -105,6 +81,36 @@ def main(args) -> int:
         f"{side['walk']['inprocess']['realtime_factor'] / side['walk']['socketcan']['realtime_factor']:.1f}x**.",
         "",
     ]
+
+
+def main(args) -> int:
+    out: Path = args.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    duration = args.duration
+    t0 = time.monotonic()
+    host_inproc = _session(out / "host", "inprocess", duration)
+    host_walk = _session(out / "host", "inprocess", WALK_S, "walk")
+    if vm.host_can_run():
+        side = measure_here(out / "side", duration)
+    else:
+        rc = vm.run_in_vm([str(VENV_BIN / "biped-hil"), "bench-here", "--out", str(out / "side"),
+                           "--duration", str(duration)], [out])
+        if rc != 0:
+            print(f"biped-hil bench: the VM run failed ({rc})", file=sys.stderr)
+            return 4
+        side = json.loads((out / "side" / "here.json").read_text())
+    ratio = side["inprocess"]["realtime_factor"] / side["socketcan"]["realtime_factor"]
+    report = {
+        "session": f"stand, {duration:g} s, lockstep",
+        "host": platform.processor() or platform.machine(),
+        "inprocess_host_rtf": host_inproc["realtime_factor"],
+        f"inprocess_{side['where']}_rtf": side["inprocess"]["realtime_factor"],
+        f"socketcan_{side['where']}_rtf": side["socketcan"]["realtime_factor"],
+        "inprocess_over_socketcan": round(ratio, 2),
+        "bus_load_max_pct": side["socketcan"]["bus_load_max_pct"],
+        "bench_wall_s": round(time.monotonic() - t0, 1),
+    }
+    md = _transport_md(duration, host_inproc, host_walk, side, ratio)
     report["walk"] = {"inprocess_host_rtf": host_walk["realtime_factor"],
                       f"inprocess_{side['where']}_rtf": side["walk"]["inprocess"]["realtime_factor"],
                       f"socketcan_{side['where']}_rtf": side["walk"]["socketcan"]["realtime_factor"]}
@@ -114,9 +120,10 @@ def main(args) -> int:
     plant_md, plant_figs = plant_section(out / "plant", BUILD / "plant-bench")
     md += plant_md
     report["plant"] = plant_figs
-    speed_md, speed_figs = speed_section(out / "speed")
-    md += speed_md
-    report["speed"] = speed_figs
+    for key, section in (("speed", speed_section), ("harness", harness_section)):
+        sec_md, sec_figs = section(out / key)
+        md += sec_md
+        report[key] = sec_figs
     mcu_md, mcu_figs = mcu_section(out / "mcu")
     md += mcu_md
     report["mcu"] = mcu_figs

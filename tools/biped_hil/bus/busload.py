@@ -14,10 +14,10 @@ switch is timed in two phases:
     bits (one per 4 bits).
 """
 import math
-import re
 from dataclasses import dataclass
 
-from .protocol import CYCLE_S, database
+from . import candump
+from .protocol import CYCLE_S, SYNC_ID, cyclic_ids, database
 
 BUDGET_PCT = 70.0
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
@@ -93,9 +93,6 @@ def schedule_load(bus: BusConfig | None = None) -> tuple[list[ScheduleRow], floa
     return rows, sum(r.load_pct for r in rows)
 
 
-_LOG_LINE = re.compile(r"^\((?P<t>[\d.]+)\)\s+(?P<iface>\S+)\s+(?P<id>[0-9A-Fa-f]+)#(?P<fd>#[0-9A-Fa-f])?(?P<data>[0-9A-Fa-f]*)\s*$")
-
-
 @dataclass
 class LogLoad:
     cycles: int
@@ -105,65 +102,28 @@ class LogLoad:
     bad_lines: int
 
 
-@dataclass
-class LogFrame:
-    can_id: int
-    data: bytes
-    fd: bool
-    cycle: int | None       # the cycle it belongs to; None before the first SYNC
-    cyclic: bool            # one of the schedule's 1 ms frames (SYNC included)
+def frame_times_s(rec: candump.Record, bus: BusConfig) -> "object":
+    """Each frame's worst-case time on the bus, s."""
+    import numpy as np
+    key = 2 * rec.length + rec.fd                  # one entry a (length, FD) pair
+    kinds, which = np.unique(key, return_inverse=True)
+    times = np.array([bus.frame_time_s(int(k) // 2, bool(k % 2)) for k in kinds], dtype=float)
+    return times[which]
 
 
-def log_frames(path, counts: dict, sync_id: int = 0x080):
-    """The frames of a candump -L log, each with the cycle it carries.
-
-    A frame belongs to the cycle whose number it carries: SYNC its 32-bit
-    cycle, the cyclic frames the cycle's low byte in byte 1. The log's
-    order alone is not enough: on an SMP kernel a recorder can see one
-    sender's frame after another sender's later ones (a feedback frame
-    behind the next SYNC), and in lockstep the timestamps are not bus
-    time either. Frames without a cycle (the harness command, foreign IDs)
-    go to the cycle of the last SYNC. counts["bad"] counts the lines that
-    are no frame at all."""
-    cyclic = {m.frame_id for m in database().messages if m.cycle_time == 1}
-    latest = None
-    counts.setdefault("bad", 0)
-    with open(path) as f:
-        for line in f:
-            m = _LOG_LINE.match(line)
-            if not m:
-                counts["bad"] += line.strip() != ""
-                continue
-            can_id, data = int(m.group("id"), 16), bytes.fromhex(m.group("data"))
-            is_sync = can_id == sync_id and len(data) >= 5
-            counted = is_sync or (can_id in cyclic and can_id != sync_id and len(data) >= 2)
-            if is_sync:
-                latest = int.from_bytes(data[1:5], "little")
-                cycle = latest
-            elif latest is None:
-                cycle = None
-            elif counted:
-                # The cycle nearest the latest SYNC with this low byte: a
-                # frame may trail its SYNC, or lead it when the recorder lost
-                # that SYNC.
-                cycle = latest + ((data[1] - latest + 128) & 0xFF) - 128
-            else:
-                cycle = latest
-            yield LogFrame(can_id, data, m.group("fd") is not None, cycle, counted)
-
-
-def log_load(path, sync_id: int = 0x080, bus: BusConfig | None = None) -> LogLoad:
-    """Load per control cycle of a candump -L log (frames by the cycle they carry)."""
+def log_load(log, bus: BusConfig | None = None) -> LogLoad:
+    """Load per control cycle of a candump -L log (a path or a read
+    candump.Record): frames by the cycle they carry; the frames before the
+    first SYNC belong to no cycle."""
+    import numpy as np
+    rec = candump.as_record(log)
     bus = bus or BusConfig.from_dbc()
-    per_cycle: dict[int, float] = {}
-    counts: dict = {}
-    frames = 0
-    for fr in log_frames(path, counts, sync_id):
-        frames += 1
-        if fr.cycle is not None:   # before the first SYNC: not part of any cycle
-            per_cycle[fr.cycle] = per_cycle.get(fr.cycle, 0.0) + bus.frame_time_s(len(fr.data), fr.fd)
-    pct = [100.0 * x / CYCLE_S for x in per_cycle.values()]
-    return LogLoad(len(pct), frames, max(pct, default=0.0), sum(pct) / len(pct) if pct else 0.0, counts["bad"])
+    sel = rec.has_cycle
+    cycles, first, inverse = np.unique(rec.cycle[sel], return_index=True, return_inverse=True)
+    per_cycle = np.bincount(inverse, weights=frame_times_s(rec, bus)[sel], minlength=len(cycles))
+    # The mean summed in the order the cycles first appear, as a reader of the log meets them.
+    pct = (100.0 * per_cycle / CYCLE_S)[np.argsort(first, kind="stable")].tolist()
+    return LogLoad(len(pct), len(rec), max(pct, default=0.0), sum(pct) / len(pct) if pct else 0.0, rec.bad_lines)
 
 
 @dataclass
@@ -174,20 +134,26 @@ class RecordCheck:
     bad_lines: int          # lines that are no frame at all
 
 
-def check_record(path, sync_id: int = 0x080) -> RecordCheck:
+def check_record(log, sync_id: int = SYNC_ID) -> RecordCheck:
     """Every cyclic frame of the DBC's schedule, in every cycle from the first
     SYNC to the last, against the cycle counter it carries (not its place
     in the log): what the record lacks, and what it cannot even parse."""
-    cyclic = sorted(m.frame_id for m in database().messages if m.cycle_time == 1)
-    counts: dict = {}
-    seen = {(fr.cycle, fr.can_id) for fr in log_frames(path, counts, sync_id) if fr.cycle is not None and fr.cyclic}
-    syncs = [k for k, i in seen if i == sync_id]
-    if not syncs:
-        return RecordCheck(0, 0, None, counts["bad"])
-    first, last = min(syncs), max(syncs)
-    gaps = [(k, i) for k in range(first, last + 1) for i in cyclic if (k, i) not in seen]
-    return RecordCheck(last - first + 1, len(gaps),
-                       f"cycle {gaps[0][0]}, ID 0x{gaps[0][1]:03X}" if gaps else None, counts["bad"])
+    import numpy as np
+    rec = candump.as_record(log)
+    counted = rec.cyclic & rec.has_cycle
+    syncs = rec.cycle[counted & (rec.can_id == sync_id)]
+    if not len(syncs):
+        return RecordCheck(0, 0, None, rec.bad_lines)
+    first, last = int(syncs.min()), int(syncs.max())
+    span = np.arange(first, last + 1)
+    missing, gaps = 0, []
+    for can_id in sorted(cyclic_ids()):
+        absent = ~np.isin(span, rec.cycle[counted & (rec.can_id == can_id)])
+        missing += int(absent.sum())
+        if absent.any():
+            gaps.append((int(span[absent][0]), can_id))
+    gap = min(gaps) if gaps else None
+    return RecordCheck(len(span), missing, f"cycle {gap[0]}, ID 0x{gap[1]:03X}" if gap else None, rec.bad_lines)
 
 
 def schedule_table_markdown() -> str:

@@ -25,8 +25,6 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..bus import protocol
-from ..bus.busload import CYCLE_S
 
 # The fault layer's own limits (fault_layer.h), checked here first so that
 # a file's error names its key.
@@ -67,6 +65,7 @@ def _frame_id(where: str, value) -> int:
         return value
     if isinstance(value, str):
         try:
+            from ..bus import protocol
             return protocol.database().get_message_by_name(value).frame_id
         except KeyError:
             pass
@@ -74,6 +73,7 @@ def _frame_id(where: str, value) -> int:
             return _frame_id(where, int(value, 0))
         except ValueError:
             pass
+    from ..bus import protocol
     names = ", ".join(m.name for m in protocol.database().messages)
     raise FaultError(f"{where}: {value!r} is no frame (a DBC name: {names}; an ID; or a group: "
                      f"{', '.join(GROUPS)}, *)")
@@ -111,6 +111,7 @@ def _number(where: str, key: str, value, lo: float, hi: float, integer: bool = F
 def _window(where: str, body: dict) -> list[str]:
     """from_s/to_s as the layer's cycles: checked as cycles, since a window
     shorter than one cycle rounds to none."""
+    from ..bus.protocol import CYCLE_S
     out = []
     lo = round(_number(where, "from_s", body.get("from_s", 0.0), 0.0, 1e5) / CYCLE_S)
     hi = round(_number(where, "to_s", body.get("to_s", 1e6), 0.0, 1e6) / CYCLE_S)
@@ -129,6 +130,7 @@ def _frame_rule(where: str, body: dict) -> str:
         raise FaultError(f"{where}: unknown key '{sorted(unknown)[0]}' (keys: {', '.join(sorted(_FRAME_KEYS))})")
     if "ids" not in body:
         raise FaultError(f"{where}: 'ids' is required")
+    from ..bus import protocol
     sync = protocol.database().get_message_by_name("SYNC").frame_id
     if f"0x{sync:03X}" in _ids(where, body["ids"]).split("+") and any(body.get(k) for k in ("dup", "delay", "reorder")):
         raise FaultError(f"{where}: SYNC can be dropped or flipped, not duplicated, delayed or reordered "

@@ -1,5 +1,6 @@
-"""What the programs publish about themselves: their parameters by name,
-with unit, range and default (`--list-params`). The harness reads them
+"""What the programs publish about themselves: their parameters by name
+and their numeric options, each with unit, range and default
+(`--list-params`, `--list-options`). The harness reads them
 here, so its checks can never drift from what the binaries accept."""
 import json
 import subprocess
@@ -13,17 +14,24 @@ class ProgramError(ValueError):
     """A program the harness needs is missing or would not list itself."""
 
 
-def _listed(binary: Path) -> dict:
-    """A binary's own parameter list (--list-params), by name."""
+def _listed(binary: Path, flag: str = "--list-params") -> dict:
+    """A binary's own list (--list-params or --list-options), by name."""
     if not binary.exists():
         raise ProgramError(f"{binary} is missing; run 'make'")
-    out = subprocess.run([str(binary), "--list-params"], capture_output=True, text=True, check=True).stdout
+    out = subprocess.run([str(binary), flag], capture_output=True, text=True, check=True).stdout
     return {p["name"]: p for p in json.loads(out)}
 
 
 @lru_cache(maxsize=1)
 def plant_params() -> dict:
     return _listed(SIM_BIN)
+
+
+@lru_cache(maxsize=1)
+def plant_options() -> dict:
+    """The plant session's numeric options (--duration, --push, ...) with
+    their units and ranges, from the plant itself (--list-options)."""
+    return _listed(SIM_BIN, "--list-options")
 
 
 @lru_cache(maxsize=1)

@@ -8,10 +8,13 @@ Two sources, on purpose:
   what the firmware itself saw; the true ZMP beside them from truth.csv,
   over the same single-support cycles, judged by the feet's measured load.
 """
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..bus import protocol
+import numpy as np
+
+from ..bus import candump, protocol
 from ..config.foot import FEET, DEFAULT as DEFAULT_FOOT, Foot
 
 CYCLE_S = protocol.CYCLE_S
@@ -43,22 +46,59 @@ class ZmpFigures:
     undecodable: int = 0         # frames of the figures' IDs that failed to decode
 
 
-def load_truth(truth: Path):
-    """truth.csv as a numpy structured array, read once per summary."""
-    import numpy as np
-    return np.genfromtxt(truth, delimiter=",", names=True)
+# The columns of truth.csv the summary reads (parsing them is its cost).
+SUMMARY_COLUMNS = ("t", "base_x", "fz_l", "fz_r", "foot_l_x", "foot_l_z", "foot_l_pitch",
+                   "foot_r_x", "foot_r_z", "foot_r_pitch", "zmp_x_true")
 
 
-def _touchdowns(fz, on_n: float, off_n: float):
+class TruthReader:
+    """truth.csv read in pieces of whole lines (as a session writes it), the
+    header first; only `columns` parsed where given (parsing is the cost)."""
+
+    def __init__(self, columns=None):
+        self.columns, self.names, self.keep, self._parts = columns, None, None, []
+
+    def feed(self, lines: bytes) -> None:
+        if self.names is None:
+            header, _, lines = lines.partition(b"\n")
+            self.names = header.decode("ascii").strip().split(",")
+            self.keep = [i for i, n in enumerate(self.names) if self.columns is None or n in self.columns]
+        if lines.strip():
+            self._parts.append(np.loadtxt(io.BytesIO(lines), delimiter=",", usecols=self.keep,
+                                          ndmin=2).reshape(-1, len(self.keep)))
+
+    def array(self):
+        """A numpy structured array, one float field a column."""
+        if self.names is None:
+            raise ValueError("truth.csv has no header")
+        data = np.concatenate(self._parts) if self._parts else np.zeros((0, len(self.keep)))
+        return np.ascontiguousarray(data).view([(self.names[i], float) for i in self.keep]).reshape(-1)
+
+
+def load_truth(truth: Path, columns=None):
+    """truth.csv as a numpy structured array, one float field a column, the
+    file read once; only `columns` (in the file's order) where given."""
+    reader = TruthReader(columns)
+    reader.feed(Path(truth).read_bytes())
+    return reader.array()
+
+
+def _touchdowns(fz, on_n: float, off_n: float) -> list[tuple[int, int]]:
     """(i, i_off) per touchdown: the row where the load rose above on_n,
-    and the row where it had fallen below off_n before."""
-    in_air, i_off = False, 0
-    for i, f in enumerate(fz):
-        if in_air and f > on_n:
-            in_air = False
-            yield i, i_off
-        elif not in_air and f < off_n:
-            in_air, i_off = True, i
+    and the row where it had fallen below off_n before (a hysteresis
+    from the ground: the first row below off_n lifts off, the first above
+    on_n after it lands)."""
+    fz = np.asarray(fz)
+    below, above = fz < off_n, fz > on_n
+    at = np.flatnonzero(below | above)
+    rising = above[at]
+    first = np.ones(len(at), dtype=bool)
+    first[1:] = rising[1:] != rising[:-1]          # the first row of each run below or above
+    at, rising = at[first], rising[first]
+    if len(rising) and rising[0]:                  # on the ground already: nothing to land
+        at = at[1:]
+    n = len(at) // 2
+    return list(zip(at[1:2 * n:2].tolist(), at[0:2 * n:2].tolist()))
 
 
 def step_times(d) -> list[float]:
@@ -97,7 +137,6 @@ def touchdowns_from_truth(d) -> TouchdownFigures:
     """The touchdown transient, from the plant's truth: how hard the load
     changes and how far the foot bounces back up (the paper's reason for
     the impedance modulation)."""
-    import numpy as np
     rates, rebounds = [], []
     n_win = int(round(TD_WINDOW_S / CYCLE_S))
     t = d["t"]
@@ -113,38 +152,10 @@ def touchdowns_from_truth(d) -> TouchdownFigures:
     return TouchdownFigures(len(rates), round(float(np.median(rates)), 1), round(float(np.median(rebounds)), 6))
 
 
-def frames_by_id(bus_log: Path, can_ids) -> dict:
-    """{ID: [data bytes, ...]} of every frame with one of these IDs in a
-    candump -L log, in one pass over it."""
-    wanted = {f"{i:03X}": i for i in can_ids}
-    out = {i: [] for i in can_ids}
-    with open(bus_log) as f:
-        for line in f:
-            parts = line.split()
-            if len(parts) != 3 or "#" not in parts[2]:
-                continue
-            name, body = parts[2].split("#", 1)
-            if name not in wanted:
-                continue
-            if body.startswith("#"):          # CAN FD: ##<flags><data>
-                body = body[2:]
-            try:
-                out[wanted[name]].append(bytes.fromhex(body))
-            except ValueError:
-                continue                      # a torn line: the record check counts it
-    return out
-
-
-def frames(bus_log: Path, can_id: int) -> list:
-    """(data bytes) of every frame with this ID in a candump -L log."""
-    return frames_by_id(bus_log, (can_id,))[can_id]
-
-
-def statuses(bus_log: Path) -> list[dict]:
-    """Every FW_STATUS of a candump -L log, decoded, one per control cycle
-    in the order of the cycles they carry."""
-    status = frames_by_cycle(bus_log, (FW_STATUS_ID,))[0][FW_STATUS_ID]
-    return [status[k] for k in sorted(status)]
+def frames(log, can_id: int) -> list:
+    """(data bytes) of every frame with this ID in a candump -L log, in its order."""
+    rec = candump.as_record(log)
+    return [rec.data(i) for i in np.flatnonzero(rec.can_id == can_id)]
 
 
 def single_support(support, phase, fz_l, fz_r):
@@ -156,59 +167,84 @@ def single_support(support, phase, fz_l, fz_r):
     return (phase == GAIT_SS) & (left | right)
 
 
-def frames_by_cycle(bus_log: Path, can_ids) -> tuple[dict, int]:
-    """{ID: {cycle: decoded signals}} of these IDs in a candump -L log, each
-    frame under the cycle its counter carries (busload.log_frames), never
-    under its place in the log; the first of two frames with one cycle
-    stands (a duplicate, or a frame the fault layer replayed). Also the
-    number of frames that failed to decode: counted, not taken."""
-    from ..bus.busload import log_frames
-    out = {i: {} for i in can_ids}
-    undecodable = 0
-    for fr in log_frames(bus_log, {}):
-        if fr.can_id not in out or fr.cycle is None or fr.cycle in out[fr.can_id]:
-            continue
-        try:
-            out[fr.can_id][fr.cycle] = protocol.decode(fr.can_id, fr.data)
-        except Exception:          # cantools raises its own errors for short or odd frames
-            undecodable += 1
-    return out, undecodable
+@dataclass
+class ByCycle:
+    """One message's frames by the cycle each carries (candump.assign_cycles),
+    never by its place in the log: the first frame of a cycle that decodes
+    stands (a duplicate, or a frame the fault layer replayed, does not)."""
+    cycle: "object"          # int64, sorted
+    signals: dict            # name -> array over `cycle` (NaN: a multiplexed signal not sent)
+    undecodable: int         # frames that failed to decode before their cycle had one that did
 
 
-def cycles(bus_log: Path) -> dict:
+def by_cycle(log, can_id: int) -> ByCycle:
+    rec = candump.as_record(log)
+    width = protocol.database().get_message_by_frame_id(can_id).length
+    at = np.flatnonzero((rec.can_id == can_id) & rec.has_cycle)
+    long_enough = rec.length[at] >= width
+    ok = np.zeros(len(at), dtype=bool)
+    columns, decodes = protocol.decode_columns(can_id, rec.matrix(at[long_enough], width))
+    ok[long_enough] = decodes
+    cycles = rec.cycle[at]
+    cycle, first = np.unique(cycles[ok], return_index=True)
+    taken = np.flatnonzero(ok)[first]                 # positions in `at`, first decode per cycle
+    # A failure counts unless a frame of its cycle decoded before it.
+    first_ok = dict(zip(cycle.tolist(), taken.tolist()))
+    failed = np.flatnonzero(~ok)
+    undecodable = sum(1 for j, k in zip(failed.tolist(), cycles[failed].tolist()) if first_ok.get(k, j + 1) > j)
+    rows = np.searchsorted(np.flatnonzero(long_enough), taken)
+    return ByCycle(cycle, {name: col[rows] for name, col in columns.items()}, undecodable)
+
+
+def statuses(log) -> dict:
+    """Every FW_STATUS of a candump -L log, decoded: {signal: array}, one
+    entry a control cycle in the order of the cycles they carry ("cycle")."""
+    st = by_cycle(log, FW_STATUS_ID)
+    return {"cycle": st.cycle, **st.signals}
+
+
+def _over(by: ByCycle, span, fill=np.nan) -> dict:
+    """Every signal over the cycles of span, `fill` where the record lacks the cycle."""
+    k = np.searchsorted(span, by.cycle)
+    inside = (k < len(span)) & (span[np.minimum(k, len(span) - 1)] == by.cycle) if len(span) else k < 0
+    out = {}
+    for name, values in by.signals.items():
+        out[name] = np.full(len(span), fill, dtype=float)
+        out[name][k[inside]] = values[inside]
+    return out
+
+
+def cycles(log) -> dict:
     """Per control cycle, from the first FW_STATUS's cycle to the last cycle
     that has every frame's ID: FW_STATUS's sensed ZMP (NaN where invalid or
     missing), support, gait phase and compensator flag (0 where missing),
-    and both feet's measured vertical force (NaN where missing). "rows"
-    holds the FW_STATUS of each cycle, None where the record lacks it."""
-    import numpy as np
-    ids = (FW_STATUS_ID, *FOOT_FT_IDS.values())
-    by_id, undecodable = frames_by_cycle(bus_log, ids)
-    status = by_id[FW_STATUS_ID]
-    if not status:
-        return {"zmp_rel_m": np.zeros(0), "support": np.zeros(0, int), "phase": np.zeros(0, int),
-                "comp_active": np.zeros(0, int), "fz_l": np.zeros(0), "fz_r": np.zeros(0), "rows": [],
-                "undecodable": undecodable}
-    first = min(status)
-    last = min(max(by_id[i], default=first - 1) for i in ids)
-    span = range(first, last + 1)
-    rows = [status.get(k) for k in span]
+    and both feet's measured vertical force (NaN where missing). "status"
+    holds every FW_STATUS signal over the span (NaN where missing), and
+    "present" the cycles whose FW_STATUS the record holds."""
+    rec = candump.as_record(log)
+    status = by_cycle(rec, FW_STATUS_ID)
+    feet = {side: by_cycle(rec, i) for side, i in FOOT_FT_IDS.items()}
+    undecodable = status.undecodable + sum(f.undecodable for f in feet.values())
+    if not len(status.cycle):
+        span = np.zeros(0, dtype=np.int64)
+    else:
+        last = min(int(by.cycle[-1]) if len(by.cycle) else int(status.cycle[0]) - 1 for by in (status, *feet.values()))
+        span = np.arange(int(status.cycle[0]), last + 1)
+    present = np.isin(span, status.cycle)
+    st = _over(status, span)
+    valid = present & (np.nan_to_num(st.get("st_zmp_valid", np.zeros(len(span)))) != 0)
 
-    def signal(name, default, dtype):
-        return np.array([r[name] if r is not None else default for r in rows], dtype=dtype)
-    fz = {side: np.array([by_id[i][k][f"fz_{side}"] if k in by_id[i] else np.nan for k in span], dtype=float)
-          for side, i in FOOT_FT_IDS.items()}
-    return {"zmp_rel_m": np.array([r["st_zmp_rel_x"] if r is not None and r["st_zmp_valid"] else np.nan
-                                   for r in rows], dtype=float),
-            "support": signal("st_support", 0, int), "phase": signal("st_gait_phase", 0, int),
-            "comp_active": signal("st_comp_active", 0, int),
-            "fz_l": fz["l"], "fz_r": fz["r"], "rows": rows, "undecodable": undecodable}
+    def flag(name):
+        return np.nan_to_num(st[name], nan=0).astype(int) if len(span) else np.zeros(0, int)
+    return {"zmp_rel_m": np.where(valid, st.get("st_zmp_rel_x", np.full(len(span), np.nan)), np.nan),
+            "support": flag("st_support"), "phase": flag("st_gait_phase"), "comp_active": flag("st_comp_active"),
+            "fz_l": _over(feet["l"], span)["fz_l"], "fz_r": _over(feet["r"], span)["fz_r"],
+            "status": st, "present": present, "undecodable": undecodable}
 
 
 def ankle_xz(truth, side: str, foot: Foot):
     """A foot's ankle (x, z) from its CoM in truth.csv: half the ankle height
     up the foot, and back from the middle of the sole by the foot's own offset."""
-    import numpy as np
     th = truth[f"foot_{side}_pitch"]
     back_m = 0.5 * (foot.toe_m - foot.heel_m)
     return (truth[f"foot_{side}_x"] - back_m * np.cos(th) + ANKLE_ABOVE_FOOT_COM_M * np.sin(th),
@@ -219,7 +255,6 @@ def true_zmp_rel_m(truth, support, foot: Foot | None = None):
     """The plant's true ZMP relative to the supporting ankle (support 1
     left, 2 right; NaN otherwise), from truth.csv rows aligned with the
     cycles (row k is the state after period k, as FW_STATUS k is)."""
-    import numpy as np
     f = foot or FEET[DEFAULT_FOOT]
     n = min(len(truth), len(support))
     rel = np.full(len(support), np.nan)
@@ -234,10 +269,9 @@ def zmp_from_bus_log(bus_log: Path, until_s: float | None = None, truth=None,
                      foot: Foot | None = None) -> ZmpFigures:
     """The summary's ZMP figures over single support proper, up to a fall;
     the true ZMP's too where truth.csv is given. The band is the foot's."""
-    import numpy as np
     band = foot or FEET[DEFAULT_FOOT]
     c = cycles(bus_log)
-    n = len(c["rows"])
+    n = len(c["present"])
     if until_s is not None:
         n = min(n, int(round(until_s / CYCLE_S)))   # after a fall: not walking any more
     ss = single_support(c["support"], c["phase"], c["fz_l"], c["fz_r"])[:n]
@@ -256,7 +290,7 @@ def zmp_from_bus_log(bus_log: Path, until_s: float | None = None, truth=None,
         time_outside_boundary_s=round(int(np.sum((rel > band.boundary_m) | (rel < band.rear_m))) * CYCLE_S, 3),
         single_support_s=round(int(np.sum(ss)) * CYCLE_S, 3),
         zmp_undefined_s=round(int(np.sum(np.isnan(sensed))) * CYCLE_S, 3),
-        cycles=sum(r is not None for r in c["rows"]),
+        cycles=int(np.sum(c["present"])),
         compensation_active_s=round(int(np.sum(c["comp_active"][:n])) * CYCLE_S, 3),
         undecodable=c["undecodable"],
     )

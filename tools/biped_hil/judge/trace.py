@@ -27,15 +27,14 @@ class Trace:
 def load_trace(case_dir: Path) -> Trace:
     import numpy as np
     c = gait_metrics.cycles(case_dir / "bus.log")
-    rows = c["rows"]
     # FW_STATUS of cycle k answers SYNC k: the state at the end of period k.
-    t = (np.arange(len(rows)) + 1) * gait_metrics.CYCLE_S
+    t = (np.arange(len(c["present"])) + 1) * gait_metrics.CYCLE_S
     truth = gait_metrics.load_truth(case_dir / "truth.csv")
     true_rel = gait_metrics.true_zmp_rel_m(truth, c["support"], of_session(case_dir))
     return Trace(t=t, zmp_rel_m=c["zmp_rel_m"], true_zmp_rel_m=true_rel,
                  support=c["support"], phase=c["phase"],
                  ss=gait_metrics.single_support(c["support"], c["phase"], c["fz_l"], c["fz_r"]),
                  comp_active=c["comp_active"],
-                 zdd_des=np.array([r["st_base_zdd_des"] if r else np.nan for r in rows], dtype=float),
-                 dz=np.array([r["st_comp_dz"] if r else np.nan for r in rows], dtype=float),
+                 zdd_des=c["status"]["st_base_zdd_des"],
+                 dz=c["status"]["st_comp_dz"],
                  truth=truth)

@@ -102,20 +102,6 @@ class Decoder:
             out.append((body[0] | (body[1] << 8), body[3:3 + n]))
 
 
-def read_record(bus_log: Path) -> list[tuple[int, bytes]]:
-    """A candump -L record's frames, in order: (id, data)."""
-    frames = []
-    for line in bus_log.read_text().splitlines():
-        parts = line.split()
-        if len(parts) != 3 or "#" not in parts[2]:
-            continue
-        ident, _, payload = parts[2].partition("#")
-        if payload.startswith("#"):
-            payload = payload[2:]       # CAN FD: '##' and a flags digit
-        frames.append((int(ident, 16), bytes.fromhex(payload)))
-    return frames
-
-
 @dataclass
 class Replay:
     cycles: int                   # SYNCs the record holds
@@ -203,7 +189,8 @@ def replay(bus_log: Path, node_args=(), progress=None, elf: Path | None = None) 
     """Feeds the record's inputs to the node on the MCU and compares its
     frames with the record's node frames, in order. A cycle is identical
     when every node frame from its SYNC to the next matched to the byte."""
-    record = read_record(bus_log)
+    from ..bus import candump
+    record = candump.read(bus_log).frames()
     t0 = time.monotonic()
     board = Board(["--quiet", "--fb-timeout-ms", "60000", *node_args], elf=elf)
     cycle, identical, first_bad, detail = -1, 0, None, ""

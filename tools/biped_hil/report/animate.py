@@ -14,6 +14,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..progress import Progress
 from ..config.foot import Foot, band_m, of_session
 from ..judge.trace import load_trace
 
@@ -208,12 +209,11 @@ def write(run: Run, path: Path, speed: float = 1.0, title: str = "", quiet: bool
     writer = (animation.FFMpegWriter(fps=FPS, bitrate=1800) if path.suffix == ".mp4"
               else animation.PillowWriter(fps=FPS))
     try:
-        with writer.saving(anim.fig, str(path), dpi=100):
-            for i, k in enumerate(frames):
+        with writer.saving(anim.fig, str(path), dpi=100), Progress(len(frames), "animate", " frames", quiet) as bar:
+            for k in frames:
                 anim.draw(k)
                 writer.grab_frame()
-                if not quiet and (i + 1) % (5 * FPS) == 0:
-                    print(f"animate: {i + 1}/{len(frames)} frames", file=sys.stderr, flush=True)
+                bar.advance()
     finally:
         anim.close()
     return len(frames)

@@ -15,9 +15,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..bus import busload
-from ..judge import gait_metrics
 from ..mcu import m4
+from ..progress import Progress
+from .prefetch import Prefetch
 from ..paths import BRIDGE_BIN, FW_BIN, GATEWAY_BIN, INPROC_BIN, SIM_BIN
 from ..config.scenario import Scenario
 
@@ -115,10 +115,43 @@ def inproc_args(req: Request) -> list[str]:
     return args
 
 
-def check_node_options(sc: Scenario) -> None:
+# A request's values and the plant's options they become (biped-sim --list-options).
+_PLANT_OPTIONS = {"--duration": lambda r: r.duration, "--push": lambda r: r.push["force_n"],
+                  "--push-start": lambda r: r.push["start_s"], "--push-duration": lambda r: r.push["duration_s"]}
+
+
+def check_request(req: Request) -> None:
+    """The session's length and push against the ranges the plant publishes
+    (--list-options), and a push that acts: a force that starts after the
+    end or lasts no time, or a push's timing without a force, is an error,
+    not a session that quietly runs without it."""
+    from ..config import programs
+    rows = programs.plant_options()
+    for flag, value_of in _PLANT_OPTIONS.items():
+        row, value = rows[flag], value_of(req)
+        if not (math.isfinite(value) and row["min"] <= value <= row["max"]):
+            raise SessionError(f"{flag} needs {row['min']:g}..{row['max']:g} {row['unit']}, got {value:g}", 2)
+    p = req.push
+    if p["force_n"] != 0 and p["duration_s"] == 0:
+        raise SessionError(f"the push of {p['force_n']:g} N lasts 0 s: give it a length (--push-duration S) "
+                           "or no force (--push 0)", 2)
+    if p["force_n"] != 0 and p["start_s"] >= req.duration:
+        raise SessionError(f"the push starts at {p['start_s']:g} s, at or after the session's end "
+                           f"({req.duration:g} s): start it earlier (--push-start) or run longer (--duration)", 2)
+    if p["force_n"] == 0 and (req.push_start_s is not None or req.push_duration_s is not None):
+        raise SessionError("--push-start and --push-duration time a push, and there is no force: add --push N", 2)
+
+
+def check_node_options(sc: Scenario, duration_s: float | None = None) -> None:
     """The node's word on the scenario's controller options (the foot's rule
-    among them) before anything starts: `biped-fw --check`."""
+    among them) before anything starts: `biped-fw --check`, with the
+    session's length where the node runs it (SocketCAN)."""
     _require(FW_BIN)
+    if duration_s is not None:
+        r = subprocess.run([str(FW_BIN), "--check", "--duration", repr(duration_s)], capture_output=True, text=True)
+        if r.returncode != 0:
+            lines = r.stderr.strip().splitlines() or ["the node refused the session's length"]
+            raise SessionError(lines[-1].removeprefix("biped-fw: "), r.returncode)
     r = subprocess.run([str(FW_BIN), "--check", *sc.controller_args()], capture_output=True, text=True)
     if r.returncode != 0:
         lines = r.stderr.strip().splitlines()
@@ -152,22 +185,21 @@ def _require(binary: Path):
 
 
 def _progress(prefix: str, duration: float, stream, quiet: bool) -> str:
-    """Turns the binaries' 't=... s' lines into progress on stderr; returns
-    the last other line (a binary's reason, when it stops)."""
+    """Turns the binaries' 't=... s' lines into progress on stderr (a bar on
+    a terminal); returns the last other line (a binary's reason, when it stops)."""
     last = ""
-    for line in stream:
-        line = line.rstrip()
-        if line.startswith(("qemu-system-arm: warning:", "qemu-system-arm: -chardev")):
-            continue        # the emulator's own notes (the board's unused network chip, the link's socket)
-        if line and "t=" not in line:
-            last = line
-        if quiet:
-            continue
-        t = line.split("t=", 1)[1].split()[0] if "t=" in line else ""
-        if t.replace(".", "", 1).isdigit():
-            print(f"\r{prefix} {t}/{duration:g} s", end="", file=sys.stderr, flush=True)
-        elif line:
-            print(f"\n{line}", file=sys.stderr, flush=True)
+    with Progress(duration, prefix, " s", quiet=quiet) as bar:
+        for line in stream:
+            line = line.rstrip()
+            if line.startswith(("qemu-system-arm: warning:", "qemu-system-arm: -chardev")):
+                continue        # the emulator's own notes (the board's unused network chip, the link's socket)
+            if line and "t=" not in line:
+                last = line
+            t = line.split("t=", 1)[1].split()[0] if "t=" in line else ""
+            if t.replace(".", "", 1).isdigit():
+                bar.update_to(min(float(t), duration))
+            elif line:
+                bar.write(line)
     return last
 
 
@@ -328,26 +360,58 @@ def _run_m4_node(req: Request) -> subprocess.Popen:
     return node
 
 
-def summarize(req: Request, interrupted: bool = False) -> dict:
-    plant = json.loads((req.out / "plant.json").read_text())
-    fw_path = req.out / "fw.json"
-    fw = json.loads(fw_path.read_text()) if fw_path.exists() else {}
-    faults_path = req.out / "faults.json"
-    faults = json.loads(faults_path.read_text()) if faults_path.exists() else None
+def _read_json(path: Path):
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+@dataclass
+class _Measured:
+    """What the summary measures in truth.csv and bus.log."""
+    load: object            # busload.LogLoad, None without bus.log
+    record: object          # busload.RecordCheck
+    zmp: object             # gait_metrics.ZmpFigures
+    steps: int
+    distance_m: float
+    steps_after_push: int
+    touchdowns: object      # gait_metrics.TouchdownFigures
+
+
+def _measure(req: Request, plant: dict, read=(None, None)) -> _Measured:
+    """truth.csv (the columns the figures need) and bus.log (one
+    candump.Record for the load, the record check and the ZMP), each read
+    once: here, or while the session ran (`read`, from prefetch.Prefetch)."""
+    from ..bus import busload, candump
+    from ..judge import gait_metrics
     bus_log = req.out / "bus.log"
-    load = busload.log_load(bus_log) if bus_log.exists() else None
-    record = busload.check_record(bus_log) if bus_log.exists() else None
-    sim_time = plant["sim_time_s"]
-    wall = plant["wall_s"]
-    truth = gait_metrics.load_truth(req.out / "truth.csv")
+    truth, rec = read
+    if rec is None:
+        rec = candump.read(bus_log) if bus_log.exists() else None
+    if truth is None:
+        truth = gait_metrics.load_truth(req.out / "truth.csv", gait_metrics.SUMMARY_COLUMNS)
     fall_t = plant["fall_time_s"] if plant["fell"] else None
     steps, distance = gait_metrics.steps_from_truth(truth, fall_t)
     push_end = req.push["start_s"] + req.push["duration_s"]
-    steps_after_push = sum(1 for t in gait_metrics.step_times(truth)
-                           if t > push_end and (fall_t is None or t <= fall_t))
-    td = gait_metrics.touchdowns_from_truth(truth if fall_t is None else truth[truth["t"] <= fall_t])
+    after = sum(1 for t in gait_metrics.step_times(truth) if t > push_end and (fall_t is None or t <= fall_t))
+    return _Measured(
+        load=busload.log_load(rec) if rec is not None else None,
+        record=busload.check_record(rec) if rec is not None else None,
+        zmp=gait_metrics.zmp_from_bus_log(rec, fall_t, truth, req.scenario.foot) if rec is not None else None,
+        steps=steps, distance_m=distance, steps_after_push=after,
+        touchdowns=gait_metrics.touchdowns_from_truth(truth if fall_t is None else truth[truth["t"] <= fall_t]))
+
+
+def summarize(req: Request, interrupted: bool = False, read=(None, None)) -> dict:
+    """summary.json from the session's files, each read once (`read`: truth.csv
+    and bus.log as prefetch.Prefetch parsed them while the session ran)."""
+    plant = json.loads((req.out / "plant.json").read_text())
+    fw = _read_json(req.out / "fw.json") or {}
+    faults = _read_json(req.out / "faults.json")
+    m = _measure(req, plant, read)
+    load, record, zmp, td = m.load, m.record, m.zmp, m.touchdowns
+    steps, distance, steps_after_push = m.steps, m.distance_m, m.steps_after_push
+    sim_time = plant["sim_time_s"]
+    wall = plant["wall_s"]
     foot = req.scenario.foot
-    zmp = gait_metrics.zmp_from_bus_log(bus_log, fall_t, truth, foot) if bus_log.exists() else None
     summary = {
         "scenario": req.scenario.name,
         "transport": req.transport,
@@ -390,6 +454,7 @@ def summarize(req: Request, interrupted: bool = False) -> dict:
         # cycle counters: the plant's record must lack none.
         "bus_log_cycles": load.cycles if load else None,
         "bus_frames_missing": record.missing if record else None,
+        "bus_first_missing": record.first_missing if record else None,
         "bus_log_bad_lines": record.bad_lines if record else None,
         # Frames of the summary's IDs that would not decode: counted, not taken.
         "bus_frames_undecodable": zmp.undecodable if zmp else None,
@@ -411,6 +476,8 @@ def run(req: Request) -> dict:
     for stale in ("summary.json", "plant.json", "fw.json", "truth.csv", "bus.log", "candump.log", "faults.json"):
         (req.out / stale).unlink(missing_ok=True)
     interrupted = False
+    prefetch = Prefetch(req.out)
+    prefetch.start()
     try:
         if req.transport == "inprocess":
             run_inprocess(req)
@@ -418,11 +485,11 @@ def run(req: Request) -> dict:
             run_socketcan(req)
     except KeyboardInterrupt:
         interrupted = True
-    if not req.quiet:
-        print(file=sys.stderr)
+    finally:
+        read = prefetch.result()
     if interrupted and not (req.out / "plant.json").exists():
         raise SessionError("interrupted before the plant wrote anything")
-    summary = summarize(req, interrupted)
+    summary = summarize(req, interrupted, read)
     if interrupted:
         return summary
     # In lockstep an incomplete record is no evidence. In real time a slow
@@ -430,7 +497,7 @@ def run(req: Request) -> dict:
     # them; frames the fault layer took are missing by design, no more.
     allowed = summary["faults"]["to_plant_faulted"] if summary["faults"] else 0
     if not req.realtime and ((summary["bus_frames_missing"] or 0) > allowed or summary["bus_log_bad_lines"]):
-        check = busload.check_record(req.out / "bus.log")
-        raise SessionError(f"the session's record {req.out / 'bus.log'} is incomplete: {check.missing} frames "
-                           f"missing (first: {check.first_missing}), {check.bad_lines} unreadable lines")
+        raise SessionError(f"the session's record {req.out / 'bus.log'} is incomplete: "
+                           f"{summary['bus_frames_missing']} frames missing (first: {summary['bus_first_missing']}), "
+                           f"{summary['bus_log_bad_lines']} unreadable lines")
     return summary

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
+from ..progress import Progress
 from ..run import executor
 from ..config import programs, scenario
 from ..config.foot import SOLE_PARAMS
@@ -394,35 +395,14 @@ class Table:
             self._file = self._writer = None
 
 
-class Progress:
-    """n/total, elapsed and ETA on stderr, at most once a second."""
-
-    def __init__(self, total: int, stream=sys.stderr):
-        self.total, self.stream = total, stream
-        self.t0 = self.last = time.monotonic()
-        self.done = self.fell = 0
-
-    def update(self, fell: bool) -> None:
-        self.done += 1
-        self.fell += fell
-        now = time.monotonic()
-        if self.stream is None or (now - self.last < 1.0 and self.done < self.total):
-            return
-        self.last = now
-        elapsed = now - self.t0
-        eta = elapsed / self.done * (self.total - self.done)
-        print(f"campaign [{self.done}/{self.total}] {self.fell} fell, {_dur(elapsed)} elapsed, "
-              f"ETA {_dur(eta)}", file=self.stream, flush=True)
-
-
 def _dur(s: float) -> str:
     return f"{s:.0f} s" if s < 120 else f"{s / 60:.0f} min" if s < 7200 else f"{s / 3600:.1f} h"
 
 
 def run(c: Campaign, points: list[dict], pool: executor.Pool, table: Table, progress=sys.stderr) -> dict:
     """Every session on the pool, each row into the table; the sessions' own wall time and builds."""
-    prog = Progress(len(points), progress)
-    session_wall_s, builds = 0.0, {}
+    prog = Progress(len(points), "campaign", " sessions", quiet=progress is None, stream=progress)
+    session_wall_s, builds, fell = 0.0, {}, 0
     for i, out in pool.run(run_session, [(session_args(c, p),) for p in points]):
         row = result_row(i, points[i], out)
         table.add(row)
@@ -431,7 +411,9 @@ def run(c: Campaign, points: list[dict], pool: executor.Pool, table: Table, prog
         b = builds.setdefault(out["build"], {"sessions": 0, "hosts": set()})
         b["sessions"] += 1
         b["hosts"].add(out["host"])
-        prog.update(row["fell"])
+        fell += bool(row["fell"])
+        prog.advance(1, f"{fell} fell")
+    prog.close()
     return {"session_wall_s": round(session_wall_s, 2),
             "builds": {k: {"sessions": v["sessions"], "hosts": sorted(v["hosts"])} for k, v in builds.items()}}
 

@@ -9,6 +9,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from ..progress import Progress
 from ..run import executor
 from .. import paths
 from ..config.faults import rule_ids
@@ -93,13 +94,10 @@ def main(args) -> int:
 
 def _run_all(args, calls, out: Path) -> int:
     rows = []
-    with executor.Pool(args.jobs) as pool:
-        for i, (_, row) in enumerate(pool.run(run_one, calls), 1):
+    with executor.Pool(args.jobs) as pool, Progress(len(calls), "biped-hil loss", " runs", args.quiet) as bar:
+        for _, row in pool.run(run_one, calls):
             rows.append(row)
-            if not args.quiet:
-                print(f"\rbiped-hil loss: {i}/{len(calls)} runs", end="", file=sys.stderr, flush=True)
-    if not args.quiet:
-        print(file=sys.stderr)
+            bar.advance()
     rows.sort(key=lambda r: (r["rate"], r["seed"]))
     (out / "loss.json").write_text(json.dumps({"largest_survived": largest_survived(rows), "runs": rows}, indent=1)
                                    + "\n")

@@ -10,6 +10,7 @@ import random
 import sys
 from pathlib import Path
 
+from ..progress import Progress
 from ..bus import busload
 from ..run import executor, session
 from ..judge import gait_metrics
@@ -185,14 +186,10 @@ def main(args) -> int:
 
 def _run_all(args, calls, out: Path) -> int:
     results = []
-    with executor.Pool(args.jobs) as pool:
-        for k, (_, r) in enumerate(pool.run(_run_kept, calls), 1):
+    with executor.Pool(args.jobs) as pool, Progress(len(calls), "biped-hil soak", " sessions", args.quiet) as bar:
+        for _, r in pool.run(_run_kept, calls):
             results.append(r)
-            if not args.quiet:
-                print(f"\rbiped-hil soak: {k}/{len(calls)} sessions, {sum(bool(x['problems']) for x in results)} "
-                      "inconsistent", end="", file=sys.stderr, flush=True)
-    if not args.quiet:
-        print(file=sys.stderr)
+            bar.advance(1, f"{sum(bool(x['problems']) for x in results)} inconsistent")
     results.sort(key=lambda r: r["index"])
     (out / "soak.json").write_text(json.dumps(results, indent=1) + "\n")
     (out / "report.md").write_text("\n".join(report(results, args.sessions, args.seed)))

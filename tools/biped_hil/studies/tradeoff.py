@@ -38,7 +38,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from ..run import executor
-from ..judge import gait_metrics
 from ..config.foot import FEET
 from ..paths import INPROC_BIN
 from .sweep import PAPER_ONSET_S, _check, _session_cmd, outcome, robot_args
@@ -95,8 +94,10 @@ def b0(omega: float, zeta: float) -> float:
 
 def support_pitch_max(truth, bus_log: Path, until_s: float | None) -> float | None:
     """The largest |pitch| of whichever foot supports, over single support
-    proper (gait_metrics.single_support), up to until_s."""
+    proper (gait_metrics.single_support), up to until_s; bus_log a path or
+    a read candump.Record."""
     import numpy as np
+    from ..judge import gait_metrics
     c = gait_metrics.cycles(bus_log)
     n = min(len(c["support"]), len(truth))
     support = c["support"][:n]
@@ -109,17 +110,21 @@ def support_pitch_max(truth, bus_log: Path, until_s: float | None) -> float | No
 
 
 def figures(out: Path, force_n: float, comp: bool, push_end_s: float, foot: str = "centred") -> RunFigures:
-    """One finished session's figures from its plant.json, truth.csv and bus.log."""
+    """One finished session's figures from its plant.json, truth.csv and
+    bus.log, each read once."""
+    from ..bus import candump
+    from ..judge import gait_metrics
     rep = json.loads((out / "plant.json").read_text())
     fall_t = rep["fall_time_s"] if rep["fell"] else None
     truth = gait_metrics.load_truth(out / "truth.csv")
-    z = gait_metrics.zmp_from_bus_log(out / "bus.log", fall_t, truth, FEET[foot])
+    record = candump.read(out / "bus.log")
+    z = gait_metrics.zmp_from_bus_log(record, fall_t, truth, FEET[foot])
     steps = [t for t in gait_metrics.step_times(truth) if t > push_end_s and (fall_t is None or t <= fall_t)]
     return RunFigures(force_n=force_n, comp=comp, outcome=outcome(rep), fell=bool(rep["fell"]),
                       fall_time_s=fall_t, model_valid=bool(rep.get("model_valid", True)),
                       model_invalid_reasons=list(rep.get("model_invalid_reasons", [])),
                       zmp_max_m=z.zmp_max_m, zmp_true_max_m=z.zmp_true_max_m, steps_after_push=len(steps),
-                      support_pitch_max_rad=support_pitch_max(truth, out / "bus.log", fall_t))
+                      support_pitch_max_rad=support_pitch_max(truth, record, fall_t))
 
 
 def run_session(binary: Path, omega: float, zeta: float, force_n: float, comp: bool,
