@@ -15,8 +15,9 @@ from conftest import run
 
 
 def python_can_frames(text: str):
-    """(ID, data, FD) of every line python-can reads, and the lines it
-    refuses (a payload of an odd number of digits is refused too)."""
+    """(ID, data, FD) of every line python-can reads (a 29-bit ID with
+    SocketCAN's EFF flag), and the lines it refuses; refused too: a payload
+    of an odd number of digits, or longer than its kind of frame carries."""
     frames, bad = [], 0
     for line in text.splitlines():
         if not line.strip():
@@ -26,11 +27,14 @@ def python_can_frames(text: str):
             digits = line.split()[2].split("#", 1)[1][2 if msg.is_fd else 0:]
             if not msg.is_remote_frame and len(digits) % 2:
                 raise ValueError("torn")
+            if len(msg.data or b"") > (64 if msg.is_fd else 8):
+                raise ValueError("too long")
         except (ValueError, IndexError, StopIteration):
             bad += 1
             continue
         if not msg.is_error_frame:
-            frames.append((msg.arbitration_id, bytes(msg.data or b""), msg.is_fd))
+            frames.append((msg.arbitration_id | (candump.EFF_FLAG if msg.is_extended_id else 0),
+                           bytes(msg.data or b""), msg.is_fd))
     return frames, bad
 
 
@@ -55,8 +59,12 @@ def test_a_recorded_walk_reads_as_python_can_reads_it(walk_log):
 
 _HEX = "0123456789ABCDEF"
 payloads = st.binary(min_size=0, max_size=64)
-plant_line = st.tuples(st.integers(0, 0x7FF), payloads, st.booleans()).map(
-    lambda f: f"(0.{f[0]:06d}) vcan0 {f[0]:03X}#{'#1' if f[2] else ''}{f[1].hex().upper()}")
+def _plant_text(f) -> str:
+    return f"(0.{f[0]:06d}) vcan0 {f[0]:03X}#{'#1' if f[2] else ''}{f[1].hex().upper()}"
+
+
+plant_line = st.booleans().flatmap(lambda fd: st.tuples(st.integers(0, 0x7FF), st.binary(max_size=64 if fd else 8),
+                                                        st.just(fd))).map(_plant_text)
 other_line = st.one_of(
     st.tuples(st.integers(0, 0x1FFFFFFF), payloads.filter(lambda b: len(b) <= 8)).map(
         lambda f: f"(1.5) vcan1 {f[0]:08X}#{f[1].hex()}"),                       # 29-bit, lower case
@@ -64,6 +72,10 @@ other_line = st.one_of(
     st.text(alphabet=_HEX + "#() .x", min_size=1, max_size=40),                  # noise
     plant_line.map(lambda line: line[:-1] if line[-1] != "#" else line + "A"),     # torn: odd digits
     plant_line.map(lambda line: line + " R"),                                       # an rx flag
+    st.tuples(st.integers(0, 0x7FF), st.binary(min_size=9, max_size=64), st.just(False)).map(_plant_text),  # too long
+    plant_line.map(lambda line: line.replace("##1", "##A")),                       # a flags digit python-can refuses
+    plant_line.map(lambda line: "(.)" + line[line.index(")") + 1:]),                # no number in the stamp
+    plant_line.map(lambda line: "(1..2)" + line[line.index(")") + 1:]),
 )
 logs = st.lists(st.one_of(plant_line, plant_line, other_line, st.just(""), st.just("   ")), max_size=40)
 

@@ -130,3 +130,14 @@ def test_the_plant_publishes_its_options_and_holds_to_them(built):
         assert r.returncode == 2 and "--push-duration needs a value in 0..100000 s, got 1000000" in r.stderr
 
 
+
+
+def test_quiet_shows_no_program_lines_and_keeps_the_reason(capsys):
+    """--quiet: neither progress nor the programs' own lines reach stderr;
+    the last line stays the reason a failed session reports."""
+    from biped_hil.run import session
+    lines = ["t=0.5 s", "biped-inproc: every device silent", "t=1.0 s"]
+    assert session._progress("[inprocess]", 1.0, iter(lines), quiet=True) == "biped-inproc: every device silent"
+    assert capsys.readouterr().err == ""
+    session._progress("[inprocess]", 1.0, iter(lines), quiet=False)
+    assert "every device silent" in capsys.readouterr().err

@@ -318,7 +318,10 @@ def cmd_run(args, argv) -> int:
                               comp=args.comp, quiet=args.quiet, candump=args.candump, node=args.node, faults=plan)
         session.check_request(req)
         session.check_node_options(sc, req.duration if args.transport == "socketcan" else None)
-    except (scenario.ScenarioError, faults.FaultError, programs.ProgramError) as e:
+    except programs.ProgramError as e:           # a build to make, not a bad argument
+        print(f"biped-hil: {e}", file=sys.stderr)
+        return EXIT_ENV
+    except (scenario.ScenarioError, faults.FaultError) as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return EXIT_USAGE
     except session.SessionError as e:

@@ -20,6 +20,9 @@ from . import candump
 from .protocol import CYCLE_S, SYNC_ID, cyclic_ids, database
 
 BUDGET_PCT = 70.0
+# A 29-bit ID's arbitration: the 18-bit extension, SRR and IDE, and their
+# worst-case stuff bits, at the arbitration rate (classic and CAN FD alike).
+EXTENDED_ID_BITS = 20 + 5
 FD_LENGTHS = (0, 1, 2, 3, 4, 5, 6, 7, 8, 12, 16, 20, 24, 32, 48, 64)
 
 
@@ -108,7 +111,8 @@ def frame_times_s(rec: candump.Record, bus: BusConfig) -> "object":
     key = 2 * rec.length + rec.fd                  # one entry a (length, FD) pair
     kinds, which = np.unique(key, return_inverse=True)
     times = np.array([bus.frame_time_s(int(k) // 2, bool(k % 2)) for k in kinds], dtype=float)
-    return times[which]
+    extended = (rec.can_id & candump.EFF_FLAG) != 0
+    return times[which] + extended * (EXTENDED_ID_BITS / bus.nominal_bps)
 
 
 def log_load(log, bus: BusConfig | None = None) -> LogLoad:
@@ -134,14 +138,14 @@ class RecordCheck:
     bad_lines: int          # lines that are no frame at all
 
 
-def check_record(log, sync_id: int = SYNC_ID) -> RecordCheck:
+def check_record(log) -> RecordCheck:
     """Every cyclic frame of the DBC's schedule, in every cycle from the first
     SYNC to the last, against the cycle counter it carries (not its place
     in the log): what the record lacks, and what it cannot even parse."""
     import numpy as np
     rec = candump.as_record(log)
     counted = rec.cyclic & rec.has_cycle
-    syncs = rec.cycle[counted & (rec.can_id == sync_id)]
+    syncs = rec.cycle[counted & (rec.can_id == SYNC_ID)]
     if not len(syncs):
         return RecordCheck(0, 0, None, rec.bad_lines)
     first, last = int(syncs.min()), int(syncs.max())

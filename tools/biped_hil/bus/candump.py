@@ -24,7 +24,13 @@ _HEX = np.zeros(256, dtype=bool)
 _HEX[np.frombuffer(b"0123456789abcdefABCDEF", dtype=np.uint8)] = True
 _STAMP = np.zeros(256, dtype=bool)
 _STAMP[np.frombuffer(b"0123456789.", dtype=np.uint8)] = True
-_SHAPE = re.compile(rb"\([0-9.]+\) \S+ ([0-9A-Fa-f]{3})#(#[0-9A-Fa-f])?((?:[0-9A-Fa-f]{2})*)\s*$")
+_DIGIT = np.zeros(256, dtype=bool)
+_DIGIT[np.frombuffer(b"0123456789", dtype=np.uint8)] = True
+_SHAPE = re.compile(rb"\(([0-9]+\.?[0-9]*|\.[0-9]+)\) \S+ ([0-9A-Fa-f]{3})#(#[0-9])?((?:[0-9A-Fa-f]{2})*)\s*$")
+# A 29-bit ID carries SocketCAN's extended-frame flag, as a socket gives it,
+# so that it never reads as the 11-bit ID of the protocol's frames.
+EFF_FLAG = 0x80000000
+MAX_PAYLOAD = {False: 8, True: 64}     # bytes of a classic and of a CAN FD frame
 _NIBBLE = np.zeros(256, dtype=np.int64)
 for _i, _c in enumerate(b"0123456789abcdef"):
     _NIBBLE[_c] = _NIBBLE[ord(chr(_c).upper())] = _i
@@ -33,7 +39,7 @@ for _i, _c in enumerate(b"0123456789abcdef"):
 @dataclass
 class Record:
     """The frames of a log in its order, one array entry a frame."""
-    can_id: np.ndarray      # int64
+    can_id: np.ndarray      # int64; a 29-bit ID with EFF_FLAG
     fd: np.ndarray          # bool: a CAN FD frame
     length: np.ndarray      # int64: payload bytes
     offset: np.ndarray      # int64: where its payload starts in `payload`
@@ -68,7 +74,8 @@ class Record:
 
 def _other_line(line: bytes):
     """python-can's word on a line outside the plant's shape: (ID, data, FD)
-    of a frame, None for an error frame, or ValueError for no frame at all."""
+    of a frame, None for an error frame (not a frame of the protocol), or
+    ValueError for no frame at all."""
     from can import CanutilsLogReader
     try:
         msg = next(iter(CanutilsLogReader(io.StringIO(line.decode("ascii")))))
@@ -80,7 +87,7 @@ def _other_line(line: bytes):
         raise ValueError("a torn payload")
     if msg.is_error_frame:
         return None
-    return msg.arbitration_id, bytes(msg.data or b""), msg.is_fd
+    return msg.arbitration_id | (EFF_FLAG if msg.is_extended_id else 0), bytes(msg.data or b""), msg.is_fd
 
 
 def _regions(n: int, spans) -> np.ndarray:
@@ -91,6 +98,15 @@ def _regions(n: int, spans) -> np.ndarray:
         marks[lo] += code
         marks[hi] -= code
     return np.cumsum(marks[:-1], dtype=np.int8)
+
+
+def _stamps_ok(stamps: np.ndarray, lengths: np.ndarray) -> bool:
+    """Each timestamp (the bytes between the parentheses, back to back) a
+    number as python-can reads it: digits, one point at most, one digit at least."""
+    if not _STAMP[stamps].all():
+        return False
+    dots = np.add.reduceat((stamps == ord(".")).astype(np.int64), np.concatenate(([0], np.cumsum(lengths)[:-1])))
+    return bool(((dots <= 1) & (lengths - dots >= 1)).all())
 
 
 def _fast(text: bytes) -> Record | None:
@@ -113,10 +129,11 @@ def _fast(text: bytes) -> Record | None:
         return None
     fd = (end - tok >= 6) & (a[np.minimum(tok + 4, len(a) - 1)] == ord("#"))
     data = tok + np.where(fd, 6, 4)
-    if ((end - data) % 2).any():
+    if ((end - data) % 2).any() or ((end - data) // 2 > np.where(fd, MAX_PAYLOAD[True], MAX_PAYLOAD[False])).any():
         return None
     code = _regions(len(a), [(1, start + 1, s1 - 1), (2, tok, tok + 3), (3, tok[fd] + 5, tok[fd] + 6), (4, data, end)])
-    if not _STAMP[a[code == 1]].all() or not _HEX[a[code >= 2]].all():
+    if not _stamps_ok(a[code == 1], s1 - 2 - start) or not _DIGIT[a[code == 3]].all() \
+            or not _HEX[a[(code == 2) | (code == 4)]].all():
         return None
     ids = (_NIBBLE[a[tok]] << 8) | (_NIBBLE[a[tok + 1]] << 4) | _NIBBLE[a[tok + 2]]
     payload = np.frombuffer(bytes.fromhex(a[code == 4].tobytes().decode("ascii")), dtype=np.uint8)
@@ -129,15 +146,19 @@ def _by_line(text: bytes) -> Record:
     for line in text.splitlines():
         m = _SHAPE.match(line)
         if m:
-            frames.append((int(m.group(1), 16), bytes.fromhex(m.group(3).decode("ascii")), m.group(2) is not None))
-        elif line.strip():
+            frame = (int(m.group(2), 16), bytes.fromhex(m.group(4).decode("ascii")), m.group(3) is not None)
+        elif not line.strip():
+            continue
+        else:
             try:
                 frame = _other_line(line)
             except ValueError:
                 bad += 1
                 continue
-            if frame is not None:
-                frames.append(frame)
+        if frame is not None and len(frame[1]) > MAX_PAYLOAD[frame[2]]:
+            bad += 1               # longer than its kind of frame can carry
+        elif frame is not None:
+            frames.append(frame)
     payload = np.frombuffer(b"".join(f[1] for f in frames), dtype=np.uint8)
     return _record([f[0] for f in frames], [f[2] for f in frames], [len(f[1]) for f in frames], payload, bad)
 

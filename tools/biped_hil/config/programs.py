@@ -18,8 +18,13 @@ def _listed(binary: Path, flag: str = "--list-params") -> dict:
     """A binary's own list (--list-params or --list-options), by name."""
     if not binary.exists():
         raise ProgramError(f"{binary} is missing; run 'make'")
-    out = subprocess.run([str(binary), flag], capture_output=True, text=True, check=True).stdout
-    return {p["name"]: p for p in json.loads(out)}
+    r = subprocess.run([str(binary), flag], capture_output=True, text=True)
+    try:
+        if r.returncode != 0:
+            raise ValueError(r.stderr.strip())
+        return {p["name"]: p for p in json.loads(r.stdout)}
+    except (ValueError, KeyError, TypeError) as e:
+        raise ProgramError(f"{binary} {flag} failed ({e}); it may predate this harness: run 'make'") from None
 
 
 @lru_cache(maxsize=1)
@@ -27,11 +32,12 @@ def plant_params() -> dict:
     return _listed(SIM_BIN)
 
 
-@lru_cache(maxsize=1)
-def plant_options() -> dict:
+@lru_cache(maxsize=2)
+def plant_options(binary: Path = SIM_BIN) -> dict:
     """The plant session's numeric options (--duration, --push, ...) with
-    their units and ranges, from the plant itself (--list-options)."""
-    return _listed(SIM_BIN, "--list-options")
+    their units and ranges, from the plant itself (--list-options): biped-sim's,
+    or the in-process runner's, which shares the plant's table."""
+    return _listed(binary, "--list-options")
 
 
 @lru_cache(maxsize=1)

@@ -13,7 +13,7 @@ from pathlib import Path
 from . import foot as foot_mod
 from .faults import FaultError, FaultPlan, from_table as faults_from_table
 from ..paths import SCENARIOS
-from .programs import node_params, plant_params
+from .programs import node_params, plant_options, plant_params
 
 FORMAT = 1
 
@@ -34,10 +34,10 @@ PLANT_SECTIONS = {
 
 # Sections of the session itself: key -> (type, min, max)
 _SESSION_SCHEMA = {
-    "session": {"duration_s": (float, 0.001, 1e5), "compensation": (bool, None, None),
-                "substeps": (int, 1, 1000)},
-    "push": {"force_n": (float, -1000.0, 1000.0), "start_s": (float, 0.0, 1e5),
-             "duration_s": (float, 0.0, 1e5)},
+    # The session's length, sub-steps and push take the plant's options' ranges (PLANT_OPTIONS).
+    "session": {"duration_s": (float, None, None), "compensation": (bool, None, None),
+                "substeps": (int, None, None)},
+    "push": {"force_n": (float, None, None), "start_s": (float, None, None), "duration_s": (float, None, None)},
     # The controller's and the gait's numbers take their rows' ranges (NODE_ROWS).
     "controller": {"autostart": (bool, None, None), "mode": (str, None, None), "modulation": (bool, None, None),
                    "steps": (int, None, None), "hold_at_s": (float, None, None), "balance": (str, None, None),
@@ -65,6 +65,22 @@ CONTROLLER_MODES = ("stand", "walk")
 # How the walking controller balances the base in x: the paper's impedance,
 # or the capture point's CoP law (beyond the paper; docs/balance.md).
 BALANCE_MODES = ("paper", "dcm")
+
+
+# Keys of the file that are the plant session's own options: their ranges
+# are the plant's (biped-sim --list-options), never copied here.
+PLANT_OPTIONS = {("session", "duration_s"): "--duration", ("session", "substeps"): "--substeps",
+                 ("push", "force_n"): "--push", ("push", "start_s"): "--push-start",
+                 ("push", "duration_s"): "--push-duration"}
+
+
+def session_key(section: str, key: str) -> tuple:
+    """A session key's (type, min, max), the plant's own range where the key is one of its options."""
+    typ, lo, hi = _SESSION_SCHEMA[section][key]
+    option = PLANT_OPTIONS.get((section, key))
+    if option is not None:
+        lo, hi = plant_options()[option]["min"], plant_options()[option]["max"]
+    return typ, lo, hi
 
 
 class ScenarioError(ValueError):
@@ -317,7 +333,7 @@ def load(name_or_path: str) -> Scenario:
                     continue
                 if key not in _SESSION_SCHEMA[section]:
                     raise ScenarioError(f"{path}: unknown key '{section}.{key}'")
-                typ, lo, hi = _SESSION_SCHEMA[section][key]
+                typ, lo, hi = session_key(section, key)
                 value = _typed(path, f"{section}.{key}", value, typ)
                 if key in NODE_ROWS:
                     lo, hi = node_params()[NODE_ROWS[key]]["min"], node_params()[NODE_ROWS[key]]["max"]

@@ -40,13 +40,15 @@ class Prefetch(threading.Thread):
     """Start it once the output folder holds no stale files; `result()` after
     the session's programs have exited."""
 
-    def __init__(self, out: Path):
+    def __init__(self, out: Path, enabled: bool = True):
         super().__init__(daemon=True, name="summary-prefetch")
-        self.out, self.done = out, threading.Event()
+        self.out, self.done, self.enabled = out, threading.Event(), enabled
         self.truth = self.record = None
 
     def run(self) -> None:
         tails = []
+        if not self.enabled:        # the summary reads the files itself, after the session
+            return
         try:
             from ..bus import busload, candump  # noqa: F401  (the summary's libraries, loaded here)
             from ..judge import gait_metrics

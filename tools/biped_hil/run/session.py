@@ -126,7 +126,7 @@ def check_request(req: Request) -> None:
     end or lasts no time, or a push's timing without a force, is an error,
     not a session that quietly runs without it."""
     from ..config import programs
-    rows = programs.plant_options()
+    rows = programs.plant_options(INPROC_BIN if req.transport == "inprocess" else SIM_BIN)
     for flag, value_of in _PLANT_OPTIONS.items():
         row, value = rows[flag], value_of(req)
         if not (math.isfinite(value) and row["min"] <= value <= row["max"]):
@@ -198,7 +198,7 @@ def _progress(prefix: str, duration: float, stream, quiet: bool) -> str:
             t = line.split("t=", 1)[1].split()[0] if "t=" in line else ""
             if t.replace(".", "", 1).isdigit():
                 bar.update_to(min(float(t), duration))
-            elif line:
+            elif line and not quiet:
                 bar.write(line)
     return last
 
@@ -476,7 +476,9 @@ def run(req: Request) -> dict:
     for stale in ("summary.json", "plant.json", "fw.json", "truth.csv", "bus.log", "candump.log", "faults.json"):
         (req.out / stale).unlink(missing_ok=True)
     interrupted = False
-    prefetch = Prefetch(req.out)
+    # Only a lockstep in-process session leaves a core free: over SocketCAN
+    # the programs take both, and in real time the plant must keep the clock.
+    prefetch = Prefetch(req.out, enabled=req.transport == "inprocess" and not req.realtime)
     prefetch.start()
     try:
         if req.transport == "inprocess":

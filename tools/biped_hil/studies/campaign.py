@@ -170,7 +170,7 @@ def _checked(path: Path, where: str, value, spec: Spec):
 def axis_spec(path: Path, name: str) -> Spec:
     if name in SESSION_AXES:
         section, key = SESSION_AXES[name]
-        typ, lo, hi = scenario._SESSION_SCHEMA[section][key]
+        typ, lo, hi = scenario.session_key(section, key)
         return Spec(typ, lo, hi, scenario.CONTROLLER_MODES if name == "mode" else ())
     params = programs.plant_params()
     if name in SOLE_PARAMS:
