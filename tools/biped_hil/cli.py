@@ -337,7 +337,7 @@ def cmd_run(args, argv) -> int:
         except m4.NotInstalled as e:
             print(f"biped-hil: {e}", file=sys.stderr)
             return EXIT_ENV
-    out = args.out.resolve()
+    out = req.out
     if out.exists() and not out.is_dir():
         print(f"biped-hil: --out {args.out} is a file, not a directory; name a directory", file=sys.stderr)
         return EXIT_USAGE

@@ -16,6 +16,8 @@ switch is timed in two phases:
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from . import candump
 from .protocol import CYCLE_S, SYNC_ID, cyclic_ids, database
 
@@ -107,7 +109,6 @@ class LogLoad:
 
 def frame_times_s(rec: candump.Record, bus: BusConfig) -> "object":
     """Each frame's worst-case time on the bus, s."""
-    import numpy as np
     key = 2 * rec.length + rec.fd                  # one entry a (length, FD) pair
     kinds, which = np.unique(key, return_inverse=True)
     times = np.array([bus.frame_time_s(int(k) // 2, bool(k % 2)) for k in kinds], dtype=float)
@@ -119,7 +120,6 @@ def log_load(log, bus: BusConfig | None = None) -> LogLoad:
     """Load per control cycle of a candump -L log (a path or a read
     candump.Record): frames by the cycle they carry; the frames before the
     first SYNC belong to no cycle."""
-    import numpy as np
     rec = candump.as_record(log)
     bus = bus or BusConfig.from_dbc()
     sel = rec.has_cycle
@@ -142,7 +142,6 @@ def check_record(log) -> RecordCheck:
     """Every cyclic frame of the DBC's schedule, in every cycle from the first
     SYNC to the last, against the cycle counter it carries (not its place
     in the log): what the record lacks, and what it cannot even parse."""
-    import numpy as np
     rec = candump.as_record(log)
     counted = rec.cyclic & rec.has_cycle
     syncs = rec.cycle[counted & (rec.can_id == SYNC_ID)]
