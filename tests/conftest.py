@@ -8,11 +8,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 
 from biped_hil import paths  # noqa: E402
-from biped_hil.run import vm  # noqa: E402
 
-
-def pytest_configure(config):
-    config.addinivalue_line("markers", "hil: runs over SocketCAN (vcan0); 'make test' runs these in the VM")
+# tests/test_plugin.py tests the biped_hil plugin in pytest's own way.
+pytest_plugins = ("pytester",)
 
 
 @pytest.fixture(scope="session")
@@ -24,15 +22,25 @@ def built():
     return paths
 
 
-@pytest.fixture(scope="session")
-def vcan(built):
-    """A HIL test needs vcan0 here; it fails (never skips) without it."""
-    if not vm.host_can_run("vcan0"):
-        pytest.fail("no CAN FD vcan0 on this host: run the HIL tests with 'make test' "
-                    "(boots the VM) or create vcan0 with 'make vcan'")
-    return "vcan0"
-
-
 def run(cmd, **kw):
     return subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=kw.pop("timeout", 300),
                           **kw)
+
+
+# The HIL suite's own (tests/hil/): the plugin gives hil_iface.
+@pytest.fixture(scope="session")
+def both_transports(hil_iface):
+    """`both_transports(name, base, duration_s, push_n=None)`: one scenario
+    through the harness's runner over SocketCAN and in-process, as
+    {transport: (out dir, summary)}, for the tests that hold them equal."""
+    from biped_hil.config import scenario
+    from biped_hil.run import session
+
+    def run(name, base, duration_s, push_n=None):
+        out = {}
+        for transport in ("socketcan", "inprocess"):
+            req = session.Request(scenario=scenario.load(name), out=base / transport, transport=transport,
+                                  iface=hil_iface, duration_s=duration_s, push_n=push_n, quiet=True)
+            out[transport] = (req.out, session.run(req))
+        return out
+    return run

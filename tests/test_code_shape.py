@@ -153,7 +153,7 @@ def test_each_design_doc_reads_in_one_sitting():
 
 # The harness's subpackages, lowest first: a module imports from its own
 # package and the ones before it, never after (the front door, cli, last).
-LAYERS = ("paths", "stamp", "progress", "bus", "config", "judge", "mcu", "run", "studies", "report", "bench", "cli")
+LAYERS = ("paths", "stamp", "progress", "bus", "config", "judge", "mcu", "run", "testing", "studies", "report", "bench", "cli")
 
 
 def _imports(path: Path, pkg: list[str]) -> set[str]:

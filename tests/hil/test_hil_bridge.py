@@ -12,7 +12,6 @@ import pytest
 from biped_hil.mcu import m4
 from biped_hil import paths
 
-from hilutil import open_bus
 
 pytestmark = pytest.mark.hil
 
@@ -23,13 +22,13 @@ def _socket_dir():
     return tempfile.TemporaryDirectory(prefix="biped-link-")
 
 
-def test_the_bridge_passes_good_frames_and_drops_bad_ones(vcan):
+def test_the_bridge_passes_good_frames_and_drops_bad_ones(hil_bus):
     tmp = _socket_dir()
     path = Path(tmp.name) / "b.sock"
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     server.bind(str(path))
     server.listen(1)
-    with open_bus([0x123, 0x124, 0x125]) as bus:
+    with hil_bus([0x123, 0x124, 0x125]) as bus:
         bridge = subprocess.Popen([str(paths.BRIDGE_BIN), "--socket", str(path)], stderr=subprocess.PIPE, text=True)
         board, _ = server.accept()
         good = m4.encode(0x123, bytes(range(8)))
@@ -41,7 +40,7 @@ def test_the_bridge_passes_good_frames_and_drops_bad_ones(vcan):
         assert [(m.arbitration_id, bytes(m.data)) for m in got] == [(0x123, bytes(range(8))), (0x123, b"\x7e\x7d")]
         assert bus.recv(timeout=0.5) is None          # nothing else reached the bus
         # The bus's frames reach the board, encoded.
-        with open_bus() as sender:
+        with hil_bus() as sender:
             import can
             sender.send(can.Message(arbitration_id=0x191, data=bytes(range(8)), is_fd=True, is_extended_id=False))
         board.settimeout(10)

@@ -13,7 +13,7 @@ pytestmark = pytest.mark.hil
 
 
 @pytest.fixture(scope="module")
-def sessions(vcan, tmp_path_factory):
+def sessions(hil_iface, tmp_path_factory):
     base = tmp_path_factory.mktemp("faults")
     plan = faults.load(ROOT / "scenarios" / "faults" / "mixed.toml")
     out = {}

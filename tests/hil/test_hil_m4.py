@@ -19,7 +19,7 @@ def _run(out, node):
     return session.run(req)
 
 
-def test_push20_on_the_mcu_gives_the_host_nodes_truth(vcan, tmp_path):
+def test_push20_on_the_mcu_gives_the_host_nodes_truth(hil_iface, tmp_path):
     m4 = _run(tmp_path / "m4", "m4")
     host = _run(tmp_path / "host", "host")
     assert not m4["fell"] and m4["model_valid"] and m4["bus_frames_missing"] == 0
@@ -27,7 +27,7 @@ def test_push20_on_the_mcu_gives_the_host_nodes_truth(vcan, tmp_path):
     assert (tmp_path / "m4" / "truth.csv").read_bytes() == (tmp_path / "host" / "truth.csv").read_bytes()
 
 
-def test_with_the_mcu_gone_the_plant_sees_no_sync_and_exits_4(vcan, tmp_path):
+def test_with_the_mcu_gone_the_plant_sees_no_sync_and_exits_4(hil_bus, tmp_path):
     """QEMU killed mid-session: the bridge ends when the board's side
     closes, and the plant, which steps only on SYNC, gives up after its
     idle timeout with exit 4 and a message naming the controller. The
@@ -42,11 +42,10 @@ def test_with_the_mcu_gone_the_plant_sees_no_sync_and_exits_4(vcan, tmp_path):
     from biped_hil.mcu import m4
     from biped_hil import paths
 
-    from hilutil import open_bus
-
+    
     m4.require()
     idle_s = 20
-    with tempfile.TemporaryDirectory(prefix="biped-m4-") as tmp, open_bus([0x080]) as bus:
+    with tempfile.TemporaryDirectory(prefix="biped-m4-") as tmp, hil_bus([0x080]) as bus:
         link = Path(tmp) / "link.sock"
         sim = subprocess.Popen([str(paths.SIM_BIN), "--out", str(tmp_path), "--duration", "600", "--quiet",
                                 "--idle-timeout-s", str(idle_s)], stderr=subprocess.PIPE, text=True)

@@ -12,7 +12,6 @@ import pytest
 from biped_hil import paths
 from biped_hil.bus import protocol
 from conftest import ROOT
-from hilutil import open_bus
 from bindings import fwapp
 
 pytestmark = pytest.mark.hil
@@ -61,10 +60,10 @@ def whole_lines(path):
     return text.splitlines()
 
 
-def test_kill_9_on_the_plant_latches_safe_and_the_node_exits(vcan, tmp_path):
+def test_kill_9_on_the_plant_latches_safe_and_the_node_exits(hil_bus, tmp_path):
     sim, fw = start(tmp_path)
     try:
-        with open_bus([0x300]) as bus:
+        with hil_bus([0x300]) as bus:
             run_until_cycle(bus, 600, proc=fw)  # mid-walk: the first step is under way
             sim.send_signal(signal.SIGKILL)
             sim.wait()
@@ -90,10 +89,10 @@ def test_kill_9_on_the_plant_latches_safe_and_the_node_exits(vcan, tmp_path):
     assert by_cycle.get(st["last_complete_cycle"], STATE_WALK) == STATE_WALK
 
 
-def test_kill_9_on_the_node_the_drives_cut_torque_and_the_plant_exits_4(vcan, tmp_path):
+def test_kill_9_on_the_node_the_drives_cut_torque_and_the_plant_exits_4(hil_bus, tmp_path):
     sim, fw = start(tmp_path, sim_args=["--idle-timeout-s", "3"])
     try:
-        with open_bus([0x300]) as bus:
+        with hil_bus([0x300]) as bus:
             run_until_cycle(bus, 600, proc=fw)
         fw.send_signal(signal.SIGKILL)
         fw.wait()
@@ -111,13 +110,13 @@ def test_kill_9_on_the_node_the_drives_cut_torque_and_the_plant_exits_4(vcan, tm
     assert frames and all(f is not None for _, f in frames)
 
 
-def test_sigint_to_biped_hil_run_stops_the_children_and_keeps_whole_files(vcan, tmp_path):
+def test_sigint_to_biped_hil_run_stops_the_children_and_keeps_whole_files(hil_bus, tmp_path):
     out = tmp_path / "run"
     hil = subprocess.Popen([str(ROOT / ".venv" / "bin" / "biped-hil"), "run", "--scenario", "walk",
                             "--transport", "socketcan", "--duration", "60", "--quiet", "--out", str(out)],
                            stderr=subprocess.PIPE, text=True)
     try:
-        with open_bus([0x300]) as bus:
+        with hil_bus([0x300]) as bus:
             run_until_cycle(bus, 400, proc=hil)
         hil.send_signal(signal.SIGINT)
         rc = hil.wait(timeout=120)

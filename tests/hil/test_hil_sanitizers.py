@@ -12,7 +12,7 @@ from test_sanitizers import ASAN, SAN_ENV
 pytestmark = pytest.mark.hil
 
 
-def test_a_fault_session_over_socketcan_under_sanitizers(vcan, tmp_path, monkeypatch):
+def test_a_fault_session_over_socketcan_under_sanitizers(hil_iface, tmp_path, monkeypatch):
     for k, v in SAN_ENV.items():
         monkeypatch.setenv(k, v)
     for name, binary in (("FW_BIN", "biped-fw"), ("SIM_BIN", "biped-sim"), ("GATEWAY_BIN", "biped-gateway"),

@@ -13,13 +13,12 @@ from biped_hil.config import scenario
 from biped_hil.run import session
 
 from conftest import ROOT
-from hilutil import both_transports
 
 pytestmark = pytest.mark.hil
 
 
 @pytest.fixture(scope="module")
-def sessions(vcan, tmp_path_factory):
+def sessions(both_transports, tmp_path_factory):
     return both_transports("stand", tmp_path_factory.mktemp("agree"), 2.0)
 
 
@@ -68,7 +67,7 @@ def test_bus_load_measured_from_the_log(sessions):
     assert load.max_pct == pytest.approx(busload.log_load(sessions["inprocess"][0] / "bus.log").max_pct)
 
 
-def test_realtime_mode_is_paced_by_the_timer(vcan, tmp_path):
+def test_realtime_mode_is_paced_by_the_timer(hil_iface, tmp_path):
     req = session.Request(scenario=scenario.load("stand"), out=tmp_path / "rt", transport="socketcan",
                           realtime=True, duration_s=0.5, quiet=True)
     s = session.run(req)
@@ -79,7 +78,7 @@ def test_realtime_mode_is_paced_by_the_timer(vcan, tmp_path):
     assert s["realtime"] is True
 
 
-def test_an_independent_candump_sees_nothing_the_record_lacks(vcan, tmp_path):
+def test_an_independent_candump_sees_nothing_the_record_lacks(hil_iface, tmp_path):
     req = session.Request(scenario=scenario.load("stand"), out=tmp_path / "cd", transport="socketcan",
                           duration_s=0.5, quiet=True, candump=True)
     session.run(req)

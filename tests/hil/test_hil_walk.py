@@ -13,7 +13,6 @@ frames, the compensator sees the same inputs.
 """
 import pytest
 
-from hilutil import both_transports
 
 pytestmark = pytest.mark.hil
 
@@ -30,17 +29,17 @@ def assert_same_as_inprocess(pair):
 
 
 @pytest.fixture(scope="module")
-def walks(vcan, tmp_path_factory):
+def walks(both_transports, tmp_path_factory):
     return both_transports("walk", tmp_path_factory.mktemp("walk"), 5.0)
 
 
 @pytest.fixture(scope="module")
-def pushed(vcan, tmp_path_factory):
+def pushed(both_transports, tmp_path_factory):
     return both_transports("push20", tmp_path_factory.mktemp("push20"), 4.0)
 
 
 @pytest.fixture(scope="module")
-def stepped(vcan, tmp_path_factory):
+def stepped(both_transports, tmp_path_factory):
     return both_transports("push20_step", tmp_path_factory.mktemp("push20_step"), 3.0)
 
 
@@ -70,7 +69,7 @@ def test_push20_with_stepping_over_socketcan_matches_inprocess(stepped):
 
 
 @pytest.fixture(scope="module")
-def paper15(vcan, tmp_path_factory):
+def paper15(both_transports, tmp_path_factory):
     return both_transports("paper", tmp_path_factory.mktemp("paper15"), 2.5, push_n=15.0)
 
 

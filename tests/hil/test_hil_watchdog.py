@@ -8,41 +8,37 @@ import pytest
 from biped_hil.bus import protocol
 
 from bindings import fwapp
-from hilutil import Session, open_bus, wait_for
 
 pytestmark = pytest.mark.hil
 
 WATCHDOG_CYCLES = fwapp.watchdog_cycles()
 STATE_STAND, STATE_SAFE = 1, 2
 STATUS, CMD_L, CMD_R = 0x300, 0x101, 0x102
+EXIT_DEVICES_LOST = 5
 
 
-def test_plant_stop_trips_the_watchdog(vcan, tmp_path):
-    s = Session(tmp_path / "wd", duration_s=60, fw_args=["--fb-timeout-ms", "50"])
+def test_plant_stop_trips_the_watchdog(hil_session, hil_bus):
+    # A bus of the test's own that keeps every status and command: the last
+    # status the plant answers before the kill is the one the trip counts from.
+    bus = hil_bus([STATUS, CMD_L, CMD_R])
+    h = hil_session(duration_s=60, fb_timeout_ms=50)
     statuses, commands = [], []
-    try:
-        # python-can, not a recorder: an observer in the emulated VM can
-        # fall behind, and the node's last cycles are the point here.
-        with open_bus([STATUS, CMD_L, CMD_R]) as bus:
-            # Run some hundreds of cycles, however slow the machine (the bus
-            # says how far it got), keeping every status: the last one the
-            # plant answers before the kill is the one the trip counts from.
-            deadline = time.monotonic() + 120.0
-            while True:
-                statuses.append(protocol.decode(STATUS, wait_for(bus, STATUS).data))
-                if statuses[-1]["st_cycle"] >= 300:
-                    break
-                assert time.monotonic() < deadline, "the session did not reach cycle 300 in 120 s"
-            s.sim.kill()
-            s.sim.wait()
-            # 20 cycles x 50 ms of waiting, however loaded the machine, then
-            # whatever the queue still holds.
-            s.fw.wait(timeout=120)
-            while (m := bus.recv(timeout=0.5)) is not None:
-                d = protocol.decode(m.arbitration_id, m.data)
-                (statuses if m.arbitration_id == STATUS else commands).append(d)
-    finally:
-        fw, _ = s.stop()
+    # Some hundreds of cycles, however slow the machine (the bus says how far it got).
+    deadline = time.monotonic() + 120.0
+    while not statuses or statuses[-1]["st_cycle"] < 300:
+        assert time.monotonic() < deadline, "the session did not reach cycle 300 in 120 s"
+        m = bus.recv(timeout=1.0)
+        if m is not None:
+            d = protocol.decode(m.arbitration_id, m.data)
+            (statuses if m.arbitration_id == STATUS else commands).append(d)
+    h.kill_plant()
+    # 20 cycles x 50 ms of waiting, however loaded the machine, then
+    # whatever the queue still holds.
+    assert h.wait(timeout_s=120) == EXIT_DEVICES_LOST
+    while (m := bus.recv(timeout=0.5)) is not None:
+        d = protocol.decode(m.arbitration_id, m.data)
+        (statuses if m.arbitration_id == STATUS else commands).append(d)
+    fw = h.node_stats()
     last_complete = fw["last_complete_cycle"]
     assert last_complete >= 300
     assert fw["state"] == STATE_SAFE

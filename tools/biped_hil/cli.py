@@ -390,15 +390,11 @@ def cmd_busload(args) -> int:
 
 
 def cmd_hil_tests(args) -> int:
+    """The suite's hil tests through the plugin, which boots the VM itself
+    where this kernel has no CAN (docs/writing-tests.md, "The VM")."""
     pytest = [str(VENV_BIN / "python"), "-m", "pytest", "-m", "hil", "-p", "no:cacheprovider",
               "--basetemp", str(ROOT / "build" / "hil-tmp"), str(ROOT / "tests"), *args.pytest_args]
-    if vm.host_can_run() or vm.in_vm():
-        return subprocess.call(pytest, cwd=ROOT)
-    try:
-        return vm.run_in_vm(pytest, [ROOT / "build"])
-    except vm.VmError as e:
-        print(f"biped-hil: {e}", file=sys.stderr)
-        return EXIT_ENV
+    return subprocess.call(pytest, cwd=ROOT)
 
 
 def cmd_demo(args) -> int:

@@ -1,8 +1,11 @@
-"""Where the project's files are, from the package's own location."""
+"""Where the project's files are: the checkout the package lives in, or
+the one BIPED_HIL_ROOT names (a harness installed elsewhere, e.g. by pip
+into a user's own environment; the pytest plugin's --biped-root sets it)."""
 import os
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT_ENV = "BIPED_HIL_ROOT"
+ROOT = Path(os.environ.get(ROOT_ENV) or Path(__file__).resolve().parents[2]).resolve()
 BUILD = ROOT / "build"
 DBC = ROOT / "protocol" / "biped.dbc"
 SCENARIOS = ROOT / "scenarios"

@@ -72,6 +72,8 @@ class Request:
     node: str = "host"         # SocketCAN: host (build/biped-fw) or m4 (the ELF on QEMU, docs/mcu.md)
     faults: object = None      # a faults.FaultPlan over the scenario's [faults] (None: the scenario's)
     plant_iface: str = "vcan1" # SocketCAN with faults: the plant's side of the gateway
+    key: Path | None = None    # FW_CMD's key file, given to the node (docs/protocol.md)
+    fb_timeout_ms: int | None = None   # lockstep's feedback wait (None: FB_TIMEOUT_MS, or the faults' one)
 
     # The effective values: command line over scenario file.
     @property
@@ -286,78 +288,124 @@ def _start_gateway(req: Request):
     return gw
 
 
-def run_socketcan(req: Request) -> None:
-    for b in (FW_BIN, SIM_BIN):
-        _require(b)
-    recorder, log = _start_candump(req)
-    sim = fw = gw = None
-    try:
-        gw = _start_gateway(req)
-        plant_iface = req.plant_iface if gw else req.iface
-        sim = subprocess.Popen([str(SIM_BIN), "--iface", plant_iface, "--record-iface", req.iface,
-                                *_plant_args(req), "--bus-log", str(req.out / "bus.log")],
-                               stderr=subprocess.PIPE, text=True)
-        _wait_ready(sim, 60)
-        if recorder is not None and recorder.poll() is not None:
-            raise SessionError("candump failed: " + recorder.stderr.read().decode().strip())
+class SocketcanSession:
+    """The programs of one SocketCAN session: candump, the fault gateway and
+    the plant first (the node's first SYNC must find them listening), then
+    the node; stopped node first, so the plant's record ends on the node's
+    last frames. `run_socketcan` paces a whole session through it; a test
+    handle (biped_hil.testing) starts the node and talks to it meanwhile."""
+
+    def __init__(self, req: Request):
+        for b in (FW_BIN, SIM_BIN):
+            _require(b)
+        self.req = req
+        self.recorder = self.log = self.gw = self.sim = self.node = self.bridge = None
+        self._tmp = None
+
+    def start_plant(self) -> None:
+        req = self.req
+        self.recorder, self.log = _start_candump(req)
+        self.gw = _start_gateway(req)
+        plant_iface = req.plant_iface if self.gw else req.iface
+        self.sim = subprocess.Popen([str(SIM_BIN), "--iface", plant_iface, "--record-iface", req.iface,
+                                     *_plant_args(req), "--bus-log", str(req.out / "bus.log")],
+                                    stderr=subprocess.PIPE, text=True)
+        _wait_ready(self.sim, 60)
+        if self.recorder is not None and self.recorder.poll() is not None:
+            raise SessionError("candump failed: " + self.recorder.stderr.read().decode().strip())
+
+    def node_argv(self) -> list[str]:
+        """The node's command; for the M4 it starts the bridge its UART link needs."""
+        req = self.req
         if req.node == "m4":
-            fw = _run_m4_node(req)
+            return self._m4_argv()
+        cmd = [str(FW_BIN), "--iface", req.iface, "--duration", repr(req.duration),
+               "--stats", str(req.out / "fw.json"), *_controller_args(req), *_key_args(req)]
+        if req.realtime:
+            cmd.append("--realtime")
         else:
-            fw_cmd = [str(FW_BIN), "--iface", req.iface, "--duration", repr(req.duration),
-                      "--stats", str(req.out / "fw.json"), *_controller_args(req)]
-            if req.realtime:
-                fw_cmd.append("--realtime")
-            else:
-                fw_cmd += ["--fb-timeout-ms", str(FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS),
-                           "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
-            fw = _run_with_progress(fw_cmd, "socketcan", req)
+            cmd += ["--fb-timeout-ms", str(_fb_timeout_ms(req)), "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
+        if not req.scenario.autostart:
+            cmd.append("--no-autostart")
+        return cmd
+
+    def _m4_argv(self) -> list[str]:
+        """QEMU with the ELF, its UART link on a unix socket, and the bridge
+        between that socket and the bus (started here). QEMU's exit code is the node's."""
+        req = self.req
         try:
-            sim.wait(timeout=30)
+            m4.require()
+        except m4.NotInstalled as e:
+            raise SessionError(str(e), EXIT_NOT_INSTALLED) from e
+        _require(BRIDGE_BIN)
+        if req.realtime:
+            raise SessionError("--node m4 runs in lockstep only (board time is instructions under -icount)", 2)
+        node_args = ["--duration", repr(req.duration), "--quiet", *_controller_args(req), *_key_args(req),
+                     "--fb-timeout-ms", str(_fb_timeout_ms(req)), "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
+        if not req.scenario.autostart:
+            node_args.append("--no-autostart")
+        # A short path of its own: a unix socket's path has at most 107 bytes.
+        self._tmp = tempfile.TemporaryDirectory(prefix="biped-m4-")
+        link = Path(self._tmp.name) / "link.sock"
+        self.bridge = subprocess.Popen([str(BRIDGE_BIN), "--socket", str(link), "--iface", req.iface, "--quiet"],
+                                       stderr=subprocess.PIPE, text=True)
+        return m4.qemu_argv(link, node_args)
+
+    def pace(self) -> None:
+        """Runs the node to its end, its progress on stderr, then the rest."""
+        argv = self.node_argv()
+        self.node = _pace(argv, "socketcan, m4" if self.req.node == "m4" else "socketcan", self.req)
+        self.finish()
+
+    def finish(self) -> None:
+        """After the node's last cycle: the bridge, the plant and the gateway end, each checked."""
+        if self.bridge is not None:
+            try:
+                self.bridge.wait(timeout=30)
+            finally:
+                _stop(self.bridge)
+            if self.bridge.returncode != 0:
+                raise SessionError(f"can-uart-bridge exited with {self.bridge.returncode}: "
+                                   f"{self.bridge.stderr.read().strip()}")
+        try:
+            self.sim.wait(timeout=30)
         except subprocess.TimeoutExpired as e:
             raise SessionError("biped-sim did not finish after the controller's last cycle") from e
-        if sim.returncode != 0:
-            raise SessionError(f"biped-sim exited with {sim.returncode}")
-        _stop(gw)
-        if gw is not None and gw.returncode != 0:
-            raise SessionError(f"biped-gateway exited with {gw.returncode}")
-    finally:
-        # The node first: no SYNC after it, so the plant's record ends on
-        # the node's last frames.
-        for p in (fw, sim):
+        if self.sim.returncode != 0:
+            raise SessionError(f"biped-sim exited with {self.sim.returncode}")
+        _stop(self.gw)
+        if self.gw is not None and self.gw.returncode != 0:
+            raise SessionError(f"biped-gateway exited with {self.gw.returncode}")
+
+    def close(self) -> None:
+        """Stops whatever still runs, node first (each writes its files)."""
+        for p in (self.node, self.sim, self.bridge):
             _stop(p)
-        _stop_candump(recorder, log)
-        _stop(gw)
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
+        _stop_candump(self.recorder, self.log)
+        self.recorder = None
+        _stop(self.gw)
 
 
-def _run_m4_node(req: Request) -> subprocess.Popen:
-    """The node on the emulated MCU: QEMU with the ELF, its UART link on a
-    unix socket, and the bridge between that socket and the bus. QEMU's
-    exit code is the node's."""
+def _key_args(req: Request) -> list[str]:
+    return ["--key", str(req.key)] if req.key is not None else []
+
+
+def _fb_timeout_ms(req: Request) -> int:
+    if req.fb_timeout_ms is not None:
+        return req.fb_timeout_ms
+    return FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS
+
+
+def run_socketcan(req: Request) -> None:
+    s = SocketcanSession(req)
     try:
-        m4.require()
-    except m4.NotInstalled as e:
-        raise SessionError(str(e), EXIT_NOT_INSTALLED) from e
-    _require(BRIDGE_BIN)
-    if req.realtime:
-        raise SessionError("--node m4 runs in lockstep only (board time is instructions under -icount)", 2)
-    node_args = ["--duration", repr(req.duration), "--quiet", *_controller_args(req),
-                 "--fb-timeout-ms", str(FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS),
-                 "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
-    if not req.scenario.autostart:
-        node_args.append("--no-autostart")
-    # A short path of its own: a unix socket's path has at most 107 bytes.
-    with tempfile.TemporaryDirectory(prefix="biped-m4-") as tmp:
-        link = Path(tmp) / "link.sock"
-        bridge = subprocess.Popen([str(BRIDGE_BIN), "--socket", str(link), "--iface", req.iface, "--quiet"],
-                                  stderr=subprocess.PIPE, text=True)
-        try:
-            node = _pace(m4.qemu_argv(link, node_args), "socketcan, m4", req)
-            bridge.wait(timeout=30)
-        finally:
-            _stop(bridge)
-        if bridge.returncode != 0:
-            raise SessionError(f"can-uart-bridge exited with {bridge.returncode}: {bridge.stderr.read().strip()}")
-    return node
+        s.start_plant()
+        s.pace()
+    finally:
+        s.close()
 
 
 def _read_json(path: Path):

@@ -11,6 +11,7 @@ import shlex
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
@@ -113,16 +114,18 @@ def _wait(proc: subprocess.Popen, timeout_s: float, stop_file: Path | None) -> i
             stop_file.unlink(missing_ok=True)
 
 
-def run_in_vm(argv: list[str], rw_dirs: list[Path], timeout_s: float = 3000, stop_file: Path | None = None) -> int:
-    """Runs argv inside the VM with vcan0 up; returns its exit code. With
-    stop_file (in one of rw_dirs), a SIGINT stops argv in the guest."""
+def run_in_vm(argv: list[str], rw_dirs: list[Path], timeout_s: float = 3000, stop_file: Path | None = None,
+              cwd: Path | None = None) -> int:
+    """Runs argv inside the VM with vcan0 up, in cwd (default: this
+    process's); returns its exit code. With stop_file (in one of rw_dirs),
+    a SIGINT stops argv in the guest."""
     vng = VENV_BIN / "vng"
     if not vng.exists():
         raise VmError(f"{vng} is missing; run 'make setup'")
     # The guest sees the host's file system, so the caller's working
     # directory (and relative paths in argv) mean the same inside.
     stop = f" && export {STOP_ENV}={shlex.quote(str(stop_file))}" if stop_file else ""
-    script = (f"{VCAN_UP} && cd {shlex.quote(os.getcwd())} && export {IN_VM_ENV}=1{stop} && "
+    script = (f"{VCAN_UP} && cd {shlex.quote(str(cwd or os.getcwd()))} && export {IN_VM_ENV}=1{stop} && "
               f"exec {shlex.join(argv)}")
     if stop_file:
         stop_file.unlink(missing_ok=True)
@@ -136,7 +139,12 @@ def run_in_vm(argv: list[str], rw_dirs: list[Path], timeout_s: float = 3000, sto
         if str(d) not in seen:
             seen.add(str(d))
             cmd += ["--rwdir", str(d)]
-    cmd += ["--exec", script]
+    # The kernel's command line carries --exec and truncates it past 2 KB (a
+    # long argv, e.g. many test IDs): the guest runs a script file instead.
+    fd, script_path = tempfile.mkstemp(prefix="biped-hil-vm-", suffix=".sh", dir=rw_dirs[0] if rw_dirs else None)
+    with os.fdopen(fd, "w") as f:
+        f.write(script + "\n")
+    cmd += ["--exec", f"exec bash {shlex.quote(script_path)}"]
     print(f"biped-hil: this kernel has no CAN: booting a VM with vcan (virtme-ng, "
           f"{'KVM' if _kvm_usable() else 'TCG emulation, ~30 s boot'})", file=sys.stderr, flush=True)
     # vng calls its sibling virtme-run by name.
@@ -158,5 +166,7 @@ def run_in_vm(argv: list[str], rw_dirs: list[Path], timeout_s: float = 3000, sto
     except subprocess.TimeoutExpired as e:
         proc.kill()
         raise VmError(f"the VM did not finish within {timeout_s:.0f} s") from e
+    finally:
+        Path(script_path).unlink(missing_ok=True)
     copier.join(timeout=10)
     return rc
