@@ -40,3 +40,13 @@ def test_the_examples_pass_through_the_plugin_and_a_failure_shows_its_frames(pyt
     cases = {c.get("name"): c for c in ET.parse(xml).getroot().iter("testcase")}
     assert len(cases) == 5 and cases["test_fails_on_purpose"].find("failure") is not None
     assert sum(c.find("failure") is None for c in cases.values()) == 4
+
+
+def test_a_vm_run_past_biped_vm_timeout_fails_its_tests_naming_it(pytester):
+    pytester.makepyfile('import pytest\n\n@pytest.mark.hil(duration_s=0.2)\ndef test_it(hil):\n    pass\n')
+    result = pytester.runpytest_subprocess("-p", "no:cacheprovider", "--biped-vm-timeout", "1", timeout=300)
+    if vm.host_can_run():
+        result.assert_outcomes(passed=1)           # no VM, no timeout
+        return
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*biped-hil: the VM did not finish within 1 s*"])

@@ -7,7 +7,7 @@ def project_problem(node: str) -> str | None:
     """What is missing for a session, as one line naming the fix, or None."""
     from .. import paths as p
     if not p.DBC.exists():
-        return (f"biped-hil: no project checkout at {p.ROOT} (no protocol/biped.dbc): pass --biped-root DIR "
+        return (f"biped-hil: no project checkout at {p.ROOT} (no protocol/biped.dbc): pass --biped-root=DIR "
                 f"or set {p.ROOT_ENV}")
     need = [p.FW_BIN, p.SIM_BIN, p.INPROC_BIN] + ([p.M4_ELF, p.BRIDGE_BIN] if node == "m4" else [])
     missing = [str(b) for b in need if not b.exists()]

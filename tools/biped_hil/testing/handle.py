@@ -270,14 +270,14 @@ class Hil:
 
     def kill_plant(self) -> None:
         """The plant dies at once (SIGKILL): the bus goes silent for the
-        node. A later wait reads frames after this."""
+        node. A later wait reads the frames after its death."""
         self._live("has no plant to kill")
         self._plant_killed = True
-        self.log.skip_to_now()
         sim = self._programs.sim
         if sim is not None and sim.poll() is None:
             sim.kill()
             sim.wait()
+        self.log.skip_to_now()          # once it is dead: a wait counts the silent cycles only
 
     def wait(self, timeout_s: float = 3600.0) -> int | None:
         """Lets the session run to the end of its duration (or the node's

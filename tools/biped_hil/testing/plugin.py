@@ -40,6 +40,7 @@ def pytest_addoption(parser):
         g.addoption(flag, **kwargs)
     # Inside the VM: where the run's reports go, for the host to replay (vmrun.py).
     g.addoption("--biped-vm-report", default=None, help=argparse.SUPPRESS)
+    g.addoption("--biped-vm-ids", default=None, help=argparse.SUPPRESS)
 
 
 @pytest.hookimpl(tryfirst=True)

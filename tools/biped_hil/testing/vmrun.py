@@ -16,6 +16,23 @@ from pathlib import Path
 import pytest
 
 
+# The host's options the VM's pytest must not take: it writes no XML of its
+# own (the host writes the run's) and takes its folder from the host.
+_HOST_ONLY = ("--junitxml", "--junit-xml", "--basetemp", "--biped-vm-report", "--biped-vm-ids")
+
+
+def _vm_safe(args) -> list[str]:
+    out, skip = [], False
+    for a in args:
+        if skip:
+            skip = False
+        elif a in _HOST_ONLY:
+            skip = True
+        elif not a.startswith(tuple(f"{o}=" for o in _HOST_ONLY)):
+            out.append(a)
+    return out
+
+
 class ReportWriter:
     """In the VM: every test report, one JSON line each, for the host."""
 
@@ -24,6 +41,13 @@ class ReportWriter:
         self.config = config
         self.file = open(config.getoption("biped_vm_report"), "a")
         vm.watch_stop_file()            # the host's Ctrl-C, through the shared folder
+
+    def pytest_collection_modifyitems(self, config, items):
+        """Only the tests the host handed over (the rest run on the host)."""
+        wanted = set(Path(config.getoption("biped_vm_ids")).read_text().splitlines())
+        kept = [i for i in items if i.nodeid in wanted]
+        config.hook.pytest_deselected(items=[i for i in items if i.nodeid not in wanted])
+        items[:] = kept
 
     def pytest_runtest_logreport(self, report):
         data = self.config.hook.pytest_report_to_serializable(config=self.config, report=report)
@@ -77,15 +101,14 @@ class VmDelegate:
         return True
 
     def _argv(self, work: Path) -> list[str]:
-        from .. import paths
-        cfg = self.config
-        return [sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-q", "--tb=no", "-rN", "--no-header",
-                "--rootdir", str(cfg.rootpath), *(["-c", str(cfg.inipath)] if cfg.inipath else []),
-                "--basetemp", str(work / "tmp"), "--biped-vm-report", str(work / "reports.jsonl"),
-                "--biped-node", cfg.getoption("biped_node"), "--biped-transport", cfg.getoption("biped_transport"),
-                "--biped-iface", cfg.getoption("biped_iface"), "--biped-root", str(paths.ROOT),
-                f"--capture={cfg.getoption('capture')}", *(["--biped-keep"] if cfg.getoption("biped_keep") else []),
-                *self.items]
+        """The host's own command line, so that the VM's pytest collects the
+        same tests under the same IDs, then keeps the hil ones (ids.txt).
+        Each added option with its value after '=': pytest takes a lone
+        value that names a file for a path when it looks for the rootdir."""
+        (work / "ids.txt").write_text("".join(f"{i}\n" for i in self.items))
+        return [sys.executable, "-m", "pytest", *_vm_safe(self.config.invocation_params.args),
+                "-p", "no:cacheprovider", "-q", "--tb=no", "-rN", "--no-header", f"--basetemp={work / 'tmp'}",
+                f"--biped-vm-report={work / 'reports.jsonl'}", f"--biped-vm-ids={work / 'ids.txt'}"]
 
     def _run_in_vm(self) -> dict[str, list]:
         from ..run import vm
@@ -98,7 +121,7 @@ class VmDelegate:
                 f"(their run folders under {work / 'tmp'})")
         try:
             rc = vm.run_in_vm(self._argv(work), [work], timeout_s=self.config.getoption("biped_vm_timeout"),
-                              stop_file=work / vm.STOP_FILE, cwd=self.config.rootpath)
+                              stop_file=work / vm.STOP_FILE, cwd=self.config.invocation_params.dir)
             self.why_missing = f"the VM's pytest ended (exit {rc}) without a result for this test; its output is above"
         except vm.VmError as e:
             self.why_missing = f"biped-hil: {e}"
