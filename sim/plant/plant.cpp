@@ -144,8 +144,8 @@ struct Plant::Impl {
                                                       const std::array<double, kNumJoints>& qd) const;
     void apply_joint_torques();
     void apply_contact(int side, double h, double weight, PeriodSums& sums);
-    void apply_push(double t, double weight, PeriodSums& sums);
-    void substep(double t, double h, double weight, PeriodSums& sums);
+    void apply_push(double weight, PeriodSums& sums);
+    void substep(double h, double weight, PeriodSums& sums);
     bool deep_contact() const;
     void measure_plane_drift();
     void update_penetration();
@@ -408,9 +408,10 @@ void Plant::Impl::apply_contact(int side, double h, double weight, PeriodSums& s
     }
 }
 
-// The disturbance, if its window holds the sub-step that starts at t.
-void Plant::Impl::apply_push(double t, double weight, PeriodSums& sums) {
-    if (!(t >= cfg.push_start_s && t < cfg.push_start_s + cfg.push_duration_s)) return;
+// The disturbance, if its window holds the cycle being stepped.
+void Plant::Impl::apply_push(double weight, PeriodSums& sums) {
+    const PushWindow w = push_window(cfg);
+    if (!(cycles >= w.first_cycle && cycles < w.first_cycle + w.cycles)) return;
     if (cfg.push_body == 0) {
         dBodyAddForce(bodies[0], cfg.push_force_n, 0, 0);
     } else {
@@ -425,11 +426,11 @@ void Plant::Impl::apply_push(double t, double weight, PeriodSums& sums) {
 
 // One dWorldStep of length h; every force is applied again because ODE
 // clears them after each step.
-void Plant::Impl::substep(double t, double h, double weight, PeriodSums& sums) {
+void Plant::Impl::substep(double h, double weight, PeriodSums& sums) {
     apply_joint_torques();
     apply_contact(0, h, weight, sums);
     apply_contact(1, h, weight, sums);
-    apply_push(t, weight, sums);
+    apply_push(weight, sums);
     update_stop_angles();
     dWorldStep(world, h);
     accumulate_stop_torques(weight);
@@ -565,11 +566,10 @@ void Plant::step() {
     const uint64_t first = m.cycles * static_cast<uint64_t>(c.substeps);
 
     for (int i = 0; i < c.substeps; ++i) {
-        const double t = m.time_at(first + static_cast<uint64_t>(i));
         // The depth seen at the last evaluation decides; one sub-step moves
         // a point by a small fraction of the pad.
         const int split = m.deep_contact() ? kFineSplit : 1;
-        for (int k = 0; k < split; ++k) m.substep(t, c.physics_dt_s / split, 1.0 / split, sums);
+        for (int k = 0; k < split; ++k) m.substep(c.physics_dt_s / split, 1.0 / split, sums);
         m.check_diverged(first + static_cast<uint64_t>(i) + 1);
     }
     ++m.cycles;
@@ -601,9 +601,20 @@ void Plant::step() {
 
 const Config& Plant::config() const { return impl_->cfg; }
 
+uint64_t cycle_nearest(double t_s, const Config& c) {
+    // A millionth of a cycle past the half: 2.2875 s is 2288 cycles even where
+    // the division lands a rounding error short of 2287.5.
+    const double k = std::floor(t_s / (c.physics_dt_s * c.substeps) + 0.5 + 1e-6);
+    return k > 0.0 ? static_cast<uint64_t>(k) : 0;
+}
+
+PushWindow push_window(const Config& c) {
+    return PushWindow{cycle_nearest(c.push_start_s, c), cycle_nearest(c.push_duration_s, c)};
+}
+
 void Plant::set_push_force(double force_n) {
     Config& c = impl_->cfg;
-    if (time_s() > c.push_start_s) throw std::logic_error("plant: the push window has begun");
+    if (impl_->cycles > push_window(c).first_cycle) throw std::logic_error("plant: the push window has begun");
     if (!std::isfinite(force_n)) throw std::invalid_argument("plant: non-finite push force");
     c.push_force_n = force_n;
 }

@@ -92,6 +92,16 @@ struct Config {
     int push_body = 0;
 };
 
+// The push window in whole control cycles: its onset and its length each go
+// to the nearest cycle (half a cycle up), so any number a user types gives
+// the same window, whatever binary floating point makes of it (docs/plant.md).
+struct PushWindow {
+    uint64_t first_cycle;   // the first cycle pushed, from cycle 0 at t = 0
+    uint64_t cycles;        // how many
+};
+uint64_t cycle_nearest(double t_s, const Config& c);
+PushWindow push_window(const Config& c);
+
 struct FootWrench {       // ground on foot, world frame, moment about the ankle
     double fx_n = 0, fz_n = 0, my_nm = 0;
 };
@@ -145,8 +155,8 @@ public:
     // refuses a non-finite torque (std::invalid_argument).
     void step();
     const Config& config() const;
-    // A new push force for a window that has not begun (time_s() <=
-    // push_start_s); else std::logic_error. For runs forked from one
+    // A new push force for a window that has not begun (cycles() <=
+    // push_window().first_cycle); else std::logic_error. For runs forked from one
     // unpushed prefix (biped-inproc --scan).
     void set_push_force(double force_n);
     // For probes (sim/rig/dyn_probe.cpp): every body placed and moving by this state

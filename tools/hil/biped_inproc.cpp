@@ -490,8 +490,8 @@ int main(int argc, char** argv) {
         std::signal(SIGTERM, on_signal);
         const auto t0 = std::chrono::steady_clock::now();
         if (!ro.scans.empty()) {
-            // The last cycle whose sub-steps all precede the push window.
-            const long long fork_k = static_cast<long long>(std::floor(opt.plant.push_start_s / BIPED_CONTROL_PERIOD_S + 1e-9));
+            // The cycles before the push window, the plant's own rule.
+            const long long fork_k = static_cast<long long>(plant::push_window(opt.plant).first_cycle);
             run_cycles(loop, fork_k);
             if (app.zc.mode != ZC_IDLE || app.zc.dz_m != QR(0.0f) || app.zc.dzd_m_s != QR(0.0f)) {
                 std::fprintf(stderr, "%s: the compensator acted before the push: the runs share no prefix\n", kProg);
