@@ -258,8 +258,8 @@ paper: all
 	$(HIL) paper
 
 sweep: all
-	$(HIL) sweep --modes paper,paper+comp,dcm,dcm+comp,dcm+stepping,dcm+stepping+comp --max-force 60
-	$(HIL) sweep --foot paper --modes paper,paper+comp --max-force 60 --out out/sweep-paper-foot
+	$(HIL) sweep --onsets 32 --modes paper,paper+comp,dcm,dcm+comp,dcm+stepping,dcm+stepping+comp --max-force 60
+	$(HIL) sweep --onsets 32 --foot paper --modes paper,paper+comp --max-force 60 --out out/sweep-paper-foot
 
 tradeoff: all
 	$(HIL) tradeoff --out out/tradeoff

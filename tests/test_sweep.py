@@ -19,6 +19,7 @@ import subprocess
 import pytest
 
 from biped_hil import cli
+from biped_hil.bus import protocol
 from biped_hil.studies import sweep
 
 
@@ -52,7 +53,11 @@ def test_sweep_writes_a_table_and_a_plot(swept):
 def test_onsets_cover_one_gait_cycle_from_the_papers():
     o = sweep.onsets(8)
     assert o[0] == 1.8 and len(o) == 8
-    assert o[-1] < 1.8 + sweep.GAIT_CYCLE_S and o[1] - o[0] == pytest.approx(sweep.GAIT_CYCLE_S / 8, abs=1e-4)
+    assert o[-1] < 1.8 + sweep.GAIT_CYCLE_S
+    cycles = [round(v / protocol.CYCLE_S, 6) for v in sweep.onsets(32)]
+    assert all(c == int(c) for c in cycles), "every onset a whole control cycle"
+    # Evenly spread: within a control cycle of the even spacing.
+    assert max(abs(o[k] - (1.8 + k * sweep.GAIT_CYCLE_S / 8)) for k in range(8)) < protocol.CYCLE_S
 
 
 @pytest.mark.parametrize("args", [["--onsets", "0"], ["--onset", "x"], ["--onset", "0.1"], ["--onset", "nan"],

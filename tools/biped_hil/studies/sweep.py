@@ -33,9 +33,11 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from ..bus import protocol
 from ..run import executor
 from ..paths import INPROC_BIN
 from ..stamp import stamp
+from . import sweep_findings
 
 # The gait (docs/gait.md, "Schedule and numbers"): single support 0.55 s, double
 # support 0.10 s, two steps to a cycle; the paper's onset is mid single support.
@@ -292,8 +294,11 @@ def keep_dir(onset_s: float, balance: str = "paper", stepping: bool = False) -> 
 
 
 def onsets(n: int, first_s: float = PAPER_ONSET_S, cycle_s: float = GAIT_CYCLE_S) -> list[float]:
-    """n onsets, the paper's first, evenly over one gait cycle."""
-    return [round(first_s + k * cycle_s / n, 4) for k in range(n)]
+    """n onsets, the paper's first, evenly over one gait cycle, each on a whole
+    control cycle (a fraction of one early where the spacing is not whole), so
+    that the onset the report names is the one the plant applies (docs/plant.md)."""
+    first, span = round(first_s / protocol.CYCLE_S), round(cycle_s / protocol.CYCLE_S)
+    return [round((first + k * span // n) * protocol.CYCLE_S, 6) for k in range(n)]
 
 
 def tasks(onset_list: list[float], modes: list[Mode], pulls: bool = True, robot: tuple = ()) -> list[list[Series]]:
@@ -412,12 +417,22 @@ def _footnote(rows: list[dict]) -> str:
     return "Every run counted was inside the plant's model (model_valid true)."
 
 
-def plot(rows: list[dict], path: Path, paper_onset_s: float = PAPER_ONSET_S):
+def _figure(causes: list[dict] | None):
+    """The margins' axes, and below them the endings' (sweep_findings) where given."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    if not causes:
+        fig, ax = plt.subplots(figsize=(7.5, 4.2))
+        return plt, fig, ax
+    fig, (ax, below) = plt.subplots(2, 1, figsize=(7.5, 7.6), gridspec_kw={"height_ratios": [3, 2]})
+    sweep_findings.draw_causes(below, causes)
+    return plt, fig, ax
+
+
+def plot(rows: list[dict], path: Path, paper_onset_s: float = PAPER_ONSET_S, causes: list[dict] | None = None):
     x = [r["onset_s"] for r in rows]
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    plt, fig, ax = _figure(causes)
     for key, label, style in (("push_on_n", "push, compensation on", "-o"),
                               ("push_off_n", "push, compensation off", "--o"),
                               ("pull_on_n", "pull, compensation on", "-s"),
@@ -521,14 +536,12 @@ def modes_markdown(rows: list[dict], worth: list[dict], modes: list[Mode], max_f
     return "\n".join(lines) + "\n"
 
 
-def plot_modes(rows: list[dict], modes: list[Mode], path: Path, paper_onset_s: float = PAPER_ONSET_S):
+def plot_modes(rows: list[dict], modes: list[Mode], path: Path, paper_onset_s: float = PAPER_ONSET_S,
+               causes: list[dict] | None = None):
     """One colour per mode, pushes above zero and pulls below; dashed without
     compensation, as the default plot draws comp off."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     x = [r["onset_s"] for r in rows]
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    plt, fig, ax = _figure(causes)
     ring_label = "ringed: the next force left the plant's model"
     for i, m in enumerate(modes):
         color = f"C{i % 10}"
@@ -602,15 +615,17 @@ def main(args) -> int:
         worth = worth_table(rows, modes)
         md = modes_markdown(rows, worth, modes, args.max_force)
         doc["table"], doc["comp_worth"] = rows, worth
+    doc["worst"], doc["falls_by_cause"] = sweep_findings.worst(results), sweep_findings.by_cause(results)
+    md += "\n" + sweep_findings.markdown(doc["worst"], doc["falls_by_cause"])
     (out / "sweep.json").write_text(json.dumps(doc, indent=1) + "\n")
     robot_words = ("the centred foot, the node's own settings" if foot == "centred" else
                    "the paper's foot and controller setting (scenarios/paper.toml)")
     (out / "sweep.md").write_text(f"# Push sweep\n\n{stamp('biped-hil sweep')} The robot: {robot_words} "
                                   f"(docs/model.md, \"The foot\").\n\n{md}")
     if is_default(modes):
-        plot(rows, out / "sweep.png")
+        plot(rows, out / "sweep.png", causes=doc["falls_by_cause"])
     else:
-        plot_modes(rows, modes, out / "sweep.png")
+        plot_modes(rows, modes, out / "sweep.png", causes=doc["falls_by_cause"])
     print(md, end="")
     print(f"files: {out / 'sweep.json'}, sweep.md, sweep.png")
     return 0

@@ -1,0 +1,82 @@
+"""What a sweep found beyond its table: for each mode and direction, the
+worst onset (the smallest largest-force-survived over the onsets) and how
+its series ended, counted by cause: the plant's fall_reason, a run that
+left the plant's model, or the force cap reached. Read from the series
+alone, so the same on a local pool and a cluster."""
+from __future__ import annotations
+
+import collections
+
+CAP = "reached the cap"                    # no fall up to --max-force
+LEFT_MODEL = "left the model"              # the series stopped at an invalid run: unknown beyond
+
+
+def ending(r) -> str:
+    """How one series (a SeriesResult) ended."""
+    if r.first_fall_n is not None:
+        return r.fall_reason or "fell (no reason given)"
+    if r.first_invalid_n is not None:
+        return f"{LEFT_MODEL} ({', '.join(r.invalid_reasons or []) or 'no reason given'})"
+    return CAP
+
+
+def _groups(results) -> dict[tuple[str, int], list]:
+    """The series per (mode, sign): pushes first, the modes in the sweep's order."""
+    out: dict[tuple[str, int], list] = {}
+    for r in results:
+        out.setdefault((r.mode, r.sign), []).append(r)
+    first = {m: i for i, m in reversed(list(enumerate(r.mode for r in results)))}
+    return dict(sorted(out.items(), key=lambda kv: (-kv[0][1], first[kv[0][0]])))
+
+
+def worst(results) -> list[dict]:
+    """Per mode and direction: the smallest margin over the onsets, the
+    onsets that have it, and how those series ended."""
+    rows = []
+    for (mode, sign), rs in _groups(results).items():
+        low = min(r.max_survived_n for r in rs)
+        at = sorted((r for r in rs if r.max_survived_n == low), key=lambda r: r.onset_s)
+        rows.append({"mode": mode, "direction": "push" if sign > 0 else "pull", "worst_n": low,
+                     "onsets_s": [r.onset_s for r in at], "endings": sorted({ending(r) for r in at})})
+    return rows
+
+
+def by_cause(results) -> list[dict]:
+    """Per mode and direction: how many series ended in each way."""
+    return [{"mode": mode, "direction": "push" if sign > 0 else "pull",
+             "causes": dict(sorted(collections.Counter(ending(r) for r in rs).items()))}
+            for (mode, sign), rs in _groups(results).items()]
+
+
+def markdown(worst_rows: list[dict], cause_rows: list[dict]) -> str:
+    lines = ["## The worst onset", "", "| mode | direction | worst margin (N) | at onset (s) | ended by |",
+             "|---|---|---|---|---|"]
+    for w in worst_rows:
+        lines.append(f"| {w['mode']} | {w['direction']} | {w['worst_n']} | "
+                     f"{', '.join(f'{o:.4f}' for o in w['onsets_s'])} | {'; '.join(w['endings'])} |")
+    causes = sorted({c for row in cause_rows for c in row["causes"]})
+    lines += ["", "## How the series ended, by cause", "",
+              "Each series is one onset, mode and direction, 1 N up to its first fall; `fall_reason` is "
+              "the plant's (docs/summary.md).", "",
+              "| mode | direction | " + " | ".join(causes) + " |", "|---|---|" + "---|" * len(causes)]
+    for row in cause_rows:
+        lines.append(f"| {row['mode']} | {row['direction']} | "
+                     + " | ".join(str(row["causes"].get(c, 0)) for c in causes) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def draw_causes(ax, cause_rows: list[dict]) -> None:
+    """Stacked bars: per mode and direction, its series by how they ended."""
+    causes = sorted({c for row in cause_rows for c in row["causes"]})
+    labels = [f"{row['mode']}\n{row['direction']}" for row in cause_rows]
+    bottom = [0] * len(cause_rows)
+    for i, cause in enumerate(causes):
+        counts = [row["causes"].get(cause, 0) for row in cause_rows]
+        ax.bar(range(len(cause_rows)), counts, bottom=bottom, color=f"C{i % 10}", label=cause)
+        bottom = [b + c for b, c in zip(bottom, counts)]
+    ax.set_xticks(range(len(cause_rows)), labels, fontsize=7)
+    ax.set_ylim(0, max(bottom, default=0) * 1.45 + 0.5)        # headroom for the legend
+    ax.yaxis.get_major_locator().set_params(integer=True)
+    ax.set_ylabel("series (onsets)")
+    ax.set_title("How each series ended", fontsize=9)
+    ax.legend(fontsize=7, ncol=2)
