@@ -55,3 +55,10 @@ def test_a_sweep_reports_its_worst_onset_and_its_falls_by_cause(tmp_path):
     expected = {s["fall_reason"] for s in doc["series"] if s["first_fall_n"] is not None}
     assert expected <= set(causes["causes"])
     assert "## The worst onset" in (out / "sweep.md").read_text()
+    # Beside each margin, the stepping bound of its onset and the ratio.
+    bounds = {b["onset_s"]: b for b in doc["bound"]}
+    for onset, margin in margins.items():
+        b = bounds[onset]
+        assert b["push_bound_n"] >= b["push_placement_n"] > 0
+        assert b["push_paper_ratio"] == pytest.approx(margin / b["push_bound_n"], abs=1e-3)
+    assert "## Against the stepping bound" in (out / "sweep.md").read_text()

@@ -37,7 +37,7 @@ from ..bus import protocol
 from ..run import executor
 from ..paths import INPROC_BIN
 from ..stamp import stamp
-from . import sweep_findings
+from . import step_bound, sweep_findings
 
 # The gait (docs/gait.md, "Schedule and numbers"): single support 0.55 s, double
 # support 0.10 s, two steps to a cycle; the paper's onset is mid single support.
@@ -563,6 +563,20 @@ def plot_modes(rows: list[dict], modes: list[Mode], path: Path, paper_onset_s: f
     plt.close(fig)
 
 
+def _bound_section(doc: dict, results, onset_list, modes, foot: str, push_s: float, pulls: bool) -> str:
+    """The stepping bound beside the margins (studies/step_bound.py), into doc["bound"]."""
+    from ..config.programs import ProgramError
+    if foot != "centred":
+        return "The stepping bound is drawn for the centred foot's limits only: none for this foot.\n"
+    try:
+        lim = step_bound.Limits.of_node(FIRST_SS_S)
+    except ProgramError as e:          # a cluster's sweep without a local build
+        return f"No stepping bound: {e}.\n"
+    bounds = {(o, sg): step_bound.bound(o, lim, sg, push_s) for o in onset_list for sg in ((1, -1) if pulls else (1,))}
+    doc["bound"] = sweep_findings.against_bound(results, bounds)
+    return sweep_findings.bound_markdown(doc["bound"], [m.name for m in modes])
+
+
 def main(args) -> int:
     try:
         # An empty --modes is refused, not taken for the default.
@@ -616,7 +630,8 @@ def main(args) -> int:
         md = modes_markdown(rows, worth, modes, args.max_force)
         doc["table"], doc["comp_worth"] = rows, worth
     doc["worst"], doc["falls_by_cause"] = sweep_findings.worst(results), sweep_findings.by_cause(results)
-    md += "\n" + sweep_findings.markdown(doc["worst"], doc["falls_by_cause"])
+    md += "\n" + sweep_findings.markdown(doc["worst"], doc["falls_by_cause"]) + "\n" + \
+        _bound_section(doc, results, ol, modes, foot, args.push_duration, not args.no_pulls)
     (out / "sweep.json").write_text(json.dumps(doc, indent=1) + "\n")
     robot_words = ("the centred foot, the node's own settings" if foot == "centred" else
                    "the paper's foot and controller setting (scenarios/paper.toml)")

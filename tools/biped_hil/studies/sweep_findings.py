@@ -80,3 +80,37 @@ def draw_causes(ax, cause_rows: list[dict]) -> None:
     ax.set_ylabel("series (onsets)")
     ax.set_title("How each series ended", fontsize=9)
     ax.legend(fontsize=7, ncol=2)
+
+
+def against_bound(results, bounds: dict) -> list[dict]:
+    """Per onset: the stepping bound of each direction (studies/step_bound.py;
+    bounds: {(onset_s, sign): Bound}), and each mode's margin over it."""
+    rows: dict[float, dict] = {}
+    for (onset, sign), b in bounds.items():
+        d = "push" if sign > 0 else "pull"
+        rows.setdefault(onset, {"onset_s": onset}).update({f"{d}_bound_n": b.force_n,
+                                                           f"{d}_placement_n": b.placement_n})
+    for r in results:
+        b = bounds.get((r.onset_s, r.sign))
+        if b is not None and b.force_n > 0:
+            d = "push" if r.sign > 0 else "pull"
+            rows[r.onset_s][f"{d}_{r.mode}_ratio"] = round(r.max_survived_n / b.force_n, 3)
+    return [rows[o] for o in sorted(rows)]
+
+
+def bound_markdown(rows: list[dict], modes: list[str]) -> str:
+    lines = ["## Against the stepping bound", "",
+             "The largest force a linear inverted pendulum recovers in one step within the node's stepping "
+             "limits (swing speed, reach, the sole's centre-of-pressure reach; docs/balance.md, \"The "
+             "stepping bound\"): with the landing time free, and with the plan's landing time (placement "
+             "alone); then each mode's margin over the bound.", ""]
+    for d in ("push", "pull"):
+        if not any(f"{d}_bound_n" in r for r in rows):
+            continue
+        lines += [f"| onset (s) | {d} bound (N) | placement alone (N) | "
+                  + " | ".join(f"{m} / bound" for m in modes) + " |", "|---|---|---|" + "---|" * len(modes)]
+        for r in rows:
+            lines.append(f"| {r['onset_s']:.4f} | {r.get(f'{d}_bound_n', '—')} | {r.get(f'{d}_placement_n', '—')} | "
+                         + " | ".join(str(r.get(f"{d}_{m}_ratio", "—")) for m in modes) + " |")
+        lines.append("")
+    return "\n".join(lines)
