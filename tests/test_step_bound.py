@@ -22,7 +22,7 @@ def _dcm_past_the_edge(lim, onset_s, force_n, land_s, land_m, sign, push_s=0.2, 
     """By Euler from the nominal state: the DCM's offset from the new foot's
     edge once the push is over and the foot has landed."""
     w, period, half = lim.omega_rad_s, lim.ss_s + lim.ds_s, lim.step_len_m / 2
-    lift = step_bound._stance(onset_s, lim)
+    lift = step_bound._lift_off(onset_s, lim)
     tau = onset_s - (lift - lim.ds_s / 2) - period / 2
     x = half * math.sinh(w * tau) / math.sinh(w * period / 2)
     v = half * w * math.cosh(w * tau) / math.sinh(w * period / 2)

@@ -74,7 +74,7 @@ class Bound:
     placement_n: float      # the largest with the plan's own landing time
 
 
-def _stance(onset_s: float, lim: Limits) -> float:
+def _lift_off(onset_s: float, lim: Limits) -> float:
     """The lift-off of the swing that can still step: the single support
     whose step has not landed yet at the onset."""
     step = lim.ss_s + lim.ds_s
@@ -121,7 +121,7 @@ def _capture_force(onset_s, push_s, land_s, land_m, sign, xi0, lim: Limits) -> f
 
 def bound(onset_s: float, lim: Limits, sign: int = 1, push_s: float = 0.2) -> Bound:
     """The stepping bound at one onset, for a push (sign +1) or a pull (-1)."""
-    lift = _stance(onset_s, lim)
+    lift = _lift_off(onset_s, lim)
     xi0 = _nominal_xi(onset_s, lift, lim)
     swung = min(max(onset_s - lift, 0.0), lim.ss_s) / lim.ss_s
     start = lim.step_len_m * (2 * swung - 1)           # the swing foot at the onset
