@@ -144,8 +144,9 @@ struct Plant::Impl {
                                                       const std::array<double, kNumJoints>& qd) const;
     void apply_joint_torques();
     void apply_contact(int side, double h, double weight, PeriodSums& sums);
+    bool pushed_cycle() const;
     void apply_push(double weight, PeriodSums& sums);
-    void substep(double h, double weight, PeriodSums& sums);
+    void substep(double h, double weight, bool pushed, PeriodSums& sums);
     bool deep_contact() const;
     void measure_plane_drift();
     void update_penetration();
@@ -408,10 +409,14 @@ void Plant::Impl::apply_contact(int side, double h, double weight, PeriodSums& s
     }
 }
 
-// The disturbance, if its window holds the cycle being stepped.
-void Plant::Impl::apply_push(double weight, PeriodSums& sums) {
+// Whether the push window holds the cycle being stepped.
+bool Plant::Impl::pushed_cycle() const {
     const PushWindow w = push_window(cfg);
-    if (!(cycles >= w.first_cycle && cycles < w.first_cycle + w.cycles)) return;
+    return cycles >= w.first_cycle && cycles < w.first_cycle + w.cycles;
+}
+
+// The disturbance, on a sub-step of a pushed cycle.
+void Plant::Impl::apply_push(double weight, PeriodSums& sums) {
     if (cfg.push_body == 0) {
         dBodyAddForce(bodies[0], cfg.push_force_n, 0, 0);
     } else {
@@ -426,11 +431,11 @@ void Plant::Impl::apply_push(double weight, PeriodSums& sums) {
 
 // One dWorldStep of length h; every force is applied again because ODE
 // clears them after each step.
-void Plant::Impl::substep(double h, double weight, PeriodSums& sums) {
+void Plant::Impl::substep(double h, double weight, bool pushed, PeriodSums& sums) {
     apply_joint_torques();
     apply_contact(0, h, weight, sums);
     apply_contact(1, h, weight, sums);
-    apply_push(weight, sums);
+    if (pushed) apply_push(weight, sums);
     update_stop_angles();
     dWorldStep(world, h);
     accumulate_stop_torques(weight);
@@ -564,12 +569,13 @@ void Plant::step() {
     PeriodSums sums;
     const Vec2 v0 = m.state[0].v;
     const uint64_t first = m.cycles * static_cast<uint64_t>(c.substeps);
+    const bool pushed = m.pushed_cycle();
 
     for (int i = 0; i < c.substeps; ++i) {
         // The depth seen at the last evaluation decides; one sub-step moves
         // a point by a small fraction of the pad.
         const int split = m.deep_contact() ? kFineSplit : 1;
-        for (int k = 0; k < split; ++k) m.substep(c.physics_dt_s / split, 1.0 / split, sums);
+        for (int k = 0; k < split; ++k) m.substep(c.physics_dt_s / split, 1.0 / split, pushed, sums);
         m.check_diverged(first + static_cast<uint64_t>(i) + 1);
     }
     ++m.cycles;

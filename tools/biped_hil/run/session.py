@@ -322,12 +322,8 @@ class SocketcanSession:
         cmd = [str(FW_BIN), "--iface", req.iface, "--duration", repr(req.duration),
                "--stats", str(req.out / "fw.json"), *_controller_args(req), *_key_args(req)]
         if req.realtime:
-            cmd.append("--realtime")
-        else:
-            cmd += ["--fb-timeout-ms", str(_fb_timeout_ms(req)), "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
-        if not req.scenario.autostart:
-            cmd.append("--no-autostart")
-        return cmd
+            return cmd + ["--realtime"] + _autostart_args(req)
+        return cmd + _lockstep_args(req) + _autostart_args(req)
 
     def _m4_argv(self) -> list[str]:
         """QEMU with the ELF, its UART link on a unix socket, and the bridge
@@ -341,9 +337,7 @@ class SocketcanSession:
         if req.realtime:
             raise SessionError("--node m4 runs in lockstep only (board time is instructions under -icount)", 2)
         node_args = ["--duration", repr(req.duration), "--quiet", *_controller_args(req), *_key_args(req),
-                     "--fb-timeout-ms", str(_fb_timeout_ms(req)), "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
-        if not req.scenario.autostart:
-            node_args.append("--no-autostart")
+                     *_lockstep_args(req), *_autostart_args(req)]
         # A short path of its own: a unix socket's path has at most 107 bytes.
         self._tmp = tempfile.TemporaryDirectory(prefix="biped-m4-")
         link = Path(self._tmp.name) / "link.sock"
@@ -393,10 +387,15 @@ def _key_args(req: Request) -> list[str]:
     return ["--key", str(req.key)] if req.key is not None else []
 
 
-def _fb_timeout_ms(req: Request) -> int:
-    if req.fb_timeout_ms is not None:
-        return req.fb_timeout_ms
-    return FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS
+def _lockstep_args(req: Request) -> list[str]:
+    """The node's lockstep waits: its feedback (the request's, or by the fault plan), its boot."""
+    fb_ms = req.fb_timeout_ms if req.fb_timeout_ms is not None else \
+        (FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS)
+    return ["--fb-timeout-ms", str(fb_ms), "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
+
+
+def _autostart_args(req: Request) -> list[str]:
+    return [] if req.scenario.autostart else ["--no-autostart"]
 
 
 def run_socketcan(req: Request) -> None:

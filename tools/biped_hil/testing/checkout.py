@@ -15,3 +15,9 @@ def project_problem(node: str) -> str | None:
         fix = "make firmware" if node == "m4" and not p.M4_ELF.exists() else "make"
         return f"biped-hil: {', '.join(missing)} missing: run '{fix}' in {p.ROOT}"
     return None
+
+
+def no_iface(iface: str) -> str:
+    """The one line for a SocketCAN session where the interface is missing."""
+    return (f"no CAN FD interface '{iface}' here: mark the test 'hil' (the plugin runs it in a VM where the "
+            "kernel has no CAN) or create it with 'make vcan'")

@@ -68,7 +68,7 @@ def _signal_reader(message: str, signal: str):
     return lambda data: (int.from_bytes(data[first:first + nbytes], "little") >> (sig.start % 8)) & mask
 
 
-_SYNC_CYCLE = _signal_reader("SYNC", "sync_cycle")
+sync_cycle = _signal_reader("SYNC", "sync_cycle")     # a SYNC payload's cycle
 STATUS_ID = protocol.database().get_message_by_name("FW_STATUS").frame_id
 _DIAG_SEL = _signal_reader("FW_STATUS", "st_diag_sel")
 
@@ -97,7 +97,7 @@ class FrameLog:
     def add(self, can_id: int, data: bytes, stamp: float | None = None) -> None:
         with self.cond:
             if can_id == protocol.SYNC_ID and len(data) >= 5:
-                self.cycle = _SYNC_CYCLE(data)
+                self.cycle = sync_cycle(data)
             f = Frame(self.cycle, can_id, bytes(data))
             self.recent.append(f)
             if stamp is None or stamp >= self.horizon:

@@ -17,7 +17,8 @@ import can
 
 from ..bus import protocol, secoc
 from ..run import session, vm
-from .frames import BusReader, Frame, FrameLog, diag_names, feed_record
+from .checkout import no_iface
+from .frames import BusReader, FrameLog, diag_names, feed_record, sync_cycle
 from .options import HilError, SessionOptions
 
 SYNC_WAIT_S = 5.0        # a signed frame's freshness: how long to wait for the next SYNC
@@ -66,8 +67,7 @@ class Hil:
             self._ended = True
             return
         if not vm.host_can_run(self.req.iface):
-            raise HilError(f"no CAN FD interface '{self.req.iface}' here: mark the test 'hil' (the plugin runs "
-                           "it in a VM where the kernel has no CAN) or create it with 'make vcan'")
+            raise HilError(no_iface(self.req.iface))
         self._reader = BusReader(self.req.iface, self.log)
         self._programs = session.SocketcanSession(self.req)
         try:
@@ -157,7 +157,7 @@ class Hil:
             while (left := deadline - time.monotonic()) > 0:
                 msg = bus.recv(timeout=left)     # frames queued before the filter took hold come too
                 if msg is not None and msg.arbitration_id == protocol.SYNC_ID and len(msg.data) >= 5:
-                    return int(Frame(None, msg.arbitration_id, bytes(msg.data)).decode()["sync_cycle"])
+                    return sync_cycle(bytes(msg.data))
         status = self.status
         return int(status["st_cycle"] if status else (self.log.cycle or 0))
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from .. import paths as _paths_module     # only ROOT_ENV is read before the options
-from .checkout import project_problem
+from .checkout import no_iface, project_problem
 
 NODES, TRANSPORTS = ("host", "m4"), ("socketcan", "inprocess")
 SESSIONS_KEY = pytest.StashKey[list]()
@@ -135,8 +135,7 @@ def hil_iface(request) -> str:
     from ..run import vm
     iface = request.config.getoption("biped_iface")
     if not vm.host_can_run(iface):
-        pytest.fail(f"biped-hil: no CAN FD interface '{iface}' here: mark the test 'hil' (the plugin runs it "
-                    "in a VM where the kernel has no CAN) or create it with 'make vcan'", pytrace=False)
+        pytest.fail(f"biped-hil: {no_iface(iface)}", pytrace=False)
     return iface
 
 
