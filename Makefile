@@ -258,7 +258,8 @@ paper: all
 	$(HIL) paper
 
 sweep: all
-	$(HIL) sweep --onsets 32 --modes paper,paper+comp,dcm,dcm+comp,dcm+stepping,dcm+stepping+comp --max-force 60
+	$(HIL) sweep --onsets 32 --modes paper,paper+comp,dcm,dcm+comp,dcm+stepping,dcm+stepping+comp,dcm+stepping+comp+faults \
+		--faults scenarios/faults/noisy_delayed.toml --max-force 80
 	$(HIL) sweep --onsets 32 --foot paper --modes paper,paper+comp --max-force 60 --out out/sweep-paper-foot
 
 tradeoff: all

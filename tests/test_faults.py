@@ -199,6 +199,12 @@ def test_the_fault_file_becomes_rules(tmp_path):
     ('[[faults.frames]]\nids = ["feedback"]\ndrop = 0.1\nfrom_s = 1.0\nto_s = 1.0004\n', "at least one cycle"),
     ('[[faults.frames]]\nids = ["feedback"]\nfrom_s = 1.0\n', "a rule with no fault"),
     ('[[faults.frames]]\nids = ["SYNC"]\ndelay = 0.1\n', "SYNC can be dropped or flipped"),
+    # The sensors' own faults (tests/test_sensor_faults.py).
+    ("[faults.sensors]\nnoise_color = 1\n", "unknown key 'noise_color'"),
+    ("[faults.sensors]\nsensor_delay_cycles = 51\n", "'sensor_delay_cycles' needs an integer 0..50"),
+    ("[faults.sensors]\nsensor_delay_cycles = 0.5\n", "'sensor_delay_cycles' needs an integer"),
+    ("[faults.sensors]\nnoise_enc_rad = -1\n", "'noise_enc_rad' needs a number 0..1"),
+    ("sensors = 3\n", "[faults.sensors] must be a table"),
 ])
 def test_a_bad_fault_file_names_its_key(tmp_path, body, words):
     f = tmp_path / "bad.toml"

@@ -21,6 +21,7 @@ import pytest
 from biped_hil import cli
 from biped_hil.bus import protocol
 from biped_hil.studies import sweep
+from conftest import ROOT
 
 
 @pytest.fixture(scope="module")
@@ -295,3 +296,40 @@ def test_the_paper_foot_sweep_runs_the_papers_robot(built, tmp_path):
     assert "the paper's foot" in (out / "sweep.md").read_text()
     plant = json.loads(next((tmp_path / "kept").rglob("plant.json")).read_text())
     assert (plant["geometry"]["sole_heel_m"], plant["geometry"]["sole_toe_m"]) == (0.0, 0.1)
+
+
+NOISY = ROOT / "scenarios" / "faults" / "noisy_delayed.toml"
+
+
+def test_a_faults_mode_runs_under_the_plan_in_a_task_of_its_own():
+    modes = sweep.parse_modes("dcm+stepping+comp,dcm+comp+stepping+faults")
+    assert [m.name for m in modes] == ["dcm+stepping+comp", "dcm+stepping+comp+faults"]
+    assert modes[1].clean == modes[0]
+    plan = ("--param", "sensor_delay_cycles=1")
+    got = sweep.tasks([1.8], modes, fault_args=plan)
+    assert [[(s.mode, s.robot) for s in t] for t in got] == [
+        [("dcm+stepping+comp", ())] * 2, [("dcm+stepping+comp+faults", plan)] * 2]
+    assert sweep.keep_dir(1.8, "dcm", True, True) == "onset_1.8000-dcm+stepping+faults"
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--modes", "dcm+faults"], "--modes dcm+faults needs --faults FILE.toml"),
+    (["--modes", "dcm", "--faults", str(NOISY)], "--faults applies to the +faults modes"),
+    (["--modes", "dcm+faults", "--faults", "/no/such.toml"], "--faults: no fault file /no/such.toml"),
+])
+def test_a_faults_mode_and_its_plan_come_together(tmp_path, args, words, capsys):
+    assert cli.main(["sweep", "--out", str(tmp_path / "s"), *args]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and words in err, err
+    assert not (tmp_path / "s").exists()
+
+
+def test_a_sweep_under_the_plan_reports_it_beside_the_clean_mode(built, tmp_path):
+    out = tmp_path / "s"
+    assert cli.main(["sweep", "--out", str(out), "--onset", "1.8", "--max-force", "3", "--after", "1",
+                     "--modes", "dcm+stepping+comp,dcm+stepping+comp+faults", "--faults", str(NOISY)]) == 0
+    doc = json.loads((out / "sweep.json").read_text())
+    assert doc["faults_plan"] == str(NOISY)
+    row, = doc["under_faults"]
+    assert row["push_dcm+stepping+comp+faults_ratio"] == 1.0 and row["pull_dcm+stepping+comp+faults_ratio"] == 1.0
+    assert "## Under the fault plan" in (out / "sweep.md").read_text()

@@ -152,20 +152,54 @@ void RobotDevices::on_sync(uint32_t cycle, std::vector<Frame>& out) {
     out.insert(out.end(), last_feedback_.begin(), last_feedback_.end());
 }
 
-void RobotDevices::encode_feedback(uint32_t cycle) {
-    const uint8_t counter = static_cast<uint8_t>(cycle & 0xFFu);
-    // Measured values: truth through each sensor's noise model, in a fixed
-    // order so a seed always draws the same numbers for the same channels.
-    auto q = plant_.joint_q_rad();
-    auto qd = plant_.joint_qd_rad_s();
-    auto tau = plant_.joint_tau_nm();
-    for (size_t j = 0; j < q.size(); ++j) {
-        q[j] = noise_.encoder(q[j]);
-        qd[j] = noise_.velocity(qd[j]);
-        tau[j] = noise_.torque(tau[j]);
+RobotDevices::Measurement RobotDevices::measure() {
+    // Truth through each sensor's noise model, in a fixed order so a seed
+    // always draws the same numbers for the same channels.
+    Measurement m;
+    m.q = plant_.joint_q_rad();
+    m.qd = plant_.joint_qd_rad_s();
+    m.tau = plant_.joint_tau_nm();
+    for (size_t j = 0; j < m.q.size(); ++j) {
+        m.q[j] = noise_.encoder(m.q[j]);
+        m.qd[j] = noise_.velocity(m.qd[j]);
+        m.tau[j] = noise_.torque(m.tau[j]);
     }
-    last_feedback_.clear();
+    for (int side = 0; side < 2; ++side) {
+        plant::FootWrench w = plant_.sensed_wrench(side);
+        w.fx_n = noise_.force(w.fx_n);
+        w.fz_n = noise_.force_z(w.fz_n);
+        w.my_nm = noise_.moment(w.my_nm);
+        m.wrench[side] = w;
+    }
+    m.imu = plant_.imu();
+    m.imu.pitch_rad = noise_.pitch(m.imu.pitch_rad);
+    m.imu.pitch_rate_rad_s = noise_.pitch_rate(m.imu.pitch_rate_rad_s);
+    m.imu.ax_m_s2 = noise_.accel(m.imu.ax_m_s2);
+    m.imu.az_m_s2 = noise_.accel(m.imu.az_m_s2);
+    return m;
+}
 
+const RobotDevices::Measurement& RobotDevices::delayed(const Measurement& now) {
+    // The sensors' latency: what they report under SYNC(k) was measured
+    // delay cycles earlier; before that many cycles exist, the first one.
+    history_.push_back(now);
+    while (history_.size() > static_cast<size_t>(plant_.config().sensor_delay_cycles) + 1) history_.pop_front();
+    return history_.front();
+}
+
+void RobotDevices::encode_feedback(uint32_t cycle) {
+    const Measurement& m = delayed(measure());
+    const uint8_t counter = static_cast<uint8_t>(cycle & 0xFFu);
+    last_feedback_.clear();
+    encode_legs(counter, m);
+    encode_feet(counter, m);
+    encode_imu(counter, m.imu);
+}
+
+void RobotDevices::encode_legs(uint8_t counter, const Measurement& meas) {
+    const auto& q = meas.q;
+    const auto& qd = meas.qd;
+    const auto& tau = meas.tau;
     // The left and right frames differ only in names: one macro stamps both.
 #define ENCODE_JOINT(side, SIDE, kind, KIND, joint, JOINT, value) \
     m.kind##_##joint##_##side =                                   \
@@ -186,6 +220,13 @@ void RobotDevices::encode_feedback(uint32_t cycle) {
         ENCODE_JOINT(side, SIDE, tau, TAU, ankle, ANKLE, tau[first + 2]);                \
         last_feedback_.push_back(seal(BIPED_LEG_FB_##SIDE##_FRAME_ID, biped_leg_fb_##side##_pack, m)); \
     }
+    ENCODE_LEG_FB(l, L, 0)
+    ENCODE_LEG_FB(r, R, 3)
+#undef ENCODE_LEG_FB
+#undef ENCODE_JOINT
+}
+
+void RobotDevices::encode_feet(uint8_t counter, const Measurement& meas) {
 #define ENCODE_FOOT_FT(side, SIDE, w)                                                    \
     {                                                                                    \
         biped_foot_ft_##side##_t m;                                                      \
@@ -196,27 +237,12 @@ void RobotDevices::encode_feedback(uint32_t cycle) {
         m.my_##side = biped_foot_ft_##side##_my_##side##_encode(SAT(FOOT_FT_##SIDE, MY_##SIDE, w.my_nm)); \
         last_feedback_.push_back(seal(BIPED_FOOT_FT_##SIDE##_FRAME_ID, biped_foot_ft_##side##_pack, m)); \
     }
-    ENCODE_LEG_FB(l, L, 0)
-    ENCODE_LEG_FB(r, R, 3)
-    auto measured = [this](plant::FootWrench w) {
-        w.fx_n = noise_.force(w.fx_n);
-        w.fz_n = noise_.force_z(w.fz_n);
-        w.my_nm = noise_.moment(w.my_nm);
-        return w;
-    };
-    const plant::FootWrench wl = measured(plant_.sensed_wrench(0));
-    const plant::FootWrench wr = measured(plant_.sensed_wrench(1));
-    ENCODE_FOOT_FT(l, L, wl)
-    ENCODE_FOOT_FT(r, R, wr)
+    ENCODE_FOOT_FT(l, L, meas.wrench[0])
+    ENCODE_FOOT_FT(r, R, meas.wrench[1])
 #undef ENCODE_FOOT_FT
-#undef ENCODE_LEG_FB
-#undef ENCODE_JOINT
+}
 
-    plant::ImuSample s = plant_.imu();
-    s.pitch_rad = noise_.pitch(s.pitch_rad);
-    s.pitch_rate_rad_s = noise_.pitch_rate(s.pitch_rate_rad_s);
-    s.ax_m_s2 = noise_.accel(s.ax_m_s2);
-    s.az_m_s2 = noise_.accel(s.az_m_s2);
+void RobotDevices::encode_imu(uint8_t counter, const plant::ImuSample& s) {
     biped_imu_data_t imu;
     biped_imu_data_init(&imu);
     imu.imu_counter = counter;

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <vector>
 
 #include "devices/frame.hpp"
@@ -64,7 +65,18 @@ private:
     void on_sync(uint32_t cycle, std::vector<Frame>& out);
     void on_leg_cmd(int leg, const Frame& frame);
     void apply_drive(Drive& d, bool first_cycle);
+    // One cycle's readings of every sensor, noise included.
+    struct Measurement {
+        std::array<double, plant::kNumJoints> q{}, qd{}, tau{};
+        std::array<plant::FootWrench, 2> wrench{};
+        plant::ImuSample imu{};
+    };
+    Measurement measure();
+    const Measurement& delayed(const Measurement& now);
     void encode_feedback(uint32_t cycle);
+    void encode_legs(uint8_t counter, const Measurement& m);
+    void encode_feet(uint8_t counter, const Measurement& m);
+    void encode_imu(uint8_t counter, const plant::ImuSample& s);
 
     plant::Plant& plant_;
     SensorNoise noise_;
@@ -73,6 +85,7 @@ private:
     bool has_cycle_ = false;
     uint32_t last_cycle_ = 0;
     std::vector<Frame> last_feedback_;
+    std::deque<Measurement> history_;   // the newest last: the sensors' latency line
 };
 
 }  // namespace devices

@@ -81,6 +81,9 @@ struct Config {
         double imu_rate_rad_s = 0, imu_rate_bias_rad_s = 0;
         double imu_acc_m_s2 = 0;
     } noise;
+    // The sensors' latency: every device reports, under SYNC(k)'s counter,
+    // what it measured delay cycles before (a filter's or a sampler's lag).
+    int sensor_delay_cycles = 0;
 
     // Disturbance: horizontal force at the base CoM.
     double push_force_n = 0.0;

@@ -104,6 +104,9 @@ const ParamSpec kParams[] = {
      [](const Config& c) { return c.noise.imu_rate_bias_rad_s; }, [](Config& c, double v) { c.noise.imu_rate_bias_rad_s = v; }},
     {"noise_imu_acc_m_s2", "m/s^2", 0, 100, false,
      [](const Config& c) { return c.noise.imu_acc_m_s2; }, [](Config& c, double v) { c.noise.imu_acc_m_s2 = v; }},
+    {"sensor_delay_cycles", "cycles", 0, 50, true,
+     [](const Config& c) { return static_cast<double>(c.sensor_delay_cycles); },
+     [](Config& c, double v) { c.sensor_delay_cycles = static_cast<int>(v); }},
 };
 
 }  // namespace

@@ -49,3 +49,22 @@ def test_the_node_counts_every_fault_and_walks_on(sessions):
     # The drives held through each lost command; the record lacks just those.
     assert s["devices"]["cmd_missing"] == rules[2]["dropped"]
     assert s["bus_frames_missing"] == rules[2]["dropped"]
+
+
+def test_noisy_late_sensors_under_a_push_are_the_in_process_run_to_the_byte(hil_iface, tmp_path):
+    # The push sweep's fault plan on its recovery mode, pushed hard at an
+    # onset between the 8-point grid's: the plant plays the sensors alike
+    # behind either bus.
+    plan = faults.load(ROOT / "scenarios" / "faults" / "noisy_delayed.toml")
+    sc = scenario.load("walk")
+    sc.override_controller(balance="dcm", stepping=True)
+    got = {}
+    for transport in ("socketcan", "inprocess"):
+        req = session.Request(scenario=sc, out=tmp_path / transport, transport=transport, duration_s=2.6,
+                              push_n=30.0, push_start_s=2.05, comp=True, quiet=True, faults=plan)
+        got[transport] = (req.out, session.run(req))
+    (s_dir, s_sum), (i_dir, i_sum) = got["socketcan"], got["inprocess"]
+    assert s_sum["sensors"] == plan.sensors and s_sum["faults"] is None
+    assert s_sum["controller"]["fb_missed"] == 0 and s_sum["bus_frames_missing"] == 0
+    assert (s_dir / "truth.csv").read_bytes() == (i_dir / "truth.csv").read_bytes()
+    assert (s_dir / "bus.log").read_bytes() == (i_dir / "bus.log").read_bytes()

@@ -60,15 +60,18 @@ def _add_sweep(sub):
                     "(scenarios/paper.toml; docs/model.md)")
     # Parsed by sweep.main, which refuses a bad list in one line (argparse would add its usage).
     sw.add_argument("--modes", metavar="LIST", default="paper,paper+comp",
-                    help="the controller modes to sweep, comma-separated, each BALANCE[+stepping][+comp]: "
+                    help="the controller modes to sweep, comma-separated, each BALANCE[+stepping][+comp][+faults]: "
                     "BALANCE paper (the paper's base impedance) or dcm (the capture point's CoP law), "
-                    "+stepping capture-point stepping, +comp the ZMP compensator; e.g. "
+                    "+stepping capture-point stepping, +comp the ZMP compensator, +faults under --faults; e.g. "
                     "paper+comp,dcm+comp,dcm+stepping+comp (default paper,paper+comp: the paper's controller "
                     "without and with compensation, with their ratio)")
     sw.add_argument("--keep-runs", type=Path, metavar="DIR",
                     help="keep every run's plant.json, fw.json and truth.csv under "
-                    "DIR/onset_S[-VARIANT]/<on|off><+|->/N, VARIANT dcm, paper+stepping or dcm+stepping "
+                    "DIR/onset_S[-VARIANT]/<on|off><+|->/N, VARIANT dcm, paper+stepping, dcm+stepping, ...+faults "
                     "(none: the paper's balance without stepping; a shared file system with --scheduler)")
+    sw.add_argument("--faults", type=Path, metavar="FILE.toml",
+                    help="the fault plan of the +faults modes (docs/faults.md; e.g. "
+                    "scenarios/faults/noisy_delayed.toml: sensor noise and a cycle's latency)")
     sw.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                     help="run the series on this Dask scheduler's workers instead of a local pool "
                     "(docs/campaign.md, 'On a cluster')")
@@ -341,7 +344,7 @@ def cmd_run(args, argv) -> int:
     if out.exists() and not out.is_dir():
         print(f"biped-hil: --out {args.out} is a file, not a directory; name a directory", file=sys.stderr)
         return EXIT_USAGE
-    if args.transport == "socketcan" and plan is not None and vm.host_can_run(args.iface) \
+    if args.transport == "socketcan" and plan is not None and plan.on_bus and vm.host_can_run(args.iface) \
             and not vm.host_can_run(session.Request.plant_iface):
         print(f"biped-hil: --faults puts the plant on '{session.Request.plant_iface}', which is missing or not "
               f"CAN FD; fix: 'IFACE={session.Request.plant_iface} make vcan'", file=sys.stderr)

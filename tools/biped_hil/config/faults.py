@@ -20,6 +20,9 @@ same faults, frame for frame, on either.
     per_cycle = 20
     kind = "junk"                # junk: random 8 bytes under `id`; replay: the last frame of `id` again
     id = 0x000
+    [faults.sensors]             # the devices' own faults, played by the plant (its parameters)
+    noise_enc_rad = 1e-3         # any key of SENSOR_PARAMS, in the plant's units and ranges
+    sensor_delay_cycles = 1      # what SYNC(k) reports was measured k - 1
 """
 import tomllib
 from dataclasses import dataclass, field
@@ -37,6 +40,12 @@ GROUPS = {"feedback": ["LEG_FB_L", "LEG_FB_R", "FOOT_FT_L", "FOOT_FT_R", "IMU_DA
 _PROB_KEYS = ("drop", "flip", "dup", "delay", "reorder")
 _FRAME_KEYS = {"ids", *_PROB_KEYS, "delay_cycles", "from_s", "to_s"}
 _FLOOD_KEYS = {"per_cycle", "kind", "id", "from_s", "to_s"}
+# The plant's parameters of its sensors: noise, bias and latency (biped-sim
+# --list-params), a scenario's [sensors] and a fault plan's [faults.sensors].
+SENSOR_PARAMS = ["noise_seed", "noise_enc_rad", "bias_enc_rad", "noise_vel_rad_s", "noise_torque_nm",
+                 "noise_ft_force_n", "bias_ft_fz_n", "noise_ft_moment_nm", "noise_imu_pitch_rad",
+                 "bias_imu_pitch_rad", "noise_imu_rate_rad_s", "bias_imu_rate_rad_s", "noise_imu_acc_m_s2",
+                 "sensor_delay_cycles"]
 
 
 class FaultError(ValueError):
@@ -47,13 +56,24 @@ class FaultError(ValueError):
 class FaultPlan:
     seed: int = 1
     rules: list[str] = field(default_factory=list)   # the fault layer's rule texts
+    sensors: dict = field(default_factory=dict)      # plant parameter -> value: the sensors' faults
+
+    @property
+    def on_bus(self) -> bool:
+        """Faults between the node and the plant: the gateway's to play."""
+        return bool(self.rules)
 
     def args(self) -> list[str]:
-        """The options biped-inproc and biped-gateway take alike."""
-        out = ["--fault-seed", str(self.seed)]
+        """The options biped-inproc and biped-gateway take alike (none
+        without a rule: the plan is the sensors' alone)."""
+        out = ["--fault-seed", str(self.seed)] if self.on_bus else []
         for r in self.rules:
             out += ["--fault", r]
         return out
+
+    def plant_args(self) -> list[str]:
+        """The sensors' faults as the plant's parameters, over the scenario's."""
+        return [a for name, value in self.sensors.items() for a in ("--param", f"{name}={value!r}")]
 
 
 def _frame_id(where: str, value) -> int:
@@ -164,9 +184,9 @@ def from_table(path: Path, table) -> FaultPlan:
     where = f"{path}: [faults]"
     if not isinstance(table, dict):
         raise FaultError(f"{where} must be a table")
-    unknown = set(table) - {"seed", "frames", "flood"}
+    unknown = set(table) - {"seed", "frames", "flood", "sensors"}
     if unknown:
-        raise FaultError(f"{where}: unknown key '{sorted(unknown)[0]}' (keys: seed, frames, flood)")
+        raise FaultError(f"{where}: unknown key '{sorted(unknown)[0]}' (keys: seed, frames, flood, sensors)")
     plan = FaultPlan(seed=_number(where, "seed", table.get("seed", 1), 0, 2 ** 63 - 1, True))
     for kind, make in (("frames", _frame_rule), ("flood", _flood_rule)):
         items = table.get(kind, [])
@@ -175,9 +195,24 @@ def from_table(path: Path, table) -> FaultPlan:
         plan.rules += [make(f"{path}: [[faults.{kind}]] #{i + 1}", b) for i, b in enumerate(items)]
     if len(plan.rules) > MAX_RULES:
         raise FaultError(f"{where}: at most {MAX_RULES} rules")
-    if not plan.rules:
-        raise FaultError(f"{where}: no rule ([[faults.frames]] or [[faults.flood]])")
+    plan.sensors = _sensors(f"{path}: [faults.sensors]", table.get("sensors", {}))
+    if not plan.rules and not plan.sensors:
+        raise FaultError(f"{where}: no rule ([[faults.frames]], [[faults.flood]] or [faults.sensors])")
     return plan
+
+
+def _sensors(where: str, body) -> dict:
+    """[faults.sensors]: plant parameters of the sensors, each in the plant's range."""
+    from .programs import plant_params
+    if not isinstance(body, dict):
+        raise FaultError(f"{where} must be a table")
+    out = {}
+    for key, value in body.items():
+        if key not in SENSOR_PARAMS:
+            raise FaultError(f"{where}: unknown key '{key}' (keys: {', '.join(SENSOR_PARAMS)})")
+        spec = plant_params()[key]
+        out[key] = _number(where, key, value, spec["min"], spec["max"], spec["integer"])
+    return out
 
 
 def load(path: Path) -> FaultPlan:

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import foot as foot_mod
-from .faults import FaultError, FaultPlan, from_table as faults_from_table
+from .faults import SENSOR_PARAMS, FaultError, FaultPlan, from_table as faults_from_table
 from ..paths import SCENARIOS
 from .programs import node_params, plant_options, plant_params
 
@@ -27,9 +27,7 @@ PLANT_SECTIONS = {
     "initial": ["base_x0_m", "base_z0_m", "base_pitch0_rad", "q0_hip_l_rad", "q0_knee_l_rad", "q0_ankle_l_rad",
                 "q0_hip_r_rad", "q0_knee_r_rad", "q0_ankle_r_rad", "start_on_ground", "hang_base"],
     "disturbance": ["push_body"],
-    "sensors": ["noise_seed", "noise_enc_rad", "bias_enc_rad", "noise_vel_rad_s", "noise_torque_nm",
-                "noise_ft_force_n", "bias_ft_fz_n", "noise_ft_moment_nm", "noise_imu_pitch_rad",
-                "bias_imu_pitch_rad", "noise_imu_rate_rad_s", "bias_imu_rate_rad_s", "noise_imu_acc_m_s2"],
+    "sensors": SENSOR_PARAMS,
 }
 
 # Sections of the session itself: key -> (type, min, max)

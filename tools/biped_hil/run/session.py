@@ -19,6 +19,7 @@ from ..mcu import m4
 from ..progress import Progress
 from .prefetch import Prefetch
 from ..paths import BRIDGE_BIN, FW_BIN, GATEWAY_BIN, INPROC_BIN, SIM_BIN
+from ..config.faults import SENSOR_PARAMS
 from ..config.scenario import Scenario
 
 
@@ -101,7 +102,13 @@ def _plant_args(req: Request) -> list[str]:
     return ["--out", str(req.out), "--duration", repr(req.duration), "--push", repr(p["force_n"]),
             "--push-start", repr(p["start_s"]), "--push-duration", repr(p["duration_s"]),
             *(["--substeps", str(req.scenario.substeps)] if req.scenario.substeps else []),
-            *req.scenario.plant_args()]
+            *req.scenario.plant_args(), *(req.fault_plan.plant_args() if req.fault_plan else [])]
+
+
+def _sensor_faults(req: Request) -> dict:
+    """The sensors' parameters the session set, the fault plan's over the scenario's."""
+    plan = req.fault_plan.sensors if req.fault_plan else {}
+    return {**{k: v for k, v in req.scenario.params.items() if k in SENSOR_PARAMS}, **plan}
 
 
 def _controller_args(req: Request) -> list[str]:
@@ -278,7 +285,7 @@ def _start_gateway(req: Request):
     """With a fault plan: the gateway between the node's interface and the
     plant's, ready before either starts."""
     plan = req.fault_plan
-    if plan is None:
+    if plan is None or not plan.on_bus:
         return None
     _require(GATEWAY_BIN)
     gw = subprocess.Popen([str(GATEWAY_BIN), "--node-iface", req.iface, "--plant-iface", req.plant_iface,
@@ -390,7 +397,7 @@ def _key_args(req: Request) -> list[str]:
 def _lockstep_args(req: Request) -> list[str]:
     """The node's lockstep waits: its feedback (the request's, or by the fault plan), its boot."""
     fb_ms = req.fb_timeout_ms if req.fb_timeout_ms is not None else \
-        (FB_TIMEOUT_FAULTS_MS if req.fault_plan else FB_TIMEOUT_MS)
+        (FB_TIMEOUT_FAULTS_MS if req.fault_plan and req.fault_plan.on_bus else FB_TIMEOUT_MS)
     return ["--fb-timeout-ms", str(fb_ms), "--boot-timeout-s", str(BOOT_TIMEOUT_S)]
 
 
@@ -509,6 +516,8 @@ def summarize(req: Request, interrupted: bool = False, read=(None, None)) -> dic
         "controller": fw,
         # The fault layer's counts (docs/faults.md); None without a plan.
         "faults": faults,
+        # The sensors' noise, bias and latency, the scenario's and the plan's.
+        "sensors": _sensor_faults(req),
         "devices": plant["devices"],
         "max_out_of_plane_m": plant["max_out_of_plane_m"],
         # Whether the plant stayed inside its model up to the fall (docs/plant.md).

@@ -49,18 +49,18 @@ FIRST_SS_S, STEP_S, SS_S = 1.0, 0.65, 0.55
 
 
 BALANCES = ("paper", "dcm")
-MODE_GRAMMAR = ("a mode is a balance, paper or dcm, then optionally +stepping and +comp "
-                "(e.g. paper, paper+comp, dcm+comp, dcm+stepping+comp)")
+MODE_GRAMMAR = ("a mode is a balance, paper or dcm, then optionally +stepping, +comp and +faults, the "
+                "last under --faults FILE (e.g. paper, paper+comp, dcm+stepping+comp, dcm+stepping+comp+faults)")
 DEFAULT_MODES = "paper,paper+comp"
 
 
-def mode_name(balance: str, stepping: bool, comp: bool) -> str:
-    return balance + ("+stepping" if stepping else "") + ("+comp" if comp else "")
+def mode_name(balance: str, stepping: bool, comp: bool, faults: bool = False) -> str:
+    return balance + ("+stepping" if stepping else "") + ("+comp" if comp else "") + ("+faults" if faults else "")
 
 
-def variant_name(balance: str, stepping: bool) -> str:
-    """The walk a mode's runs share with its comp on/off twin: balance[+stepping]."""
-    return balance + ("+stepping" if stepping else "")
+def variant_name(balance: str, stepping: bool, faults: bool = False) -> str:
+    """The walk a mode's runs share with its comp on/off twin: balance[+stepping][+faults]."""
+    return balance + ("+stepping" if stepping else "") + ("+faults" if faults else "")
 
 
 @dataclass(frozen=True)
@@ -68,14 +68,20 @@ class Mode:
     balance: str = "paper"
     stepping: bool = False
     comp: bool = False
+    faults: bool = False      # under the sweep's fault plan (--faults)
 
     @property
     def name(self) -> str:
-        return mode_name(self.balance, self.stepping, self.comp)
+        return mode_name(self.balance, self.stepping, self.comp, self.faults)
 
     @property
-    def variant(self) -> tuple[str, bool]:
-        return self.balance, self.stepping
+    def variant(self) -> tuple[str, bool, bool]:
+        return self.balance, self.stepping, self.faults
+
+    @property
+    def clean(self) -> "Mode":
+        """The same mode without the fault plan."""
+        return Mode(self.balance, self.stepping, self.comp)
 
 
 class ModeError(ValueError):
@@ -93,7 +99,7 @@ def parse_mode(text: str) -> Mode:
     for t in tokens:
         if not t:
             raise bad("an empty token")
-        if t not in BALANCES and t not in ("stepping", "comp"):
+        if t not in BALANCES and t not in ("stepping", "comp", "faults"):
             raise bad(f"unknown token '{t}'")
         if t in seen:
             raise bad(f"'{t}' twice")
@@ -103,7 +109,7 @@ def parse_mode(text: str) -> Mode:
         raise bad("no balance")
     if len(balances) > 1:
         raise bad(f"two balances ({' and '.join(balances)})")
-    return Mode(balances[0], "stepping" in seen, "comp" in seen)
+    return Mode(balances[0], "stepping" in seen, "comp" in seen, "faults" in seen)
 
 
 def parse_modes(text: str) -> list[Mode]:
@@ -131,11 +137,12 @@ class Series:
     sign: int                 # +1 push (+x), -1 pull
     balance: str = "paper"
     stepping: bool = False
-    robot: tuple = ()         # the robot's options for the plant and the node (robot_args)
+    robot: tuple = ()         # the robot's options for the plant and the node (robot_args), and the faults'
+    faults: bool = False      # under the sweep's fault plan, whose options robot carries
 
     @property
     def mode(self) -> str:
-        return mode_name(self.balance, self.stepping, self.comp)
+        return mode_name(self.balance, self.stepping, self.comp, self.faults)
 
 
 @dataclass
@@ -156,10 +163,11 @@ class SeriesResult:
     forked: bool = False      # the runs forked from one prefix (biped-inproc --scan)
     balance: str = "paper"
     stepping: bool = False
+    faults: bool = False
 
     @property
     def mode(self) -> str:
-        return mode_name(self.balance, self.stepping, self.comp)
+        return mode_name(self.balance, self.stepping, self.comp, self.faults)
 
     def to_json(self) -> dict:
         return {**asdict(self), "mode": self.mode}
@@ -177,7 +185,7 @@ def outcome(rep: dict) -> str:
 
 def series_result(s: Series, reps: list[dict], max_force_n: int, forked: bool) -> SeriesResult:
     """The series from its runs' plant.json in force order, 1 N first."""
-    v = {"balance": s.balance, "stepping": s.stepping}
+    v = {"balance": s.balance, "stepping": s.stepping, "faults": s.faults}
     for f, rep in enumerate(reps, 1):
         o = outcome(rep)
         if o == "invalid":
@@ -287,9 +295,9 @@ def run_onset(onset_s: float, series: list[Series], max_force_n: int, push_s: fl
 NOT_SHAREABLE = 5   # biped-inproc --scan: the compensator acted before the push
 
 
-def keep_dir(onset_s: float, balance: str = "paper", stepping: bool = False) -> str:
+def keep_dir(onset_s: float, balance: str = "paper", stepping: bool = False, faults: bool = False) -> str:
     """A task's folder under --keep-runs: the paper's walk where it always was, the others beside it."""
-    v = variant_name(balance, stepping)
+    v = variant_name(balance, stepping, faults)
     return f"onset_{onset_s:.4f}" + ("" if v == "paper" else f"-{v}")
 
 
@@ -301,23 +309,26 @@ def onsets(n: int, first_s: float = PAPER_ONSET_S, cycle_s: float = GAIT_CYCLE_S
     return [round((first + k * span // n) * protocol.CYCLE_S, 6) for k in range(n)]
 
 
-def tasks(onset_list: list[float], modes: list[Mode], pulls: bool = True, robot: tuple = ()) -> list[list[Series]]:
-    """The series, one list per task: per onset, per balance/stepping in the
-    order the modes first ask for it, the comp settings those modes need."""
+def tasks(onset_list: list[float], modes: list[Mode], pulls: bool = True, robot: tuple = (),
+          fault_args: tuple = ()) -> list[list[Series]]:
+    """The series, one list per task: per onset, per balance/stepping/faults
+    in the order the modes first ask for it, the comp settings those modes
+    need. A +faults mode's runs take fault_args beside the robot's."""
     variants = list(dict.fromkeys(m.variant for m in modes))
     signs = (1, -1) if pulls else (1,)
     out = []
     for o in onset_list:
-        for b, st in variants:
-            comps = {m.comp for m in modes if m.variant == (b, st)}
-            out.append([Series(o, c, sg, b, st, robot) for c in (False, True) if c in comps for sg in signs])
+        for b, st, f in variants:
+            comps = {m.comp for m in modes if m.variant == (b, st, f)}
+            args = (*robot, *fault_args) if f else robot
+            out.append([Series(o, c, sg, b, st, args, f) for c in (False, True) if c in comps for sg in signs])
     return out
 
 
 def sweep(onset_list: list[float], max_force_n: int, push_s: float, after_s: float, jobs: int,
           pulls: bool = True, progress=sys.stderr, binary: Path | None = None,
           pool: executor.Pool | None = None, keep: Path | None = None,
-          modes: list[Mode] | None = None, robot: tuple = ()) -> list[SeriesResult]:
+          modes: list[Mode] | None = None, robot: tuple = (), fault_args: tuple = ()) -> list[SeriesResult]:
     """The series on `pool` (a Dask cluster, say), or on a local pool of
     `jobs`; one task per onset and balance/stepping. `keep`: every run's
     files under it. `modes`: default the paper's, comp off and on."""
@@ -325,14 +336,14 @@ def sweep(onset_list: list[float], max_force_n: int, push_s: float, after_s: flo
     if pool is None:
         with executor.Pool(jobs) as own:
             return sweep(onset_list, max_force_n, push_s, after_s, jobs, pulls, progress, binary, own, keep,
-                         modes, robot)
-    by_task = tasks(onset_list, modes, pulls, robot)
+                         modes, robot, fault_args)
+    by_task = tasks(onset_list, modes, pulls, robot, fault_args)
 
     def extra(ser):
         # Without an explicit binary each task finds its own where it runs (a Dask worker's build).
         if binary is None and keep is None:
             return ()
-        return (binary or INPROC_BIN, keep / keep_dir(ser[0].onset_s, ser[0].balance, ser[0].stepping)
+        return (binary or INPROC_BIN, keep / keep_dir(ser[0].onset_s, ser[0].balance, ser[0].stepping, ser[0].faults)
                 if keep else None)
     results: list[SeriesResult] = []
     t0 = time.monotonic()
@@ -489,10 +500,10 @@ def mode_table(results: list[SeriesResult]) -> list[dict]:
     return [rows[o] for o in sorted(rows)]
 
 
-def comp_pairs(modes: list[Mode]) -> list[tuple[str, bool]]:
-    """The balance/stepping variants swept both without and with compensation."""
-    return [v for v in dict.fromkeys(m.variant for m in modes)
-            if Mode(*v, comp=False) in modes and Mode(*v, comp=True) in modes]
+def comp_pairs(modes: list[Mode]) -> list[tuple[str, bool, bool]]:
+    """The balance/stepping/faults variants swept both without and with compensation."""
+    return [(b, st, f) for b, st, f in dict.fromkeys(m.variant for m in modes)
+            if Mode(b, st, False, f) in modes and Mode(b, st, True, f) in modes]
 
 
 def worth_table(rows: list[dict], modes: list[Mode]) -> list[dict]:
@@ -505,11 +516,11 @@ def worth_table(rows: list[dict], modes: list[Mode]) -> list[dict]:
     out = []
     for row in rows:
         w = {"onset_s": row["onset_s"]}
-        for b, st in pairs:
+        for b, st, f in pairs:
             for sign in (1, -1):
-                on, off = row.get(_key(sign, mode_name(b, st, True))), row.get(_key(sign, mode_name(b, st, False)))
+                on, off = row.get(_key(sign, mode_name(b, st, True, f))), row.get(_key(sign, mode_name(b, st, False, f)))
                 if on is not None and off is not None:
-                    w[_key(sign, variant_name(b, st), "ratio")] = round(on / off, 3) if off > 0 else None
+                    w[_key(sign, variant_name(b, st, f), "ratio")] = round(on / off, 3) if off > 0 else None
         out.append(w)
     return out
 
@@ -577,6 +588,30 @@ def _bound_section(doc: dict, results, onset_list, modes, foot: str, push_s: flo
     return sweep_findings.bound_markdown(doc["bound"], [m.name for m in modes])
 
 
+def _fault_plan(path: Path | None, modes: list[Mode]):
+    """The +faults modes' plan from --faults, or why not (one line)."""
+    from ..config import faults
+    faulted = [m.name for m in modes if m.faults]
+    if path is None:
+        return None, (f"--modes {faulted[0]} needs --faults FILE.toml (docs/faults.md)" if faulted else None)
+    if not faulted:
+        return None, "--faults applies to the +faults modes, and --modes has none (e.g. dcm+stepping+comp+faults)"
+    try:
+        return faults.load(path), None
+    except faults.FaultError as e:
+        return None, f"--faults: {e}"
+
+
+def _faults_section(doc: dict, results, modes: list[Mode], path: Path | None) -> str:
+    """Each +faults mode beside its clean twin (sweep_findings.against_clean), into doc["under_faults"]."""
+    pairs = [(m.name, m.clean.name) for m in modes if m.faults and m.clean in modes]
+    if path is None or not pairs:
+        return ""
+    doc["faults_plan"] = str(path)
+    doc["under_faults"] = sweep_findings.against_clean(results, pairs)
+    return "\n" + sweep_findings.clean_markdown(doc["under_faults"], pairs, str(path))
+
+
 def main(args) -> int:
     try:
         # An empty --modes is refused, not taken for the default.
@@ -584,6 +619,10 @@ def main(args) -> int:
         modes = parse_modes(DEFAULT_MODES if given is None else given)
     except ModeError as e:
         print(f"biped-hil: --modes: {e}", file=sys.stderr)
+        return 2
+    plan, why = _fault_plan(getattr(args, "faults", None), modes)
+    if why:
+        print(f"biped-hil: {why}", file=sys.stderr)
         return 2
     scheduler = getattr(args, "scheduler", None)
     # On a cluster the workers' builds count, not this machine's.
@@ -607,7 +646,8 @@ def main(args) -> int:
                   f"results in {out}", file=sys.stderr)
             keep = args.keep_runs.resolve() if getattr(args, "keep_runs", None) else None
             results = sweep(ol, args.max_force, args.push_duration, args.after, pool.jobs, not args.no_pulls,
-                            pool=pool, keep=keep, modes=modes, robot=robot)
+                            pool=pool, keep=keep, modes=modes, robot=robot,
+                            fault_args=(*plan.plant_args(), *plan.args()) if plan else ())
     except executor.SchedulerError as e:
         print(f"biped-hil: {e}", file=sys.stderr)
         return 4
@@ -631,7 +671,8 @@ def main(args) -> int:
         doc["table"], doc["comp_worth"] = rows, worth
     doc["worst"], doc["falls_by_cause"] = sweep_findings.worst(results), sweep_findings.by_cause(results)
     md += "\n" + sweep_findings.markdown(doc["worst"], doc["falls_by_cause"]) + "\n" + \
-        _bound_section(doc, results, ol, modes, foot, args.push_duration, not args.no_pulls)
+        _bound_section(doc, results, ol, modes, foot, args.push_duration, not args.no_pulls) + \
+        _faults_section(doc, results, modes, getattr(args, "faults", None))
     (out / "sweep.json").write_text(json.dumps(doc, indent=1) + "\n")
     robot_words = ("the centred foot, the node's own settings" if foot == "centred" else
                    "the paper's foot and controller setting (scenarios/paper.toml)")

@@ -114,3 +114,35 @@ def bound_markdown(rows: list[dict], modes: list[str]) -> str:
                          + " | ".join(str(r.get(f"{d}_{m}_ratio", "—")) for m in modes) + " |")
         lines.append("")
     return "\n".join(lines)
+
+
+def against_clean(results, pairs: list[tuple[str, str]]) -> list[dict]:
+    """Per onset: each faulted mode's margin over its clean twin's
+    (pairs: [(faulted, clean)] mode names), push and pull; None where the
+    clean one survived nothing."""
+    got = {(r.onset_s, r.sign, r.mode): r.max_survived_n for r in results}
+    rows = []
+    for onset in sorted({r.onset_s for r in results}):
+        row = {"onset_s": onset}
+        for faulted, clean in pairs:
+            for sign in (1, -1):
+                f, c = got.get((onset, sign, faulted)), got.get((onset, sign, clean))
+                if f is not None and c is not None:
+                    row[f"{'push' if sign > 0 else 'pull'}_{faulted}_ratio"] = round(f / c, 3) if c > 0 else None
+        rows.append(row)
+    return rows
+
+
+def clean_markdown(rows: list[dict], pairs: list[tuple[str, str]], plan: str) -> str:
+    cols = [(d, f) for f, _ in pairs for d in ("push", "pull") if any(f"{d}_{f}_ratio" in r for r in rows)]
+    lines = ["## Under the fault plan", "",
+             f"Each +faults mode ran under `{plan}`; its margin over the same mode's without it, per onset "
+             "and direction.", "",
+             "| onset (s) | " + " | ".join(f"{d}, {f} / {f.removesuffix('+faults')}" for d, f in cols) + " |",
+             "|---|" + "---|" * len(cols)]
+    for r in rows:
+        lines.append(f"| {r['onset_s']:.4f} | " + " | ".join(str(r.get(f"{d}_{f}_ratio", "—")) for d, f in cols) + " |")
+    ratios = [r[f"{d}_{f}_ratio"] for r in rows for d, f in cols if r.get(f"{d}_{f}_ratio") is not None]
+    if ratios:
+        lines += ["", f"The smallest ratio: {min(ratios)}."]
+    return "\n".join(lines) + "\n"
