@@ -338,6 +338,10 @@ M4_BOARD  := firmware/port/mps2_an386
 M4_SRC    := $(CORE_SRC) $(APP_SRC) $(wildcard $(M4_BOARD)/*.c) protocol/e2e.c protocol/cmac.c protocol/slink.c
 M4_OBJ    := $(patsubst %.c,$(M4)/obj/%.o,$(M4_SRC)) $(M4)/obj/gen/biped.o
 M4_INC    := $(INC) -I$(M4_BOARD)
+# The node's start-up code (options, parameters by name) is compiled for
+# size: it runs before the first cycle, or in the cycle of a rare PARAM_SET.
+M4_COLD   := $(M4)/obj/firmware/app/fw_options.o $(M4)/obj/firmware/app/fw_params.o
+$(M4_COLD): M4_OPT := $(subst -O2,-Os,$(M4_OPT))
 
 firmware: $(M4)/biped-fw.elf $(M4)/biped-fw.bin $(M4)/size.txt $(M4)/budget.txt
 

@@ -19,6 +19,7 @@ HIL = ROOT / ".venv" / "bin" / "biped-hil"
 # One settable row per module, each away from its default.
 ROWS = {"gait.step_len_m": 0.1, "gait_contact.on_n": 12, "estimator.vel_blend": 0.3, "zmp.total_min_n": 30,
         "stand_ctrl.kp_nm_per_rad": 250, "walk_ctrl.base_zeta": 0.9, "dcm.gain": 4, "step_adjust.deadband_m": 0.03,
+        "step_timing.w_time": 2.0,
         "zmp_comp.k_gain": 5, "fw_app.walk_settle_cycles": 250}
 DURATION = "2"
 

@@ -13,7 +13,7 @@ from biped_hil.paths import BUILD, ROOT
 # from another module's own defaults.
 DERIVED = {"walk_ctrl": {"model", "dcm", "base_stiffness", "contact_z_m", "weight_n"}, "gait": set(),
            "gait_contact": set(), "estimator": {"model"}, "zmp": set(), "stand_ctrl": {"model", "q_ref_rad"},
-           "dcm": set(), "step_adjust": set(), "zmp_comp": set(),
+           "dcm": set(), "step_adjust": {"st"}, "step_timing": set(), "zmp_comp": set(),
            # the node's modules' own parameters, and what is not a number
            "fw_app": {"dt_s", "stand", "gait", "contact", "walk", "step_adjust", "est", "zmp", "comp"}}
 # fw_config_t's member -> the module whose table holds its fields.
@@ -27,6 +27,7 @@ HEADERS = {"walk_ctrl": ("firmware/core/walk_ctrl.h", "walk_params_t"),
            "stand_ctrl": ("firmware/core/stand_ctrl.h", "stand_params_t"),
            "dcm": ("firmware/core/dcm.h", "dcm_params_t"),
            "step_adjust": ("firmware/core/step_adjust.h", "sa_params_t"),
+           "step_timing": ("firmware/core/step_timing.h", "st_params_t"),
            "zmp_comp": ("firmware/core/zmp_comp.h", "zc_params_t"),
            "fw_app": ("firmware/app/fw_app.h", "fw_config_t")}
 

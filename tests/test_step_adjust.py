@@ -86,8 +86,9 @@ def test_an_undisturbed_walk_keeps_every_nominal_foothold_exactly():
 
 def test_the_landing_offset_follows_the_float64_reference():
     """A 0.3 m/s velocity error from 1.8 s on (a push's aftermath): each
-    cycle's offset against the reference's, from the same state."""
-    s = balance.Stepper(enabled=1)
+    cycle's offset against the reference's, from the same state. The
+    reference is the place's rule: the plan's landing time (timing 0)."""
+    s = balance.Stepper(enabled=1, timing=0)
     ref = Reference(s.params)
     worst, moved = 0.0, 0.0
     for t, nom, adj, st in run(s, 0.0, SS2[1] - DT, lambda t: (0.0, 0.3) if t >= 1.8 else (0.0, 0.0)):
@@ -195,10 +196,11 @@ def test_timing_lands_sooner_where_the_capture_point_is_out_of_reach():
     """A DCM error whose capture point at the planned landing lies beyond
     the legs' reach: the swing's clock runs faster (at most time_rate_max,
     slewing), the swing reaches its foothold before the gait's single
-    support ends, and waits there at rest. Without timing it does not."""
+    support ends, and waits there at rest; chosen with the place (timing 2,
+    the default) no later. Without timing it does not."""
     p = balance.sa_defaults()
-    assert p["timing"] == 1.0          # on by default (--step-timing off turns it off)
-    for timing in (0, 1):
+    assert p["timing"] == 2.0          # --step-timing adapt by default (off: the plan's)
+    for timing in (0, 1, 2):
         s = balance.Stepper(enabled=1, timing=timing)
         rows = run(s, 0.0, SS2[1] - 2 * DT, lambda t: (0.15, 0.0) if t >= 1.85 else (0.0, 0.0))
         st = [r[3] for r in rows if SS2[0] <= r[0]]
@@ -224,3 +226,34 @@ def test_timing_lands_sooner_where_the_capture_point_is_out_of_reach():
         assert len(warped) > 20
         assert np.max(np.abs(np.gradient(xs, DT)[1:-1] - vs[1:-1])) < 0.02
         assert np.max(np.abs(np.gradient(zs, DT)[1:-1] - zvs[1:-1])) < 0.02
+
+
+@pytest.mark.parametrize("e", [0.03, 0.05, 0.08, -0.05, -0.1])
+def test_a_landing_one_step_cannot_capture_starts_the_next_step_at_once(e):
+    """A DCM error that comes in the swing's last moments (the landing keeps
+    its foothold): at the landing the module counts the steps it needs
+    (capture.h: the sole's reach, a step's reach beyond the plan's, the next
+    step on the plan's time); with n_step 2, more than one skips the double
+    support (the gait's clock, as the node runs it, jumps to the next single
+    support), with n_step 1 only a long step does."""
+    p = balance.sa_defaults()
+    ds = 0.1
+    side = "ahead" if e > 0 else "behind"
+    reach = p["step_max"] - 0.12 if e > 0 else 0.12 - p["step_min"]
+    d = balance.cap_regions(omega=p["omega"], sole=p[f"sole_{side}"], step=reach,
+                            step_time=ds + (SS2[1] - SS2[0]) - p["touchdown_lead"])
+    needed = next((n for n, dn in enumerate(d) if abs(e) <= dn), balance.CAP_STEPS_MAX + 1)
+    for n_step, skips in ((1, False), (2, needed > 1)):
+        s = balance.Stepper(enabled=1, n_step=n_step)
+        probe = balance.Stepper(enabled=0)
+        skip, first_ds = 0.0, None
+        for k in range(int(round((SS2[1] + 0.02) / DT))):
+            t = k * DT + skip          # the node's gait time: its clock plus what the stepping skipped
+            nom, _, _ = probe.step(t, 0.0, 0.0)
+            dx = e if k * DT >= SS2[1] - 0.03 else 0.0
+            nom, adj, st = s.step(t, nom["base_x"] + dx, nom["base_xd"])
+            skip = st["time_skip"]
+            if first_ds is None and nom["segment"] != balance.SEG_SS and k * DT > SS2[1] - 0.01:
+                first_ds = st
+        assert first_ds["off_l"] == 0.0 and first_ds["steps_needed"] == needed      # landed where planned
+        assert skip == (pytest.approx(ds, abs=2e-3) if skips else 0.0)            # all of it, at its start

@@ -108,7 +108,7 @@ static const fw_alias_t k_aliases[] = {
     { "--modulation", "walk_ctrl.modulation", "off|on" },
     { "--balance", "walk_ctrl.balance", "paper|dcm" },
     { "--stepping", "step_adjust.enabled", "off|on" },
-    { "--step-timing", "step_adjust.timing", "off|on" },
+    { "--step-timing", "step_adjust.timing", "off|on|adapt" },
     { "--comp-lift", "zmp_comp.lift", "paper|planned" },
     { "--steps", "gait.n_steps", NULL },
     { "--hold-at", "fw_app.hold_at_s", NULL },

@@ -5,11 +5,12 @@
 #include <string.h>
 
 enum {
-    M_GAIT, M_GAIT_CONTACT, M_ESTIMATOR, M_ZMP, M_STAND, M_WALK, M_DCM, M_STEP, M_COMP, M_NODE, M_COUNT
+    M_GAIT, M_GAIT_CONTACT, M_ESTIMATOR, M_ZMP, M_STAND, M_WALK, M_DCM, M_STEP, M_TIMING, M_COMP, M_NODE, M_COUNT
 };
 
 const char *const fw_param_modules[M_COUNT] = {
-    "gait", "gait_contact", "estimator", "zmp", "stand_ctrl", "walk_ctrl", "dcm", "step_adjust", "zmp_comp", "fw_app",
+    "gait", "gait_contact", "estimator", "zmp", "stand_ctrl", "walk_ctrl", "dcm", "step_adjust", "step_timing",
+    "zmp_comp", "fw_app",
 };
 
 /* Each table twice: its rows' numbers (12 bytes each on the MCU), and
@@ -41,7 +42,7 @@ typedef struct {
 static const char k_text[] =
     GAIT_PARAM_TABLE(TEXT, TEXT, TEXT_D, ROW_PLACED) GAIT_CONTACT_PARAM_TABLE(TEXT, TEXT) EST_PARAM_TABLE(TEXT, TEXT)
     ZMP_PARAM_TABLE(TEXT, TEXT_D) STAND_PARAM_TABLE(TEXT, TEXT) WALK_PARAM_TABLE(TEXT, TEXT) DCM_PARAM_TABLE(TEXT, TEXT)
-    SA_PARAM_TABLE(TEXT, TEXT) ZC_PARAM_TABLE(TEXT, TEXT, TEXT, TEXT, TEXT_D, TEXT_D) FW_CONFIG_TABLE(TEXT, TEXT, TEXT);
+    SA_PARAM_TABLE(TEXT, TEXT) ST_PARAM_TABLE(TEXT, TEXT) ZC_PARAM_TABLE(TEXT, TEXT, TEXT, TEXT, TEXT_D, TEXT_D) FW_CONFIG_TABLE(TEXT, TEXT, TEXT);
 
 static const row_t k_rows[] = {
 #define MOD M_GAIT
@@ -82,6 +83,11 @@ static const row_t k_rows[] = {
 #define MOD M_STEP
 #define AT step_adjust.
     SA_PARAM_TABLE(ROW_R, ROW_I)
+#undef MOD
+#undef AT
+#define MOD M_TIMING
+#define AT step_adjust.st.
+    ST_PARAM_TABLE(ROW_R, ROW_I)
 #undef MOD
 #undef AT
 #define MOD M_COMP

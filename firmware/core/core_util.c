@@ -17,3 +17,21 @@ unsigned cu_clamp_ranges(void *params, const cu_real_range_t *reals, int n_reals
     }
     return flags;
 }
+
+/* exp(x) for 0 <= x <= 10 (clamped): halve until x <= 1/2, six terms of
+ * the series, square back. Relative error below float's resolution. */
+real_t cu_exp_pos(real_t x)
+{
+    x = real_clamp(real_sanitize(x), R(0.0f), R(10.0f));
+    int halvings = 0;
+    while (x > R(0.5f) && halvings < 8) {
+        x *= R(0.5f);
+        ++halvings;
+    }
+    real_t e = R(1.0f) + x * (R(1.0f) + x * (R(0.5f) + x * (R(1.0f / 6.0f) +
+               x * (R(1.0f / 24.0f) + x * (R(1.0f / 120.0f) + x * R(1.0f / 720.0f))))));
+    for (int k = 0; k < halvings; ++k) {
+        e *= e;
+    }
+    return e;
+}

@@ -68,6 +68,9 @@ typedef struct {
 
 #define CU_COUNT(array) ((int)(sizeof(array) / sizeof((array)[0])))
 
+/* exp(x) for 0 <= x <= 10 (x clamped there): no logarithm, no library. */
+real_t cu_exp_pos(real_t x);
+
 /* Every listed field of *params held within its range (NaN read as 0);
  * returns flag when any field changed, else 0. */
 unsigned cu_clamp_ranges(void *params, const cu_real_range_t *reals, int n_reals, const cu_int_range_t *ints,

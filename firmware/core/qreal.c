@@ -2,11 +2,37 @@
 
 #ifdef REAL_Q16
 
+/* n / d and its remainder for d != 0, by shift and subtract over the
+ * quotient's bits alone: the library's 64-bit division would cost the
+ * MCU image a kilobyte of flash. */
+static uint64_t udivmod(uint64_t n, uint64_t d, uint64_t *rem)
+{
+    int shift = 0;
+    while (d <= (n >> 1)) {
+        d <<= 1;
+        ++shift;
+    }
+    uint64_t q = 0;
+    for (; shift >= 0; --shift) {
+        q <<= 1;
+        if (n >= d) {
+            n -= d;
+            q |= 1u;
+        }
+        d >>= 1;
+    }
+    *rem = n;
+    return q;
+}
+
 int64_t qr_div_round(int64_t n, int64_t d)
 {
-    const int64_t q = n / d, r = n % d;
-    const int64_t ar = r < 0 ? -r : r, ad = d < 0 ? -d : d;
-    return 2 * ar >= ad ? q + ((n < 0) != (d < 0) ? -1 : 1) : q;
+    const uint64_t an = n < 0 ? (uint64_t)0 - (uint64_t)n : (uint64_t)n;
+    const uint64_t ad = d < 0 ? (uint64_t)0 - (uint64_t)d : (uint64_t)d;
+    uint64_t r;
+    uint64_t q = udivmod(an, ad, &r);
+    q += r >= ad - r;          /* 2 r >= d without the overflow: halves away from zero */
+    return (n < 0) != (d < 0) ? -(int64_t)q : (int64_t)q;
 }
 
 qr_t qr_mul(qr_t a, qr_t b)

@@ -10,6 +10,7 @@
 void sa_params_default(sa_params_t *p)
 {
     SA_PARAM_TABLE(CU_DEFAULT_R, CU_DEFAULT_I)
+    st_params_default(&p->st);
 }
 
 #define CU_PARAMS_T sa_params_t
@@ -19,7 +20,8 @@ static const cu_int_range_t int_ranges[] = {SA_PARAM_TABLE(CU_NO_ROW, CU_RANGE_I
 
 unsigned sa_params_clamp(sa_params_t *p)
 {
-    return cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), int_ranges, CU_COUNT(int_ranges), 1u);
+    return cu_clamp_ranges(p, real_ranges, CU_COUNT(real_ranges), int_ranges, CU_COUNT(int_ranges), 1u) |
+           st_params_clamp(&p->st);
 }
 
 void sa_reset(sa_state_t *s)
@@ -36,24 +38,8 @@ void sa_reset(sa_state_t *s)
     s->step = 0;
     s->swing_leg = LEG_RIGHT;
     s->limited = 0;
-}
-
-/* exp(x) for 0 <= x <= 10 (clamped): halve until x <= 1/2, six terms of
- * the series, square back. Relative error below float's resolution. */
-static real_t exp_pos(real_t x)
-{
-    x = real_clamp(real_sanitize(x), R(0.0f), R(10.0f));
-    int halvings = 0;
-    while (x > R(0.5f) && halvings < 8) {
-        x *= R(0.5f);
-        ++halvings;
-    }
-    real_t e = R(1.0f) + x * (R(1.0f) + x * (R(0.5f) + x * (R(1.0f / 6.0f) +
-               x * (R(1.0f / 24.0f) + x * (R(1.0f / 120.0f) + x * R(1.0f / 720.0f))))));
-    for (int k = 0; k < halvings; ++k) {
-        e *= e;
-    }
-    return e;
+    s->ss_s = R(0.0f);
+    s->steps_needed = 0;
 }
 
 /* The DCM error at the landing, the support CoP held at the sole's edge
@@ -66,7 +52,7 @@ static real_t predicted_error(const sa_params_t *p, real_t e, real_t remaining_s
     if (mag <= c) {
         return e;
     }
-    const real_t grown = c + (mag - c) * exp_pos(p->omega_rad_s * remaining_s);
+    const real_t grown = c + (mag - c) * cu_exp_pos(p->omega_rad_s * remaining_s);
     return e > R(0.0f) ? grown : -grown;
 }
 
@@ -147,7 +133,7 @@ static real_t landing_time_for(const sa_params_t *p, real_t mag, real_t c, real_
     real_t lo = R(0.0f), hi = t_max;
     for (int k = 0; k < 16; ++k) {
         const real_t mid = R(0.5f) * (lo + hi);
-        if (c + (mag - c) * exp_pos(p->omega_rad_s * mid) > reach) {
+        if (c + (mag - c) * cu_exp_pos(p->omega_rad_s * mid) > reach) {
             hi = mid;
         } else {
             lo = mid;
@@ -156,30 +142,97 @@ static real_t landing_time_for(const sa_params_t *p, real_t mag, real_t c, real_
     return lo;
 }
 
-/* Timing: the rate that lands the swing when the capture point is where the
- * legs can put the foot; 1 where the planned landing's capture point is
- * within reach. */
-static void update_time_rate(const sa_params_t *p, sa_state_t *s, real_t reach_m, real_t span_m,
-                             real_t duration_s)
+/* SA_TIMING_SOONER: the rate that lands the swing when the capture point
+ * is where the legs can put the foot; 1 where the planned landing's capture
+ * point is within reach. */
+static real_t sooner_rate(const sa_params_t *p, const sa_state_t *s, real_t reach_m, real_t left_at_1)
 {
-    real_t want = R(1.0f);
     const real_t e = s->xi_err_m, mag = real_abs(e);
     const real_t c = e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m;
-    const real_t T = real_clamp(duration_s, R(0.05f), R(10.0f));
+    if (mag > c && s->remaining_s > p->freeze_s && real_abs(predicted_error(p, e, left_at_1)) > reach_m) {
+        const real_t t_land = landing_time_for(p, mag, c, reach_m, left_at_1);
+        return left_at_1 / real_clamp(t_land, left_at_1 / p->time_rate_max, R(10.0f));
+    }
+    return R(1.0f);
+}
+
+/* The swing foot on its path (move_swing's), as the landing offset it
+ * would be if it came down now: from the moved lift-off point towards the
+ * moved foothold by the path's progress q. */
+static real_t swing_foot_offset(const sa_state_t *s, const gait_ref_t *ref)
+{
+    const int swing = s->swing_leg, sup = cu_other_leg(swing);
+    const real_t a = ref->liftoff_x_m, b = ref->foothold_x_m[swing];
+    real_t q = R(1.0f);
+    if (s->warped) {
+        gait_swing_shape_t g;
+        gait_swing_shape(R(2.0f) * s->phase - R(1.0f), &g);
+        q = g.q;
+    } else if (real_abs(b - a) > R(1e-3f)) {
+        q = (ref->foot[swing].x_m - a) / (b - a);
+    }
+    const real_t start = a + s->off_m[swing] - (b + s->off_m[sup]);
+    return start * (R(1.0f) - q) + s->delta_m * q;
+}
+
+/* SA_TIMING_ADAPT: the rate that touches down when Khadiv's cost chooses
+ * (step_timing.h), the landing offset within [lo, hi]; held over the
+ * freeze, 1 while the ankle holds the error. */
+static real_t adapted_rate(const sa_params_t *p, const sa_state_t *s, const gait_ref_t *ref, real_t lo, real_t hi,
+                           real_t left_at_1)
+{
+    const real_t e = s->xi_err_m;
+    const real_t c = e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m;
+    const real_t planned = left_at_1 - p->touchdown_lead_s;    /* the touchdown at the gait's rate */
+    if (s->remaining_s <= p->freeze_s || planned <= p->freeze_s) {
+        return s->time_rate;
+    }
+    if (real_abs(e) <= c) {
+        return R(1.0f);
+    }
+    const st_input_t in = {e, c, p->omega_rad_s, step_gain(p, e), p->deadband_m, planned,
+                           planned / p->time_rate_max, planned / p->time_rate_min, swing_foot_offset(s, ref),
+                           p->rate_max_m_s, lo, hi};
+    st_out_t out;
+    st_plan(&p->st, &in, &out);
+    return planned / real_clamp(out.land_s, R(1e-3f), R(10.0f));
+}
+
+/* Timing: the swing's clock rate by the mode (SA_TIMING_*), within the
+ * swing's average speed over its span, slewed. */
+static void update_time_rate(const sa_params_t *p, sa_state_t *s, const gait_ref_t *ref, real_t lo, real_t hi,
+                             real_t span_m)
+{
+    const real_t T = real_clamp(ref->phase_duration_s, R(0.05f), R(10.0f));
     const real_t left_at_1 = (R(1.0f) - s->phase) * T;     /* the landing at the gait's rate */
     const real_t rmax = p->time_rate_max;
-    if (p->timing && mag > c && s->remaining_s > p->freeze_s &&
-        real_abs(predicted_error(p, e, left_at_1)) > reach_m) {
-        const real_t t_land = landing_time_for(p, mag, c, reach_m, left_at_1);
-        want = left_at_1 / real_clamp(t_land, left_at_1 / rmax, R(10.0f));
+    const real_t rmin = p->timing == SA_TIMING_ADAPT ? p->time_rate_min : R(1.0f);
+    real_t want = R(1.0f);
+    if (p->timing != SA_TIMING_PLAN) {
+        want = sooner_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo) / step_gain(p, s->xi_err_m), left_at_1);
+    }
+    if (p->timing == SA_TIMING_ADAPT) {
+        const real_t adapted = adapted_rate(p, s, ref, lo, hi < lo ? lo : hi, left_at_1);
+        want = (want == R(1.0f) || adapted > want) ? adapted : want;
+    }
+    if (want != R(1.0f)) {
         /* The swing's average speed over what is left of it at that rate. */
         const real_t speed_cap = p->swing_speed_max_m_s * T / real_clamp(real_abs(span_m), R(0.01f), R(10.0f));
-        want = real_clamp(want, R(1.0f), speed_cap < rmax ? (speed_cap < R(1.0f) ? R(1.0f) : speed_cap) : rmax);
+        want = real_clamp(want, rmin, speed_cap < rmax ? (speed_cap < rmin ? rmin : speed_cap) : rmax);
     }
     const real_t slew = p->time_rate_slew_per_s * p->dt_s;
-    s->time_rate = real_clamp(s->time_rate + real_clamp(want - s->time_rate, -slew, slew), R(1.0f), rmax);
+    s->time_rate = real_clamp(s->time_rate + real_clamp(want - s->time_rate, -slew, slew), rmin, rmax);
     if (s->time_rate != R(1.0f)) {
         s->warped = 1;
+    }
+}
+
+/* A swing on a slower clock than the gait's holds the gait back with it:
+ * its single support lasts until the swing lands. */
+static void hold_gait(const sa_params_t *p, sa_state_t *s)
+{
+    if (s->warped && !s->landed && s->time_rate < R(1.0f)) {
+        s->time_skip_s -= (R(1.0f) - s->time_rate) * p->dt_s;
     }
 }
 
@@ -215,10 +268,9 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
         s->target_m = reached;
     }
     follow_target(p, s);
-    /* The reach in capture-point terms: the foothold moves gain times it. */
-    update_time_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo) / step_gain(p, s->xi_err_m),
-                     span_nom + s->target_m, ref->phase_duration_s);
+    update_time_rate(p, s, ref, lo, hi, span_nom + s->target_m);
     end_swing_early(p, s, in, ref);
+    hold_gait(p, s);
 }
 
 /* A swing on its own clock: the plan's shape at the swing's phase, its
@@ -271,6 +323,57 @@ static void move_swing(const sa_params_t *p, const sa_state_t *s, gait_ref_t *re
     f->xdd_m_s2 += stretch * qdd + s->delta_acc_m_s2 * q + R(2.0f) * s->delta_rate_m_s * qd;
 }
 
+/* At a landing: the steps the DCM error the new stance foot takes over
+ * needs (capture.h), with a step's reach beyond the plan's on the error's
+ * side and the next step on the plan's time. */
+static int steps_needed(const sa_params_t *p, const sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
+{
+    const real_t w = p->omega_rad_s;
+    const real_t xi = real_sanitize(in->base_x_m) + real_sanitize(in->base_xd_m_s) / w;
+    const real_t e = xi - (ref->base.x_m + s->base_off_m + ref->base.xd_m_s / w);
+    const real_t step_nom = real_abs(ref->foothold_x_m[LEG_LEFT] - ref->foothold_x_m[LEG_RIGHT]);
+    const real_t ds_left = real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(1.0f));
+    const cap_input_t cap = {w, e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m,
+                             real_clamp(e > R(0.0f) ? p->step_max_m - step_nom : step_nom - p->step_min_m,
+                                        R(0.0f), R(2.0f)),
+                             ds_left + s->ss_s - p->touchdown_lead_s};
+    return cap_steps_needed(&cap, e);
+}
+
+/* The rest of a double support between two steps, skipped by the gait's
+ * clock: the next swing lifts at once. */
+static void skip_double_support(sa_state_t *s, const gait_ref_t *ref)
+{
+    s->time_skip_s += real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(1.0f));
+}
+
+/* A landing's double support is skipped after a long step: the rear leg
+ * near its reach cannot wait for it. Returns 1 if it was. */
+static int land(const sa_params_t *p, sa_state_t *s, const gait_ref_t *ref)
+{
+    const int long_step = real_abs(s->delta_m) > p->long_step_m;
+    fold_landing(s);
+    if (long_step && ref->segment == GAIT_SEG_DS) {
+        skip_double_support(s, ref);
+        return 1;
+    }
+    return 0;
+}
+
+/* With n_step 2, so is the rest of one whose DCM error one step on the
+ * plan's time cannot capture: at the landing, or later in it when a push
+ * comes while both feet are down. */
+static void check_double_support(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
+{
+    if (ref->segment != GAIT_SEG_DS) {
+        return;
+    }
+    s->steps_needed = steps_needed(p, s, in, ref);
+    if (p->n_step == 2 && s->steps_needed > 1) {
+        skip_double_support(s, ref);
+    }
+}
+
 void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref_t *ref)
 {
     /* The parameters within the table's ranges, once per cycle: the
@@ -281,14 +384,12 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
         return;
     }
     const int ss = ref->segment == GAIT_SEG_SS;
-    if (s->step > 0 && (!ss || ref->step != s->step)) {
-        /* After a long step the rear leg is near its reach: its lift-off
-         * cannot wait for the double support, which the gait skips. */
-        const int long_step = real_abs(s->delta_m) > c.long_step_m;
-        fold_landing(s);
-        if (long_step && ref->segment == GAIT_SEG_DS) {
-            s->time_skip_s += real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(1.0f));
-        }
+    const int skipped = s->step > 0 && (!ss || ref->step != s->step) && land(&c, s, ref);
+    if (!ss && !skipped) {
+        check_double_support(&c, s, in, ref);
+    }
+    if (ss) {
+        s->ss_s = ref->phase_duration_s;
     }
     if (ss && s->step != ref->step) {
         s->step = ref->step;

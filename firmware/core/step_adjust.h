@@ -22,7 +22,9 @@
 #define BIPED_CORE_STEP_ADJUST_H
 
 #include "core_util.h"
+#include "capture.h"
 #include "gait.h"
+#include "step_timing.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -42,6 +44,7 @@ extern "C" {
     R(step_min_m, -0.30f, "m", -1.0f, 1.0f, "a landing from the support ankle, at least: a step back")               \
     R(step_max_m, 0.32f, "m", -1.0f, 1.0f, "... at most: the rear leg's reach, its knee off its stop")               \
     R(long_step_m, 0.1f, "m", 0.0f, 1.0f, "a landing moved further skips its double support")                        \
+    I(n_step, 2, "", 1, 2, "2: a landing one plan-timed step cannot capture skips its double support (capture.h)")  \
     R(swing_speed_max_m_s, 1.5f, "m/s", 0.1f, 10.0f, "the swing foot's average speed over its swing")                \
     R(follow_rad_s, 30.0f, "rad/s", 5.0f, 100.0f, "critically damped after its target: settles in a tenth of a swing") \
     R(rate_max_m_s, 3.0f, "m/s", 0.0f, 20.0f, "... this fast at most: the swing impedance follows, the support holds") \
@@ -49,8 +52,9 @@ extern "C" {
     R(freeze_s, 0.05f, "s", 0.0f, 1.0f, "the target held over the swing's last part: the foot is touching down")     \
     R(filter_s, 0.02f, "s", 0.0f, 1.0f, "low pass of the prediction: the DCM's velocity carries the noise")          \
     R(touchdown_lead_s, 0.06f, "s", 0.0f, 0.2f, "the sole meets the pad this long before the plan's end (docs/gait.md)") \
-    I(timing, 1, "", 0, 1, "land sooner where the legs cannot reach the capture point (--step-timing)")              \
+    I(timing, 2, "", 0, 2, "1: land sooner where the legs cannot reach; 2: time and place as one (--step-timing)")   \
     R(time_rate_max, 2.5f, "", 1.0f, 4.0f, "the swing's clock at most this much faster: the impedance follows")      \
+    R(time_rate_min, 0.5f, "", 0.2f, 1.0f, "... at least this fast, timing 2: a late landing keeps its swing's height") \
     R(time_rate_slew_per_s, 10.0f, "1/s", 0.0f, 1000.0f, "that rate's change: the swing's velocity stays smooth")    \
     R(swing_height_m, 0.032f, "m", 0.0f, 0.3f, "the swing bump: the node's start_walk sets the gait plan's")         \
     R(swing_com_ratio, 2.0f / 3.0f, "", 0.0f, 1.0f, "the swing mass point, hip to ankle: start_walk sets the gait's") \
@@ -67,6 +71,7 @@ typedef struct {
     real_t step_min_m;         /* a landing foothold from the support ankle, at least ... */
     real_t step_max_m;         /* ... and at most (the legs' reach) */
     real_t long_step_m;        /* a landing moved by more than this skips its double support */
+    int n_step;                /* 2: so does one whose DCM error one step on the plan's time cannot capture */
     real_t swing_speed_max_m_s;    /* the swing foot's average speed over its swing */
     real_t follow_rad_s;       /* the landing offset follows its target as a critically damped pair */
     real_t rate_max_m_s;       /* ... at most this fast */
@@ -74,13 +79,20 @@ typedef struct {
     real_t freeze_s;           /* the target is held over the swing's last freeze_s */
     real_t filter_s;           /* low pass of the predicted error */
     real_t touchdown_lead_s;   /* a swing touches down this long before its planned end */
-    int timing;                /* 1: land sooner where the legs cannot reach the capture point */
+    int timing;                /* SA_TIMING_*: when the swing lands */
     real_t time_rate_max;      /* the swing's clock at most this much faster */
+    real_t time_rate_min;      /* ... and at least this fast (SA_TIMING_ADAPT) */
     real_t time_rate_slew_per_s;   /* how fast that rate may change */
     real_t swing_height_m;     /* the plan's swing bump (gait_plan_t.swing_height_m) */
     real_t swing_com_ratio;    /* the gait's swing mass point, hip to ankle (gait_params_t) */
     real_t dt_s;               /* control period */
+    st_params_t st;            /* the landing time's cost (SA_TIMING_ADAPT; step_timing.h) */
 } sa_params_t;
+
+/* sa_params_t.timing: the plan's landing time; sooner where the legs
+ * cannot reach the capture point by then; or the time and the place
+ * chosen as one, sooner or later (step_timing.h). */
+enum { SA_TIMING_PLAN = 0, SA_TIMING_SOONER = 1, SA_TIMING_ADAPT = 2 };
 
 typedef struct {
     real_t off_m[2];           /* each foot's offset from its nominal foothold */
@@ -100,6 +112,8 @@ typedef struct {
     int step;                  /* the single support delta belongs to (0: none yet) */
     int swing_leg;             /* its swing leg */
     int limited;               /* delta was cut this cycle (reach, speed or rate) */
+    real_t ss_s;               /* the last single support's length */
+    int steps_needed;          /* at the last landing: the steps its DCM error needs (capture.h) */
 } sa_state_t;
 
 typedef struct {

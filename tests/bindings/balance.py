@@ -10,16 +10,22 @@ from . import lib as _any_lib
 DCM_IN = ("x", "xd", "x_ref", "xd_ref", "xdd_ref", "u", "cop_lo", "cop_hi")
 DCM_OUT = ("xi", "xi_ref", "cop_ref", "cop_cmd", "xdd_cmd", "saturated")
 SA_PARAMS = ("enabled", "omega", "sole_ahead", "sole_behind", "step_gain_ahead", "step_gain_behind", "deadband",
-             "step_min", "step_max", "long_step", "swing_speed_max", "follow", "rate_max", "acc_max", "freeze",
-             "filter", "touchdown_lead", "timing", "time_rate_max", "time_rate_slew", "swing_height",
-             "swing_com_ratio", "dt")
+             "step_min", "step_max", "long_step", "n_step", "swing_speed_max", "follow", "rate_max", "acc_max", "freeze",
+             "filter", "touchdown_lead", "timing", "time_rate_max", "time_rate_min", "time_rate_slew",
+             "swing_height", "swing_com_ratio", "dt", "st_candidates", "st_w_time", "st_w_step", "st_w_offset")
 REF = ("segment", "step", "swing_leg", "phase_time", "phase_duration", "base_x", "base_xd", "foot_l_x",
        "foot_l_xd", "foot_l_xdd", "foot_r_x", "foot_r_xd", "foot_r_xdd", "foothold_l", "foothold_r", "liftoff",
        "support_x", "swing_com_x", "base_xdd", "foot_l_z", "foot_l_zd", "foot_r_z", "foot_r_zd", "foothold_z")
 SA_STATE = ("off_l", "off_r", "base_off", "delta", "delta_rate", "xi_err", "xi_err_land", "step", "swing_leg",
-            "limited", "target", "phase", "time_rate", "remaining", "warped")
+            "limited", "target", "phase", "time_rate", "remaining", "warped", "steps_needed", "time_skip")
 SWING_SHAPE = ("q", "dq", "ddq", "beta", "dbeta", "ddbeta")
 DCM_PARAMS = ("omega", "gain", "cop_rate")
+ST_PARAMS = ("candidates", "w_time", "w_step", "w_offset")
+ST_IN = ("err", "sole", "omega", "gain", "deadband", "planned", "soonest", "latest", "foot", "move",
+         "offset_lo", "offset_hi")
+ST_OUT = ("land", "offset", "uncaptured", "cost")
+CAP_IN = ("omega", "sole", "step", "step_time")
+CAP_STEPS_MAX = 4
 SEG_SS = 1
 
 
@@ -27,7 +33,9 @@ def lib():
     return check_abi(_any_lib(), "balance_shim", {"dcm_in": len(DCM_IN), "dcm_out": len(DCM_OUT),
                                                    "dcm_params": len(DCM_PARAMS), "sa_params": len(SA_PARAMS),
                                                    "sa_ref": len(REF), "sa_state": len(SA_STATE), "sa_base": 4,
-                                                   "swing_shape": len(SWING_SHAPE)})
+                                                   "swing_shape": len(SWING_SHAPE), "st_params": len(ST_PARAMS),
+                                                   "st_in": len(ST_IN), "st_out": len(ST_OUT),
+                                                   "cap_in": len(CAP_IN), "cap_regions": CAP_STEPS_MAX + 1})
 
 
 def dcm_defaults() -> dict:
@@ -90,3 +98,34 @@ class Stepper:
                            ptr(st))
         return dict(zip(REF, nom.astype(float))), dict(zip(REF, adj.astype(float))), \
             dict(zip(SA_STATE, st.astype(float)))
+
+
+def st_defaults() -> dict:
+    out = zeros(len(ST_PARAMS))
+    lib().st_shim_defaults(ptr(out))
+    return dict(zip(ST_PARAMS, out.astype(float)))
+
+
+def st_plan(params: dict | None = None, **inputs) -> dict:
+    """One call of the step-timing plan (step_timing.h); params over its defaults."""
+    p = {**st_defaults(), **(params or {})}
+    out = zeros(len(ST_OUT))
+    lib().st_shim_plan(ptr(floats([p[k] for k in ST_PARAMS])), ptr(floats([inputs[k] for k in ST_IN])), ptr(out))
+    return dict(zip(ST_OUT, out.astype(float)))
+
+
+def st_predicted_error(err: float, sole: float, omega: float, t: float) -> float:
+    f = lib().st_shim_predicted_error
+    f.restype = ctypes.c_float
+    return float(f(*(ctypes.c_float(v) for v in (err, sole, omega, t))))
+
+
+def cap_regions(**inputs) -> list[float]:
+    """d_0 .. d_CAP_STEPS_MAX of capture.h."""
+    out = zeros(CAP_STEPS_MAX + 1)
+    lib().cap_shim_regions(ptr(floats([inputs[k] for k in CAP_IN])), ptr(out))
+    return out.astype(float).tolist()
+
+
+def cap_steps_needed(offset: float, **inputs) -> int:
+    return int(lib().cap_shim_steps_needed(ptr(floats([inputs[k] for k in CAP_IN])), ctypes.c_float(offset)))

@@ -1,20 +1,26 @@
 /* Flat ctypes API of the balance modules beyond the paper (firmware/core
- * dcm.h, step_adjust.h) for balance.py beside it: arrays of float in and
- * out, so the tests need no struct layouts. */
+ * dcm.h, step_adjust.h, step_timing.h) for balance.py beside it: arrays of
+ * float in and out, so the tests need no struct layouts. */
 #include <stddef.h>
 
+#include "capture.h"
 #include "dcm.h"
 #include "gait.h"
 #include "shim_abi.h"
 #include "step_adjust.h"
+#include "step_timing.h"
 
-#define SA_NPARAM 23
+#define SA_NPARAM 29
+#define ST_NPARAM 4
+#define ST_NIN 12
+#define ST_NOUT 4
 #define SA_NREF 24
-#define SA_NSTATE 15
+#define SA_NSTATE 17
 
 static const shim_abi_t k_abi[] = {
     { "dcm_in", 8 }, { "dcm_out", 6 }, { "dcm_params", 3 }, { "sa_params", SA_NPARAM }, { "sa_ref", SA_NREF },
-    { "sa_state", SA_NSTATE }, { "sa_base", 4 }, { "swing_shape", 6 },
+    { "sa_state", SA_NSTATE }, { "sa_base", 4 }, { "swing_shape", 6 }, { "st_params", ST_NPARAM },
+    { "st_in", ST_NIN }, { "st_out", ST_NOUT }, { "cap_in", 4 }, { "cap_regions", CAP_STEPS_MAX + 1 },
 };
 SHIM_ABI(balance_shim, k_abi)
 
@@ -61,20 +67,19 @@ void sa_shim_plan_default(void *plan)
     (void)gait_plan((gait_plan_t *)plan, &gp);
 }
 
-/* enabled, omega, sole_ahead, sole_behind, step_gain_ahead, step_gain_behind, deadband, step_min,
- * step_max, long_step, swing_speed_max, follow, rate_max, acc_max, freeze, filter, touchdown_lead,
- * timing, time_rate_max, time_rate_slew, swing_height, swing_com_ratio, dt */
+/* The table's order (balance.py's SA_PARAMS), then the timing's cost:
+ * st.candidates, st.w_time, st.w_step, st.w_offset. */
 void sa_shim_defaults(float out[SA_NPARAM])
 {
     sa_params_t p;
     sa_params_default(&p);
     const float v[SA_NPARAM] = { (float)p.enabled, p.omega_rad_s, p.sole_ahead_m, p.sole_behind_m,
                                  p.step_gain_ahead, p.step_gain_behind, p.deadband_m, p.step_min_m, p.step_max_m,
-                                 p.long_step_m, p.swing_speed_max_m_s,
+                                 p.long_step_m, (float)p.n_step, p.swing_speed_max_m_s,
                                  p.follow_rad_s, p.rate_max_m_s, p.acc_max_m_s2, p.freeze_s, p.filter_s,
-                                 p.touchdown_lead_s, (float)p.timing, p.time_rate_max, p.time_rate_slew_per_s,
-                                 p.swing_height_m,
-                                 p.swing_com_ratio, p.dt_s };
+                                 p.touchdown_lead_s, (float)p.timing, p.time_rate_max, p.time_rate_min,
+                                 p.time_rate_slew_per_s, p.swing_height_m, p.swing_com_ratio, p.dt_s,
+                                 (float)p.st.candidates, p.st.w_time, p.st.w_step, p.st.w_offset };
     for (int i = 0; i < SA_NPARAM; ++i) {
         out[i] = v[i];
     }
@@ -97,14 +102,15 @@ static void ref_out(const gait_ref_t *r, float out[SA_NREF])
 }
 
 /* st: off l, off r, base_off, delta, delta_rate, xi_err, xi_err_land, step, swing_leg, limited, target,
- * phase, time_rate, remaining, warped */
+ * phase, time_rate, remaining, warped, steps_needed, time_skip */
 /* base: x, xd, the left and right touchdown detectors (0/1) */
 void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, float t_s, const float base[4],
                   float nominal[SA_NREF], float adjusted[SA_NREF], float st[SA_NSTATE])
 {
     const sa_params_t p = { (int)prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
-                            prm[8], prm[9], prm[10], prm[11], prm[12], prm[13], prm[14], prm[15],
-                            prm[16], (int)prm[17], prm[18], prm[19], prm[20], prm[21], prm[22] };
+                            prm[8], prm[9], (int)prm[10], prm[11], prm[12], prm[13], prm[14], prm[15],
+                            prm[16], prm[17], (int)prm[18], prm[19], prm[20], prm[21], prm[22], prm[23],
+                            prm[24], { (int)prm[25], prm[26], prm[27], prm[28] } };
     sa_state_t *s = (sa_state_t *)state;
     gait_ref_t ref;
     gait_eval((const gait_plan_t *)plan, t_s, &ref);
@@ -115,8 +121,8 @@ void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, flo
     const float v[SA_NSTATE] = { s->off_m[0], s->off_m[1], s->base_off_m, s->delta_m, s->delta_rate_m_s,
                           s->xi_err_m, s->xi_err_land_m, (float)s->step, (float)s->swing_leg,
                           (float)s->limited, s->target_m, s->phase, s->time_rate, s->remaining_s,
-                          (float)s->warped };
-    for (int i = 0; i < 15; ++i) {
+                          (float)s->warped, (float)s->steps_needed, s->time_skip_s };
+    for (int i = 0; i < SA_NSTATE; ++i) {
         st[i] = v[i];
     }
 }
@@ -132,4 +138,47 @@ void sa_shim_swing_shape(float c, float out[6])
     out[3] = g.beta;
     out[4] = g.dbeta;
     out[5] = g.ddbeta;
+}
+
+void st_shim_defaults(float out[ST_NPARAM])
+{
+    st_params_t p;
+    st_params_default(&p);
+    out[0] = (float)p.candidates;
+    out[1] = p.w_time;
+    out[2] = p.w_step;
+    out[3] = p.w_offset;
+}
+
+/* prm: candidates, w_time, w_step, w_offset
+ * in: err, sole, omega, gain, deadband, planned, soonest, latest, foot, move, offset_lo, offset_hi
+ * out: land, offset, uncaptured, cost */
+void st_shim_plan(const float prm[ST_NPARAM], const float in[ST_NIN], float out[ST_NOUT])
+{
+    const st_params_t p = { (int)prm[0], prm[1], prm[2], prm[3] };
+    const st_input_t i = { in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7], in[8], in[9], in[10], in[11] };
+    st_out_t o;
+    st_plan(&p, &i, &o);
+    out[0] = o.land_s;
+    out[1] = o.offset_m;
+    out[2] = o.uncaptured_m;
+    out[3] = o.cost;
+}
+
+float st_shim_predicted_error(float err, float sole, float omega, float t)
+{
+    return st_predicted_error(err, sole, omega, t);
+}
+
+/* in: omega, sole, step, step_time; out: d_0 .. d_CAP_STEPS_MAX */
+void cap_shim_regions(const float in[4], float out[CAP_STEPS_MAX + 1])
+{
+    const cap_input_t c = { in[0], in[1], in[2], in[3] };
+    cap_regions(&c, out);
+}
+
+int cap_shim_steps_needed(const float in[4], float offset)
+{
+    const cap_input_t c = { in[0], in[1], in[2], in[3] };
+    return cap_steps_needed(&c, offset);
 }

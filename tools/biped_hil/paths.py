@@ -14,6 +14,8 @@ VENV_BIN = ROOT / ".venv" / "bin"
 FW_BIN = BUILD / "biped-fw"
 SIM_BIN = BUILD / "biped-sim"
 M4_ELF = BUILD / "m4" / "biped-fw.elf"     # make firmware: the node for QEMU's mps2-an386
+Q16_BUILD = BUILD / "q16"                  # make q16: the Q16.16 build beside the float one
+Q16_M4_ELF = Q16_BUILD / "m4" / "biped-fw.elf"
 BRIDGE_BIN = BUILD / "can-uart-bridge"     # its UART link onto vcan0
 GATEWAY_BIN = BUILD / "biped-gateway"      # the fault layer between vcan0 (node) and vcan1 (plant)
 # Read where the module is imported, so a Dask worker finds its own build

@@ -111,6 +111,12 @@ static void tables_of_the_control(void)
         SA_PARAM_TABLE(ROW_R, ROW_I)
     }
     {
+        st_params_t p;
+        st_params_default(&p);
+        header("step_timing", "st_params_t", "firmware/core/step_timing.h");
+        ST_PARAM_TABLE(ROW_R, ROW_I)
+    }
+    {
         zc_params_t p;
         robot_model_t m;
         robot_model_default(&m);

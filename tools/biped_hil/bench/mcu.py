@@ -8,16 +8,20 @@ controller would not spend). Under -icount shift=0 an instruction is one
 virtual nanosecond and a tick 40, so the counts are Thumb-2 instructions
 of the node's own code, to the tick. A replay whose ARM node did not send
 the host node's bytes in every cycle stops the section: a count is never
-of a run that went elsewhere.
+of a run that went elsewhere. The Q16.16 build is counted beside the
+float one: its own host build records, its own ELF replays.
 """
 from __future__ import annotations
 
+import json
+import subprocess
 from pathlib import Path
 
 from ..judge import gait_metrics
 from ..mcu import m4
 from ..bus import protocol
 from ..config import scenario
+from ..paths import Q16_BUILD, Q16_M4_ELF
 from ..run import session
 from .ctrl import FW_STATE_WALK, touchdown_cycles
 
@@ -29,7 +33,8 @@ PERIOD_S = protocol.CYCLE_S
 GOAL_MEDIAN = 20_000         # instructions per cycle
 GOAL_WORST = 30_000
 CASES = (("paper (the walk)", "walk"), ("paper + comp, +20 N", "push20"),
-         ("dcm + stepping + comp, +20 N", "push20_step"))
+         ("dcm + stepping + comp, +20 N", "push20_step"),
+         ("dcm + stepping + comp, +36 N late in single support", "push36_step"))
 
 
 def _share(n: int) -> float:
@@ -40,12 +45,23 @@ def _median(values: list[int]) -> int | None:
     return sorted(values)[len(values) // 2] if values else None
 
 
-def _measure(out: Path, name: str, duration_s: float) -> dict:
+def _record_q16(req: session.Request) -> dict:
+    """The session by the Q16.16 host build (its plant.json's fall flag)."""
+    req.out.mkdir(parents=True, exist_ok=True)
+    cmd = [str(Q16_BUILD / "biped-inproc"), "--out", str(req.out), "--quiet", "--bus-log", str(req.out / "bus.log"),
+           *session.inproc_args(req)]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"bench: {' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()}")
+    return json.loads((req.out / "plant.json").read_text())
+
+
+def _measure(out: Path, name: str, duration_s: float, q16: bool = False) -> dict:
     sc = scenario.load(name)
-    rec = out / name
-    s = session.run(session.Request(scenario=sc, out=rec, transport="inprocess", duration_s=duration_s,
-                                    quiet=True))
-    r = m4.replay(rec / "bus.log", [*sc.controller_args(), "--profile"])
+    rec = out / (name + ("-q16" if q16 else ""))
+    req = session.Request(scenario=sc, out=rec, transport="inprocess", duration_s=duration_s, quiet=True)
+    s = _record_q16(req) if q16 else session.run(req)
+    r = m4.replay(rec / "bus.log", [*sc.controller_args(), "--profile"], elf=Q16_M4_ELF if q16 else None)
     if r.identical != r.cycles:
         # A count of a run that went elsewhere than the host node's is no count.
         raise RuntimeError(f"bench: the {name} replay left the host node's bytes: {r.detail}")
@@ -75,6 +91,7 @@ def mcu_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], dict]:
     except m4.NotInstalled as e:
         return head + [f"{e}; section skipped.", ""], {}
     figs = {label: _measure(out, name, duration_s) for label, name in CASES}
+    q16 = {label: _measure(out, name, duration_s, q16=True) for label, name in CASES} if Q16_M4_ELF.exists() else {}
     walk = figs[CASES[0][0]]
     md = head + [
         f"Thumb-2 instructions of one control cycle inside `fw_app` (begin, every received frame, end), "
@@ -107,5 +124,21 @@ def mcu_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], dict]:
     for label, f in figs.items():
         md.append(f"| {label} | {f['identical']}/{f['cycles']} | {f['median']:,} | {f['p99']:,} | "
                   f"{f['worst']:,} | {f['touchdown_worst'] or 0:,} | {f['replay_wall_s']:.0f} |")
-    md.append("")
-    return md, figs
+    md += ["", *_q16_table(figs, q16)]
+    return md, {**figs, **{f"{label} (q16)": f for label, f in q16.items()}}
+
+
+def _q16_table(figs: dict, q16: dict) -> list[str]:
+    """Each mode's cost in the float ELF and the Q16.16 one, side by side."""
+    if not q16:
+        return [f"{Q16_M4_ELF} is not built ('make q16'): no Q16.16 column.", ""]
+    md = ["The Q16.16 ELF (`make q16`: the compensator and the touchdown law in fixed point) beside the float "
+          "one, each replaying its own host build's record; within budget: median and worst both at most the goal.",
+          "", "| scenario | float median | float worst | Q16 median | Q16 worst | Q16 / float (median) | within budget |",
+          "|---|---|---|---|---|---|---|"]
+    for label, f in figs.items():
+        q = q16[label]
+        ok = all(x["median"] <= GOAL_MEDIAN and x["worst"] <= GOAL_WORST for x in (f, q))
+        md.append(f"| {label} | {f['median']:,} | {f['worst']:,} | {q['median']:,} | {q['worst']:,} | "
+                  f"{q['median'] / f['median']:.3f} | {'yes' if ok else 'no'} |")
+    return md + [""]

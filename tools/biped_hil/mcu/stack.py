@@ -31,9 +31,9 @@ _M4_PORT = re.compile(r"^firmware/port/mps2_an386/main_m4\.c:port_")
 INDIRECT = {"fw_app_rx": re.compile(r"^firmware/app/fw_rx\.c:rx_"), "fw_loop_run": _M4_PORT,
             "fw_options_parse": _M4_PORT}
 INDIRECT_FILES = {"firmware/app/fw_loop.c:": _M4_PORT, "firmware/app/fw_options.c:": _M4_PORT}
-# The C library's functions on the path (newlib's mem*, sqrtf; libgcc's
-# 64-bit division in Q16.16) have no compiler figure: each is allowed this,
-# the deepest of them (__udivmoddi4, sqrtf's wrapper) by their disassembly.
+# The C library's functions on the path (newlib's mem*, sqrtf, fabsf) have
+# no compiler figure: each is allowed this, the deepest of them (sqrtf's
+# wrapper) by their disassembly.
 LIBRARY_LEAF = 64
 ROOT = "Reset_Handler"
 HANDLER = re.compile(r"_Handler$")

@@ -1,6 +1,6 @@
 """The stepping bound: the largest push (or pull) at the base, at a given
 onset, that a linear inverted pendulum could recover from in one step,
-within the node's own stepping limits (docs/balance.md, "The stepping
+within the node's own stepping limits (docs/recovery.md, "The stepping
 bound"). The sweep puts it beside each measured margin.
 
 The pendulum: the whole robot's mass M (the plant's links) at the height

@@ -101,7 +101,7 @@ def against_bound(results, bounds: dict) -> list[dict]:
 def bound_markdown(rows: list[dict], modes: list[str]) -> str:
     lines = ["## Against the stepping bound", "",
              "The largest force a linear inverted pendulum recovers in one step within the node's stepping "
-             "limits (swing speed, reach, the sole's centre-of-pressure reach; docs/balance.md, \"The "
+             "limits (swing speed, reach, the sole's centre-of-pressure reach; docs/recovery.md, \"The "
              "stepping bound\"): with the landing time free, and with the plan's landing time (placement "
              "alone); then each mode's margin over the bound.", ""]
     for d in ("push", "pull"):
