@@ -318,7 +318,7 @@ fuzz: fuzz-build
 	$(PY) -m biped_hil.report.fuzz_report $(FUZZ)/jobs/fuzz-*.log $(FUZZ)/fuzz-parse.log $(FUZZ)/report.md
 
 # MuJoCo is the benchmark's reference only: installed here, not by setup.
-bench: all
+bench: all firmware q16
 	$(PY) -m pip install -q --disable-pip-version-check -r tools/requirements-bench.txt
 	$(HIL) bench --out $(BUILD)/bench
 

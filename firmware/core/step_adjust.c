@@ -156,23 +156,11 @@ static real_t sooner_rate(const sa_params_t *p, const sa_state_t *s, real_t reac
     return R(1.0f);
 }
 
-/* The swing foot on its path (move_swing's), as the landing offset it
- * would be if it came down now: from the moved lift-off point towards the
- * moved foothold by the path's progress q. */
-static real_t swing_foot_offset(const sa_state_t *s, const gait_ref_t *ref)
+/* The swing's lift-off point as the landing offset it would be. */
+static real_t liftoff_offset(const sa_state_t *s, const gait_ref_t *ref)
 {
     const int swing = s->swing_leg, sup = cu_other_leg(swing);
-    const real_t a = ref->liftoff_x_m, b = ref->foothold_x_m[swing];
-    real_t q = R(1.0f);
-    if (s->warped) {
-        gait_swing_shape_t g;
-        gait_swing_shape(R(2.0f) * s->phase - R(1.0f), &g);
-        q = g.q;
-    } else if (real_abs(b - a) > R(1e-3f)) {
-        q = (ref->foot[swing].x_m - a) / (b - a);
-    }
-    const real_t start = a + s->off_m[swing] - (b + s->off_m[sup]);
-    return start * (R(1.0f) - q) + s->delta_m * q;
+    return ref->liftoff_x_m + s->off_m[swing] - (ref->foothold_x_m[swing] + s->off_m[sup]);
 }
 
 /* SA_TIMING_ADAPT: the rate that touches down when Khadiv's cost chooses
@@ -191,8 +179,9 @@ static real_t adapted_rate(const sa_params_t *p, const sa_state_t *s, const gait
         return R(1.0f);
     }
     const st_input_t in = {e, c, p->omega_rad_s, step_gain(p, e), p->deadband_m, planned,
-                           planned / p->time_rate_max, planned / p->time_rate_min, swing_foot_offset(s, ref),
-                           p->rate_max_m_s, lo, hi};
+                           planned / p->time_rate_max, planned / p->time_rate_min, liftoff_offset(s, ref),
+                           p->swing_speed_max_m_s * real_clamp(ref->phase_duration_s, R(0.05f), R(10.0f)) / planned,
+                           lo, hi};
     st_out_t out;
     st_plan(&p->st, &in, &out);
     return planned / real_clamp(out.land_s, R(1e-3f), R(10.0f));

@@ -5,8 +5,9 @@
  * Until the swing lands, T from now, the stance CoP sits at its edge c, so
  * the DCM error grows to e(T) = c + (|e| - c) exp(w T) (|e| > c), and
  * capturing it takes a landing offset of gain e(T) beyond the deadband.
- * The swing foot moves at most move_m_s T from where it is (in landing
- * offset terms, foot_m), within the legs' reach, and T lies in [soonest_s, latest_s] (step_adjust's
+ * The landing offsets reachable by then lie within foot_m +- move_m_s T
+ * (step_adjust: from the lift-off point at the swing's average speed over
+ * its re-timed whole), within the legs' reach, and T lies in [soonest_s, latest_s] (step_adjust's
  * clock rates). For each T the offset minimises Khadiv's cost
  *     J = w_offset r^2 + w_step d^2 + w_time (T - T_nom)^2
  * (d the offset, r what it leaves uncaptured) in closed form; the speed
@@ -48,8 +49,8 @@ typedef struct {
     real_t deadband_m;            /* none below it, all from twice it */
     real_t planned_s;             /* T_nom: the plan's landing, from now */
     real_t soonest_s, latest_s;   /* the landings the swing's clock allows, from now */
-    real_t foot_m;                /* the swing foot now, as the landing offset it would be */
-    real_t move_m_s;              /* ... and how fast it can move */
+    real_t foot_m;                /* where the reachable landing offsets centre */
+    real_t move_m_s;              /* ... and how fast they widen with T */
     real_t offset_lo_m, offset_hi_m;  /* its range: the legs' reach */
 } st_input_t;
 
