@@ -2,16 +2,31 @@
 
 #ifdef REAL_Q16
 
-/* n / d and its remainder for d != 0, by shift and subtract over the
- * quotient's bits alone: the library's 64-bit division would cost the
- * MCU image a kilobyte of flash. */
+/* n / d and its remainder for d != 0: in one hardware division where
+ * both fit 32 bits, else by shift and subtract over the quotient's bits
+ * alone (the library's 64-bit division would cost the MCU a kilobyte). */
 static uint64_t udivmod(uint64_t n, uint64_t d, uint64_t *rem)
 {
-    int shift = 0;
-    while (d <= (n >> 1)) {
-        d <<= 1;
-        ++shift;
+    if ((n >> 32) == 0 && (d >> 32) == 0) {
+        const uint32_t q32 = (uint32_t)n / (uint32_t)d;
+        *rem = (uint32_t)n - q32 * (uint32_t)d;
+        return q32;
     }
+    if ((d >> 16) == 0 && (n >> 48) == 0) {
+        /* Two hardware divisions in base 2^16: the first's remainder is
+         * below d < 2^16, so the second's dividend fits 32 bits. */
+        const uint32_t dd = (uint32_t)d, hi = (uint32_t)(n >> 16);
+        const uint32_t q1 = hi / dd, lo = ((hi - q1 * dd) << 16) | (uint32_t)(n & 0xFFFFu);
+        const uint32_t q0 = lo / dd;
+        *rem = lo - q0 * dd;
+        return ((uint64_t)q1 << 16) | q0;
+    }
+    if (n < d) {
+        *rem = n;
+        return 0;
+    }
+    int shift = __builtin_clzll(d) - __builtin_clzll(n);
+    d <<= shift;
     uint64_t q = 0;
     for (; shift >= 0; --shift) {
         q <<= 1;
