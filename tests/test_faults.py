@@ -206,7 +206,7 @@ def test_the_fault_file_becomes_rules(tmp_path):
     ("[faults.sensors]\nnoise_enc_rad = -1\n", "'noise_enc_rad' needs a number 0..1"),
     ("sensors = 3\n", "[faults.sensors] must be a table"),
 ])
-def test_a_bad_fault_file_names_its_key(tmp_path, body, words):
+def test_a_bad_fault_file_names_its_key(tmp_path, built, body, words):
     f = tmp_path / "bad.toml"
     f.write_text("format = 1\n[faults]\n" + body)
     with pytest.raises(faults.FaultError) as e:

@@ -171,3 +171,31 @@ def test_the_paper_cases_in_q16_end_as_in_float_with_zmp_peaks_within_1mm(q16, t
     assert q["steps_after_push"] == f["steps_after_push"]
     for key in ("zmp_max_m", "zmp_min_m", "zmp_true_max_m", "zmp_true_min_m"):
         assert abs(q[key] - f[key]) <= 0.001, (key, f[key], q[key])
+
+
+def _div_round(n: int, d: int) -> int:
+    """n / d rounded to nearest, halves away from zero, in exact integers."""
+    mag = (2 * abs(n) + abs(d)) // (2 * abs(d))
+    return mag if (n < 0) == (d < 0) else -mag
+
+
+def test_the_q16_division_rounds_as_its_contract_says(built):
+    """qr_div_round (qreal.h) against exact integer arithmetic, over each of
+    its paths: both operands within 32 bits, a divisor below 2^16, and the
+    shift and subtract for the rest; ties, signs, a dividend below the
+    divisor and the callers' extremes (a Q16.16 times 2^16, times 2^31)."""
+    import ctypes
+    import random
+    from bindings import lib
+    f = lib(q16=True).qr_div_round
+    f.restype, f.argtypes = ctypes.c_int64, [ctypes.c_int64, ctypes.c_int64]
+    rng = random.Random(7)
+    cases = [(5, 2), (-5, 2), (5, -2), (-5, -2), (7, 2), (3, 7), (0, 9), (1, 2 ** 31 - 1),
+             ((2 ** 31 - 1) << 31, 1), (-(2 ** 31) << 31, 3), ((2 ** 31 - 1) << 16, -(2 ** 31)), (2 ** 40, 65535),
+             (2 ** 48 - 1, 65535), (2 ** 48, 65535), (2 ** 32, 2 ** 32 - 1)]
+    for _ in range(20000):
+        n = rng.randrange(-2 ** 31, 2 ** 31) << rng.choice((0, 16, 31))
+        d = rng.choice((rng.randrange(1, 2 ** 16), rng.randrange(1, 2 ** 31))) * rng.choice((1, -1))
+        cases.append((n, d))
+    for n, d in cases:
+        assert f(n, d) == _div_round(n, d), (n, d)

@@ -53,7 +53,7 @@ def test_no_delay_no_noise_is_the_default_walk_to_the_byte(tmp_path, built):
     assert (a / "bus.log").read_bytes() == (b / "bus.log").read_bytes()
 
 
-def test_a_sensor_plan_is_plant_parameters_and_no_bus_rule(tmp_path):
+def test_a_sensor_plan_is_plant_parameters_and_no_bus_rule(tmp_path, built):
     f = tmp_path / "s.toml"
     f.write_text("format = 1\n[faults.sensors]\nnoise_enc_rad = 1e-3\nsensor_delay_cycles = 1\n")
     plan = faults.load(f)

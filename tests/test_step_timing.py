@@ -16,11 +16,11 @@ BASE = dict(err=0.0, sole=0.045, omega=W, gain=1.0, deadband=0.02, planned=0.24,
 
 
 def reference(p: dict, i: dict) -> list[tuple[float, float, float, float]]:
-    """Every candidate's (cost, T, offset, uncaptured), in float64."""
+    """Every candidate's (cost, T, offset, uncaptured), in float64: the
+    plan's own landing first, then the grid."""
     n = int(p["candidates"])
     out = []
-    for k in range(n):
-        t = i["soonest"] + (i["latest"] - i["soonest"]) * k / (n - 1)
+    for t in [i["planned"], *(i["soonest"] + (i["latest"] - i["soonest"]) * k / (n - 1) for k in range(n))]:
         mag = abs(i["err"])
         e = i["err"] if mag <= i["sole"] else math.copysign(i["sole"] + (mag - i["sole"]) * math.exp(W * t), i["err"])
         db = i["deadband"]
@@ -55,9 +55,8 @@ def test_the_plan_is_the_float64_grids_best(inputs):
 
 def test_an_error_inside_the_deadband_keeps_the_plans_time_and_foothold():
     got = balance.st_plan(**dict(BASE, err=0.015))
-    grid = [BASE["soonest"] + (BASE["latest"] - BASE["soonest"]) * k / 11 for k in range(12)]
-    assert got["land"] == pytest.approx(min(grid, key=lambda t: abs(t - BASE["planned"])), abs=1e-6)
-    assert got["offset"] == 0.0 and got["uncaptured"] == 0.0
+    assert got["land"] == pytest.approx(BASE["planned"], abs=1e-7)
+    assert got["offset"] == 0.0 and got["uncaptured"] == 0.0 and got["cost"] == 0.0
 
 
 def test_a_growing_error_beyond_the_reach_lands_sooner():
@@ -87,4 +86,4 @@ def test_bad_input_gives_a_finite_plan_within_the_reach():
         assert all(math.isfinite(v) for v in got.values()), key
         assert BASE["offset_lo"] - 1e-6 <= got["offset"] <= BASE["offset_hi"] + 1e-6 or key.startswith("offset")
     got = balance.st_plan(**dict(BASE, soonest=0.3, latest=0.1))       # the latest before the soonest
-    assert got["land"] == pytest.approx(0.3, abs=1e-6)
+    assert got["land"] == pytest.approx(BASE["planned"], abs=1e-6) and got["cost"] == 0.0

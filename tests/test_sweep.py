@@ -325,11 +325,15 @@ def test_a_faults_mode_and_its_plan_come_together(tmp_path, args, words, capsys)
 
 
 def test_a_sweep_under_the_plan_reports_it_beside_the_clean_mode(built, tmp_path):
-    out = tmp_path / "s"
+    out, kept = tmp_path / "s", tmp_path / "runs"
     assert cli.main(["sweep", "--out", str(out), "--onset", "1.8", "--max-force", "3", "--after", "1",
-                     "--modes", "dcm+stepping+comp,dcm+stepping+comp+faults", "--faults", str(NOISY)]) == 0
+                     "--modes", "dcm+stepping+comp,dcm+stepping+comp+faults", "--faults", str(NOISY),
+                     "--keep-runs", str(kept)]) == 0
     doc = json.loads((out / "sweep.json").read_text())
     assert doc["faults_plan"] == str(NOISY)
     row, = doc["under_faults"]
     assert row["push_dcm+stepping+comp+faults_ratio"] == 1.0 and row["pull_dcm+stepping+comp+faults_ratio"] == 1.0
     assert "## Under the fault plan" in (out / "sweep.md").read_text()
+    # The +faults runs ran under the plan: the same push, other truth (the noise, the latency).
+    clean, noisy = (kept / sweep.keep_dir(1.8, "dcm", True, f) / "on+" / "1" / "truth.csv" for f in (False, True))
+    assert clean.read_bytes() != noisy.read_bytes()

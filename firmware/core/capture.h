@@ -2,9 +2,11 @@
  * (docs/recovery.md, "Capturability"), after Koolen et al. (2012), for
  * capture-point stepping (step_adjust.h).
  *
- * The DCM's offset r from the stance ankle grows, over a step of time T
- * with the CoP held at the sole's edge c, to c + (r - c) exp(w T); a step
- * of at most l then takes l off it. So r is capturable in N steps when
+ * The DCM's offset r (step_adjust: its error from the reference's, the
+ * plan's own offset from the stance ankle) grows, over the time T to the
+ * next landing with the CoP held at the sole's edge c, to c + (r - c)
+ * exp(w T); a step of at most l then takes l off it, and each further
+ * step takes T again. So r is capturable in N steps when
  *     r <= d_N,  d_0 = c,  d_N = c + (d_{N-1} + l - c) exp(-w T),
  * d_N growing with N to c + l / (exp(w T) - 1). cap_steps_needed names
  * the least such N for an offset, the side's c and l given.
@@ -28,7 +30,7 @@ typedef struct {
     real_t omega_rad_s;   /* w */
     real_t sole_m;        /* c: the CoP's reach from the ankle on the offset's side, >= 0 */
     real_t step_m;        /* l: a step's reach beyond the nominal one, >= 0 */
-    real_t step_time_s;   /* T: a step's time, lift-off to lift-off */
+    real_t step_time_s;   /* T: the time to the next landing, then each step's */
 } cap_input_t;
 
 /* d_0 .. d_CAP_STEPS_MAX, each >= the one before. */

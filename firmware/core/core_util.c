@@ -18,11 +18,12 @@ unsigned cu_clamp_ranges(void *params, const cu_real_range_t *reals, int n_reals
     return flags;
 }
 
-/* exp(x) for 0 <= x <= 10 (clamped): halve until x <= 1/2, six terms of
- * the series, square back. Relative error below float's resolution. */
+/* exp(x): halve until x <= 1/2, the series to its x^6 term, square back;
+ * the squarings multiply the series' truncation, a small error against
+ * the pendulum's own. */
 real_t cu_exp_pos(real_t x)
 {
-    x = real_clamp(real_sanitize(x), R(0.0f), R(10.0f));
+    x = real_clamp(real_sanitize(x), R(0.0f), R(CU_EXP_ARG_MAX));
     int halvings = 0;
     while (x > R(0.5f) && halvings < 8) {
         x *= R(0.5f);

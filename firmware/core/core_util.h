@@ -68,7 +68,10 @@ typedef struct {
 
 #define CU_COUNT(array) ((int)(sizeof(array) / sizeof((array)[0])))
 
-/* exp(x) for 0 <= x <= 10 (x clamped there): no logarithm, no library. */
+/* exp(x) for 0 <= x <= CU_EXP_ARG_MAX (x clamped there): no logarithm, no
+ * library; CU_EXP_MAX is its ceiling, exp(CU_EXP_ARG_MAX). */
+#define CU_EXP_ARG_MAX 10.0f
+#define CU_EXP_MAX R(22026.465f)
 real_t cu_exp_pos(real_t x);
 
 /* Every listed field of *params held within its range (NaN read as 0);

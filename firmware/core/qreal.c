@@ -2,9 +2,9 @@
 
 #ifdef REAL_Q16
 
-/* n / d and its remainder for d != 0: in one hardware division where
- * both fit 32 bits, else by shift and subtract over the quotient's bits
- * alone (the library's 64-bit division would cost the MCU a kilobyte). */
+/* n / d and its remainder for d != 0, without the library's 64-bit
+ * division, which the MCU image has no flash for: hardware divisions where
+ * the operands allow, else shift and subtract over the quotient's bits. */
 static uint64_t udivmod(uint64_t n, uint64_t d, uint64_t *rem)
 {
     if ((n >> 32) == 0 && (d >> 32) == 0) {

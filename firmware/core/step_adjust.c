@@ -2,10 +2,6 @@
 
 #include "core_util.h"
 
-#ifndef DS_SKIP_FRACTION
-#define DS_SKIP_FRACTION R(1.0f)
-#endif
-#define DS_SKIP_STEP_M R(0.15f)
 
 void sa_params_default(sa_params_t *p)
 {
@@ -40,6 +36,12 @@ void sa_reset(sa_state_t *s)
     s->limited = 0;
     s->ss_s = R(0.0f);
     s->steps_needed = 0;
+}
+
+/* The single support's planned length, as every stage takes it. */
+static real_t swing_time_s(const gait_ref_t *ref)
+{
+    return real_clamp(ref->phase_duration_s, R(0.05f), R(10.0f));
 }
 
 /* The DCM error at the landing, the support CoP held at the sole's edge
@@ -91,7 +93,7 @@ static void follow_target(const sa_params_t *p, sa_state_t *s)
  * then its own at rate r; the time left to the landing at that rate. */
 static void advance_swing_clock(const sa_params_t *p, sa_state_t *s, const gait_ref_t *ref)
 {
-    const real_t T = real_clamp(ref->phase_duration_s, R(0.05f), R(10.0f));
+    const real_t T = swing_time_s(ref);
     if (!s->warped) {
         s->phase = real_clamp(ref->phase_time_s / T, R(0.0f), R(1.0f));
         s->remaining_s = real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(10.0f));
@@ -172,7 +174,7 @@ static real_t adapted_rate(const sa_params_t *p, const sa_state_t *s, const gait
     const real_t e = s->xi_err_m;
     const real_t c = e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m;
     const real_t planned = left_at_1 - p->touchdown_lead_s;    /* the touchdown at the gait's rate */
-    if (s->remaining_s <= p->freeze_s || planned <= p->freeze_s) {
+    if (s->remaining_s <= p->freeze_s || planned <= real_clamp(p->freeze_s, R(1e-3f), R(1.0f))) {
         return s->time_rate;
     }
     if (real_abs(e) <= c) {
@@ -180,8 +182,7 @@ static real_t adapted_rate(const sa_params_t *p, const sa_state_t *s, const gait
     }
     const st_input_t in = {e, c, p->omega_rad_s, step_gain(p, e), p->deadband_m, planned,
                            planned / p->time_rate_max, planned / p->time_rate_min, liftoff_offset(s, ref),
-                           p->swing_speed_max_m_s * real_clamp(ref->phase_duration_s, R(0.05f), R(10.0f)) / planned,
-                           lo, hi};
+                           p->swing_speed_max_m_s * swing_time_s(ref) / planned, lo, hi};
     st_out_t out;
     st_plan(&p->st, &in, &out);
     return planned / real_clamp(out.land_s, R(1e-3f), R(10.0f));
@@ -189,10 +190,11 @@ static real_t adapted_rate(const sa_params_t *p, const sa_state_t *s, const gait
 
 /* Timing: the swing's clock rate by the mode (SA_TIMING_*), within the
  * swing's average speed over its span, slewed. */
-static void update_time_rate(const sa_params_t *p, sa_state_t *s, const gait_ref_t *ref, real_t lo, real_t hi,
+static void update_time_rate(const sa_params_t *p, sa_state_t *s, const gait_ref_t *ref, const real_t range[4],
                              real_t span_m)
 {
-    const real_t T = real_clamp(ref->phase_duration_s, R(0.05f), R(10.0f));
+    const real_t lo = range[0], hi = range[1];      /* the reach within the swing's speed at its rate */
+    const real_t T = swing_time_s(ref);
     const real_t left_at_1 = (R(1.0f) - s->phase) * T;     /* the landing at the gait's rate */
     const real_t rmax = p->time_rate_max;
     const real_t rmin = p->timing == SA_TIMING_ADAPT ? p->time_rate_min : R(1.0f);
@@ -201,7 +203,8 @@ static void update_time_rate(const sa_params_t *p, sa_state_t *s, const gait_ref
         want = sooner_rate(p, s, real_abs(s->xi_err_m > R(0.0f) ? hi : lo) / step_gain(p, s->xi_err_m), left_at_1);
     }
     if (p->timing == SA_TIMING_ADAPT) {
-        const real_t adapted = adapted_rate(p, s, ref, lo, hi < lo ? lo : hi, left_at_1);
+        /* The legs' reach alone: the cost holds the speed itself, over any landing time. */
+        const real_t adapted = adapted_rate(p, s, ref, range[2], range[3] < range[2] ? range[2] : range[3], left_at_1);
         want = (want == R(1.0f) || adapted > want) ? adapted : want;
     }
     if (want != R(1.0f)) {
@@ -245,19 +248,22 @@ static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *
 
     /* Reach: the step from the support foothold. */
     const real_t step_nom = ref->foothold_x_m[swing] - ref->foothold_x_m[sup];
-    real_t lo = p->step_min_m - step_nom, hi = p->step_max_m - step_nom;
-    /* Speed: the whole swing's span at most swing_speed_max over the swing. */
+    const real_t reach_lo = p->step_min_m - step_nom, reach_hi = p->step_max_m - step_nom;
+    /* Speed: the whole swing's span at most swing_speed_max over the swing,
+     * which a slower clock makes longer. */
     const real_t span_nom = ref->foothold_x_m[swing] - ref->liftoff_x_m + s->off_m[sup] - s->off_m[swing];
-    const real_t span_max = p->swing_speed_max_m_s * ref->phase_duration_s;
-    lo = real_clamp(lo, -span_max - span_nom, R(10.0f));
-    hi = real_clamp(hi, R(-10.0f), span_max - span_nom);
+    const real_t slower = s->time_rate < R(1.0f) ? R(1.0f) / real_clamp(s->time_rate, R(0.2f), R(1.0f)) : R(1.0f);
+    const real_t span_max = p->swing_speed_max_m_s * ref->phase_duration_s * slower;
+    const real_t lo = real_clamp(reach_lo, -span_max - span_nom, R(10.0f));
+    const real_t hi = real_clamp(reach_hi, R(-10.0f), span_max - span_nom);
     const real_t reached = real_clamp(target, lo, hi < lo ? lo : hi);
     s->limited = reached != target;
     if (remaining > p->freeze_s) {
         s->target_m = reached;
     }
     follow_target(p, s);
-    update_time_rate(p, s, ref, lo, hi, span_nom + s->target_m);
+    const real_t range[4] = {lo, hi, reach_lo, reach_hi};
+    update_time_rate(p, s, ref, range, span_nom + s->target_m);
     end_swing_early(p, s, in, ref);
     hold_gait(p, s);
 }
@@ -269,7 +275,7 @@ static void retime_swing(const sa_params_t *p, const sa_state_t *s, real_t a_new
 {
     gait_swing_shape_t g;
     gait_swing_shape(R(2.0f) * s->phase - R(1.0f), &g);
-    const real_t T = real_clamp(ref->phase_duration_s, R(0.05f), R(10.0f));
+    const real_t T = swing_time_s(ref);
     const real_t cd = s->phase < R(1.0f) ? R(2.0f) * s->time_rate / T : R(0.0f);   /* dc/dt */
     const real_t span = b_new - a_new;
     f->x_m = a_new + span * g.q;

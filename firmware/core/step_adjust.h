@@ -1,22 +1,22 @@
-/* Capture-point stepping, beyond the paper (docs/balance.md): the swing
- * foot's landing point, and its landing time, re-planned on line from the
- * measured divergent component of motion (DCM).
+/* Capture-point stepping, beyond the paper (docs/balance.md): the landing
+ * place and time re-planned on line from the measured DCM.
  *
  * The gait plan stays the nominal one (gait.h); sa_step rewrites each
  * cycle's reference: every foot carries its offset from its nominal
- * foothold, the base's reference follows the support foot's, and in single
- * support the landing moves by delta, towards the capture point predicted
- * at the touchdown with the support CoP held at the sole's edge. Below a
- * deadband delta is exactly 0, so an undisturbed walk keeps its footholds.
+ * foothold, the base's follows the support foot's, and in single support
+ * the landing moves by delta towards the capture point predicted at the
+ * touchdown, the support CoP at the sole's edge (0 below a deadband).
  * Where the legs cannot reach that point in time, the swing runs on a
- * faster clock (the landing time). A swing that has landed ends its single
- * support: the gait's clock skips the rest (time_skip_s, which the node
- * adds to the gait time).
+ * faster clock (the landing time); with timing 2 the time is chosen with
+ * the place (step_timing.h), and a slower clock holds the gait back. A
+ * swing that has landed ends its single support: the gait's clock skips
+ * the rest (time_skip_s, which the node adds to the gait time), and so
+ * does a double support whose DCM error one plan-timed step cannot
+ * capture (n_step 2, capture.h).
  *
  * Parameters: SA_PARAM_TABLE below, their one home. Pure: parameters,
- * state and the nominal reference in; the rewritten reference and the
- * state out. exp by a series, no logarithm, no division by a
- * state-dependent quantity without a floor.
+ * state and the nominal reference in, the rewritten reference and state
+ * out; exp by a series, no division by a state without a floor.
  */
 #ifndef BIPED_CORE_STEP_ADJUST_H
 #define BIPED_CORE_STEP_ADJUST_H
@@ -108,12 +108,12 @@ typedef struct {
     real_t remaining_s;        /* time to its landing at that rate */
     int warped;                /* the swing left the gait's clock this step */
     int landed;                /* it ended early: the gait skips to its double support */
-    real_t time_skip_s;        /* gait time skipped so far: the node's gait clock runs this far ahead */
+    real_t time_skip_s;        /* gait time skipped so far (held back: negative): added to the node's gait clock */
     int step;                  /* the single support delta belongs to (0: none yet) */
     int swing_leg;             /* its swing leg */
     int limited;               /* delta was cut this cycle (reach, speed or rate) */
     real_t ss_s;               /* the last single support's length */
-    int steps_needed;          /* at the last landing: the steps its DCM error needs (capture.h) */
+    int steps_needed;          /* in the last double support: the steps its DCM error needs (capture.h) */
 } sa_state_t;
 
 typedef struct {

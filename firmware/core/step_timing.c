@@ -81,20 +81,24 @@ void st_plan(const st_params_t *p, const st_input_t *in, st_out_t *out)
     const st_input_t s = sanitized(in);
     const int n = c.candidates;
     const real_t h = (s.latest_s - s.soonest_s) / (real_t)(n - 1);
-    /* exp(w T) along the grid: its first value, then one factor a step. */
+    /* The plan's own landing first, so that it stands on a tie; then
+     * exp(w T) along the grid: its first value, then one factor a step,
+     * held at cu_exp_pos's ceiling. */
+    out->land_s = s.planned_s;
+    out->cost = candidate_cost(&c, &s, s.planned_s, cu_exp_pos(s.omega_rad_s * s.planned_s), &out->offset_m,
+                               &out->uncaptured_m);
     real_t growth = cu_exp_pos(s.omega_rad_s * s.soonest_s);
     const real_t factor = cu_exp_pos(s.omega_rad_s * h);
-    out->cost = R(-1.0f);
     for (int k = 0; k < n; ++k) {
         const real_t t = s.soonest_s + h * (real_t)k;
         real_t d, r;
         const real_t j = candidate_cost(&c, &s, t, growth, &d, &r);
-        if (out->cost < R(0.0f) || j < out->cost) {
+        if (j < out->cost) {
             out->cost = j;
             out->land_s = t;
             out->offset_m = d;
             out->uncaptured_m = r;
         }
-        growth *= factor;
+        growth = growth * factor > CU_EXP_MAX ? CU_EXP_MAX : growth * factor;
     }
 }

@@ -12,10 +12,10 @@
  *     J = w_offset r^2 + w_step d^2 + w_time (T - T_nom)^2
  * (d the offset, r what it leaves uncaptured) in closed form; the speed
  * limit makes the reachable set non-convex in exp(w T), so st_plan
- * enumerates T on an even grid and keeps the least J.
+ * tries the plan's own T_nom, then an even grid, and keeps the least J.
  *
  * Parameters: ST_PARAM_TABLE below, their one home, held by step_adjust
- * (sa_params_t.st). Pure: two exps per call, the grid's others by products.
+ * (sa_params_t.st). Pure: three exps per call, the grid's others by products.
  */
 #ifndef BIPED_CORE_STEP_TIMING_H
 #define BIPED_CORE_STEP_TIMING_H

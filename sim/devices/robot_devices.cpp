@@ -156,13 +156,13 @@ RobotDevices::Measurement RobotDevices::measure() {
     // Truth through each sensor's noise model, in a fixed order so a seed
     // always draws the same numbers for the same channels.
     Measurement m;
-    m.q = plant_.joint_q_rad();
-    m.qd = plant_.joint_qd_rad_s();
-    m.tau = plant_.joint_tau_nm();
-    for (size_t j = 0; j < m.q.size(); ++j) {
-        m.q[j] = noise_.encoder(m.q[j]);
-        m.qd[j] = noise_.velocity(m.qd[j]);
-        m.tau[j] = noise_.torque(m.tau[j]);
+    m.q_rad = plant_.joint_q_rad();
+    m.qd_rad_s = plant_.joint_qd_rad_s();
+    m.tau_nm = plant_.joint_tau_nm();
+    for (size_t j = 0; j < m.q_rad.size(); ++j) {
+        m.q_rad[j] = noise_.encoder(m.q_rad[j]);
+        m.qd_rad_s[j] = noise_.velocity(m.qd_rad_s[j]);
+        m.tau_nm[j] = noise_.torque(m.tau_nm[j]);
     }
     for (int side = 0; side < 2; ++side) {
         plant::FootWrench w = plant_.sensed_wrench(side);
@@ -183,7 +183,8 @@ const RobotDevices::Measurement& RobotDevices::delayed(const Measurement& now) {
     // The sensors' latency: what they report under SYNC(k) was measured
     // delay cycles earlier; before that many cycles exist, the first one.
     history_.push_back(now);
-    while (history_.size() > static_cast<size_t>(plant_.config().sensor_delay_cycles) + 1) history_.pop_front();
+    const size_t kept = static_cast<size_t>(std::max(0, plant_.config().sensor_delay_cycles)) + 1;
+    while (history_.size() > kept) history_.pop_front();
     return history_.front();
 }
 
@@ -197,9 +198,9 @@ void RobotDevices::encode_feedback(uint32_t cycle) {
 }
 
 void RobotDevices::encode_legs(uint8_t counter, const Measurement& meas) {
-    const auto& q = meas.q;
-    const auto& qd = meas.qd;
-    const auto& tau = meas.tau;
+    const auto& q = meas.q_rad;
+    const auto& qd = meas.qd_rad_s;
+    const auto& tau = meas.tau_nm;
     // The left and right frames differ only in names: one macro stamps both.
 #define ENCODE_JOINT(side, SIDE, kind, KIND, joint, JOINT, value) \
     m.kind##_##joint##_##side =                                   \

@@ -67,7 +67,7 @@ private:
     void apply_drive(Drive& d, bool first_cycle);
     // One cycle's readings of every sensor, noise included.
     struct Measurement {
-        std::array<double, plant::kNumJoints> q{}, qd{}, tau{};
+        std::array<double, plant::kNumJoints> q_rad{}, qd_rad_s{}, tau_nm{};
         std::array<plant::FootWrench, 2> wrench{};
         plant::ImuSample imu{};
     };

@@ -1,7 +1,8 @@
 """Faults on the live bus: the node on vcan0, the plant on vcan1, the C
 gateway between them (tools/hil/can_gateway.c). Its faults are the
 in-process runner's, frame for frame, so the two sessions agree to the
-byte, and the reactions are those the in-process tests establish."""
+byte, and the reactions are those the in-process tests establish. A plan
+of the sensors' faults alone needs no gateway: the plant plays them."""
 import pytest
 
 from biped_hil.config import faults, scenario

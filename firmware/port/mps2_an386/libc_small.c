@@ -1,7 +1,6 @@
-/* The C library's string compares, small: newlib's strcmp is unrolled for
- * speed and costs the MCU image most of a kilobyte of flash, while the
- * node compares only option and parameter names, and only at start. The
- * linker takes these before the library's. */
+/* The C library's string compares, small: newlib's are unrolled for a
+ * speed the node never needs (it compares names at start only), in flash
+ * it cannot spare. The linker takes these before the library's. */
 #include <stddef.h>
 #include <string.h>
 

@@ -49,7 +49,8 @@ def _record_q16(req: session.Request) -> dict:
     """The session by the Q16.16 host build (its plant.json's fall flag)."""
     req.out.mkdir(parents=True, exist_ok=True)
     cmd = [str(Q16_BUILD / "biped-inproc"), "--out", str(req.out), "--quiet", "--bus-log", str(req.out / "bus.log"),
-           *session.inproc_args(req)]
+           *session.inproc_args(req), *([] if req.scenario.autostart else ["--no-autostart"]),
+           *(req.fault_plan.args() if req.fault_plan else [])]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError(f"bench: {' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()}")
@@ -91,7 +92,8 @@ def mcu_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], dict]:
     except m4.NotInstalled as e:
         return head + [f"{e}; section skipped.", ""], {}
     figs = {label: _measure(out, name, duration_s) for label, name in CASES}
-    q16 = {label: _measure(out, name, duration_s, q16=True) for label, name in CASES} if Q16_M4_ELF.exists() else {}
+    q16_built = Q16_M4_ELF.exists() and (Q16_BUILD / "biped-inproc").exists()
+    q16 = {label: _measure(out, name, duration_s, q16=True) for label, name in CASES} if q16_built else {}
     walk = figs[CASES[0][0]]
     md = head + [
         f"Thumb-2 instructions of one control cycle inside `fw_app` (begin, every received frame, end), "
@@ -131,7 +133,7 @@ def mcu_section(out: Path, duration_s: float = 10.0) -> tuple[list[str], dict]:
 def _q16_table(figs: dict, q16: dict) -> list[str]:
     """Each mode's cost in the float ELF and the Q16.16 one, side by side."""
     if not q16:
-        return [f"{Q16_M4_ELF} is not built ('make q16'): no Q16.16 column.", ""]
+        return [f"{Q16_M4_ELF} or {Q16_BUILD / 'biped-inproc'} is not built ('make q16'): no Q16.16 column.", ""]
     md = ["The Q16.16 ELF (`make q16`: the compensator and the touchdown law in fixed point) beside the float "
           "one, each replaying its own host build's record; within budget: median and worst both at most the goal.",
           "", "| scenario | float median | float worst | Q16 median | Q16 worst | Q16 / float (median) | within budget |",

@@ -591,6 +591,7 @@ def _bound_section(doc: dict, results, onset_list, modes, foot: str, push_s: flo
 def _fault_plan(path: Path | None, modes: list[Mode]):
     """The +faults modes' plan from --faults, or why not (one line)."""
     from ..config import faults
+    from ..config.programs import ProgramError
     faulted = [m.name for m in modes if m.faults]
     if path is None:
         return None, (f"--modes {faulted[0]} needs --faults FILE.toml (docs/faults.md)" if faulted else None)
@@ -600,14 +601,18 @@ def _fault_plan(path: Path | None, modes: list[Mode]):
         return faults.load(path), None
     except faults.FaultError as e:
         return None, f"--faults: {e}"
+    except ProgramError as e:            # [faults.sensors] checks its keys against the plant's table
+        return None, f"--faults: {e}"
 
 
 def _faults_section(doc: dict, results, modes: list[Mode], path: Path | None) -> str:
     """Each +faults mode beside its clean twin (sweep_findings.against_clean), into doc["under_faults"]."""
-    pairs = [(m.name, m.clean.name) for m in modes if m.faults and m.clean in modes]
-    if path is None or not pairs:
+    if path is None:
         return ""
     doc["faults_plan"] = str(path)
+    pairs = [(m.name, m.clean.name) for m in modes if m.faults and m.clean in modes]
+    if not pairs:
+        return f"\nThe +faults modes ran under `{path}`; none has its clean twin in --modes to compare with.\n"
     doc["under_faults"] = sweep_findings.against_clean(results, pairs)
     return "\n" + sweep_findings.clean_markdown(doc["under_faults"], pairs, str(path))
 
