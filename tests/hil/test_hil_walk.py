@@ -61,11 +61,13 @@ def test_push20_with_stepping_over_socketcan_matches_inprocess(stepped):
     s = assert_same_as_inprocess(stepped)
     assert s["balance"] == "dcm" and s["stepping"] is True
     assert not s["fell"], s["fall_reason"]
-    # The pushed swing landed ahead of its nominal 0.24 m travel: the step moved.
+    # The pushed swing landed more than 0.1 m ahead of its nominal foothold,
+    # one 0.12 m step ahead of the stance foot as the push began: the step
+    # moved. (The stance foot may lift at once after it, so it is read then.)
     import numpy as np
     truth = np.genfromtxt(stepped["socketcan"][0] / "truth.csv", delimiter=",", names=True)
-    k = int(round(2.3 / 0.001))
-    assert truth["foot_l_x"][k] - truth["foot_r_x"][k] > 0.12 + 0.1
+    landed, onset = int(round(2.3 / 0.001)), int(round(1.8 / 0.001))
+    assert truth["foot_l_x"][landed] - (truth["foot_r_x"][onset] + 0.12) > 0.1
 
 
 @pytest.fixture(scope="module")
