@@ -38,6 +38,15 @@ void sa_reset(sa_state_t *s)
     s->steps_needed = 0;
 }
 
+/* The DCM error against the reference's, the base's offset included: what
+ * the landing and the double support's check both read. */
+static real_t dcm_error(const sa_params_t *p, const sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
+{
+    const real_t w = p->omega_rad_s;
+    const real_t xi = real_sanitize(in->base_x_m) + real_sanitize(in->base_xd_m_s) / w;
+    return xi - (ref->base.x_m + s->base_off_m + ref->base.xd_m_s / w);
+}
+
 /* The single support's planned length, as every stage takes it. */
 static real_t swing_time_s(const gait_ref_t *ref)
 {
@@ -233,12 +242,9 @@ static void hold_gait(const sa_params_t *p, sa_state_t *s)
 static void update_delta(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
 {
     const int swing = s->swing_leg, sup = cu_other_leg(swing);
-    const real_t w = p->omega_rad_s;
     advance_swing_clock(p, s, ref);
     const real_t remaining = s->remaining_s;
-    const real_t xi = real_sanitize(in->base_x_m) + real_sanitize(in->base_xd_m_s) / w;
-    const real_t xi_ref = ref->base.x_m + s->base_off_m + ref->base.xd_m_s / w;
-    s->xi_err_m = real_clamp(xi - xi_ref, R(-10.0f), R(10.0f));
+    s->xi_err_m = real_clamp(dcm_error(p, s, in, ref), R(-10.0f), R(10.0f));
     const real_t a = real_clamp(p->dt_s / real_clamp(p->filter_s + p->dt_s, R(1e-4f), R(1.0f)), R(0.0f), R(1.0f));
     const real_t horizon = real_clamp(remaining - p->touchdown_lead_s, R(0.0f), R(10.0f));
     s->xi_err_land_m += a * (predicted_error(p, s->xi_err_m, horizon) - s->xi_err_land_m);
@@ -323,12 +329,10 @@ static void move_swing(const sa_params_t *p, const sa_state_t *s, gait_ref_t *re
  * side and the next step on the plan's time. */
 static int steps_needed(const sa_params_t *p, const sa_state_t *s, const sa_input_t *in, const gait_ref_t *ref)
 {
-    const real_t w = p->omega_rad_s;
-    const real_t xi = real_sanitize(in->base_x_m) + real_sanitize(in->base_xd_m_s) / w;
-    const real_t e = xi - (ref->base.x_m + s->base_off_m + ref->base.xd_m_s / w);
+    const real_t e = dcm_error(p, s, in, ref);
     const real_t step_nom = real_abs(ref->foothold_x_m[LEG_LEFT] - ref->foothold_x_m[LEG_RIGHT]);
     const real_t ds_left = real_clamp(ref->phase_duration_s - ref->phase_time_s, R(0.0f), R(1.0f));
-    const cap_input_t cap = {w, e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m,
+    const cap_input_t cap = {p->omega_rad_s, e > R(0.0f) ? p->sole_ahead_m : p->sole_behind_m,
                              real_clamp(e > R(0.0f) ? p->step_max_m - step_nom : step_nom - p->step_min_m,
                                         R(0.0f), R(2.0f)),
                              ds_left + s->ss_s - p->touchdown_lead_s};

@@ -599,9 +599,7 @@ def _fault_plan(path: Path | None, modes: list[Mode]):
         return None, "--faults applies to the +faults modes, and --modes has none (e.g. dcm+stepping+comp+faults)"
     try:
         return faults.load(path), None
-    except faults.FaultError as e:
-        return None, f"--faults: {e}"
-    except ProgramError as e:            # [faults.sensors] checks its keys against the plant's table
+    except (faults.FaultError, ProgramError) as e:     # [faults.sensors] asks the plant for its table
         return None, f"--faults: {e}"
 
 
