@@ -48,9 +48,7 @@ def _median(values: list[int]) -> int | None:
 def _record_q16(req: session.Request) -> dict:
     """The session by the Q16.16 host build (its plant.json's fall flag)."""
     req.out.mkdir(parents=True, exist_ok=True)
-    cmd = [str(Q16_BUILD / "biped-inproc"), "--out", str(req.out), "--quiet", "--bus-log", str(req.out / "bus.log"),
-           *session.inproc_args(req), *([] if req.scenario.autostart else ["--no-autostart"]),
-           *(req.fault_plan.args() if req.fault_plan else [])]
+    cmd = [*session.inprocess_cmd(req, Q16_BUILD / "biped-inproc"), "--quiet"]
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         raise RuntimeError(f"bench: {' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()}")

@@ -212,13 +212,6 @@ def _progress(prefix: str, duration: float, stream, quiet: bool) -> str:
     return last
 
 
-def _run_with_progress(cmd: list[str], label: str, req: Request) -> subprocess.Popen:
-    """Runs the binary that paces the session, its progress on stderr."""
-    if not req.scenario.autostart:
-        cmd = [*cmd, "--no-autostart"]
-    return _pace(cmd, label, req)
-
-
 def _pace(cmd: list[str], label: str, req: Request) -> subprocess.Popen:
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     try:
@@ -233,11 +226,17 @@ def _pace(cmd: list[str], label: str, req: Request) -> subprocess.Popen:
     return proc
 
 
+def inprocess_cmd(req: Request, binary: Path = INPROC_BIN) -> list[str]:
+    """The in-process session's whole command, for this build or another's
+    (the Q16.16 one, say): plant, controller, record, faults, autostart."""
+    plan = req.fault_plan
+    return [str(binary), *_plant_args(req), *_controller_args(req), "--bus-log", str(req.out / "bus.log"),
+            *(plan.args() if plan else []), *_autostart_args(req)]
+
+
 def run_inprocess(req: Request) -> None:
     _require(INPROC_BIN)
-    plan = req.fault_plan
-    _run_with_progress([str(INPROC_BIN), *_plant_args(req), *_controller_args(req),
-                        "--bus-log", str(req.out / "bus.log"), *(plan.args() if plan else [])], "inprocess", req)
+    _pace(inprocess_cmd(req), "inprocess", req)
 
 
 def _start_candump(req: Request):
