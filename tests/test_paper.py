@@ -39,6 +39,7 @@ def test_paper_writes_the_figures_and_the_report(made):
         assert c.title in report
         assert s["foot"]["name"] == "paper"
     assert "the paper foot" in report and "## The figures' claims" in report and "## The bound" in report
+    assert "## The walking height" in report
     # The claims table is the judge's, one row per claim.
     judged = json.loads((out / "judged.json").read_text())
     assert set(judged) == set(summaries)
@@ -91,6 +92,22 @@ def test_fig7_8_plus_20n_without_compensation_reaches_the_toe_and_tips_the_foot(
 def test_fig9_plus_20n_with_compensation_walks_on(made):
     on = _judged(made[1])["push20_on"]
     assert not on.fell and on.model_valid and on.steps_after_push >= paper_verdict.STEPS_ON
+
+
+def test_a_lift_is_worth_more_the_more_bent_the_knees_walk_and_the_walk_pays_for_it(made):
+    """The walking height study (docs/compensator.md, "What takes the lift
+    back"): on the family of pushes the lift lowers the peak more at the
+    lowest height than at the gait's own, and there the +20 N foot keeps off
+    its toe point with compensation (Fig. 9) and +15 N is back inside sooner;
+    but the lowest walk falls to a light push somewhere in its cycle, which
+    the gait's own height does not."""
+    rows = json.loads((made[1] / "heights.json").read_text())
+    low, own = rows[0], rows[-1]
+    assert low["height_m"] < own["height_m"]
+    assert low["family_gain_m"] - own["family_gain_m"] >= 0.0005
+    assert low["fig9_toe_gap_m"][1] >= paper_verdict.INSIDE_TOE_M > own["fig9_toe_gap_m"][1]
+    assert low["fig5_longer_s"] < 0 < own["fig5_longer_s"]
+    assert low["falls"][2] > 0 and own["falls"][2:] == [0, 0]
 
 
 def test_draw_only_redraws_from_the_sessions_and_refuses_an_empty_folder(made, tmp_path, capsys):

@@ -282,6 +282,21 @@ def test_modes_table_marks_invalid_runs_and_says_what_the_compensator_is_worth()
     assert "| onset (s) | push, dcm | pull, dcm |\n|---|---|---|\n| 1.8000 | 1.5 | 10.0 |\n" in md
 
 
+def test_the_paper_robot_of_a_study_is_the_scenarios_whole_setting(built, tmp_path, monkeypatch):
+    """A paper scenario's gait and its rows set by name reach every study
+    run (sweep and tradeoff take robot_args), after the keys they override."""
+    from biped_hil.config import scenario
+    text = (scenario.SCENARIOS / "paper.toml").read_text()
+    text += "\n[gait]\nbase_height_m = 0.55\n\n[controller.set]\nzmp_comp.dz_max_m = 0.04\n"
+    (tmp_path / "paper.toml").write_text(text)
+    real_load = scenario.load
+    monkeypatch.setattr(scenario, "load", lambda name: real_load(str(tmp_path / "paper.toml")))
+    args = list(sweep.robot_args("paper"))
+    assert args[args.index("--base-height") + 1] == "0.55"
+    assert args[-2:] == ["--set", "zmp_comp.dz_max_m=0.04"]
+    assert args.index("--comp-lift") < args.index("--set")
+
+
 def test_the_paper_foot_sweep_runs_the_papers_robot(built, tmp_path):
     """--foot paper: every run gets the paper's sole (plant and node) and its
     base impedance and compensator setting; the report says which foot."""

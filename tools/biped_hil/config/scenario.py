@@ -204,15 +204,28 @@ class Scenario:
             out += ["--steps", str(self.steps)]
         if self.hold_at_s is not None:
             out += ["--hold-at", repr(self.hold_at_s)]
+        out += self.gait_args() + self.tuning_args()
+        if compensation is not None:
+            out += ["--comp", "on" if compensation else "off"]
+        return out + self.set_args()   # last: a row set by name wins over a key
+
+    def gait_args(self) -> list[str]:
+        """The gait's options ([gait]) the scenario gives."""
+        out = []
         for key, option in GAIT_OPTIONS.items():
             if getattr(self, key) is not None:
                 out += [option, repr(getattr(self, key))]
-        out += self.tuning_args()
-        if compensation is not None:
-            out += ["--comp", "on" if compensation else "off"]
-        for name, value in self.sets.items():   # last: a row set by name wins over a key
-            out += ["--set", f"{name}={value!r}"]
         return out
+
+    def set_args(self) -> list[str]:
+        """The node's rows the scenario sets by name ([controller.set], --set)."""
+        return [arg for name, value in self.sets.items() for arg in ("--set", f"{name}={value!r}")]
+
+    def robot_args(self) -> list[str]:
+        """Everything of this scenario's robot and its controller setting a
+        study that runs its own sessions adds (sweep --foot paper): its gait,
+        foot, base impedance and compensator, and its rows set by name."""
+        return self.gait_args() + self.tuning_args() + self.set_args()
 
     def tuning_args(self) -> list[str]:
         """The node's options for the robot's foot, its base impedance and its

@@ -305,12 +305,14 @@ def summary_table(summaries: dict) -> str:
 
 
 def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
-    from ..studies import lift_tradeoff
+    from dataclasses import asdict
+    from ..studies import lift_height, lift_tradeoff
     from . import paper_verdict as pv
     foot = of_session(out / "walk")
     titles = {c.key: c.title for c in CASES}
     judged = pv.judge_all(out, titles)
     traces = {k: load_trace(out / k) for k in ("push15_on", "push15_on_eq13")}
+    heights = lift_height.run()
     md = ["# The paper's simulations as HIL sessions", "", stamp("make paper") + " Each case is one session of "
           f"{DURATION_S:g} s on scenarios/paper.toml: {_foot_words(foot)} (docs/model.md, \"The foot\"); one base "
           "impedance and compensator setting for all of them. The summary's sensed ZMP is the controller's own "
@@ -327,13 +329,19 @@ def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
           "while it is out.", "", pv.bound_table(out, judged), "",
           "## The knobs", "", "The compensator's form and setting on the paper's robot over a family of pushes "
           "around the named case (tools/biped_hil/studies/lift_tradeoff.py), in-process.", "",
-          lift_tradeoff.table(lift_tradeoff.run()), ""]
+          lift_tradeoff.table(lift_tradeoff.run()), "",
+          "## The walking height", "", "What a lift is worth against how bent the knees walk: raising the hip "
+          "over a fixed stance foot straightens its knee, whose links then accelerate backwards and move the ZMP "
+          "forwards, the more so the nearer straight the leg (tools/biped_hil/studies/lift_height.py; "
+          "docs/compensator.md, \"What takes the lift back\"), in-process.", "",
+          lift_height.table(heights), ""]
     for name, caption in made:
         md += [f"![{caption}]({name})", "", caption, ""]
     path = out / "report.md"
     path.write_text("\n".join(md))
     (out / "summaries.json").write_text(json.dumps(summaries, indent=1) + "\n")
     (out / "judged.json").write_text(json.dumps({k: v.as_dict() for k, v in judged.items()}, indent=1) + "\n")
+    (out / "heights.json").write_text(json.dumps([asdict(r) for r in heights], indent=1) + "\n")
     return path
 
 

@@ -41,30 +41,33 @@ class Row:
     falls: int
 
 
-def _args(setting, push_n: float, onset_s: float) -> list[str]:
+def _scenario(setting):
+    """The paper's scenario with the compensator set as `setting` (None: off)."""
     sc = scenario.load("paper")
-    if setting is None:
-        comp = False
-    else:
-        comp = True
+    if setting is not None:
         sc.comp_lift, sc.comp_gain = setting[0], setting[1]
         if setting[2] is not None:
             sc.comp_hold_s = setting[2]
+    return sc
+
+
+def judge_session(sc, comp: bool, push_n: float, onset_s: float, duration_s: float = DURATION_S) -> dict:
+    """One in-process session of scenario sc with one push, judged on its truth."""
+    import subprocess
     req = session.Request(scenario=sc, out=Path("OUT"), comp=comp, push_n=push_n, push_start_s=onset_s,
-                          push_duration_s=PUSH_S, duration_s=DURATION_S)
-    return session.inproc_args(req)
+                          push_duration_s=PUSH_S, duration_s=duration_s)
+    with tempfile.TemporaryDirectory(prefix="lift-") as tmp:
+        out = Path(tmp)
+        cmd = [str(INPROC_BIN), "--out", str(out), "--quiet", *session.inproc_args(req)]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if not (out / "truth.csv").exists():
+            raise RuntimeError(f"{' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()[-200:]}")
+        return truth_judge.judge(out, onset_s, PUSH_S, sc.foot).as_dict()
 
 
 def judge_one(setting, push_n: float, onset_s: float) -> dict:
     """One in-process session of the family, judged on its truth."""
-    import subprocess
-    with tempfile.TemporaryDirectory(prefix="lift-") as tmp:
-        out = Path(tmp)
-        cmd = [str(INPROC_BIN), "--out", str(out), "--quiet", *_args(setting, push_n, onset_s)]
-        r = subprocess.run(cmd, capture_output=True, text=True)
-        if not (out / "truth.csv").exists():
-            raise RuntimeError(f"{' '.join(cmd)} exited {r.returncode}: {r.stderr.strip()[-200:]}")
-        return truth_judge.judge(out, onset_s, PUSH_S, scenario.load("paper").foot).as_dict()
+    return judge_session(_scenario(setting), setting is not None, push_n, onset_s)
 
 
 def run(jobs: int = 0) -> list[Row]:

@@ -217,12 +217,13 @@ FEET = ("centred", "paper")
 def robot_args(foot: str) -> tuple:
     """The robot a sweep runs: the centred foot as the binaries have it, or
     the paper's robot and controller setting (scenarios/paper.toml: its foot,
-    base impedance and compensator), for the plant and the node."""
+    gait, base impedance, compensator and rows set by name), for the plant
+    and the node."""
     if foot == "centred":
         return ()
     from ..config import scenario
     sc = scenario.load("paper")
-    return (*sc.plant_args(), *sc.tuning_args())
+    return (*sc.plant_args(), *sc.robot_args())
 
 
 def _check(cmd: list[str], r: subprocess.CompletedProcess, ok=(0,)) -> None:
