@@ -22,6 +22,10 @@ static inline void fw_count(uint16_t *counter)
 
 /* fw_config.c */
 void fw_config_clamp(fw_config_t *cfg);
+/* The core modules' tables within their ranges: their step functions take
+ * them so, clamped here once, at start and after anything sets a row, never
+ * in every cycle (docs/firmware.md, "What keeps the cycle cheap"). */
+void fw_config_hold_modules(fw_config_t *cfg);
 
 /* fw_state.c */
 void fw_state_enter_safe(fw_app_t *app, uint16_t fault);

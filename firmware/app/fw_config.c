@@ -59,6 +59,18 @@ void fw_config_clamp(fw_config_t *cfg)
 #define FW_CLAMP_U(field, def, unit, lo, hi, why) cfg->field = clamp_u32(cfg->field, lo, hi);
     FW_CONFIG_TABLE(CU_NO_ROW, FW_CLAMP_U, CU_NO_ROW)
 #undef FW_CLAMP_U
+    fw_config_hold_modules(cfg);
+}
+
+void fw_config_hold_modules(fw_config_t *cfg)
+{
+    (void)stand_params_clamp(&cfg->stand);
+    (void)gait_contact_params_clamp(&cfg->contact);
+    (void)dcm_params_clamp(&cfg->walk.dcm);
+    (void)sa_params_clamp(&cfg->step_adjust);
+    (void)est_params_clamp(&cfg->est);
+    (void)zmp_params_clamp(&cfg->zmp);
+    (void)zc_params_clamp(&cfg->comp);
 }
 
 int fw_foot_rule(const fw_foot_t *f)

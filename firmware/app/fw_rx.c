@@ -173,6 +173,7 @@ static void rx_fw_cmd(fw_app_t *app, const bus_frame_t *f)
     if (m.fc_params_valid) {
         app->params.comp.k_gain = qr_from_real(FW_DECODE(FW_CMD_FC_K_GAIN, m.fc_k_gain));
         app->params.comp.band_m = qr_from_real(FW_DECODE(FW_CMD_FC_BOUNDARY, m.fc_boundary));
+        (void)zc_params_clamp(&app->params.comp);
     }
 
     fw_state_command(app, m.fc_command);

@@ -129,6 +129,7 @@ static void start_walk(fw_app_t *app)
     /* Re-planned steps pass low past the support foot: with stepping, a
      * swing's contact in the first half of its single support is a scuff. */
     app->params.walk.touchdown_min_phase = app->params.step_adjust.enabled ? R(0.5f) : R(0.0f);
+    fw_config_hold_modules(&app->params);
     sa_reset(&app->sa);
     app->walk_start_cycle = app->cycle;
     for (int leg = 0; leg < 2; ++leg) {
@@ -197,6 +198,7 @@ static uint8_t set_in_force(fw_app_t *app, const fw_param_t *p, real_t v)
         return BIPED_PARAM_VALUE_PV_STATUS_FOOT_CHOICE;
     }
     fw_config_apply_foot(&app->params);
+    fw_config_hold_modules(&app->params);
     walk_params_derive(&app->params.walk);
     return BIPED_PARAM_VALUE_PV_STATUS_OK_CHOICE;
 }

@@ -24,10 +24,8 @@ void dcm_reset(dcm_state_t *s)
 
 void dcm_step(const dcm_params_t *p, dcm_state_t *s, const dcm_input_t *in, dcm_out_t *out)
 {
-    dcm_params_t c = *p;   /* the parameters within the table's ranges */
-    (void)dcm_params_clamp(&c);
-    const real_t w = c.omega_rad_s;
-    const real_t k = c.gain;
+    const real_t w = p->omega_rad_s;
+    const real_t k = p->gain;
     const real_t x = real_sanitize(in->x_m), xr = real_sanitize(in->x_ref_m);
     const real_t u = real_sanitize(in->u_m_s2);
     const real_t inv_w = R(1.0f) / w;
@@ -39,7 +37,7 @@ void dcm_step(const dcm_params_t *p, dcm_state_t *s, const dcm_input_t *in, dcm_
     const real_t hi = real_sanitize(in->cop_hi_m) < lo ? lo : real_sanitize(in->cop_hi_m);
     real_t cop = real_clamp(want, lo, hi);
     if (s->valid) {
-        const real_t step = c.cop_rate_max_m_s * c.dt_s;
+        const real_t step = p->cop_rate_max_m_s * p->dt_s;
         cop = real_clamp(real_clamp(cop, s->cop_m - step, s->cop_m + step), lo, hi);
     }
     s->cop_m = cop;

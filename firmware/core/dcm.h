@@ -11,9 +11,9 @@
  * (dcm_state_t keeps the last one): a landing foot widens the CoP's range
  * at once, but its load follows only as fast as the legs move it.
  *
- * Parameters: DCM_PARAM_TABLE below, their one home; dcm_step works on a
- * copy held to its ranges. Pure, float real_t, one division by a floored
- * w^2.
+ * Parameters: DCM_PARAM_TABLE below, their one home; dcm_step takes them
+ * as dcm_params_clamp leaves them (the caller clamps once, not every
+ * cycle). Pure, float real_t, one division by a floored w^2.
  */
 #ifndef BIPED_CORE_DCM_H
 #define BIPED_CORE_DCM_H

@@ -93,12 +93,10 @@ typedef struct {
 
 static est_limits_t est_limits(const est_params_t *p)
 {
-    est_params_t c = *p;
-    (void)est_params_clamp(&c);
     return (est_limits_t){
-        .dt = c.dt_s, .pos_max = c.pos_max_m, .vel_max = c.vel_max_m_s, .acc_max = c.acc_max_m_s2,
-        .compliance = c.pad_compliance_m_per_n, .blend_min = c.blend_min_n, .alpha = c.vel_blend,
-        .rest_z = c.sole_rest_z_m,
+        .dt = p->dt_s, .pos_max = p->pos_max_m, .vel_max = p->vel_max_m_s, .acc_max = p->acc_max_m_s2,
+        .compliance = p->pad_compliance_m_per_n, .blend_min = p->blend_min_n, .alpha = p->vel_blend,
+        .rest_z = p->sole_rest_z_m,
     };
 }
 

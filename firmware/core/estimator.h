@@ -54,8 +54,8 @@ typedef struct {
 } est_input_t;
 
 /* The parameter table, one home per number: field, default, unit, range,
- * reason (R: a real, I: an int). est_update works with the parameters held
- * to the ranges (est_params_clamp). */
+ * reason (R: a real, I: an int). est_update takes the parameters as
+ * est_params_clamp leaves them (the caller clamps once). */
 #define EST_PARAM_TABLE(R, I)                                                                                    \
     R(dt_s, CU_PERIOD_S, "s", 1e-4f, 0.1f, "the control period")                                                 \
     R(sole_rest_z_m, 0.01f, "m", 0.0f, 0.1f, "a supporting sole rests on the unloaded pad, t_pad above the floor") \

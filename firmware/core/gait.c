@@ -690,15 +690,13 @@ void gait_contact_reset(gait_contact_t *c, int in_contact)
 
 int gait_contact_update(const gait_contact_params_t *p, gait_contact_t *c, real_t fz_n)
 {
-    gait_contact_params_t l = *p;   /* a copy of four words, held to the ranges */
-    (void)gait_contact_params_clamp(&l);
     if (cu_is_nan(fz_n)) {
         c->count = 0;
         return GAIT_CONTACT_NONE;
     }
     if (!c->in_contact) {
-        if (fz_n > l.on_n) {
-            if (++c->count >= l.on_cycles) {
+        if (fz_n > p->on_n) {
+            if (++c->count >= p->on_cycles) {
                 c->in_contact = 1;
                 c->count = 0;
                 return GAIT_CONTACT_TOUCHDOWN;
@@ -709,9 +707,9 @@ int gait_contact_update(const gait_contact_params_t *p, gait_contact_t *c, real_
     } else {
         /* With off_n above on_n by mistake, the lower one still gates the
          * lift-off, so the state cannot chatter on one sample. */
-        const real_t off = l.off_n < l.on_n ? l.off_n : l.on_n;
+        const real_t off = p->off_n < p->on_n ? p->off_n : p->on_n;
         if (fz_n < off) {
-            if (++c->count >= l.off_cycles) {
+            if (++c->count >= p->off_cycles) {
                 c->in_contact = 0;
                 c->count = 0;
                 return GAIT_CONTACT_LIFTOFF;

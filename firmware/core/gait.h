@@ -189,7 +189,7 @@ void gait_swing_shape(real_t c, gait_swing_shape_t *out);
 
 /* The touchdown detector's parameter table, one home per number: field,
  * default, unit, range, reason (R: a real, I: an int). gait_contact_update
- * works with them held to the ranges (gait_contact_params_clamp). */
+ * takes them as gait_contact_params_clamp leaves them (the caller clamps once). */
 #define GAIT_CONTACT_PARAM_TABLE(R, I)                                                                  \
     R(on_n, 20.0f, "N", 0.0f, 1000.0f, "contact above this: clear of noise and of a swinging foot")    \
     R(off_n, 5.0f, "N", 0.0f, 1000.0f, "lift-off below this (below on_n; else on_n gates it)")         \

@@ -62,8 +62,6 @@ static real_t total_weight_n(const robot_model_t *m)
 
 void stand_ctrl_step(const stand_params_t *p, const stand_input_t *in, joint_cmd_t *out)
 {
-    stand_params_t l = *p;   /* the parameters within the table's ranges */
-    (void)stand_params_clamp(&l);
     for (int leg = 0; leg < 2; ++leg) {
         const real_t *q = &in->q_rad[leg * ROBOT_LEG_JOINTS];
         const real_t *qd = &in->qd_rad_s[leg * ROBOT_LEG_JOINTS];
@@ -76,30 +74,30 @@ void stand_ctrl_step(const stand_params_t *p, const stand_input_t *in, joint_cmd
         const real_t shank_pitch_rad = in->base_pitch_rad + q[JOINT_HIP] + q[JOINT_KNEE];
         const real_t shank_rate_rad_s = in->base_pitch_rate_rad_s + qd[JOINT_HIP] + qd[JOINT_KNEE];
         const real_t shank_ref_rad = q_ref[JOINT_HIP] + q_ref[JOINT_KNEE];
-        const real_t tau_world = l.kp_shank_nm_per_rad * (shank_pitch_rad - shank_ref_rad) +
-                                 l.kd_shank_nms_per_rad * shank_rate_rad_s;
+        const real_t tau_world = p->kp_shank_nm_per_rad * (shank_pitch_rad - shank_ref_rad) +
+                                 p->kd_shank_nms_per_rad * shank_rate_rad_s;
         /* An unloaded foot has nothing to push against: the world-pitch law
          * would only spin it. Below full load the ankle blends towards a
          * soft joint-space hold (gains within the foot's 2.I/T bound). */
-        const real_t tau_joint = l.kp_ankle_free_nm_per_rad * (q_ref[JOINT_ANKLE] - q[JOINT_ANKLE]) -
-                                 l.kd_ankle_free_nms_per_rad * qd[JOINT_ANKLE];
-        const real_t load = real_clamp(in->foot_fz_n[leg] * l.inv_full_load_n, R(0.0f), R(1.0f));
+        const real_t tau_joint = p->kp_ankle_free_nm_per_rad * (q_ref[JOINT_ANKLE] - q[JOINT_ANKLE]) -
+                                 p->kd_ankle_free_nms_per_rad * qd[JOINT_ANKLE];
+        const real_t load = real_clamp(in->foot_fz_n[leg] * p->inv_full_load_n, R(0.0f), R(1.0f));
         const real_t tau_ankle = real_clamp(real_sanitize(load * tau_world + (R(1.0f) - load) * tau_joint),
-                                            -l.tau_max_nm, l.tau_max_nm);
+                                            -p->tau_max_nm, p->tau_max_nm);
 
         real_t tau_ff[ROBOT_LEG_JOINTS] = { R(0.0f), R(0.0f), R(0.0f) };
-        if (l.gravity_comp) {
+        if (p->gravity_comp) {
             leg_pose_t pose;
             leg_kin_forward(&p->model, in->base_pitch_rad, q, &pose);
             leg_static_torques(&p->model, &pose, R(0.5f) * total_weight_n(&p->model), tau_ff);
         }
         for (int j = JOINT_HIP; j <= JOINT_KNEE; ++j) {
-            tau[j] = tau_ff[j] + l.kp_nm_per_rad * (q_ref[j] - q[j]) - l.kd_nms_per_rad * qd[j];
+            tau[j] = tau_ff[j] + p->kp_nm_per_rad * (q_ref[j] - q[j]) - p->kd_nms_per_rad * qd[j];
         }
         tau[JOINT_ANKLE] = tau_ankle;
         for (int j = 0; j < ROBOT_LEG_JOINTS; ++j) {
             out->tau_nm[leg * ROBOT_LEG_JOINTS + j] =
-                real_clamp(real_sanitize(tau[j]), -l.tau_max_nm, l.tau_max_nm);
+                real_clamp(real_sanitize(tau[j]), -p->tau_max_nm, p->tau_max_nm);
         }
     }
 }

@@ -13,8 +13,8 @@
  * (docs/control.md).
  *
  * Parameters: STAND_PARAM_TABLE below, their one home; stand_ctrl_step
- * works with them held to its ranges. Pure: parameters and inputs in,
- * torques out.
+ * takes them as stand_params_clamp leaves them (the caller clamps once).
+ * Pure: parameters and inputs in, torques out.
  */
 #ifndef BIPED_CORE_STAND_CTRL_H
 #define BIPED_CORE_STAND_CTRL_H

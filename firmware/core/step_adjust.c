@@ -375,17 +375,13 @@ static void check_double_support(const sa_params_t *p, sa_state_t *s, const sa_i
 
 void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref_t *ref)
 {
-    /* The parameters within the table's ranges, once per cycle: the
-     * stages below take this copy. */
-    sa_params_t c = *p;
-    (void)sa_params_clamp(&c);
-    if (!c.enabled) {
+    if (!p->enabled) {
         return;
     }
     const int ss = ref->segment == GAIT_SEG_SS;
-    const int skipped = s->step > 0 && (!ss || ref->step != s->step) && land(&c, s, ref);
+    const int skipped = s->step > 0 && (!ss || ref->step != s->step) && land(p, s, ref);
     if (!ss && !skipped) {
-        check_double_support(&c, s, in, ref);
+        check_double_support(p, s, in, ref);
     }
     if (ss) {
         s->ss_s = ref->phase_duration_s;
@@ -397,7 +393,7 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
         s->xi_err_land_m = R(0.0f);
     }
     if (ss && !s->landed) {
-        update_delta(&c, s, in, ref);
+        update_delta(p, s, in, ref);
     } else if (!ss) {
         s->limited = 0;
         s->xi_err_m = R(0.0f);
@@ -416,12 +412,12 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
     }
     ref->base.x_m += s->base_off_m;
     if (ss) {
-        move_swing(&c, s, ref);
+        move_swing(p, s, ref);
         ref->support_x_m += s->off_m[cu_other_leg(s->swing_leg)];
         /* The swing mass point lies on the hip-ankle line: the hip moves
          * with the base, the ankle with the swing foot. */
         const real_t foot_shift = ref->foot[s->swing_leg].x_m - swing_nom_x;
-        ref->swing_com_x_m += s->base_off_m + c.swing_com_ratio * (foot_shift - s->base_off_m);
+        ref->swing_com_x_m += s->base_off_m + p->swing_com_ratio * (foot_shift - s->base_off_m);
     } else {
         const int rear = real_abs(ref->foothold_x_m[LEG_LEFT] - s->off_m[LEG_LEFT] - rear_nom) <=
                          real_abs(ref->foothold_x_m[LEG_RIGHT] - s->off_m[LEG_RIGHT] - rear_nom)
@@ -433,8 +429,6 @@ void sa_step(const sa_params_t *p, sa_state_t *s, const sa_input_t *in, gait_ref
 
 int sa_moving(const sa_params_t *p, const sa_state_t *s)
 {
-    sa_params_t c = *p;   /* the deadband as sa_step holds it */
-    (void)sa_params_clamp(&c);
-    return c.enabled &&
-           (s->warped || real_abs(s->delta_m) > c.deadband_m || real_abs(s->xi_err_land_m) > c.deadband_m);
+    return p->enabled &&
+           (s->warped || real_abs(s->delta_m) > p->deadband_m || real_abs(s->xi_err_land_m) > p->deadband_m);
 }

@@ -31,8 +31,8 @@ extern "C" {
 #endif
 
 /* The parameter table (field, default, unit, range, reason), the one home of
- * each number; sa_step and sa_moving work on a copy sa_params_clamp holds to
- * its ranges. R: a real, I: an int. */
+ * each number; sa_step and sa_moving take it as sa_params_clamp leaves it
+ * (the caller clamps once). R: a real, I: an int. */
 #define SA_PARAM_TABLE(R, I)                                                                                         \
     I(enabled, 0, "", 0, 1, "capture-point stepping, beyond the paper (--stepping on)")                              \
     R(omega_rad_s, 4.11f, "rad/s", 1.0f, 10.0f, "sqrt(g / z0): the node's start_walk sets the gait plan's")          \

@@ -76,8 +76,7 @@ static st_input_t sanitized(const st_input_t *in)
 
 void st_plan(const st_params_t *p, const st_input_t *in, st_out_t *out)
 {
-    st_params_t c = *p;   /* the parameters within the table's ranges */
-    (void)st_params_clamp(&c);
+    const st_params_t c = *p;
     const st_input_t s = sanitized(in);
     const int n = c.candidates;
     const real_t h = (s.latest_s - s.soonest_s) / (real_t)(n - 1);

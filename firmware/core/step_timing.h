@@ -67,6 +67,7 @@ void st_params_default(st_params_t *p);
 unsigned st_params_clamp(st_params_t *p);
 /* The predicted DCM error after t_s with the stance CoP at the edge c. */
 real_t st_predicted_error(real_t err_m, real_t sole_m, real_t omega_rad_s, real_t t_s);
+/* p as st_params_clamp leaves it (the caller clamps once). */
 void st_plan(const st_params_t *p, const st_input_t *in, st_out_t *out);
 
 #ifdef __cplusplus

@@ -39,12 +39,10 @@ typedef struct {
 
 static zmp_limits_t zmp_limits(const zmp_params_t *p)
 {
-    zmp_params_t c = *p;
-    (void)zmp_params_clamp(&c);
     return (zmp_limits_t){
-        .foot_min = c.foot_min_n, .total_min = c.total_min_n,
-        .heel = c.sole_heel_m + c.cop_margin_m, .toe = c.sole_toe_m + c.cop_margin_m,
-        .fmax = c.force_max_n, .mmax = c.moment_max_nm, .xmax = c.pos_max_m,
+        .foot_min = p->foot_min_n, .total_min = p->total_min_n,
+        .heel = p->sole_heel_m + p->cop_margin_m, .toe = p->sole_toe_m + p->cop_margin_m,
+        .fmax = p->force_max_n, .mmax = p->moment_max_nm, .xmax = p->pos_max_m,
     };
 }
 

@@ -13,8 +13,8 @@
  * value is clamped (flagged): the output is always finite. zmp_relative
  * puts it relative to the supporting ankle; the band is the compensator's
  * (zmp_comp.h), its one home.
- * Parameters: ZMP_PARAM_TABLE below, their one home; each call works with
- * them held to its ranges (zmp_params_clamp).
+ * Parameters: ZMP_PARAM_TABLE below, their one home; each call takes them
+ * as zmp_params_clamp leaves them (the caller clamps once).
  */
 #ifndef BIPED_CORE_ZMP_H
 #define BIPED_CORE_ZMP_H

@@ -85,7 +85,7 @@ static qr_t feet_load(const zc_input_t *in)
     return qr_clamp(qr_sanitize(in->fz_total_n), QR(0.0f), QR(1e4f));
 }
 
-/* From here on p is a copy held to the table (zc_params_clamp). */
+/* From here on p is as zc_params_clamp leaves it (the caller's part: zmp_comp.h). */
 static qr_t e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags)
 {
     const qr_t den_min = p->den_min_m;
@@ -107,9 +107,7 @@ static qr_t e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_
 
 qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags)
 {
-    zc_params_t c = *p;
-    (void)zc_params_clamp(&c);
-    return e_acc(&c, in, boundary_rel_m, flags);
+    return e_acc(p, in, boundary_rel_m, flags);
 }
 
 static void start_cubic(const zc_params_t *p, zc_state_t *s)
@@ -250,11 +248,8 @@ static qr_t ret(const zc_params_t *p, zc_state_t *s, qr_dt_t dt)
     return qr_add(qr_mul(QR(2.0f), s->ret_c2), qr_mul(qr_mul(QR(6.0f), s->ret_c3), t));
 }
 
-void zc_step(const zc_params_t *params, zc_state_t *s, const zc_input_t *in, zc_out_t *out)
+void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t *out)
 {
-    zc_params_t c = *params;
-    (void)zc_params_clamp(&c);
-    const zc_params_t *p = &c;
     const qr_dt_t dt = p->dt_s;
     const qr_t front = p->boundary_m, rear = qr_sub(p->boundary_m, p->band_m);
     const qr_t zmp = qr_sanitize(in->zmp_rel_m);

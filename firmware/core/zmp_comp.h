@@ -12,8 +12,8 @@
  * its height range and the feet keep fz_min_n of load. RETURN: a cubic
  * from (dz, dz') to rest after return_s. An undefined ZMP never activates
  * it. It builds in float or Q16.16 (qreal.h). Pure: structs in and out.
- * Parameters: ZC_PARAM_TABLE below, their one home; each call works with
- * them held to its ranges (zc_params_clamp).
+ * Parameters: ZC_PARAM_TABLE below, their one home; each call takes them
+ * as zc_params_clamp leaves them (the caller clamps once).
  */
 #ifndef BIPED_CORE_ZMP_COMP_H
 #define BIPED_CORE_ZMP_COMP_H

@@ -32,7 +32,8 @@ void dcm_shim_reset(void *state) { dcm_reset((dcm_state_t *)state); }
 /* state: NULL for a memoryless call (no rate limit) */
 void dcm_shim_step(float omega, float gain, float cop_rate, void *state, const float in[8], float out[6])
 {
-    const dcm_params_t p = { omega, gain, cop_rate, 0.001f };
+    dcm_params_t p = { omega, gain, cop_rate, 0.001f };
+    (void)dcm_params_clamp(&p);   /* as the node holds its tables (fw_config_hold_modules) */
     dcm_state_t fresh;
     dcm_reset(&fresh);
     const dcm_input_t d = { in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7] };
@@ -107,10 +108,11 @@ static void ref_out(const gait_ref_t *r, float out[SA_NREF])
 void sa_shim_step(const float prm[SA_NPARAM], void *state, const void *plan, float t_s, const float base[4],
                   float nominal[SA_NREF], float adjusted[SA_NREF], float st[SA_NSTATE])
 {
-    const sa_params_t p = { (int)prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
+    sa_params_t p = { (int)prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
                             prm[8], prm[9], (int)prm[10], prm[11], prm[12], prm[13], prm[14], prm[15],
                             prm[16], prm[17], (int)prm[18], prm[19], prm[20], prm[21], prm[22], prm[23],
                             prm[24], { (int)prm[25], prm[26], prm[27], prm[28] } };
+    (void)sa_params_clamp(&p);
     sa_state_t *s = (sa_state_t *)state;
     gait_ref_t ref;
     gait_eval((const gait_plan_t *)plan, t_s, &ref);
@@ -155,7 +157,8 @@ void st_shim_defaults(float out[ST_NPARAM])
  * out: land, offset, uncaptured, cost */
 void st_shim_plan(const float prm[ST_NPARAM], const float in[ST_NIN], float out[ST_NOUT])
 {
-    const st_params_t p = { (int)prm[0], prm[1], prm[2], prm[3] };
+    st_params_t p = { (int)prm[0], prm[1], prm[2], prm[3] };
+    (void)st_params_clamp(&p);
     const st_input_t i = { in[0], in[1], in[2], in[3], in[4], in[5], in[6], in[7], in[8], in[9], in[10], in[11] };
     st_out_t o;
     st_plan(&p, &i, &o);

@@ -50,6 +50,7 @@ void zmp_shim_sense(int n, const float *params, const float *feet, float *out, i
 {
     zmp_params_t p;
     zmp_params_from(params, &p);
+    (void)zmp_params_clamp(&p);   /* as the node holds its tables (fw_config_hold_modules) */
     for (int k = 0; k < n; ++k) {
         const float *f = &feet[10 * k];
         zmp_foot_t ft[2];
@@ -131,6 +132,7 @@ void est_shim_init(void *buf, const float *params, const float *q0, float pitch0
         s->p.vel_max_m_s = params[7];
         s->p.acc_max_m_s2 = params[8];
     }
+    (void)est_params_clamp(&s->p);   /* as the node holds its tables */
     est_init(&s->e, &s->p, q0, pitch0);
 }
 

@@ -123,6 +123,7 @@ void shim_stand(const float *q, const float *qd, float pitch, float pitch_rate, 
     }
     in.base_pitch_rad = pitch;
     in.base_pitch_rate_rad_s = pitch_rate;
+    (void)stand_params_clamp(&p);
     stand_ctrl_step(&p, &in, &out);
     memcpy(tau, out.tau_nm, sizeof(out.tau_nm));
 }

@@ -159,6 +159,7 @@ void gait_shim_contact_run(const float *params, int in_contact, const float *fz,
     } else {
         gait_contact_default(&p);
     }
+    (void)gait_contact_params_clamp(&p);   /* as the node holds its tables */
     gait_contact_reset(&c, in_contact);
     for (int i = 0; i < n; ++i) {
         event[i] = gait_contact_update(&p, &c, fz[i]);

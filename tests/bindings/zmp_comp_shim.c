@@ -62,6 +62,7 @@ static void load(zc_params_t *p, int enabled, int form, float k_gain)
     p->enabled = enabled;
     p->form = form;
     p->k_gain = qr_from_real(k_gain);
+    (void)zc_params_clamp(p);   /* as the node holds its tables (fw_config_hold_modules) */
 }
 
 /* in: zmp_valid, zmp_rel, base_rel, base_xdd, base_z, swing_rel, swing_z,
