@@ -110,6 +110,30 @@ def test_a_lift_is_worth_more_the_more_bent_the_knees_walk_and_the_walk_pays_for
     assert low["falls"][2] > 0 and own["falls"][2:] == [0, 0]
 
 
+def test_the_bound_with_the_knees_is_the_plants_geometry_and_predicts_the_lift_better(made):
+    """lift_bound's knees: the two-link knee puts the thighs and shanks where
+    the plant has them, and given the planned lift's own dz it predicts that
+    run's true ZMP from the uncompensated twin's better than the rigid model
+    (docs/compensator.md, "The bound")."""
+    import numpy as np
+    from biped_hil.config.foot import of_session
+    from biped_hil.config.programs import plant_params
+    from biped_hil.judge.gait_metrics import ankle_xz
+    from biped_hil.judge.truth_judge import read_truth
+    from biped_hil.studies import lift_bound
+    out = made[1]
+    d = read_truth(out / "push15_off" / "truth.csv")
+    pp = plant_params()
+    for leg in "lr":
+        knee = lift_bound.knee_xz((d["base_x"], d["base_z"]), ankle_xz(d, leg, of_session(out / "push15_off")),
+                                  pp["thigh_len_m"]["default"], pp["shank_len_m"]["default"])
+        assert np.max(np.abs(0.5 * (d["base_x"] + knee[0]) - d[f"thigh_{leg}_x"])) < 2e-4
+        assert np.max(np.abs(0.5 * (d["base_z"] + knee[1]) - d[f"thigh_{leg}_z"])) < 2e-4
+    err = {k: lift_bound.model_error_m(out / "push15_off", out / "push15_on", *paper_verdict.BOUND_WINDOW_S, knees=k)
+           for k in (False, True)}
+    assert err[True] < 0.75 * err[False]
+
+
 def test_draw_only_redraws_from_the_sessions_and_refuses_an_empty_folder(made, tmp_path, capsys):
     _, out = made
     before = (out / "report.md").read_text()

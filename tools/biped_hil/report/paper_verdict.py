@@ -111,14 +111,22 @@ def judge_table(j: dict, titles: dict) -> str:
 
 
 def bound_table(out: Path, j: dict) -> str:
-    """The bound and the causal bound beside what each compensator reached."""
-    lines = ["| push | without | bound (foresight) | causal bound | planned lift | Eq. 13 as written |",
-             "|---|---|---|---|---|---|"]
+    """The bound and the causal bound, rigid and with the knees' motion,
+    beside what each compensator reached, and how well each model predicts
+    the planned lift's run from the uncompensated one."""
+    lines = ["| push | without | bound (foresight) | causal bound | with the knees (foresight) | "
+             "with the knees (causal) | planned lift | Eq. 13 as written |", "|---|---|---|---|---|---|---|---|"]
     for push, off, on, eq in (("+15 N", "push15_off", "push15_on", "push15_on_eq13"),
                               ("+20 N", "push20_off", "push20_on", "push20_on_eq13")):
-        dem = lift_bound.demand(out / off, *BOUND_WINDOW_S)
-        best, _ = lift_bound.bound(dem)
-        causal, _ = lift_bound.bound(dem, causal=True)
-        lines.append(f"| {push} | {_cm(j[off].peak_m)} | {_cm(best)} | {_cm(causal)} | {_cm(j[on].peak_m)} | "
+        cells = []
+        for knees in (False, True):
+            dem = lift_bound.demand(out / off, *BOUND_WINDOW_S, knees=knees)
+            cells += [_cm(lift_bound.bound(dem)[0]), _cm(lift_bound.bound(dem, causal=True)[0])]
+        lines.append(f"| {push} | {_cm(j[off].peak_m)} | {' | '.join(cells)} | {_cm(j[on].peak_m)} | "
                      f"{_cm(j[eq].peak_m)} |")
+    err = {k: lift_bound.model_error_m(out / "push15_off", out / "push15_on", *BOUND_WINDOW_S, knees=k)
+           for k in (False, True)}
+    lines += ["", "Each model's check: given the lift the planned-lift +15 N run made, the model predicts that run's "
+              f"true ZMP from the uncompensated one's within {err[False] * 1000:.1f} mm rms (rigid) and "
+              f"{err[True] * 1000:.1f} mm rms (with the knees), over the push's single support."]
     return "\n".join(lines) + "\n"

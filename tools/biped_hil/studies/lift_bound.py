@@ -19,7 +19,13 @@ programme for each trial peak; a bisection finds it. Two versions:
   downward dz'' while it is past the boundary (the planned lift's rule).
 
 Both leave out what the horizontal motion does in reply to a lift, so the
-on-line compensator can only do worse.
+on-line compensator can only do worse. With knees=True the legs move as
+their kinematics has them instead of with the base: the hip rises over a
+fixed ankle (the stance foot on the ground, the swing foot on its path in
+the world), so each thigh and shank moves by the knee's two-link geometry,
+linearised about the recorded pose (dx_j = a_j dz, dz_j = b_j dz), and the
+ZMP equation's terms m_j (g + z_j'') x_j - m_j x_j'' z_j carry that motion;
+the links' rotation is left out (its term is within a millimetre here).
 """
 from __future__ import annotations
 
@@ -40,7 +46,8 @@ BODIES = ("base", "thigh_l", "shank_l", "thigh_r", "shank_r", "foot_l", "foot_r"
 
 @dataclass
 class Demand:
-    """One push's single support, resampled at STEP_S."""
+    """One push's single support, resampled at STEP_S, and how a lift dz
+    changes its ZMP equation: the load by d_n @ dz, the moment by d_num @ dz."""
     t: "object"
     n0: "object"       # vertical load, N
     p0: "object"       # true ZMP relative to the supporting ankle, m
@@ -49,6 +56,8 @@ class Demand:
     mass_u_kg: float
     boundary_m: float
     toe_m: float
+    d_n: "object" = None
+    d_num: "object" = None
 
 
 def _masses() -> dict:
@@ -58,10 +67,12 @@ def _masses() -> dict:
     return {b: p[f"{b}_mass_kg"]["default"] for b in ("base", "thigh", "shank", "foot")}
 
 
-def demand(run_dir: Path, t0: float, t1: float) -> Demand:
+def demand(run_dir: Path, t0: float, t1: float, knees: bool = False) -> Demand:
     """The recorded run's demand over its single support within [t0, t1]
-    (a run on the plant's own masses)."""
+    (a run on the plant's own masses); knees: the legs move as the knee's
+    geometry has them, not with the base."""
     import numpy as np
+    import scipy.sparse as sp
     d = read_truth(run_dir / "truth.csv")
     foot = of_session(run_dir)
     mass = _masses()
@@ -80,10 +91,63 @@ def demand(run_dir: Path, t0: float, t1: float) -> Demand:
     def at(v):
         return np.interp(grid, t, v)
     ss = at(single.astype(float)) > 0.999
+    D = _second_difference(len(grid))
+    fx = at(d["fx_l"] + d["fx_r"])
+    if knees:
+        d_n, d_num = _knee_response(d, foot, side, at, D)
+    else:
+        d_n, d_num = m.sum() * D, sp.diags(m.sum() * at(xu)) @ D - sp.diags(fx)
     return Demand(t=grid, n0=at(d["fz_l"] + d["fz_r"]),
                   p0=np.where(ss, at(d["zmp_x_true"] - ankle), np.nan), xu=at(xu),
-                  fx=at(d["fx_l"] + d["fx_r"]), mass_u_kg=float(m.sum()),
-                  boundary_m=foot.boundary_m, toe_m=foot.toe_m)
+                  fx=fx, mass_u_kg=float(m.sum()),
+                  boundary_m=foot.boundary_m, toe_m=foot.toe_m, d_n=d_n.tocsr(), d_num=d_num.tocsr())
+
+
+def knee_xz(hip, ankle, thigh_m: float, shank_m: float):
+    """The knee of a two-link leg from its hip and ankle (arrays of x, z),
+    bent forwards, as the plant's legs are."""
+    import numpy as np
+    vx, vz = hip[0] - ankle[0], hip[1] - ankle[1]
+    dist = np.hypot(vx, vz)
+    ux, uz = vx / dist, vz / dist
+    along = (shank_m ** 2 - thigh_m ** 2 + dist ** 2) / (2.0 * dist)   # from the ankle
+    h = np.sqrt(np.maximum(shank_m ** 2 - along ** 2, 0.0))
+    return ankle[0] + along * ux + h * uz, ankle[1] + along * uz - h * ux
+
+
+def _knee_response(d: dict, foot, side: str, at, D):
+    """d_n, d_num of a lift that raises the hip over both fixed ankles."""
+    import numpy as np
+    import scipy.sparse as sp
+    from ..config.programs import plant_params
+    pp = plant_params()
+    g = pp["gravity_m_s2"]["default"]
+    lt, ls = pp["thigh_len_m"]["default"], pp["shank_len_m"]["default"]
+    mass = _masses()
+    origin = ankle_xz(d, side, foot)[0]
+    eps = 1e-5
+    d_n = mass["base"] * D
+    push = d["push_fx"]
+    d_num = sp.diags(at(mass["base"] * (d["base_x"] - origin))) @ D + sp.diags(at(push - mass["base"] * _rate(d, "base_vx")))
+    for leg in ("l", "r"):
+        ankle = ankle_xz(d, leg, foot)
+        hip = (d["base_x"], d["base_z"])
+        k0 = knee_xz(hip, ankle, lt, ls)
+        k1 = knee_xz((hip[0], hip[1] + eps), ankle, lt, ls)
+        kx, kz = (k1[0] - k0[0]) / eps, (k1[1] - k0[1]) / eps
+        for body, a, b in ((f"thigh_{leg}", 0.5 * kx, 0.5 * (1.0 + kz)), (f"shank_{leg}", 0.5 * kx, 0.5 * kz)):
+            mj = mass[body.split("_")[0]]
+            x, z = at(d[f"{body}_x"] - origin), at(d[f"{body}_z"])
+            xdd, zdd = at(_rate(d, f"{body}_vx")), at(_rate(d, f"{body}_vz"))
+            Bj, Aj = D @ sp.diags(at(b)), D @ sp.diags(at(a))
+            d_n = d_n + mj * Bj
+            d_num = d_num + mj * (sp.diags(x) @ Bj + sp.diags((g + zdd) * at(a) - xdd * at(b)) - sp.diags(z) @ Aj)
+    return d_n, d_num
+
+
+def _rate(d: dict, key: str):
+    import numpy as np
+    return np.gradient(d[key], d["t"])
 
 
 def _second_difference(n: int):
@@ -105,16 +169,15 @@ def _feasible(dem: Demand, peak: float, causal: bool, limits: dict):
     from scipy.optimize import linprog
     n = len(dem.t)
     D = _second_difference(n)
-    M = dem.mass_u_kg
     rows, rhs = [], []
     judged = ~np.isnan(dem.p0)
-    # p <= peak:  (M xu - peak M) dz'' - fx dz <= peak N0 - N0 p0
-    coef = (M * dem.xu - peak * M)
+    # p <= peak:  (d_num - peak d_n) dz <= peak N0 - N0 p0
+    lhs = (dem.d_num - peak * dem.d_n).tocsr()
     for k in np.flatnonzero(judged):
-        rows.append(coef[k] * D[k] - dem.fx[k] * sp.eye(1, n, k))
+        rows.append(lhs[k])
         rhs.append(peak * dem.n0[k] - dem.n0[k] * dem.p0[k])
-    # the load: N0 + M dz'' >= fz_min, and |dz''| <= zdd_max
-    rows.append(-M * D)
+    # the load: N0 + d_n dz >= fz_min, and the base's |dz''| <= zdd_max
+    rows.append(-dem.d_n)
     rhs.extend(dem.n0 - limits["fz_min_n"])
     rows.append(D)
     rhs.extend(np.full(n, limits["zdd_max_m_s2"]))
@@ -151,3 +214,17 @@ def bound(dem: Demand, causal: bool = False, limits: dict | None = None, tol_m: 
         else:
             hi, best = mid, x
     return hi, best
+
+
+def model_error_m(off_dir: Path, on_dir: Path, t0: float, t1: float, knees: bool) -> float:
+    """How well the model predicts a compensated run from its uncompensated
+    twin: the rms, over the single support, of the predicted true ZMP for
+    the lift the compensated run made, against its own true ZMP."""
+    import numpy as np
+    dem = demand(off_dir, t0, t1, knees=knees)
+    a, b = read_truth(off_dir / "truth.csv"), read_truth(on_dir / "truth.csv")
+    dz = np.interp(dem.t, a["t"], b["base_z"] - a["base_z"])
+    predicted = (dem.n0 * dem.p0 + dem.d_num @ dz) / (dem.n0 + dem.d_n @ dz)
+    actual = dem.p0 + np.interp(dem.t, a["t"], b["zmp_x_true"] - a["zmp_x_true"])
+    sel = ~np.isnan(dem.p0)
+    return float(np.sqrt(np.mean((predicted - actual)[sel] ** 2)))
