@@ -25,7 +25,7 @@ fixed ankle (the stance foot on the ground, the swing foot on its path in
 the world), so each thigh and shank moves by the knee's two-link geometry,
 linearised about the recorded pose (dx_j = a_j dz, dz_j = b_j dz), and the
 ZMP equation's terms m_j (g + z_j'') x_j - m_j x_j'' z_j carry that motion;
-the links' rotation is left out (its term is within a millimetre here).
+the links' rotation is left out (a small term beside their travel).
 """
 from __future__ import annotations
 
