@@ -129,8 +129,8 @@ def test_the_bound_with_the_knees_is_the_plants_geometry_and_predicts_the_lift_b
                                   pp["thigh_len_m"]["default"], pp["shank_len_m"]["default"])
         assert np.max(np.abs(0.5 * (d["base_x"] + knee[0]) - d[f"thigh_{leg}_x"])) < 2e-4
         assert np.max(np.abs(0.5 * (d["base_z"] + knee[1]) - d[f"thigh_{leg}_z"])) < 2e-4
-    err = {k: lift_bound.model_error_m(out / "push15_off", out / "push15_on", *paper_verdict.BOUND_WINDOW_S, knees=k)
-           for k in (False, True)}
+    err = {k: lift_bound.model_error_m(lift_bound.demand(out / "push15_off", *paper_verdict.BOUND_WINDOW_S, knees=k),
+                                       out / "push15_off", out / "push15_on") for k in (False, True)}
     assert err[True] < 0.75 * err[False]
 
 

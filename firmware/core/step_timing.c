@@ -76,22 +76,21 @@ static st_input_t sanitized(const st_input_t *in)
 
 void st_plan(const st_params_t *p, const st_input_t *in, st_out_t *out)
 {
-    const st_params_t c = *p;
     const st_input_t s = sanitized(in);
-    const int n = c.candidates;
+    const int n = p->candidates;
     const real_t h = (s.latest_s - s.soonest_s) / (real_t)(n - 1);
     /* The plan's own landing first, so that it stands on a tie; then
      * exp(w T) along the grid: its first value, then one factor a step,
      * held at cu_exp_pos's ceiling. */
     out->land_s = s.planned_s;
-    out->cost = candidate_cost(&c, &s, s.planned_s, cu_exp_pos(s.omega_rad_s * s.planned_s), &out->offset_m,
+    out->cost = candidate_cost(p, &s, s.planned_s, cu_exp_pos(s.omega_rad_s * s.planned_s), &out->offset_m,
                                &out->uncaptured_m);
     real_t growth = cu_exp_pos(s.omega_rad_s * s.soonest_s);
     const real_t factor = cu_exp_pos(s.omega_rad_s * h);
     for (int k = 0; k < n; ++k) {
         const real_t t = s.soonest_s + h * (real_t)k;
         real_t d, r;
-        const real_t j = candidate_cost(&c, &s, t, growth, &d, &r);
+        const real_t j = candidate_cost(p, &s, t, growth, &d, &r);
         if (j < out->cost) {
             out->cost = j;
             out->land_s = t;

@@ -116,16 +116,17 @@ def bound_table(out: Path, j: dict) -> str:
     the planned lift's run from the uncompensated one."""
     lines = ["| push | without | bound (foresight) | causal bound | with the knees (foresight) | "
              "with the knees (causal) | planned lift | Eq. 13 as written |", "|---|---|---|---|---|---|---|---|"]
+    err = {}
     for push, off, on, eq in (("+15 N", "push15_off", "push15_on", "push15_on_eq13"),
                               ("+20 N", "push20_off", "push20_on", "push20_on_eq13")):
         cells = []
         for knees in (False, True):
             dem = lift_bound.demand(out / off, *BOUND_WINDOW_S, knees=knees)
             cells += [_cm(lift_bound.bound(dem)[0]), _cm(lift_bound.bound(dem, causal=True)[0])]
+            if push == "+15 N":      # the model's check: the planned lift's own run
+                err[knees] = lift_bound.model_error_m(dem, out / off, out / on)
         lines.append(f"| {push} | {_cm(j[off].peak_m)} | {' | '.join(cells)} | {_cm(j[on].peak_m)} | "
                      f"{_cm(j[eq].peak_m)} |")
-    err = {k: lift_bound.model_error_m(out / "push15_off", out / "push15_on", *BOUND_WINDOW_S, knees=k)
-           for k in (False, True)}
     lines += ["", "Each model's check: given the lift the planned-lift +15 N run made, the model predicts that run's "
               f"true ZMP from the uncompensated one's within {err[False] * 1000:.1f} mm rms (rigid) and "
               f"{err[True] * 1000:.1f} mm rms (with the knees), over the push's single support."]

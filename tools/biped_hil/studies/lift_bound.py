@@ -94,7 +94,7 @@ def demand(run_dir: Path, t0: float, t1: float, knees: bool = False) -> Demand:
     D = _second_difference(len(grid))
     fx = at(d["fx_l"] + d["fx_r"])
     if knees:
-        d_n, d_num = _knee_response(d, foot, side, at, D)
+        d_n, d_num = _knee_response(d, foot, ankle, mass, at, D)
     else:
         d_n, d_num = m.sum() * D, sp.diags(m.sum() * at(xu)) @ D - sp.diags(fx)
     return Demand(t=grid, n0=at(d["fz_l"] + d["fz_r"]),
@@ -115,16 +115,15 @@ def knee_xz(hip, ankle, thigh_m: float, shank_m: float):
     return ankle[0] + along * ux + h * uz, ankle[1] + along * uz - h * ux
 
 
-def _knee_response(d: dict, foot, side: str, at, D):
-    """d_n, d_num of a lift that raises the hip over both fixed ankles."""
+def _knee_response(d: dict, foot, origin, mass: dict, at, D):
+    """d_n, d_num of a lift that raises the hip over both fixed ankles; x
+    relative to origin, the supporting ankle."""
     import numpy as np
     import scipy.sparse as sp
     from ..config.programs import plant_params
     pp = plant_params()
     g = pp["gravity_m_s2"]["default"]
     lt, ls = pp["thigh_len_m"]["default"], pp["shank_len_m"]["default"]
-    mass = _masses()
-    origin = ankle_xz(d, side, foot)[0]
     eps = 1e-5
     d_n = mass["base"] * D
     push = d["push_fx"]
@@ -216,12 +215,11 @@ def bound(dem: Demand, causal: bool = False, limits: dict | None = None, tol_m: 
     return hi, best
 
 
-def model_error_m(off_dir: Path, on_dir: Path, t0: float, t1: float, knees: bool) -> float:
-    """How well the model predicts a compensated run from its uncompensated
-    twin: the rms, over the single support, of the predicted true ZMP for
-    the lift the compensated run made, against its own true ZMP."""
+def model_error_m(dem: Demand, off_dir: Path, on_dir: Path) -> float:
+    """How well the model dem (of the run in off_dir) predicts a compensated
+    twin from it: the rms, over the single support, of the predicted true
+    ZMP for the lift the run in on_dir made, against that run's own."""
     import numpy as np
-    dem = demand(off_dir, t0, t1, knees=knees)
     a, b = read_truth(off_dir / "truth.csv"), read_truth(on_dir / "truth.csv")
     dz = np.interp(dem.t, a["t"], b["base_z"] - a["base_z"])
     predicted = (dem.n0 * dem.p0 + dem.d_num @ dz) / (dem.n0 + dem.d_n @ dz)
