@@ -10,6 +10,7 @@ import pytest
 from biped_hil.judge import trace
 from biped_hil import cli
 from biped_hil.report import paper, paper_verdict
+from biped_hil.config import scenario
 
 FIGS = ("fig4_zmp_walk.png", "fig4b_base_trajectory.png", "fig5_zmp_15n.png", "fig6_zdd_desired_15n.png",
         "fig7_zmp_20n_off.png", "fig8_feet_20n_off.png", "fig9_zmp_20n_on.png")
@@ -66,12 +67,13 @@ def test_fig5_the_push_passes_the_boundary_off_the_toe_and_the_planned_lift_lowe
     """The paper's setting (scenarios/paper.toml) as measured: +15 N passes
     x_zmp,b either way and stays off the toe; the planned lift lowers the
     true peak (its 3 mm goal is not met: docs/compensator.md, "What takes the
-    lift back") and both walk on."""
+    lift back") and is back inside sooner, and both walk on."""
     j = _judged(made[1])
     off, on = j["push15_off"], j["push15_on"]
     assert off.peak_m > off.boundary_m and off.peak_toe_gap_m >= paper_verdict.OFF_TOE_MIN_M
     assert on.peak_m > on.boundary_m
     assert off.peak_m - on.peak_m >= 0.0015
+    assert on.outside_s < off.outside_s
     for v in (on, off):
         assert not v.fell and v.model_valid and v.steps_after_push >= paper_verdict.STEPS_ON
 
@@ -80,7 +82,6 @@ def test_fig6_the_planned_lift_returns_only_after_the_zmp_is_back(made):
     tr = _traces(made[1])
     assert paper_verdict.lift_braked_outside(tr["push15_on"]) == 0
     assert float(tr["push15_on"].zdd_des.max()) > 0.5        # it did lift
-    assert paper_verdict.lift_braked_outside(tr["push15_on_eq13"]) > 0
 
 
 def test_fig7_8_plus_20n_without_compensation_reaches_the_toe_and_tips_the_foot(made):
@@ -92,22 +93,28 @@ def test_fig7_8_plus_20n_without_compensation_reaches_the_toe_and_tips_the_foot(
 def test_fig9_plus_20n_with_compensation_walks_on(made):
     on = _judged(made[1])["push20_on"]
     assert not on.fell and on.model_valid and on.steps_after_push >= paper_verdict.STEPS_ON
+    assert on.min_toe_point_gap_m >= paper_verdict.INSIDE_TOE_M
 
 
-def test_a_lift_is_worth_more_the_more_bent_the_knees_walk_and_the_walk_pays_for_it(made):
-    """The walking height study (docs/compensator.md, "What takes the lift
-    back"): on the family of pushes the lift lowers the peak more at the
-    lowest height than at the gait's own, and there the +20 N foot keeps off
-    its toe point with compensation (Fig. 9) and +15 N is back inside sooner;
-    but the lowest walk falls to a light push somewhere in its cycle, which
-    the gait's own height does not."""
-    rows = json.loads((made[1] / "heights.json").read_text())
-    low, own = rows[0], rows[-1]
-    assert low["height_m"] < own["height_m"]
-    assert low["family_gain_m"] - own["family_gain_m"] >= 0.0005
-    assert low["fig9_toe_gap_m"][1] >= paper_verdict.INSIDE_TOE_M > own["fig9_toe_gap_m"][1]
-    assert low["fig5_longer_s"] < 0 < own["fig5_longer_s"]
-    assert low["falls"][2] > 0 and own["falls"][2:] == [0, 0]
+def test_the_paper_robot_walks_at_the_lowest_height_that_shows_the_papers_own_robot(made):
+    """The walking height study (docs/compensator.md, "The paper's robot"):
+    paper.toml's height is the lowest of the grid whose robot shows the
+    paper's figures without compensation, read off that robot alone; below
+    it they fail. There the lift lowers the family's peaks more than at the
+    gait's own height, and the walk holds the light probe all over its
+    cycle, with compensation and without."""
+    from biped_hil.studies import lift_height
+    rows = [lift_height.Row(**{k: tuple(v) if isinstance(v, list) else v for k, v in r.items()})
+            for r in json.loads((made[1] / "heights.json").read_text())]
+    chosen = lift_height.paper_height(rows)
+    assert chosen == scenario.load("paper").base_height_m
+    below = [r for r in rows if r.height_m < chosen]
+    assert below and not any(r.uncompensated_figures for r in below)
+    at = next(r for r in rows if r.height_m == chosen)
+    own = rows[-1]
+    assert own.height_m > chosen
+    assert at.family_gain_m - own.family_gain_m >= 0.0005
+    assert at.falls[2:] == (0, 0)
 
 
 def test_the_bound_with_the_knees_is_the_plants_geometry_and_predicts_the_lift_better(made):

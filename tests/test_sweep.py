@@ -13,6 +13,7 @@ byte.
 """
 import io
 import json
+import re
 import stat
 import subprocess
 
@@ -287,7 +288,9 @@ def test_the_paper_robot_of_a_study_is_the_scenarios_whole_setting(built, tmp_pa
     run (sweep and tradeoff take robot_args), after the keys they override."""
     from biped_hil.config import scenario
     text = (scenario.SCENARIOS / "paper.toml").read_text()
-    text += "\n[gait]\nbase_height_m = 0.55\n\n[controller.set]\nzmp_comp.dz_max_m = 0.04\n"
+    text = re.sub(r"(?m)^base_height_m = .*$", "base_height_m = 0.55", text)
+    assert "base_height_m = 0.55" in text
+    text += "\n[controller.set]\nzmp_comp.dz_max_m = 0.04\n"
     (tmp_path / "paper.toml").write_text(text)
     real_load = scenario.load
     monkeypatch.setattr(scenario, "load", lambda name: real_load(str(tmp_path / "paper.toml")))

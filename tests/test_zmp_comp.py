@@ -165,6 +165,22 @@ def test_the_planned_lift_stops_its_rise_before_the_cubic(lib):
 
 
 @pytest.mark.parametrize("q16", [False, True])
+def test_a_lift_is_begun_only_with_time_to_rise_and_stop_before_the_touchdown(lib, q16):
+    """zc_lift_fits against its float64 reference: a rise through dz_max at
+    zdd_max and its stop take 2 sqrt(dz_max / zdd_max); a single support
+    with less than that left begins no lift, and none at its end."""
+    rng = np.random.default_rng(7)
+    for _ in range(400):
+        dz_max, zdd_max = rng.uniform(0.005, 0.1), rng.uniform(0.5, 20.0)
+        need = 2.0 * np.sqrt(dz_max / zdd_max)
+        left = need * rng.choice([rng.uniform(0.2, 0.97), rng.uniform(1.03, 3.0)])
+        assert zc.lift_fits(dz_max, zdd_max, left, q16=q16) == (left > need), (dz_max, zdd_max, left)
+    d = zc.defaults()
+    assert not zc.lift_fits(d["dz_max"], d["zdd_max"], 0.0, q16=q16)
+    assert not zc.lift_fits(d["dz_max"], d["zdd_max"], -0.1, q16=q16)
+
+
+@pytest.mark.parametrize("q16", [False, True])
 def test_the_compensator_yields_outside_a_single_support_and_to_the_other_laws(lib, q16):
     """zc_may_act, the rule the node asks each cycle: a single support of the
     plan, its swing foot up, no step being moved, and no DCM law holding its

@@ -85,6 +85,7 @@ typedef struct {
     I(walk_at_start, 0, "", 0, 1, "what it starts: 0 the posture controller, 1 the walk (--mode stand|walk)")    \
     R(hold_at_s, -1.0f, "s", -1.0f, 1e5f, "test mode: the gait reference frozen at this gait time; < 0: off")    \
     U(walk_settle_cycles, 300u, "cycles", 0u, 60000u, "standing first: the pads loaded before the walk's torques") \
+    R(stepping_scuff_phase, 0.5f, "", 0.0f, 1.0f, "with stepping, no landing in a swing's first half: a re-planned step passes low") \
     R(foot.heel_m, 0.05f, "m", FW_FOOT_HEEL_MIN_M, FW_FOOT_HEEL_MAX_M, "the sole behind the ankle (the centred foot)") \
     R(foot.toe_m, 0.05f, "m", FW_FOOT_TOE_MIN_M, FW_FOOT_TOE_MAX_M, "... and ahead of it")                          \
     R(foot.boundary_m, 0.035f, "m", FW_FOOT_BOUNDARY_MIN_M, FW_FOOT_TOE_MAX_M, "x_zmp,b ahead of the ankle, on the sole")
@@ -128,6 +129,8 @@ typedef struct {
     /* The robot starts on unloaded pads and sinks into them; the walking
      * controller's torques need loaded feet to react against. */
     uint32_t walk_settle_cycles;
+    /* With stepping, walk_ctrl's touchdown_min_phase is at least this. */
+    real_t stepping_scuff_phase;
     fw_foot_t foot;
     stand_params_t stand;
     gait_params_t gait;         /* start positions are taken from the estimate */

@@ -232,7 +232,12 @@ static void compensate(fw_app_t *app, real_t support_x_m)
                              app->contact[cu_other_leg(app->support_leg)].in_contact,
                              sa_moving(&app->params.step_adjust, &app->sa),
                              app->params.walk.balance == WALK_BALANCE_DCM, app->walk_out.dcm_beyond };
-    const int single = zc_may_act(&gate);
+    /* No lift begun too late to stop before the touchdown: still up at the
+     * landing, the landing foot took its weight late and the push's end
+     * fell on the rear foot alone. */
+    const int single = zc_may_act(&gate) &&
+                       (app->zc.mode != ZC_IDLE ||
+                        zc_lift_fits(&app->params.comp, qr_from_real(r->phase_duration_s - r->phase_time_s)));
     zc_input_t in;
     in.zmp_valid = app->zmp.valid && single;
     in.zmp_rel_m = qr_from_real(app->zmp_rel_m);

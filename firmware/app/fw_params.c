@@ -107,7 +107,7 @@ static const row_t k_rows[] = {
  * dt_s is the control period, which the bus's SYNC fixes. */
 static const char *const k_set_by_node[] = {
     "dcm.omega_rad_s", "step_adjust.omega_rad_s", "step_adjust.swing_height_m", "step_adjust.swing_com_ratio",
-    "walk_ctrl.touchdown_min_phase", "zmp_comp.boundary_m",
+    "zmp_comp.boundary_m",
 };
 
 size_t fw_params_count(void)

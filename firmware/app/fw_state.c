@@ -126,9 +126,10 @@ static void start_walk(fw_app_t *app)
     app->params.step_adjust.swing_com_ratio = app->plan.p.swing_com_ratio;
     app->params.step_adjust.swing_height_m = app->plan.swing_height_m;
     app->params.step_adjust.dt_s = app->params.dt_s;
-    /* Re-planned steps pass low past the support foot: with stepping, a
-     * swing's contact in the first half of its single support is a scuff. */
-    app->params.walk.touchdown_min_phase = app->params.step_adjust.enabled ? R(0.5f) : R(0.0f);
+    /* Re-planned steps pass low past the support foot. */
+    if (app->params.step_adjust.enabled && app->params.walk.touchdown_min_phase < app->params.stepping_scuff_phase) {
+        app->params.walk.touchdown_min_phase = app->params.stepping_scuff_phase;
+    }
     fw_config_hold_modules(&app->params);
     sa_reset(&app->sa);
     app->walk_start_cycle = app->cycle;

@@ -82,7 +82,7 @@ enum {
     R(dcm_cop_margin_m, 0.006f, "m", 0.0f, 0.05f, "the DCM law's CoP this far inside the sole")                 \
     R(dcm_ds_margin_m, 0.010f, "m", 0.0f, 0.05f, "... with both feet down, where its CoP is the pendulum's")    \
     I(modulation, 1, "", 0, 1, "the paper's impedance modulation; 0 is the ablation")                            \
-    R(touchdown_min_phase, 0.0f, "", 0.0f, 1.0f, "a contact before this fraction of a swing is a scuff")       \
+    R(touchdown_min_phase, 0.25f, "", 0.0f, 1.0f, "a contact in a swing's first quarter is its lift-off's bounce") \
     R(pad_thickness_m, 0.01f, "m", 0.0f, 0.05f, "t_pad, the pad the sole presses into")                         \
     R(tau_max_nm[JOINT_HIP], 60.0f, "N.m", 0.0f, 500.0f, "the hip drive's limit")                               \
     R(tau_max_nm[JOINT_KNEE], 80.0f, "N.m", 0.0f, 500.0f, "the knee drive's limit")                             \
@@ -121,7 +121,7 @@ typedef struct {
     real_t dcm_ds_margin_m;      /* ... and this far with both feet on the ground */
     int modulation;              /* 1: the paper; 0: the ablation */
     /* A swing foot's contact before this fraction of its single support is
-     * a scuff, not its touchdown (0..1; 0, the paper: any contact lands). */
+     * not its touchdown (0..1): a trailing foot that leaves slowly, or a scuff. */
     real_t touchdown_min_phase;
     real_t pad_thickness_m;      /* t_pad */
     real_t contact_z_m;          /* z_c: the ankle of a sole resting on the unloaded pad */

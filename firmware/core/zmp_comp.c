@@ -284,3 +284,10 @@ int zc_may_act(const zc_gate_t *g)
     const int dcm_holds = g->balance_dcm && !g->dcm_beyond;
     return g->planned_single && !g->swing_down && !g->stepping && !dcm_holds;
 }
+
+int zc_lift_fits(const zc_params_t *p, qr_t ss_left_s)
+{
+    /* left^2 zdd_max >= 4 dz_max: the time without a root or a division */
+    return ss_left_s > QR(0.0f) &&
+           qr_mul(qr_mul(ss_left_s, ss_left_s), p->zdd_max_m_s2) >= qr_mul(QR(4.0f), p->dz_max_m);
+}

@@ -130,6 +130,11 @@ typedef struct {
  * its capture point inside the sole takes the balance over. */
 int zc_may_act(const zc_gate_t *g);
 
+/* 1: a lift begun with ss_left_s of its single support to go has time to
+ * rise through its stroke and stop, 2 sqrt(dz_max / zdd_max), before the
+ * touchdown (docs/compensator.md, "When it yields"). */
+int zc_lift_fits(const zc_params_t *p, qr_t ss_left_s);
+
 /* The table's defaults; the masses and g from the robot model m. */
 void zc_params_default(zc_params_t *p, const robot_model_t *m);
 /* Each field of the table within its range (R, F, T, I above); returns 1

@@ -84,3 +84,9 @@ def may_act(planned_single=True, swing_down=False, stepping=False, balance_dcm=F
     """zc_may_act: whether the compensator acts in this cycle (docs/compensator.md)."""
     return bool(lib(q16).zc_shim_may_act(*(ctypes.c_int(int(v)) for v in (planned_single, swing_down, stepping,
                                                                            balance_dcm, dcm_beyond))))
+
+
+def lift_fits(dz_max: float, zdd_max: float, ss_left_s: float, q16=False) -> bool:
+    """zc_lift_fits: whether a lift begun with ss_left_s to go stops before the touchdown."""
+    return bool(lib(q16).zc_shim_lift_fits(ctypes.c_float(dz_max), ctypes.c_float(zdd_max),
+                                           ctypes.c_float(ss_left_s)))

@@ -114,3 +114,14 @@ int zc_shim_may_act(int planned_single, int swing_down, int stepping, int balanc
     const zc_gate_t g = { planned_single, swing_down, stepping, balance_dcm, dcm_beyond };
     return zc_may_act(&g);
 }
+
+/* zc_lift_fits on the defaults with the stroke and the rate given. */
+int zc_shim_lift_fits(float dz_max_m, float zdd_max_m_s2, float ss_left_s)
+{
+    zc_params_t p;
+    load(&p, 1, ZC_FORM_FORCE, 1.0f);
+    p.dz_max_m = qr_from_real(dz_max_m);
+    p.zdd_max_m_s2 = qr_from_real(zdd_max_m_s2);
+    (void)zc_params_clamp(&p);
+    return zc_lift_fits(&p, qr_from_real(ss_left_s));
+}

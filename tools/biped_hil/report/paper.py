@@ -334,7 +334,7 @@ def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
           "over a fixed stance foot straightens its knee, whose links then accelerate backwards and move the ZMP "
           "forwards, the more so the nearer straight the leg (tools/biped_hil/studies/lift_height.py; "
           "docs/compensator.md, \"What takes the lift back\"), in-process.", "",
-          lift_height.table(heights), ""]
+          lift_height.table(heights, scenario.load("paper").base_height_m), ""]
     for name, caption in made:
         md += [f"![{caption}]({name})", "", caption, ""]
     path = out / "report.md"

@@ -9,13 +9,10 @@ from pathlib import Path
 
 from ..studies import lift_bound
 from ..judge import truth_judge
+from ..judge.paper_figures import (AT_TOE_M, INSIDE_TOE_M, OFF_TOE_MIN_M, PEAK_GAIN_MIN_M, STEPS_ON,  # noqa: F401
+                                   fig4_holds, fig5_off_holds, fig7_8_holds, uncompensated_figures_hold)
 
 PUSH_START_S, PUSH_S = 1.8, 0.2
-OFF_TOE_MIN_M = 0.005        # Fig. 5: without compensation the ZMP passes the band, this far off the toe
-PEAK_GAIN_MIN_M = 0.003      # ... and the compensated peak lies at least this much lower
-AT_TOE_M = 0.003             # Fig. 7: +20 N without compensation reaches the toe point within this
-INSIDE_TOE_M = 0.002         # Fig. 9: with compensation its peak stays this far inside the toe point
-STEPS_ON = 5                 # Fig. 9: and it walks on this many steps
 BOUND_WINDOW_S = (1.75, 2.3) # the push's single support, for the bound
 
 
@@ -52,7 +49,7 @@ def _walks(j) -> bool:
 
 def fig5(j: dict, on_key: str, form: str) -> list[Claim]:
     off, on = j["push15_off"], j[on_key]
-    passes = off.peak_m is not None and off.peak_m > off.boundary_m and off.peak_toe_gap_m >= OFF_TOE_MIN_M
+    passes = fig5_off_holds(off)
     gain = None if off.peak_m is None or on.peak_m is None else off.peak_m - on.peak_m
     return [
         Claim("5", "+15 N without compensation: past the boundary, at least 5 mm off the toe",
@@ -79,17 +76,16 @@ def claims(j: dict, traces: dict) -> list[Claim]:
     walk, off20 = j["walk"], j["push20_off"]
     out = [Claim("4", "the undisturbed walk's single-support ZMP inside the boundary",
                  f"peak {_cm(walk.undisturbed_max_m)}, {_mm(walk.boundary_m - walk.undisturbed_max_m)} inside",
-                 walk.undisturbed_max_m is not None and walk.undisturbed_max_m < walk.boundary_m)]
+                 fig4_holds(walk))]
     out += fig5(j, "push15_on", "planned lift") + fig5(j, "push15_on_eq13", "Eq. 13 as written")[1:]
     for key, form in (("push15_on", "planned lift"), ("push15_on_eq13", "Eq. 13 as written")):
         n = lift_braked_outside(traces[key])
         out.append(Claim("6", f"{form}: the return after the ZMP is back (no braking while outside)",
                          f"{n} cycles braked while outside", n == 0))
-    tipped = off20.fell or off20.heel_lifted_s > 0
     out.append(Claim("7-8", "+20 N without compensation: at the toe point within 3 mm, the foot tips or falls",
                      f"{_mm(off20.min_toe_point_gap_m)} from the toe point; heel unloaded {off20.heel_lifted_s} s, "
                      f"pitch {off20.max_pitch_deg:.1f}°" + (f", fell ({off20.fall_reason})" if off20.fell else ""),
-                     off20.min_toe_point_gap_m is not None and off20.min_toe_point_gap_m <= AT_TOE_M and tipped))
+                     fig7_8_holds(off20)))
     out += [fig9(j, "push20_on", "planned lift"), fig9(j, "push20_on_eq13", "Eq. 13 as written")]
     return out
 
