@@ -117,6 +117,24 @@ def test_the_paper_robot_walks_at_the_lowest_height_that_shows_the_papers_own_ro
     assert at.falls[2:] == (0, 0)
 
 
+def test_fig9_holds_in_a_window_of_its_push_that_the_report_gives(made):
+    """toe_window: around +20 N the uncompensated foot reaches its toe point
+    at some pushes of every onset, and at some of those the compensated one
+    does too (the sole limit binds both, docs/compensator.md); the named
+    case is inside the window."""
+    from biped_hil.studies import toe_window
+    from biped_hil.judge import paper_figures as pf
+    rows = json.loads((made[1] / "toe_window.json").read_text())
+    assert len(rows) == len(toe_window.PUSHES_N) * len(toe_window.ONSETS_S)
+    assert "## Fig. 9 around its push" in (made[1] / "report.md").read_text()
+
+    def at_toe(j):
+        return j["min_toe_point_gap_m"] <= pf.AT_TOE_M
+    assert any(at_toe(r["off"]) and at_toe(r["on"]) for r in rows)
+    named = next(r for r in rows if (r["push_n"], r["onset_s"]) == (20.0, 1.8))
+    assert at_toe(named["off"]) and named["on"]["min_toe_point_gap_m"] >= pf.INSIDE_TOE_M
+
+
 def test_the_bound_with_the_knees_is_the_plants_geometry_and_predicts_the_lift_better(made):
     """lift_bound's knees: the two-link knee puts the thighs and shanks where
     the plant has them, and given the planned lift's own dz it predicts that

@@ -306,13 +306,14 @@ def summary_table(summaries: dict) -> str:
 
 def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
     from dataclasses import asdict
-    from ..studies import lift_height, lift_tradeoff
+    from ..studies import lift_height, lift_tradeoff, toe_window
     from . import paper_verdict as pv
     foot = of_session(out / "walk")
     titles = {c.key: c.title for c in CASES}
     judged = pv.judge_all(out, titles)
     traces = {k: load_trace(out / k) for k in ("push15_on", "push15_on_eq13")}
     heights = lift_height.run()
+    window = toe_window.run()
     md = ["# The paper's simulations as HIL sessions", "", stamp("make paper") + " Each case is one session of "
           f"{DURATION_S:g} s on scenarios/paper.toml: {_foot_words(foot)} (docs/model.md, \"The foot\"); one base "
           "impedance and compensator setting for all of them. The summary's sensed ZMP is the controller's own "
@@ -334,7 +335,11 @@ def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
           "over a fixed stance foot straightens its knee, whose links then accelerate backwards and move the ZMP "
           "forwards, the more so the nearer straight the leg (tools/biped_hil/studies/lift_height.py; "
           "docs/compensator.md, \"What takes the lift back\"), in-process.", "",
-          lift_height.table(heights, scenario.load("paper").base_height_m), ""]
+          lift_height.table(heights, scenario.load("paper").base_height_m), "",
+          "## Fig. 9 around its push", "", "Pushes around the named +20 N at onsets around 1.8 s "
+          "(tools/biped_hil/studies/toe_window.py; docs/compensator.md, \"At the sole limit a lift buys "
+          "braking\"), in-process: where both feet reach their sole limit, and where only the uncompensated one "
+          "does.", "", toe_window.table(window), ""]
     for name, caption in made:
         md += [f"![{caption}]({name})", "", caption, ""]
     path = out / "report.md"
@@ -342,6 +347,8 @@ def report(out: Path, summaries: dict, made: list[tuple[str, str]]) -> Path:
     (out / "summaries.json").write_text(json.dumps(summaries, indent=1) + "\n")
     (out / "judged.json").write_text(json.dumps({k: v.as_dict() for k, v in judged.items()}, indent=1) + "\n")
     (out / "heights.json").write_text(json.dumps([asdict(r) for r in heights], indent=1) + "\n")
+    (out / "toe_window.json").write_text(json.dumps([{"push_n": p, "onset_s": o, "off": a, "on": b}
+                                                     for (p, o), (a, b) in window.items()], indent=1) + "\n")
     return path
 
 
