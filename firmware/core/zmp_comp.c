@@ -86,7 +86,7 @@ static qr_t feet_load(const zc_input_t *in)
 }
 
 /* From here on p is as zc_params_clamp leaves it (the caller's part: zmp_comp.h). */
-static qr_t e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags)
+qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags)
 {
     const qr_t den_min = p->den_min_m;
     const qr_t m0 = p->m0_kg;
@@ -103,11 +103,6 @@ static qr_t e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_
                                                   qr_mul(in->swing_xdd_m_s2, in->swing_z_m))));
     }
     return qr_div(qr_mul(qr_sub(xb, xz), num), qr_mul(qr_mul(m0, d_b), d_z));
-}
-
-qr_t zc_e_acc(const zc_params_t *p, const zc_input_t *in, qr_t boundary_rel_m, unsigned *flags)
-{
-    return e_acc(p, in, boundary_rel_m, flags);
 }
 
 static void start_cubic(const zc_params_t *p, zc_state_t *s)
@@ -266,7 +261,7 @@ void zc_step(const zc_params_t *p, zc_state_t *s, const zc_input_t *in, zc_out_t
     }
 
     if (s->mode == ZC_ACTIVE) {
-        e = e_acc(p, in, zmp > front ? front : rear, &flags);
+        e = zc_e_acc(p, in, zmp > front ? front : rear, &flags);
         a = act(p, s, in, e, dt, &flags);
     } else if (s->mode == ZC_RETURN) {
         a = s->braking ? brake(p, s, in, dt, &flags) : ret(p, s, dt);
